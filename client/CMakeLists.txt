@@ -1,0 +1,12 @@
+add_executable(isocorr
+  src/main.cpp
+  src/mesh_loading.cpp
+  src/exit_codes.cpp
+  src/match_command.cpp
+  src/eval_command.cpp
+  src/generate_command.cpp
+  src/result_json.cpp
+  src/terminal_progress.cpp
+)
+target_link_libraries(isocorr PRIVATE isocorr::core CLI11::CLI11 nlohmann_json::nlohmann_json isocorr_warnings)
+install(TARGETS isocorr RUNTIME DESTINATION bin)

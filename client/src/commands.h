@@ -1,0 +1,17 @@
+// Subcommands of the isocorr CLI. Each registers its options on the app and returns the
+// function that runs it once the command line is parsed (returning the exit code).
+#pragma once
+
+#include <functional>
+
+#include <CLI/CLI.hpp>
+
+namespace isocorr::cli {
+
+using Runner = std::function<int()>;
+
+Runner add_match_command(CLI::App& app);
+Runner add_eval_command(CLI::App& app);
+Runner add_generate_command(CLI::App& app);
+
+}  // namespace isocorr::cli

@@ -1,0 +1,47 @@
+// isocorr: sparse isometric shape correspondence from the command line.
+#include <iostream>
+#include <map>
+
+#include <CLI/CLI.hpp>
+
+#include "commands.h"
+#include "exit_codes.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"isocorr: sparse isometric correspondence between 3D shapes "
+               "(genetic algorithm with adaptive sampling, Sahillioglu 2018)"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "isocorr 0.1.0");
+  std::map<CLI::App*, isocorr::cli::Runner> runners;
+  auto add = [&](isocorr::cli::Runner (*f)(CLI::App&)) {
+    const std::size_t before = app.get_subcommands({}).size();
+    auto runner = f(app);
+    runners[app.get_subcommands({})[before]] = std::move(runner);
+  };
+  add(isocorr::cli::add_match_command);
+  add(isocorr::cli::add_eval_command);
+  add(isocorr::cli::add_generate_command);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << "isocorr: " << e.what() << " (see isocorr --help)\n";
+    return isocorr::cli::kExitUsage;
+  }
+  for (auto& [sub, run] : runners) {
+    if (sub->parsed()) {
+      try {
+        return run();
+      } catch (const std::exception& e) {
+        std::cerr << "isocorr: internal error: " << e.what() << '\n';
+        return 70;
+      }
+    }
+  }
+  return isocorr::cli::kExitUsage;
+}

@@ -1,0 +1,143 @@
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <optional>
+
+#include "commands.h"
+#include "exit_codes.h"
+#include "isocorr/correspondence.h"
+#include "isocorr/evaluation.h"
+#include "mesh_loading.h"
+#include "result_json.h"
+#include "terminal_progress.h"
+
+namespace isocorr::cli {
+namespace {
+
+struct MatchArgs {
+  std::string source, target, pairs_path, json_path, gt_path;
+  bool gt_identity = false, no_adaptive = false, quiet = false;
+  MatchOptions options;
+};
+
+void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedShape& s,
+                   const PreparedShape& t, const MatchResult& r, const MapEvaluation* ev) {
+  std::printf("isocorr match: %zu samples  %s (%zu vertices) -> %s (%zu vertices)\n", r.samples,
+              a.source.c_str(), meshes.source.n_vertices(), a.target.c_str(), meshes.target.n_vertices());
+  for (const auto& w : s.report.warnings) std::printf("  source: %s\n", w.c_str());
+  for (const auto& w : t.report.warnings) std::printf("  target: %s\n", w.c_str());
+  std::printf("  D_iso %.4f", r.d_iso);
+  if (r.adaptive) std::printf(" (GA alone %.4f; adaptive sampling moved %u samples in %u sweeps)",
+                              r.ga_d_iso, r.adaptive_moves, r.adaptive_sweeps);
+  std::printf("\n  seed %llu  generations %u (%s)  initial bijection: %zu extremity matches, D_iso %.4f\n",
+              static_cast<unsigned long long>(r.seed), r.generations, r.ga_stop.c_str(),
+              r.initial_bijection.size(), r.initial_bijection_d_iso);
+  std::printf("  time: load %.2fs  geodesics %.2fs  initial bijection %.2fs  GA %.2fs  adaptive %.2fs  total %.2fs\n",
+              r.times.loading, r.times.geodesics, r.times.initial_bijection, r.times.genetic_algorithm,
+              r.times.adaptive_sampling, r.times.total);
+  if (ev && ev->n_gt_known > 0) {
+    std::printf("  ground truth: D_grd %.4f  matches with error > 0.1: %.1f%%  (%zu of %zu with known truth)\n",
+                ev->D_grd, 100.0 * ev->frac_err_above_0_1, ev->n_gt_known, ev->n_matches);
+  }
+  const std::size_t shown = std::min<std::size_t>(r.matches.size(), 10);
+  std::printf("  matches (source vertex -> target vertex, d_iso), first %zu of %zu%s:\n", shown,
+              r.matches.size(), a.pairs_path.empty() ? "; --pairs FILE writes all" : "");
+  for (std::size_t i = 0; i < shown; ++i) {
+    std::printf("    %7u -> %-7u %.4f\n", r.matches[i].source_vertex, r.matches[i].target_vertex, r.matches[i].d_iso);
+  }
+}
+
+int run_match(MatchArgs& a) {
+  a.options.adaptive = !a.no_adaptive;
+  if (Status s = validate_options(a.options); !s) return report_error(s.error());
+  auto meshes = load_pair(a.source, a.target);
+  if (!meshes) return report_error(meshes.error());
+
+  std::optional<GroundTruth> gt;
+  if (!a.gt_path.empty()) {
+    auto g = read_ground_truth(a.gt_path, meshes->source.n_vertices(), meshes->target.n_vertices());
+    if (!g) return report_error(g.error());
+    gt = std::move(*g);
+  } else if (a.gt_identity) {
+    if (meshes->source.n_vertices() != meshes->target.n_vertices()) {
+      return report_error(invalid_argument("--gt-identity needs meshes with equal vertex counts"));
+    }
+    gt = identity_ground_truth(meshes->source.n_vertices());
+  }
+
+  TerminalProgress progress(!a.quiet && stderr_is_terminal());
+  auto prepared = prepare_pair(meshes->source, meshes->target, a.options.samples, a.options.threads,
+                               &progress, nullptr);
+  if (!prepared) return report_error(prepared.error());
+  GeodesicRows final_rows;
+  auto result = match_prepared(prepared->first, prepared->second, a.options, &progress, nullptr, &final_rows);
+  if (!result) return report_error(result.error());
+  result->times.loading = meshes->seconds;
+  result->times.geodesics = std::max(prepared->first.seconds, prepared->second.seconds);
+  result->times.total += result->times.loading + result->times.geodesics;
+
+  VertexPairs pairs;
+  for (const Match& m : result->matches) {
+    pairs.source.push_back(m.source_vertex);
+    pairs.target.push_back(m.target_vertex);
+  }
+  std::optional<MapEvaluation> ev;
+  if (gt) {
+    ev = evaluate_map(pairs, prepared->first.rows, prepared->first.diameter, final_rows,
+                      prepared->second.diameter, &*gt);
+  }
+  print_summary(a, *meshes, prepared->first, prepared->second, *result, ev ? &*ev : nullptr);
+
+  if (!a.pairs_path.empty()) {
+    std::vector<std::string> header = {
+        "isocorr match " + a.source + " " + a.target,
+        "samples " + std::to_string(result->samples) + " seed " + std::to_string(result->seed) +
+            " adaptive " + (result->adaptive ? "on" : "off") + " D_iso " + std::to_string(result->d_iso),
+        "source_vertex target_vertex (0-based)"};
+    if (Status s = write_pairs(a.pairs_path, pairs, header); !s) return report_error(s.error());
+  }
+  if (!a.json_path.empty()) {
+    nlohmann::json j = to_json(*result);
+    j["source"] = to_json(prepared->first.report);
+    j["source"]["path"] = a.source;
+    j["source"]["diameter"] = prepared->first.diameter;
+    j["target"] = to_json(prepared->second.report);
+    j["target"]["path"] = a.target;
+    j["target"]["diameter"] = prepared->second.diameter;
+    if (ev) {
+      j["evaluation"] = to_json(*ev, false);
+      j["evaluation"]["ground_truth"] = gt->description;
+    }
+    std::ofstream out(a.json_path);
+    out << j.dump(2) << '\n';
+    out.close();
+    if (!out) return report_error(Error{ErrorCode::kIo, a.json_path + ": cannot write"});
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+Runner add_match_command(CLI::App& app) {
+  auto args = std::make_shared<MatchArgs>();
+  CLI::App* cmd = app.add_subcommand("match", "Match two meshes in-process and print a summary");
+  cmd->add_option("source", args->source, "Source mesh (OFF, OBJ, PLY or STL)")->required();
+  cmd->add_option("target", args->target, "Target mesh")->required();
+  cmd->add_option("--samples,-n", args->options.samples, "Samples per shape (N)")->capture_default_str();
+  cmd->add_option("--seed", args->options.seed, "Seed of every random choice")->capture_default_str();
+  cmd->add_flag("--no-adaptive", args->no_adaptive, "Skip adaptive sampling (GA only)");
+  cmd->add_option("--pairs", args->pairs_path, "Write 'source_vertex target_vertex' lines here");
+  cmd->add_option("--json", args->json_path, "Write the whole result as JSON here");
+  cmd->add_option("--gt", args->gt_path, "Ground truth (line k: target id of source vertex k, -1 unknown); adds D_grd");
+  cmd->add_flag("--gt-identity", args->gt_identity, "Ground truth is identity on vertex ids; adds D_grd");
+  cmd->add_option("--threads", args->options.threads, "Worker threads (0: one per core); results do not depend on it");
+  cmd->add_option("--max-generations", args->options.ga.max_generations, "Upper bound on GA generations")
+      ->capture_default_str();
+  cmd->add_option("--as-radius", args->options.adaptive_sampling.search_radius,
+                  "Adaptive sampling search radius (normalised; 0 = one-ring as in the paper)")
+      ->capture_default_str();
+  cmd->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
+  return [args] { return run_match(*args); };
+}
+
+}  // namespace isocorr::cli

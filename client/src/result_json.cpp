@@ -1,0 +1,72 @@
+#include "result_json.h"
+
+#include <cmath>
+
+namespace isocorr::cli {
+
+using nlohmann::json;
+
+json to_json(const MeshReport& r) {
+  return {{"vertices", r.n_vertices},
+          {"faces", r.n_faces},
+          {"components", r.n_components},
+          {"largest_component_vertices", r.largest_component_size},
+          {"boundary_edges", r.boundary_edges},
+          {"nonmanifold_edges", r.nonmanifold_edges},
+          {"zero_area_faces", r.zero_area_faces},
+          {"warnings", r.warnings}};
+}
+
+json to_json(const MatchResult& r) {
+  json matches = json::array();
+  for (const Match& m : r.matches) {
+    matches.push_back({{"source_vertex", m.source_vertex}, {"target_vertex", m.target_vertex}, {"d_iso", m.d_iso}});
+  }
+  json phi = json::array();
+  for (const auto& [s, t] : r.initial_bijection) phi.push_back({{"source_vertex", s}, {"target_vertex", t}});
+  return {{"samples", r.samples},
+          {"seed", r.seed},
+          {"D_iso", r.d_iso},
+          {"ga_D_iso", r.ga_d_iso},
+          {"ga_fitness", r.ga_fitness},
+          {"generations", r.generations},
+          {"ga_stop", r.ga_stop},
+          {"initial_bijection", {{"matches", phi}, {"D_iso", r.initial_bijection_d_iso},
+                                 {"generations", r.initial_generations}}},
+          {"adaptive_sampling", {{"enabled", r.adaptive}, {"sweeps", r.adaptive_sweeps}, {"moves", r.adaptive_moves}}},
+          {"times", {{"loading", r.times.loading},
+                     {"geodesics", r.times.geodesics},
+                     {"initial_bijection", r.times.initial_bijection},
+                     {"genetic_algorithm", r.times.genetic_algorithm},
+                     {"adaptive_sampling", r.times.adaptive_sampling},
+                     {"total", r.times.total}}},
+          {"matches", matches}};
+}
+
+json to_json(const MapEvaluation& e, bool per_match) {
+  json out = {{"n_matches", e.n_matches}, {"D_iso", e.D_iso}, {"is_bijection", e.is_bijection}};
+  if (e.has_ground_truth && e.n_gt_known > 0) {
+    out["D_grd"] = e.D_grd;
+    out["frac_err_gt_0.1"] = e.frac_err_above_0_1;
+    out["n_gt_known"] = e.n_gt_known;
+    json curve = json::array();
+    const auto thresholds = error_curve_thresholds();
+    for (std::size_t k = 0; k < thresholds.size(); ++k) curve.push_back({thresholds[k], e.curve[k]});
+    out["error_fraction_curve"] = curve;
+  } else {
+    out["D_grd"] = nullptr;
+    out["frac_err_gt_0.1"] = nullptr;
+    out["n_gt_known"] = 0;
+  }
+  if (per_match) {
+    out["d_iso"] = e.d_iso;
+    if (e.has_ground_truth) {
+      json errors = json::array();
+      for (double x : e.errors) errors.push_back(std::isnan(x) ? json(nullptr) : json(x));
+      out["errors"] = errors;
+    }
+  }
+  return out;
+}
+
+}  // namespace isocorr::cli

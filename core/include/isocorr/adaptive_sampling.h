@@ -1,0 +1,46 @@
+// Adaptive sampling (paper Sec. 5, Eq. 5): the matched target samples are moved over the
+// target mesh, one at a time (coordinate descent), to where they fit the fixed source samples
+// better, while a radius term keeps them evenly spaced.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "isocorr/edge_graph.h"
+#include "isocorr/geodesics.h"
+#include "isocorr/progress.h"
+#include "isocorr/sample_set.h"
+#include "isocorr/status.h"
+
+namespace isocorr {
+
+struct AdaptiveSamplingOptions {
+  double alpha = 0.5;              // weight of the radius term (paper)
+  std::uint32_t max_sweeps = 30;   // sweeps over all samples at most
+  // Candidate positions for a sample: 0 = its one-ring (paper); > 0 = every vertex within this
+  // normalised geodesic radius (a multi-step move per sweep, see docs/algorithm.md).
+  double search_radius = 0.0;
+};
+
+struct AdaptiveSamplingResult {
+  std::vector<std::uint32_t> target_vertices;  // new target vertex of each match
+  GeodesicRows target_rows;                    // their rows (raw), in match order
+  double energy_before = 0, energy_after = 0;  // Eq. 5, normalised
+  double d_iso_before = 0, d_iso_after = 0;
+  std::uint32_t sweeps = 0;
+  std::uint32_t moves = 0;
+};
+
+// Energy (normalised form of Eq. 5): D_iso of the map + alpha |r_t - r_s|, where r is the mean
+// distance from a sample to its nearest other sample. Moves of match i consider only the terms
+// that involve i (the paper's local updates); a move is taken when it lowers the energy, and
+// the moved sample's geodesic row is recomputed (one Dijkstra run).
+// `target_rows` holds the current target vertex rows in match order (row i: match i).
+// Cost per sweep: O(N (C N + N^2)) for C candidates, plus one Dijkstra per move.
+// Fails with kCancelled/kDeadlineExceeded.
+Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const EdgeGraph& target_graph,
+                                                 double target_diameter, GeodesicRows target_rows,
+                                                 const AdaptiveSamplingOptions& options,
+                                                 ProgressSink* progress, const CancelToken* cancel);
+
+}  // namespace isocorr

@@ -1,0 +1,88 @@
+// The whole method: initial bijection of extremities, genetic algorithm over the samples,
+// optional adaptive sampling. Entry points for prepared meshes (the usual path), for sample
+// sets given as distance matrices (GA only), and for two meshes in memory.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "isocorr/adaptive_sampling.h"
+#include "isocorr/genetic_algorithm.h"
+#include "isocorr/initial_bijection.h"
+#include "isocorr/mesh.h"
+#include "isocorr/progress.h"
+#include "isocorr/sample_set.h"
+#include "isocorr/shape_preparation.h"
+#include "isocorr/status.h"
+
+namespace isocorr {
+
+struct MatchOptions {
+  std::size_t samples = 100;       // N
+  std::uint64_t seed = 1;          // every random choice derives from it
+  bool adaptive = true;            // run adaptive sampling after the GA (needs meshes)
+  double tau = 0.125;              // descriptor compatibility threshold (paper)
+  InitialBijectionOptions initial;
+  GaOptions ga;                    // population 0 = 10 N
+  AdaptiveSamplingOptions adaptive_sampling;
+  unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
+};
+
+// Checks option ranges; kInvalidArgument naming the option.
+Status validate_options(const MatchOptions& options);
+
+struct Match {
+  std::uint32_t source_vertex = 0;
+  std::uint32_t target_vertex = 0;
+  double d_iso = 0;  // this match's contribution (Eq. 2 over all other matches); a confidence
+};
+
+struct PhaseTimes {
+  double loading = 0, geodesics = 0, initial_bijection = 0, genetic_algorithm = 0,
+         adaptive_sampling = 0, total = 0;  // seconds
+};
+
+struct MatchResult {
+  std::vector<Match> matches;        // one per source sample, in sampling order
+  double d_iso = 0;                  // Eq. 1 over the final map
+  double ga_d_iso = 0;               // Eq. 1 over the GA's map, before adaptive sampling
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> initial_bijection;  // vertex ids
+  double initial_bijection_d_iso = 0;
+  std::uint32_t initial_generations = 0;
+  std::uint32_t generations = 0;     // GA generations
+  std::string ga_stop;               // which Fig. 6 rule ended the GA
+  double ga_fitness = 0;             // elite fitness (1 - D_iso with phi' = phi)
+  bool adaptive = false;
+  std::uint32_t adaptive_sweeps = 0, adaptive_moves = 0;
+  std::uint64_t seed = 0;
+  std::size_t samples = 0;
+  PhaseTimes times;
+};
+
+// GA (and, when options.adaptive, adaptive sampling) on two prepared shapes. `final_target_rows`
+// (optional) receives the geodesic rows of the final target vertices, in match order, for an
+// evaluation without further Dijkstra runs. Fails with kInvalidArgument (bad options, sample
+// counts differ), kCancelled or kDeadlineExceeded.
+Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedShape& target,
+                                   const MatchOptions& options, ProgressSink* progress = nullptr,
+                                   const CancelToken* cancel = nullptr,
+                                   GeodesicRows* final_target_rows = nullptr);
+
+// GA only, from sample sets (e.g. cached geodesic matrices). options.adaptive must be false.
+Result<MatchResult> match_sample_sets(const SampleSet& source, const SampleSet& target,
+                                      const MatchOptions& options, ProgressSink* progress = nullptr,
+                                      const CancelToken* cancel = nullptr);
+
+// Prepares both meshes (in parallel) and matches them; reports the geodesics phase.
+Result<MatchResult> match_meshes(TriangleMesh source, TriangleMesh target, const MatchOptions& options,
+                                 ProgressSink* progress = nullptr, const CancelToken* cancel = nullptr);
+
+// Prepares two meshes on up to two threads, reporting the geodesics phase to `progress`.
+Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source, TriangleMesh target,
+                                                             std::size_t n_samples, unsigned threads,
+                                                             ProgressSink* progress,
+                                                             const CancelToken* cancel);
+
+}  // namespace isocorr

@@ -1,0 +1,28 @@
+// Evenly spaced samples by geodesic farthest point sampling (Eldar et al. 1997).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "isocorr/geodesics.h"
+#include "isocorr/progress.h"
+#include "isocorr/status.h"
+
+namespace isocorr {
+
+struct FarthestPointSamples {
+  std::vector<float> start_row;  // row of the start probe (see farthest_point_sampling)
+  GeodesicRows rows;             // one row per sample, in sampling order (raw, mesh units)
+  std::vector<std::uint32_t> samples() const { return rows.sources(); }
+};
+
+// Samples `count` vertices of the largest connected component. The first sample is an extreme
+// point: the vertex farthest from a probe (vertex 0, or the lowest id of the largest component
+// when vertex 0 is elsewhere); each next one is the vertex farthest from all chosen so far
+// (ties: lowest id). Deterministic, and a shorter run is a prefix of a longer one.
+// Fails with kInvalidArgument when the largest component has fewer than `count` vertices, and
+// kCancelled when `cancel` fires. O(count (V + E) log V) time; rows use 4 count V bytes.
+Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std::size_t count,
+                                                     const CancelToken* cancel = nullptr);
+
+}  // namespace isocorr

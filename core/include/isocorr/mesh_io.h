@@ -1,0 +1,45 @@
+// Reading and writing meshes. Parsing is done by OpenMesh's readers; what they report is
+// collected as a raw polygon soup and checked here, so vertex ids stay exactly as in the file
+// and every problem is reported with its location instead of being "repaired" silently.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include "isocorr/mesh.h"
+#include "isocorr/status.h"
+
+namespace isocorr {
+
+enum class MeshFormat { kOff, kObj, kPly, kStl };
+
+// Format named by a file extension or a format word ("off", ".PLY", "stl", ...).
+// Fails with kInvalidArgument for anything else.
+Result<MeshFormat> mesh_format_from_name(std::string_view name);
+
+// Lower-case extension without a dot ("off", "obj", "ply", "stl").
+const char* mesh_format_extension(MeshFormat format);
+
+// Reads a triangle mesh from a file; the format comes from the extension.
+// Accepts OFF, OBJ, PLY (ASCII and binary) and STL (ASCII and binary; coincident corners are
+// welded into one vertex by the STL reader). Fails with kNotFound (no file), kIo (unreadable)
+// or kInvalidArgument naming the problem: unparsable file, no vertices, no faces, a face that
+// is not a triangle, a face index out of range, a face that repeats a vertex, or a
+// non-finite coordinate. Cost: O(file size).
+Result<TriangleMesh> read_mesh(const std::filesystem::path& path);
+
+// The same from bytes in memory (e.g. an upload). `source_name` appears in error messages.
+Result<TriangleMesh> read_mesh_from_memory(std::string_view bytes, MeshFormat format,
+                                           std::string_view source_name = "mesh");
+
+// Checks a mesh built in memory with the same rules as the readers (finite positions,
+// triangles with three distinct in-range ids, at least one face).
+Status check_mesh(const TriangleMesh& mesh, std::string_view source_name = "mesh");
+
+// Writes a mesh through OpenMesh's writers; the format comes from the extension.
+// PLY and STL are written binary when `binary` is set. Fails with kIo or kInvalidArgument.
+Status write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path,
+                  bool binary = false);
+
+}  // namespace isocorr

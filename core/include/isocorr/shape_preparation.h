@@ -1,0 +1,36 @@
+// Per-mesh work that does not depend on the other shape: edge graph, mesh report, farthest
+// point samples with their geodesic rows, the normaliser and the sample distance matrix.
+// This is what the service caches per mesh hash and sampling options.
+#pragma once
+
+#include "isocorr/edge_graph.h"
+#include "isocorr/geodesics.h"
+#include "isocorr/mesh.h"
+#include "isocorr/progress.h"
+#include "isocorr/sample_set.h"
+#include "isocorr/status.h"
+
+namespace isocorr {
+
+struct PreparedShape {
+  TriangleMesh mesh;
+  EdgeGraph graph;
+  MeshReport report;
+  GeodesicRows rows;   // one full row per sample (raw, mesh units), sample order
+  SampleSet samples;   // N x N normalised distances among the samples
+  double diameter = 0; // reference maximum geodesic distance (mesh units)
+  double seconds = 0;  // wall time of the preparation
+
+  // Approximate memory held, for cache accounting.
+  std::size_t bytes() const;
+};
+
+// Builds the edge graph, samples `n_samples` vertices (farthest point sampling, started from
+// an extreme point) and computes the reference diameter (kReferenceSamples FPS rows, so at
+// least that many Dijkstra runs whatever n_samples is). Fails with kInvalidArgument when the
+// largest component has fewer than max(n_samples, 3) vertices, or kCancelled/kDeadlineExceeded.
+// O(max(N, 100) (V + E) log V) time, 4 max(N, 100) V bytes transiently, 4 N V kept.
+Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
+                                    const CancelToken* cancel = nullptr);
+
+}  // namespace isocorr

@@ -1,0 +1,190 @@
+#include "isocorr/adaptive_sampling.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+namespace isocorr {
+namespace {
+
+// Nearest and second-nearest other sample of each sample, so that the radius after moving
+// one sample can be evaluated in O(N).
+struct NearestTwo {
+  double d1 = std::numeric_limits<double>::infinity(), d2 = std::numeric_limits<double>::infinity();
+  std::uint32_t i1 = ~0u;
+};
+
+class TargetState {
+ public:
+  TargetState(std::size_t n, const GeodesicRows& rows, double diameter) : n_(n), m_(n * n, 0.0), near_(n) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t l = 0; l < n; ++l) {
+        if (l != i) m_[i * n + l] = 0.5 * (rows.row(i)[rows.source(l)] + rows.row(l)[rows.source(i)]) / diameter;
+      }
+    }
+    refresh_nearest();
+  }
+  double d(std::size_t i, std::size_t l) const { return m_[i * n_ + l]; }
+  void set(std::size_t i, std::size_t l, double v) { m_[i * n_ + l] = m_[l * n_ + i] = v; }
+  const NearestTwo& nearest(std::size_t i) const { return near_[i]; }
+  void refresh_nearest() {
+    for (std::size_t i = 0; i < n_; ++i) {
+      NearestTwo t;
+      for (std::size_t l = 0; l < n_; ++l) {
+        if (l == i) continue;
+        const double v = m_[i * n_ + l];
+        if (v < t.d1) {
+          t.d2 = t.d1;
+          t.d1 = v;
+          t.i1 = static_cast<std::uint32_t>(l);
+        } else if (v < t.d2) {
+          t.d2 = v;
+        }
+      }
+      near_[i] = t;
+    }
+  }
+  double radius() const {
+    double s = 0;
+    for (const auto& t : near_) s += t.d1;
+    return s / static_cast<double>(n_);
+  }
+
+ private:
+  std::size_t n_;
+  std::vector<double> m_;
+  std::vector<NearestTwo> near_;
+};
+
+double source_radius(const SampleSet& s) {
+  double total = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t l = 0; l < s.size(); ++l) {
+      if (l != i) best = std::min(best, static_cast<double>(s.distance(i, l)));
+    }
+    total += best;
+  }
+  return total / static_cast<double>(s.size());
+}
+
+double map_d_iso(const SampleSet& s, const TargetState& t) {
+  const std::size_t n = s.size();
+  double total = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t l = 0; l < n; ++l) {
+      if (l != i) total += std::abs(s.distance(i, l) - t.d(i, l));
+    }
+  }
+  return total / static_cast<double>(n * (n - 1));
+}
+
+}  // namespace
+
+Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const EdgeGraph& graph,
+                                                 double diameter, GeodesicRows rows,
+                                                 const AdaptiveSamplingOptions& options,
+                                                 ProgressSink* progress, const CancelToken* cancel) {
+  const std::size_t n = source.size();
+  if (rows.n_rows() != n) return invalid_argument("adaptive sampling needs one target row per match");
+  if (n < 3) return invalid_argument("adaptive sampling needs at least 3 matches");
+  const auto t0 = std::chrono::steady_clock::now();
+  const double inv = 1.0 / diameter;
+  const double pair_norm = 1.0 / static_cast<double>(n * (n - 1));
+  const double r_s = source_radius(source);
+
+  AdaptiveSamplingResult out;
+  TargetState state(n, rows, diameter);
+  std::vector<std::uint32_t> vertex(rows.sources());
+  std::vector<std::uint8_t> occupied(graph.n_vertices(), 0);
+  for (std::uint32_t v : vertex) occupied[v] = 1;
+  auto energy = [&] { return map_d_iso(source, state) + options.alpha * std::abs(state.radius() - r_s); };
+  out.d_iso_before = map_d_iso(source, state);
+  out.energy_before = energy();
+  double current_energy = out.energy_before;
+
+  DijkstraWorkspace work;
+  std::vector<std::uint32_t> candidates;
+  for (std::uint32_t sweep = 1; sweep <= options.max_sweeps; ++sweep) {
+    std::uint32_t moved = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      if (cancel && cancel->stop_requested()) {
+        return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded,
+                     "adaptive sampling stopped"};
+      }
+      candidates.clear();
+      if (options.search_radius > 0) {
+        const auto row = rows.row(i);
+        const auto limit = static_cast<float>(options.search_radius * diameter);
+        for (std::uint32_t v = 0; v < row.size(); ++v) {
+          if (row[v] <= limit && !occupied[v]) candidates.push_back(v);
+        }
+      } else {
+        for (const auto& nb : graph.neighbors(vertex[i])) {
+          if (!occupied[nb.vertex]) candidates.push_back(nb.vertex);
+        }
+      }
+      // Current local terms of match i.
+      double pair_now = 0, radius_sum_others = 0;
+      for (std::size_t l = 0; l < n; ++l) {
+        if (l == i) continue;
+        pair_now += std::abs(source.distance(i, l) - state.d(i, l));
+        radius_sum_others += state.nearest(l).d1;
+      }
+      const double radius_now = (radius_sum_others + state.nearest(i).d1) / static_cast<double>(n);
+      const double local_now = 2 * pair_norm * pair_now + options.alpha * std::abs(radius_now - r_s);
+
+      double best_local = local_now - 1e-12;
+      std::uint32_t best_vertex = vertex[i];
+      for (std::uint32_t v : candidates) {
+        double pair_new = 0, radius_new = 0, nearest_i = std::numeric_limits<double>::infinity();
+        for (std::size_t l = 0; l < n; ++l) {
+          if (l == i) continue;
+          const double dv = rows.row(l)[v] * inv;
+          pair_new += std::abs(source.distance(i, l) - dv);
+          nearest_i = std::min(nearest_i, dv);
+          const NearestTwo& t = state.nearest(l);
+          const double without_i = t.i1 == i ? t.d2 : t.d1;
+          radius_new += std::min(without_i, dv);
+        }
+        radius_new = (radius_new + nearest_i) / static_cast<double>(n);
+        const double local = 2 * pair_norm * pair_new + options.alpha * std::abs(radius_new - r_s);
+        if (local < best_local) {
+          best_local = local;
+          best_vertex = v;
+        }
+      }
+      if (best_vertex == vertex[i]) continue;
+      occupied[vertex[i]] = 0;
+      occupied[best_vertex] = 1;
+      vertex[i] = best_vertex;
+      for (std::size_t l = 0; l < n; ++l) {
+        if (l != i) state.set(i, l, rows.row(l)[best_vertex] * inv);
+      }
+      rows.recompute(i, graph, best_vertex, work);
+      state.refresh_nearest();
+      ++moved;
+    }
+    out.sweeps = sweep;
+    out.moves += moved;
+    current_energy = energy();
+    if (progress) {
+      AdaptiveSamplingStats stats;
+      stats.iteration = sweep;
+      stats.moved = moved;
+      stats.energy = current_energy;
+      stats.d_iso = map_d_iso(source, state);
+      stats.elapsed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      progress->adaptive_iteration(stats);
+    }
+    if (moved == 0) break;
+  }
+  out.energy_after = current_energy;
+  out.d_iso_after = map_d_iso(source, state);
+  out.target_vertices = std::move(vertex);
+  out.target_rows = std::move(rows);
+  return out;
+}
+
+}  // namespace isocorr

@@ -1,0 +1,192 @@
+#include "isocorr/correspondence.h"
+
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <optional>
+
+#include "isocorr/correspondence_problem.h"
+#include "isocorr/parallel.h"
+
+namespace isocorr {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Seeds of the two stochastic phases, derived so that changing one phase's draws never
+// shifts the other's.
+constexpr std::uint64_t kInitialBijectionStream = 1;
+constexpr std::uint64_t kGeneticStream = 2;
+
+Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, const MatchOptions& options,
+                           ProgressSink* progress, const CancelToken* cancel,
+                           std::vector<std::uint32_t>& pi) {
+  MatchResult result;
+  result.seed = options.seed;
+  result.samples = source.size();
+
+  if (progress) progress->phase_started(Phase::kInitialBijection);
+  auto t = Clock::now();
+  auto phi = find_initial_bijection(source, target, options.initial,
+                                    derive_seed(options.seed, kInitialBijectionStream), progress, cancel);
+  if (!phi) return phi.error();
+  result.times.initial_bijection = since(t);
+  if (progress) progress->phase_finished(Phase::kInitialBijection, result.times.initial_bijection);
+  for (const SamplePair& p : phi->pairs) {
+    result.initial_bijection.emplace_back(source.vertex(p.source), target.vertex(p.target));
+  }
+  result.initial_bijection_d_iso = phi->d_iso;
+  result.initial_generations = phi->generations;
+
+  if (progress) progress->phase_started(Phase::kGeneticAlgorithm);
+  t = Clock::now();
+  CorrespondenceProblem problem(source, target, phi->pairs, options.tau);
+  GaOptions ga = options.ga;
+  ga.threads = options.threads;
+  auto run = run_genetic_algorithm(problem, ga, derive_seed(options.seed, kGeneticStream),
+                                   Phase::kGeneticAlgorithm, progress, cancel);
+  if (!run) return run.error();
+  result.times.genetic_algorithm = since(t);
+  if (progress) progress->phase_finished(Phase::kGeneticAlgorithm, result.times.genetic_algorithm);
+  result.generations = run->generations;
+  result.ga_stop = ga_stop_name(run->stop);
+  result.ga_fitness = run->best_fitness;
+  pi = run->best;
+
+  const auto d = per_match_d_iso(source, target, pi);
+  result.matches.resize(pi.size());
+  for (std::size_t i = 0; i < pi.size(); ++i) {
+    result.matches[i] = {source.vertex(i), target.vertex(pi[i]), d[i]};
+  }
+  result.ga_d_iso = std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size());
+  result.d_iso = result.ga_d_iso;
+  return result;
+}
+
+}  // namespace
+
+Status validate_options(const MatchOptions& o) {
+  if (o.samples < 3) return invalid_argument("samples must be at least 3, got " + std::to_string(o.samples));
+  if (o.samples > 5000) return invalid_argument("samples must be at most 5000, got " + std::to_string(o.samples));
+  if (!(o.tau > 0) || !std::isfinite(o.tau)) return invalid_argument("tau must be a positive number");
+  if (o.ga.population != 0 && o.ga.population < 4) return invalid_argument("population must be at least 4");
+  if (o.ga.max_generations == 0) return invalid_argument("max generations must be at least 1");
+  if (!(o.ga.crossover_rate >= 0 && o.ga.crossover_rate <= 1)) return invalid_argument("crossover rate must be in [0, 1]");
+  if (!(o.ga.mutation_rate >= 0 && o.ga.mutation_rate <= 1)) return invalid_argument("mutation rate must be in [0, 1]");
+  if (!(o.adaptive_sampling.alpha >= 0) || !std::isfinite(o.adaptive_sampling.alpha)) {
+    return invalid_argument("adaptive sampling alpha must be a non-negative number");
+  }
+  if (!(o.adaptive_sampling.search_radius >= 0) || o.adaptive_sampling.search_radius > 1) {
+    return invalid_argument("adaptive sampling search radius must be in [0, 1]");
+  }
+  return Ok{};
+}
+
+Result<MatchResult> match_sample_sets(const SampleSet& source, const SampleSet& target,
+                                      const MatchOptions& options, ProgressSink* progress,
+                                      const CancelToken* cancel) {
+  if (Status s = validate_options(options); !s) return s.error();
+  if (options.adaptive) return invalid_argument("adaptive sampling needs meshes, not only distance matrices");
+  if (source.size() != target.size()) {
+    return invalid_argument("source has " + std::to_string(source.size()) + " samples, target " +
+                            std::to_string(target.size()));
+  }
+  const auto t = Clock::now();
+  std::vector<std::uint32_t> pi;
+  auto result = run_ga(source, target, options, progress, cancel, pi);
+  if (result) result->times.total = since(t);
+  return result;
+}
+
+Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedShape& target,
+                                   const MatchOptions& options, ProgressSink* progress,
+                                   const CancelToken* cancel, GeodesicRows* final_target_rows) {
+  if (Status s = validate_options(options); !s) return s.error();
+  if (source.samples.size() != target.samples.size()) {
+    return invalid_argument("source has " + std::to_string(source.samples.size()) + " samples, target " +
+                            std::to_string(target.samples.size()));
+  }
+  const auto t0 = Clock::now();
+  std::vector<std::uint32_t> pi;
+  auto result = run_ga(source.samples, target.samples, options, progress, cancel, pi);
+  if (!result) return result.error();
+
+  // Target rows in match order: row i belongs to the target vertex of match i.
+  GeodesicRows rows(target.rows.n_vertices());
+  for (std::size_t i = 0; i < pi.size(); ++i) {
+    const auto src = target.rows.row(pi[i]);
+    auto dst = rows.append(target.rows.source(pi[i]));
+    std::copy(src.begin(), src.end(), dst.begin());
+  }
+  if (options.adaptive) {
+    if (progress) progress->phase_started(Phase::kAdaptiveSampling);
+    const auto t = Clock::now();
+    auto as = adaptive_sampling(source.samples, target.graph, target.diameter, std::move(rows),
+                                options.adaptive_sampling, progress, cancel);
+    if (!as) return as.error();
+    result->times.adaptive_sampling = since(t);
+    if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result->times.adaptive_sampling);
+    result->adaptive = true;
+    result->adaptive_sweeps = as->sweeps;
+    result->adaptive_moves = as->moves;
+    rows = std::move(as->target_rows);
+    // Per-match d_iso over the final map, from the source sample matrix and the new rows.
+    const std::size_t n = pi.size();
+    const double inv = 1.0 / target.diameter;
+    double total = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      double sum = 0;
+      for (std::size_t l = 0; l < n; ++l) {
+        if (l == i) continue;
+        sum += std::abs(source.samples.distance(i, l) - rows.row(i)[rows.source(l)] * inv);
+      }
+      result->matches[i].target_vertex = rows.source(i);
+      result->matches[i].d_iso = sum / static_cast<double>(n - 1);
+      total += result->matches[i].d_iso;
+    }
+    result->d_iso = total / static_cast<double>(n);
+  }
+  if (final_target_rows) *final_target_rows = std::move(rows);
+  result->times.total = since(t0);
+  return result;
+}
+
+Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source, TriangleMesh target,
+                                                             std::size_t n_samples, unsigned threads,
+                                                             ProgressSink* progress,
+                                                             const CancelToken* cancel) {
+  if (progress) progress->phase_started(Phase::kGeodesics);
+  const auto t = Clock::now();
+  std::optional<Result<PreparedShape>> prepared[2];
+  TriangleMesh* meshes[2] = {&source, &target};
+  parallel_for(2, threads == 0 ? 2 : std::min(threads, 2u), [&](std::size_t b, std::size_t e) {
+    for (std::size_t k = b; k < e; ++k) prepared[k].emplace(prepare_shape(std::move(*meshes[k]), n_samples, cancel));
+  });
+  for (int k = 0; k < 2; ++k) {
+    if (!*prepared[k]) {
+      Error e = prepared[k]->error();
+      e.message = std::string(k == 0 ? "source: " : "target: ") + e.message;
+      return e;
+    }
+  }
+  if (progress) progress->phase_finished(Phase::kGeodesics, since(t));
+  return std::make_pair(std::move(prepared[0]->value()), std::move(prepared[1]->value()));
+}
+
+Result<MatchResult> match_meshes(TriangleMesh source, TriangleMesh target, const MatchOptions& options,
+                                 ProgressSink* progress, const CancelToken* cancel) {
+  if (Status s = validate_options(options); !s) return s.error();
+  const auto t = Clock::now();
+  auto pair = prepare_pair(std::move(source), std::move(target), options.samples, options.threads,
+                           progress, cancel);
+  if (!pair) return pair.error();
+  const double geodesics = since(t);
+  auto result = match_prepared(pair->first, pair->second, options, progress, cancel);
+  if (!result) return result.error();
+  result->times.geodesics = geodesics;
+  result->times.total += geodesics;
+  return result;
+}
+
+}  // namespace isocorr

@@ -1,0 +1,50 @@
+#include "isocorr/farthest_point_sampling.h"
+
+#include <algorithm>
+
+namespace isocorr {
+
+Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std::size_t count,
+                                                     const CancelToken* cancel) {
+  const std::size_t n = graph.n_vertices();
+  if (n == 0 || graph.n_components() == 0) return invalid_argument("mesh has no vertices");
+  const std::size_t main_size = graph.component_size(0);
+  if (count > main_size) {
+    return invalid_argument("asked for " + std::to_string(count) +
+                            " samples, but the largest connected component has only " +
+                            std::to_string(main_size) + " vertices");
+  }
+  FarthestPointSamples out;
+  out.rows = GeodesicRows(n);
+  if (count == 0) return out;
+  DijkstraWorkspace work;
+
+  std::uint32_t probe = 0;
+  while (!graph.in_largest_component(probe)) ++probe;
+  out.start_row.resize(n);
+  dijkstra(graph, probe, out.start_row, work);
+
+  // min_dist[v]: distance from v to the nearest chosen sample; -1 outside the largest
+  // component so those vertices are never chosen.
+  std::vector<float> min_dist(n);
+  for (std::size_t v = 0; v < n; ++v) {
+    min_dist[v] = graph.in_largest_component(static_cast<std::uint32_t>(v)) ? out.start_row[v] : -1.0f;
+  }
+  for (std::size_t s = 0; s < count; ++s) {
+    if (cancel && cancel->stop_requested()) {
+      return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded,
+                   "sampling stopped"};
+    }
+    const auto next = static_cast<std::uint32_t>(
+        std::max_element(min_dist.begin(), min_dist.end()) - min_dist.begin());
+    out.rows.compute(graph, next, work);
+    const auto row = out.rows.row(s);
+    for (std::size_t v = 0; v < n; ++v) {
+      // The probe is not a sample: after the first pick, distances are to samples only.
+      if (min_dist[v] >= 0.0f) min_dist[v] = s == 0 ? row[v] : std::min(min_dist[v], row[v]);
+    }
+  }
+  return out;
+}
+
+}  // namespace isocorr

@@ -1,0 +1,284 @@
+#include "isocorr/mesh_io.h"
+
+#include <OpenMesh/Core/IO/IOManager.hh>
+#include <OpenMesh/Core/IO/MeshIO.hh>
+#include <OpenMesh/Core/IO/importer/BaseImporter.hh>
+#include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <system_error>
+
+namespace isocorr {
+namespace {
+
+using OpenMesh::Vec2f;
+using OpenMesh::Vec3d;
+using OpenMesh::Vec3f;
+using OpenMesh::Vec3uc;
+using OpenMesh::Vec4f;
+using OpenMesh::Vec4uc;
+using OpenMesh::VertexHandle;
+
+// OpenMesh readers push what they parse into a BaseImporter. This one keeps the raw soup:
+// positions in file order and every face as the file listed it, including the faces that a
+// half-edge mesh would reject (non-manifold ones), so that the edge graph sees all of them.
+class SoupImporter final : public OpenMesh::IO::BaseImporter {
+ public:
+  std::vector<Vec3> positions;
+  std::vector<std::vector<int>> faces;
+
+  VertexHandle add_vertex(const Vec3f& p) override {
+    positions.push_back({p[0], p[1], p[2]});
+    return VertexHandle(static_cast<int>(positions.size() - 1));
+  }
+  VertexHandle add_vertex(const Vec3d& p) override {
+    positions.push_back({p[0], p[1], p[2]});
+    return VertexHandle(static_cast<int>(positions.size() - 1));
+  }
+  VertexHandle add_vertex() override {
+    positions.push_back({0, 0, 0});
+    return VertexHandle(static_cast<int>(positions.size() - 1));
+  }
+  OpenMesh::HalfedgeHandle add_edge(VertexHandle, VertexHandle) override { return OpenMesh::HalfedgeHandle(); }
+  OpenMesh::FaceHandle add_face(const VHandles& indices) override {
+    std::vector<int> face;
+    face.reserve(indices.size());
+    for (const auto& vh : indices) face.push_back(vh.idx());
+    faces.push_back(std::move(face));
+    return OpenMesh::FaceHandle(static_cast<int>(faces.size() - 1));
+  }
+  OpenMesh::FaceHandle add_face(OpenMesh::HalfedgeHandle) override { return OpenMesh::FaceHandle(); }
+  void set_point(VertexHandle vh, const Vec3f& p) override {
+    if (vh.idx() >= 0 && static_cast<std::size_t>(vh.idx()) < positions.size())
+      positions[static_cast<std::size_t>(vh.idx())] = {p[0], p[1], p[2]};
+  }
+  void add_face_texcoords(OpenMesh::FaceHandle, VertexHandle, const std::vector<Vec2f>&) override {}
+  void add_face_texcoords(OpenMesh::FaceHandle, VertexHandle, const std::vector<Vec3f>&) override {}
+  void set_face_texindex(OpenMesh::FaceHandle, int) override {}
+  void set_halfedge(VertexHandle, OpenMesh::HalfedgeHandle) override {}
+  void set_normal(VertexHandle, const Vec3f&) override {}
+  void set_normal(VertexHandle, const Vec3d&) override {}
+  void set_color(VertexHandle, const Vec3uc&) override {}
+  void set_color(VertexHandle, const Vec4uc&) override {}
+  void set_color(VertexHandle, const Vec3f&) override {}
+  void set_color(VertexHandle, const Vec4f&) override {}
+  void set_texcoord(VertexHandle, const Vec2f&) override {}
+  void set_status(VertexHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_next(OpenMesh::HalfedgeHandle, OpenMesh::HalfedgeHandle) override {}
+  void set_face(OpenMesh::HalfedgeHandle, OpenMesh::FaceHandle) override {}
+  void request_face_texcoords2D() override {}
+  void set_texcoord(OpenMesh::HalfedgeHandle, const Vec2f&) override {}
+  void set_texcoord(VertexHandle, const Vec3f&) override {}
+  void set_texcoord(OpenMesh::HalfedgeHandle, const Vec3f&) override {}
+  void set_status(OpenMesh::HalfedgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_color(OpenMesh::EdgeHandle, const Vec3uc&) override {}
+  void set_color(OpenMesh::EdgeHandle, const Vec4uc&) override {}
+  void set_color(OpenMesh::EdgeHandle, const Vec3f&) override {}
+  void set_color(OpenMesh::EdgeHandle, const Vec4f&) override {}
+  void set_status(OpenMesh::EdgeHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void set_normal(OpenMesh::FaceHandle, const Vec3f&) override {}
+  void set_normal(OpenMesh::FaceHandle, const Vec3d&) override {}
+  void set_color(OpenMesh::FaceHandle, const Vec3uc&) override {}
+  void set_color(OpenMesh::FaceHandle, const Vec4uc&) override {}
+  void set_color(OpenMesh::FaceHandle, const Vec3f&) override {}
+  void set_color(OpenMesh::FaceHandle, const Vec4f&) override {}
+  void set_status(OpenMesh::FaceHandle, const OpenMesh::Attributes::StatusInfo&) override {}
+  void add_texture_information(int, std::string) override {}
+  bool is_triangle_mesh() const override { return false; }
+  // Declared counts come from the file header; reserving them would let a hostile header
+  // ("1000000000 vertices") allocate gigabytes before a single line is read.
+  void reserve(unsigned int, unsigned int, unsigned int) override {}
+  std::size_t n_vertices() const override { return positions.size(); }
+  std::size_t n_faces() const override { return faces.size(); }
+  std::size_t n_edges() const override { return 0; }
+};
+
+// OpenMesh reports parse problems on its own global streams (omerr/omlog). They are silenced
+// once; our own messages say what went wrong.
+void silence_openmesh() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    omerr().disable();
+    omlog().disable();
+    omout().disable();
+  });
+}
+
+std::string lower(std::string_view s) {
+  std::string out(s);
+  std::transform(out.begin(), out.end(), out.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return out;
+}
+
+Result<TriangleMesh> soup_to_mesh(SoupImporter& soup, std::string_view name) {
+  const std::string where(name);
+  if (soup.positions.empty()) return invalid_argument(where + ": no vertices");
+  if (soup.faces.empty()) return invalid_argument(where + ": no faces (a point cloud cannot be matched)");
+  TriangleMesh mesh;
+  mesh.positions = std::move(soup.positions);
+  mesh.triangles.reserve(soup.faces.size());
+  const auto n = static_cast<long long>(mesh.positions.size());
+  for (std::size_t f = 0; f < soup.faces.size(); ++f) {
+    const auto& face = soup.faces[f];
+    if (face.size() != 3) {
+      return invalid_argument(where + ": face " + std::to_string(f) + " has " +
+                              std::to_string(face.size()) +
+                              " vertices; only triangle meshes are supported");
+    }
+    Triangle t{};
+    for (int c = 0; c < 3; ++c) {
+      const long long id = face[static_cast<std::size_t>(c)];
+      if (id < 0 || id >= n) {
+        return invalid_argument(where + ": face " + std::to_string(f) + " refers to vertex " +
+                                std::to_string(id) + ", but the mesh has " + std::to_string(n) +
+                                " vertices");
+      }
+      t[static_cast<std::size_t>(c)] = static_cast<std::uint32_t>(id);
+    }
+    mesh.triangles.push_back(t);
+  }
+  if (Status s = check_mesh(mesh, name); !s) return s.error();
+  return mesh;
+}
+
+}  // namespace
+
+Result<MeshFormat> mesh_format_from_name(std::string_view name) {
+  std::string s = lower(name);
+  if (!s.empty() && s.front() == '.') s.erase(0, 1);
+  if (s == "off") return MeshFormat::kOff;
+  if (s == "obj") return MeshFormat::kObj;
+  if (s == "ply") return MeshFormat::kPly;
+  if (s == "stl" || s == "stla" || s == "stlb") return MeshFormat::kStl;
+  return invalid_argument("unknown mesh format '" + std::string(name) +
+                          "' (expected off, obj, ply or stl)");
+}
+
+const char* mesh_format_extension(MeshFormat format) {
+  switch (format) {
+    case MeshFormat::kOff: return "off";
+    case MeshFormat::kObj: return "obj";
+    case MeshFormat::kPly: return "ply";
+    case MeshFormat::kStl: return "stl";
+  }
+  return "off";
+}
+
+Status check_mesh(const TriangleMesh& mesh, std::string_view source_name) {
+  const std::string where(source_name);
+  if (mesh.positions.empty()) return invalid_argument(where + ": no vertices");
+  if (mesh.triangles.empty()) return invalid_argument(where + ": no faces (a point cloud cannot be matched)");
+  for (std::size_t v = 0; v < mesh.positions.size(); ++v) {
+    for (double x : mesh.positions[v]) {
+      if (!std::isfinite(x)) {
+        return invalid_argument(where + ": vertex " + std::to_string(v) +
+                                " has a non-finite coordinate");
+      }
+    }
+  }
+  const std::size_t n = mesh.positions.size();
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Triangle& t = mesh.triangles[f];
+    for (std::uint32_t id : t) {
+      if (id >= n) {
+        return invalid_argument(where + ": face " + std::to_string(f) + " refers to vertex " +
+                                std::to_string(id) + ", but the mesh has " + std::to_string(n) +
+                                " vertices");
+      }
+    }
+    if (t[0] == t[1] || t[1] == t[2] || t[0] == t[2]) {
+      return invalid_argument(where + ": face " + std::to_string(f) + " repeats vertex " +
+                              std::to_string(t[0] == t[1] || t[0] == t[2] ? t[0] : t[1]));
+    }
+  }
+  return Ok{};
+}
+
+Result<TriangleMesh> read_mesh_from_memory(std::string_view bytes, MeshFormat format,
+                                           std::string_view source_name) {
+  silence_openmesh();
+  if (bytes.empty()) return invalid_argument(std::string(source_name) + ": empty file");
+  SoupImporter soup;
+  OpenMesh::IO::Options opt;
+  if (format == MeshFormat::kPly || format == MeshFormat::kStl) opt += OpenMesh::IO::Options::Binary;
+  std::istringstream in(std::string(bytes), std::ios::in | std::ios::binary);
+  bool ok = false;
+  try {
+    // OpenMesh picks ASCII or binary itself for PLY/STL from the content; the Binary flag only
+    // permits binary parsing.
+    ok = OpenMesh::IO::IOManager().read(in, mesh_format_extension(format), soup, opt);
+  } catch (const std::bad_alloc&) {
+    return Error{ErrorCode::kResourceExhausted,
+                 std::string(source_name) + ": not enough memory to parse the file"};
+  } catch (const std::exception& e) {
+    return invalid_argument(std::string(source_name) + ": cannot parse as " +
+                            mesh_format_extension(format) + ": " + e.what());
+  }
+  if (!ok && soup.positions.empty()) {
+    return invalid_argument(std::string(source_name) + ": cannot parse as " +
+                            mesh_format_extension(format) + " (corrupt or truncated file)");
+  }
+  if (!ok) {
+    return invalid_argument(std::string(source_name) + ": " + mesh_format_extension(format) +
+                            " reader stopped early (truncated or corrupt file)");
+  }
+  return soup_to_mesh(soup, source_name);
+}
+
+Result<TriangleMesh> read_mesh(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  auto format = mesh_format_from_name(path.extension().string());
+  if (!format) return invalid_argument(name + ": " + format.error().message);
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return Error{ErrorCode::kNotFound, name + ": no such file"};
+  if (std::filesystem::is_directory(path, ec)) return invalid_argument(name + ": is a directory");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{ErrorCode::kIo, name + ": cannot open for reading"};
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  if (in.bad()) return Error{ErrorCode::kIo, name + ": read error"};
+  return read_mesh_from_memory(buffer.str(), *format, name);
+}
+
+Status write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, bool binary) {
+  silence_openmesh();
+  if (Status s = check_mesh(mesh, path.string()); !s) return s;
+  auto format = mesh_format_from_name(path.extension().string());
+  if (!format) return format.error();
+  OpenMesh::TriMesh_ArrayKernelT<> om;
+  std::vector<OpenMesh::VertexHandle> handles;
+  handles.reserve(mesh.n_vertices());
+  for (const Vec3& p : mesh.positions) {
+    handles.push_back(om.add_vertex(OpenMesh::Vec3f(static_cast<float>(p[0]),
+                                                    static_cast<float>(p[1]),
+                                                    static_cast<float>(p[2]))));
+  }
+  // Faces a half-edge mesh cannot hold (non-manifold) are refused by OpenMesh; writing such a
+  // mesh would silently drop faces, so it is an error.
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Triangle& t = mesh.triangles[f];
+    auto fh = om.add_face(handles[t[0]], handles[t[1]], handles[t[2]]);
+    if (!fh.is_valid()) {
+      return invalid_argument(path.string() + ": face " + std::to_string(f) +
+                              " is non-manifold; the writer cannot store it");
+    }
+  }
+  OpenMesh::IO::Options opt;
+  if (binary) opt += OpenMesh::IO::Options::Binary;
+  bool ok = false;
+  try {
+    ok = OpenMesh::IO::write_mesh(om, path.string(), opt, 10);
+  } catch (const std::exception& e) {
+    return Error{ErrorCode::kIo, path.string() + ": " + e.what()};
+  }
+  if (!ok) return Error{ErrorCode::kIo, path.string() + ": cannot write"};
+  return Ok{};
+}
+
+}  // namespace isocorr

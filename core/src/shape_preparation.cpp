@@ -1,0 +1,49 @@
+#include "isocorr/shape_preparation.h"
+
+#include <algorithm>
+#include <chrono>
+
+#include "isocorr/farthest_point_sampling.h"
+
+namespace isocorr {
+
+std::size_t PreparedShape::bytes() const {
+  return rows.bytes() + mesh.positions.size() * sizeof(Vec3) +
+         mesh.triangles.size() * sizeof(Triangle) + graph.n_edges() * 2 * sizeof(EdgeGraph::Neighbor) +
+         samples.size() * samples.size() * sizeof(float);
+}
+
+Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
+                                    const CancelToken* cancel) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (n_samples < 3) {
+    return invalid_argument("need at least 3 samples, got " + std::to_string(n_samples));
+  }
+  PreparedShape out;
+  out.graph = EdgeGraph::build(mesh);
+  out.report = analyze_mesh(mesh, out.graph);
+  const std::size_t count = std::max(n_samples, std::min(kReferenceSamples, out.graph.component_size(0)));
+  auto fps = farthest_point_sampling(out.graph, count, cancel);
+  if (!fps) return fps.error();
+  DijkstraWorkspace work;
+  out.diameter = reference_diameter(out.graph, fps->start_row, fps->rows, work);
+  if (!(out.diameter > 0)) return invalid_argument("mesh has zero extent (all sampled vertices coincide)");
+  out.rows = std::move(fps->rows);
+  out.rows.truncate(n_samples);
+  out.samples = SampleSet::from_rows(out.rows, n_samples, out.diameter);
+  // Farthest point sampling only returns two samples at distance zero once every vertex is
+  // already covered: the component has fewer distinct positions than samples asked for.
+  for (std::size_t i = 0; i < n_samples; ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      if (out.samples.distance(i, j) == 0) {
+        return invalid_argument("the largest component has fewer than " + std::to_string(n_samples) +
+                                " vertices at distinct positions");
+      }
+    }
+  }
+  out.mesh = std::move(mesh);
+  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return out;
+}
+
+}  // namespace isocorr
