@@ -1,5 +1,6 @@
 add_library(isocorr_core
   src/adaptive_sampling.cpp
+  src/bijection_selection.cpp
   src/correspondence.cpp
   src/correspondence_problem.cpp
   src/crossover.cpp
@@ -9,7 +10,10 @@ add_library(isocorr_core
   src/genetic_algorithm.cpp
   src/geodesics.cpp
   src/initial_bijection.cpp
+  src/linear_assignment.cpp
   src/mesh_io.cpp
+  src/orientation.cpp
+  src/orientation_signature.cpp
   src/parallel.cpp
   src/procedural_shapes.cpp
   src/progress.cpp

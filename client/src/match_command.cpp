@@ -32,6 +32,11 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
   std::printf("\n  seed %llu  generations %u (%s)  initial bijection: %zu extremity matches, D_iso %.4f\n",
               static_cast<unsigned long long>(r.seed), r.generations, r.ga_stop.c_str(),
               r.initial_bijection.size(), r.initial_bijection_d_iso);
+  if (r.orientation_used) {
+    std::printf("  orientation kept by %.0f%% of neighbour triples; initial bijection: alternative %zu of %zu\n",
+                100.0 * r.orientation_score, r.chosen_alternative, r.initial_alternatives);
+  }
+  for (const auto& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
   std::printf("  time: load %.2fs  geodesics %.2fs  initial bijection %.2fs  GA %.2fs  adaptive %.2fs  total %.2fs\n",
               r.times.loading, r.times.geodesics, r.times.initial_bijection, r.times.genetic_algorithm,
               r.times.adaptive_sampling, r.times.total);

@@ -19,9 +19,11 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 constexpr std::uint64_t kInitialBijectionStream = 1;
 constexpr std::uint64_t kGeneticStream = 2;
 
+// source_shape/target_shape: null when only sample sets are known (no orientation, no
+// screening).
 Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, const MatchOptions& options,
-                           ProgressSink* progress, const CancelToken* cancel,
-                           std::vector<std::uint32_t>& pi) {
+                           const PreparedShape* source_shape, const PreparedShape* target_shape,
+                           ProgressSink* progress, const CancelToken* cancel, std::vector<std::uint32_t>& pi) {
   MatchResult result;
   result.seed = options.seed;
   result.samples = source.size();
@@ -31,17 +33,35 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   auto phi = find_initial_bijection(source, target, options.initial,
                                     derive_seed(options.seed, kInitialBijectionStream), progress, cancel);
   if (!phi) return phi.error();
+  SelectionOptions selection = options.selection;
+  selection.tau = options.tau;
+  selection.threads = options.threads;
+  selection.adaptive_sampling = options.adaptive_sampling;
+  const BijectionChoice choice = choose_bijection(source, target, phi->alternatives, selection, source_shape,
+                                                  target_shape, cancel);
+  if (cancel && cancel->stop_requested()) {
+    return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded,
+                 "stopped while choosing the initial bijection"};
+  }
+  const BijectionCandidate& chosen = phi->alternatives[choice.chosen];
   result.times.initial_bijection = since(t);
   if (progress) progress->phase_finished(Phase::kInitialBijection, result.times.initial_bijection);
-  for (const SamplePair& p : phi->pairs) {
+  for (const SamplePair& p : chosen.pairs) {
     result.initial_bijection.emplace_back(source.vertex(p.source), target.vertex(p.target));
   }
-  result.initial_bijection_d_iso = phi->d_iso;
+  result.initial_bijection_d_iso = chosen.d_iso;
   result.initial_generations = phi->generations;
+  result.initial_alternatives = phi->alternatives.size();
+  result.chosen_alternative = choice.chosen;
+  result.orientation_used = choice.orientation_used;
 
   if (progress) progress->phase_started(Phase::kGeneticAlgorithm);
   t = Clock::now();
-  CorrespondenceProblem problem(source, target, phi->pairs, options.tau);
+  const auto orientation_cost =
+      choice.orientation_used
+          ? orientation_mismatch_cost(*source_shape, *target_shape, chosen.pairs, selection.orientation_weight)
+          : std::vector<double>{};
+  CorrespondenceProblem problem(source, target, chosen.pairs, options.tau, orientation_cost);
   GaOptions ga = options.ga;
   ga.threads = options.threads;
   auto run = run_genetic_algorithm(problem, ga, derive_seed(options.seed, kGeneticStream),
@@ -53,6 +73,13 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   result.ga_stop = ga_stop_name(run->stop);
   result.ga_fitness = run->best_fitness;
   pi = run->best;
+  result.paper_ga_d_iso = problem.map_d_iso(pi);
+  // The GA's fitness sees distances to phi only; a few assignment rounds against the whole
+  // map (Eq. 2 with phi' = all matches) polish its elite (docs/algorithm.md).
+  if (options.refinement_rounds > 0) {
+    auto refined = refine_assignment(source, target, pi, orientation_cost, options.refinement_rounds);
+    if (problem.map_d_iso(refined) < result.paper_ga_d_iso) pi = std::move(refined);
+  }
 
   const auto d = per_match_d_iso(source, target, pi);
   result.matches.resize(pi.size());
@@ -61,6 +88,9 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   }
   result.ga_d_iso = std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size());
   result.d_iso = result.ga_d_iso;
+  if (!choice.orientation_used) {
+    result.warnings.push_back("orientation unknown: a left-right mirrored map cannot be ruled out");
+  }
   return result;
 }
 
@@ -94,7 +124,7 @@ Result<MatchResult> match_sample_sets(const SampleSet& source, const SampleSet& 
   }
   const auto t = Clock::now();
   std::vector<std::uint32_t> pi;
-  auto result = run_ga(source, target, options, progress, cancel, pi);
+  auto result = run_ga(source, target, options, nullptr, nullptr, progress, cancel, pi);
   if (result) result->times.total = since(t);
   return result;
 }
@@ -109,7 +139,7 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
   }
   const auto t0 = Clock::now();
   std::vector<std::uint32_t> pi;
-  auto result = run_ga(source.samples, target.samples, options, progress, cancel, pi);
+  auto result = run_ga(source.samples, target.samples, options, &source, &target, progress, cancel, pi);
   if (!result) return result.error();
 
   // Target rows in match order: row i belongs to the target vertex of match i.
@@ -146,6 +176,16 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
       total += result->matches[i].d_iso;
     }
     result->d_iso = total / static_cast<double>(n);
+  }
+  if (result->orientation_used) {
+    std::vector<std::uint32_t> target_of(result->matches.size());
+    for (std::size_t i = 0; i < target_of.size(); ++i) target_of[i] = result->matches[i].target_vertex;
+    result->orientation_score = orientation_consistency(source.mesh, source.normals, source.samples,
+                                                        target.mesh, target.normals, target_of);
+    if (result->orientation_score < 0.5) {
+      result->warnings.push_back("the map reverses orientation (score " + std::to_string(result->orientation_score) +
+                                 "): it is probably mirrored left to right");
+    }
   }
   if (final_target_rows) *final_target_rows = std::move(rows);
   result->times.total = since(t0);

@@ -7,7 +7,8 @@
 namespace isocorr {
 
 CorrespondenceProblem::CorrespondenceProblem(const SampleSet& source, const SampleSet& target,
-                                             std::vector<SamplePair> phi, double tau)
+                                             std::vector<SamplePair> phi, double tau,
+                                             std::span<const double> extra_cost)
     : source_(source), target_(target), n_(source.size()), phi_(std::move(phi)) {
   const std::size_t k = phi_.size();
   cost_.assign(n_ * n_, 0.0);
@@ -27,7 +28,8 @@ CorrespondenceProblem::CorrespondenceProblem(const SampleSet& source, const Samp
         sum += diff;
         ++terms;
       }
-      cost_[i * n_ + j] = terms ? sum / static_cast<double>(terms) : 0.0;
+      cost_[i * n_ + j] = (terms ? sum / static_cast<double>(terms) : 0.0) +
+                          (extra_cost.empty() ? 0.0 : extra_cost[i * n_ + j]);
       if (worst <= tau) {
         compatible_[i * n_ + j] = 1;
         candidates_[i].push_back(j);

@@ -55,11 +55,11 @@ EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
   // results never depend on hash or insertion order.
   for (const auto& [a, b] : edges) {
     const double len = distance(mesh.positions[a], mesh.positions[b]);
-    g.adjacency_[fill[a]++] = {b, len};
+    g.adjacency_[fill[a]++] = {b, static_cast<float>(len)};
   }
   for (const auto& [a, b] : edges) {
     const double len = distance(mesh.positions[a], mesh.positions[b]);
-    g.adjacency_[fill[b]++] = {a, len};
+    g.adjacency_[fill[b]++] = {a, static_cast<float>(len)};
   }
   for (std::size_t v = 0; v < n; ++v) {
     std::sort(g.adjacency_.begin() + static_cast<std::ptrdiff_t>(g.offsets_[v]),

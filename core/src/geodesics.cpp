@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <functional>
 
 namespace isocorr {
 
@@ -12,21 +14,35 @@ void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out
   dist.assign(n, std::numeric_limits<double>::infinity());
   auto& heap = work.heap;
   heap.clear();
-  // Min-heap on (distance, vertex) with lazy deletion; the vertex id breaks ties, so the
-  // settle order (and thus every result) is deterministic.
-  const auto greater = [](const auto& x, const auto& y) { return x > y; };
+  // Min-heap of 64-bit keys: the bits of a non-negative float order like the float, so
+  // (distance bits, vertex) compares as one integer and the vertex id breaks ties, which keeps
+  // the settle order deterministic. Distances accumulate in double; a key rounded to float can
+  // only make a vertex be popped a little early, and any later improvement re-queues it, so the
+  // result is exact. Stale entries are skipped on pop (lazy deletion).
+  const auto key = [](double d, std::uint32_t v) {
+    const auto f = static_cast<float>(d);
+    std::uint32_t bits;
+    std::memcpy(&bits, &f, sizeof bits);
+    return (std::uint64_t{bits} << 32) | v;
+  };
+  const auto greater = std::greater<std::uint64_t>();
   dist[source] = 0.0;
-  heap.emplace_back(0.0, source);
+  heap.push_back(key(0.0, source));
   while (!heap.empty()) {
     std::pop_heap(heap.begin(), heap.end(), greater);
-    const auto [d, v] = heap.back();
+    const std::uint64_t top = heap.back();
     heap.pop_back();
-    if (d > dist[v]) continue;
+    const auto v = static_cast<std::uint32_t>(top & 0xffffffffu);
+    std::uint32_t bits = static_cast<std::uint32_t>(top >> 32);
+    float f;
+    std::memcpy(&f, &bits, sizeof f);
+    const double d = dist[v];
+    if (f > static_cast<float>(d)) continue;  // stale entry
     for (const auto& nb : graph.neighbors(v)) {
       const double nd = d + nb.length;
       if (nd < dist[nb.vertex]) {
         dist[nb.vertex] = nd;
-        heap.emplace_back(nd, nb.vertex);
+        heap.push_back(key(nd, nb.vertex));
         std::push_heap(heap.begin(), heap.end(), greater);
       }
     }

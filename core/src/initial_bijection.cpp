@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <numeric>
+#include <set>
 
 namespace isocorr {
 
@@ -106,6 +107,47 @@ Result<InitialBijection> find_initial_bijection(const SampleSet& source, const S
   out.pairs = problem.pairs(run->best);
   out.d_iso = pairs_d_iso(source, target, out.pairs);
   out.generations = run->generations;
+
+  // Alternatives: breadth-first over transpositions of the best chromosome. Two chromosomes
+  // that differ only in unmatched tail genes stand for the same map, so maps are deduplicated.
+  std::set<std::vector<std::uint32_t>> seen_chromosomes{run->best};
+  std::vector<std::vector<std::uint32_t>> frontier{run->best};
+  std::set<std::vector<std::uint32_t>> seen_maps;
+  std::vector<BijectionCandidate> all;
+  auto consider = [&](const std::vector<std::uint32_t>& c) {
+    auto pairs = problem.pairs(c);
+    std::vector<std::uint32_t> key;
+    for (const auto& p : pairs) {
+      key.push_back(p.source);
+      key.push_back(p.target);
+    }
+    if (!seen_maps.insert(key).second) return;
+    all.push_back({std::move(pairs), 0.0});
+    all.back().d_iso = pairs_d_iso(source, target, all.back().pairs);
+  };
+  consider(run->best);
+  const std::size_t k = problem.size();
+  for (std::size_t depth = 0; depth < options.alternative_swaps && !frontier.empty(); ++depth) {
+    std::vector<std::vector<std::uint32_t>> next;
+    for (const auto& c : frontier) {
+      for (std::size_t a = 0; a < k; ++a) {
+        for (std::size_t b = a + 1; b < k; ++b) {
+          auto d = c;
+          std::swap(d[a], d[b]);
+          if (seen_chromosomes.insert(d).second) {
+            consider(d);
+            next.push_back(std::move(d));
+          }
+        }
+      }
+      if (seen_chromosomes.size() > 200000) break;  // bounds the work on spiky shapes
+    }
+    frontier = std::move(next);
+  }
+  std::stable_sort(all.begin() + 1, all.end(),
+                   [](const BijectionCandidate& x, const BijectionCandidate& y) { return x.d_iso < y.d_iso; });
+  if (all.size() > options.max_alternatives) all.resize(std::max<std::size_t>(1, options.max_alternatives));
+  out.alternatives = std::move(all);
   return out;
 }
 

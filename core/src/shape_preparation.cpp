@@ -22,6 +22,8 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
   PreparedShape out;
   out.graph = EdgeGraph::build(mesh);
   out.report = analyze_mesh(mesh, out.graph);
+  out.normals = compute_vertex_normals(mesh);
+  if (!out.normals.note.empty()) out.report.warnings.push_back(out.normals.note);
   const std::size_t count = std::max(n_samples, std::min(kReferenceSamples, out.graph.component_size(0)));
   auto fps = farthest_point_sampling(out.graph, count, cancel);
   if (!fps) return fps.error();

@@ -4,11 +4,13 @@
 #pragma once
 
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "isocorr/adaptive_sampling.h"
+#include "isocorr/bijection_selection.h"
 #include "isocorr/genetic_algorithm.h"
 #include "isocorr/initial_bijection.h"
 #include "isocorr/mesh.h"
@@ -26,7 +28,10 @@ struct MatchOptions {
   double tau = 0.125;              // descriptor compatibility threshold (paper)
   InitialBijectionOptions initial;
   GaOptions ga;                    // population 0 = 10 N
-  AdaptiveSamplingOptions adaptive_sampling;
+  AdaptiveSamplingOptions adaptive_sampling{.search_radius = 0.02};
+  SelectionOptions selection;      // choosing phi among its alternatives (tau, threads and
+                                   // adaptive sampling are taken from the fields above)
+  std::uint32_t refinement_rounds = 5;  // assignment rounds polishing the GA's elite (0: off)
   unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
 };
 
@@ -47,10 +52,18 @@ struct PhaseTimes {
 struct MatchResult {
   std::vector<Match> matches;        // one per source sample, in sampling order
   double d_iso = 0;                  // Eq. 1 over the final map
-  double ga_d_iso = 0;               // Eq. 1 over the GA's map, before adaptive sampling
+  double ga_d_iso = 0;               // Eq. 1 over the GA's (refined) map, before adaptive sampling
+  double paper_ga_d_iso = 0;         // Eq. 1 over the GA's elite as the paper's GA leaves it
   std::vector<std::pair<std::uint32_t, std::uint32_t>> initial_bijection;  // vertex ids
   double initial_bijection_d_iso = 0;
   std::uint32_t initial_generations = 0;
+  std::size_t initial_alternatives = 0;  // candidates for phi that were scored
+  std::size_t chosen_alternative = 0;    // 0 = the small GA's own best
+  bool orientation_used = false;         // both meshes had trusted orientations
+  // Share of local neighbour triples whose turning sense the final map keeps (~1 correct,
+  // ~0 mirrored); NaN when orientation is unknown.
+  double orientation_score = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::string> warnings;
   std::uint32_t generations = 0;     // GA generations
   std::string ga_stop;               // which Fig. 6 rule ended the GA
   double ga_fitness = 0;             // elite fitness (1 - D_iso with phi' = phi)

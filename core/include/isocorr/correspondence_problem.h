@@ -18,8 +18,11 @@ class CorrespondenceProblem final : public PermutationProblem {
   // phi: the initial bijection; tau: the descriptor compatibility threshold (normalised
   // geodesic units, paper: 0.125). Both sample sets must have the same size N.
   // O(N^2 |phi|) to build; keeps N^2 doubles and N^2 bytes.
+  // extra_cost (optional, N x N row-major): added to every cost(i, j), e.g. the orientation
+  // mismatch term of bijection_selection.h.
   CorrespondenceProblem(const SampleSet& source, const SampleSet& target,
-                        std::vector<SamplePair> phi, double tau);
+                        std::vector<SamplePair> phi, double tau,
+                        std::span<const double> extra_cost = {});
 
   std::size_t size() const override { return n_; }
   // 1 - (1/N) sum_i cost(i, pi[i]). O(N).

@@ -15,7 +15,8 @@ class EdgeGraph {
  public:
   struct Neighbor {
     std::uint32_t vertex;
-    double length;  // Euclidean edge length, in mesh units (>= 0)
+    float length;  // Euclidean edge length, in mesh units (>= 0); 8-byte entries keep
+                   // Dijkstra's inner loop in cache
   };
 
   // Builds the graph and its per-edge face counts. O(F log F) time, O(V + E) memory.

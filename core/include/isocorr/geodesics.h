@@ -17,7 +17,7 @@ inline constexpr float kUnreachable = std::numeric_limits<float>::infinity();
 // Scratch memory for dijkstra(); reuse one per thread to avoid reallocations.
 struct DijkstraWorkspace {
   std::vector<double> distance;
-  std::vector<std::pair<double, std::uint32_t>> heap;
+  std::vector<std::uint64_t> heap;  // (float distance bits << 32) | vertex
 };
 
 // Shortest-path distances from `source` to every vertex, written to `out` (size #V, mesh

@@ -24,6 +24,8 @@ struct InitialBijectionOptions {
   std::size_t min_extremities = 3;
   std::size_t max_extremities = 12;  // bounds the search on spiky shapes
   GaOptions ga{.population = 200};   // 200 random chromosomes (paper)
+  std::size_t alternative_swaps = 3; // neighbourhood of the best map searched for alternatives
+  std::size_t max_alternatives = 16;
 };
 
 // Indices (into `samples`) of the extremities: farthest point sampling over the sample set
@@ -38,12 +40,21 @@ std::vector<std::uint32_t> extremity_indices(const SampleSet& samples,
 double pairs_d_iso(const SampleSet& source, const SampleSet& target,
                    const std::vector<SamplePair>& pairs);
 
+struct BijectionCandidate {
+  std::vector<SamplePair> pairs;  // min(#source, #target) matches
+  double d_iso = 0;               // pairs_d_iso of the pairs
+};
+
 struct InitialBijection {
   std::vector<std::uint32_t> source_extremities;  // sample indices
   std::vector<std::uint32_t> target_extremities;
-  std::vector<SamplePair> pairs;  // min(#source, #target) matches
+  std::vector<SamplePair> pairs;  // the GA's best: min(#source, #target) matches
   double d_iso = 0;               // pairs_d_iso of the pairs
   std::uint32_t generations = 0;
+  // The best distinct alternatives near the GA's best (it first): every map within
+  // `alternative_swaps` transpositions of it, ranked by d_iso. Symmetric flips (left and right
+  // limbs exchanged) are among them; the caller chooses (see bijection_selection.h).
+  std::vector<BijectionCandidate> alternatives;
 };
 
 // Finds phi. When the two shapes have different numbers of extremities, the smaller set is

@@ -6,6 +6,7 @@
 #include "isocorr/edge_graph.h"
 #include "isocorr/geodesics.h"
 #include "isocorr/mesh.h"
+#include "isocorr/orientation.h"
 #include "isocorr/progress.h"
 #include "isocorr/sample_set.h"
 #include "isocorr/status.h"
@@ -16,6 +17,7 @@ struct PreparedShape {
   TriangleMesh mesh;
   EdgeGraph graph;
   MeshReport report;
+  VertexNormals normals;  // consistently oriented, outward (see orientation.h)
   GeodesicRows rows;   // one full row per sample (raw, mesh units), sample order
   SampleSet samples;   // N x N normalised distances among the samples
   double diameter = 0; // reference maximum geodesic distance (mesh units)

@@ -1,0 +1,67 @@
+// Choosing the initial bijection phi among near-equal alternatives (the symmetric flips the
+// paper suggests tracking, Sec. 4.5), and the orientation term that keeps maps from mirroring.
+//
+// Geodesic distances to a few extremities cannot tell left from right, nor the front of a
+// torso from its back. For each alternative phi this builds the map it leads to (the optimal
+// assignment of the descriptor costs plus an orientation-mismatch term, refined by a few
+// rounds of assignment against the whole current map), keeps the alternatives whose maps keep
+// orientation, and, when several remain close, lets a short adaptive-sampling run decide:
+// only the true map becomes nearly isometric when the target samples are allowed to move.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "isocorr/adaptive_sampling.h"
+#include "isocorr/initial_bijection.h"
+#include "isocorr/shape_preparation.h"
+
+namespace isocorr {
+
+struct SelectionOptions {
+  double tau = 0.125;
+  double orientation_weight = 0.05;   // lambda: weight of the orientation mismatch in costs
+  std::uint32_t refinement_rounds = 3;
+  double finalist_ratio = 1.2;        // finalists: score within this factor of the best
+  std::size_t max_finalists = 3;      // distinct maps only (fewer than half the matches alike)
+  std::uint32_t screening_sweeps = 4; // adaptive-sampling sweeps per finalist
+  AdaptiveSamplingOptions adaptive_sampling;
+  unsigned threads = 0;
+};
+
+struct CandidateScore {
+  double pairs_d_iso = 0;   // D_iso of phi itself
+  double map_d_iso = 0;     // Eq. 1-2 over the refined map
+  double score = 0;         // refined assignment cost (D_iso + orientation term)
+  double orientation = std::numeric_limits<double>::quiet_NaN();  // NaN: unknown
+  double screened_d_iso = std::numeric_limits<double>::quiet_NaN();  // after screening AS
+};
+
+struct BijectionChoice {
+  std::size_t chosen = 0;
+  bool orientation_used = false;
+  std::vector<CandidateScore> scores;  // one per candidate, in the candidates' order
+};
+
+// Orientation mismatch between every source and target sample for landmarks phi:
+// lambda * mean over landmark pairs of min(|sigma_s|, |sigma_t|) [signs differ] (see
+// orientation_signature.h). N x N row-major; empty when either orientation is not trusted.
+std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const PreparedShape& target,
+                                              const std::vector<SamplePair>& phi, double weight);
+
+// Rounds of: cost(i, j) = mean_l |D_s(i, l) - D_t(j, pi[l])| + extra(i, j), pi = optimal
+// assignment of that cost. Stops early when pi no longer changes. O(rounds N^3).
+std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
+                                             std::vector<std::uint32_t> pi,
+                                             std::span<const double> extra_cost, std::uint32_t rounds);
+
+// Chooses among `candidates` (non-empty). With only sample sets (source_shape or target_shape
+// null) there is no orientation and no screening: the lowest refined score wins.
+BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& target,
+                                 const std::vector<BijectionCandidate>& candidates,
+                                 const SelectionOptions& options, const PreparedShape* source_shape,
+                                 const PreparedShape* target_shape, const CancelToken* cancel);
+
+}  // namespace isocorr

@@ -1,0 +1,165 @@
+#include "isocorr/bijection_selection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "isocorr/correspondence_problem.h"
+#include "isocorr/linear_assignment.h"
+#include "isocorr/orientation.h"
+#include "isocorr/orientation_signature.h"
+#include "isocorr/parallel.h"
+
+namespace isocorr {
+
+std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const PreparedShape& target,
+                                              const std::vector<SamplePair>& phi, double weight) {
+  if (!source.normals.trusted || !target.normals.trusted || phi.size() < 2 || weight <= 0) return {};
+  std::vector<std::span<const float>> ls, lt;
+  for (const SamplePair& p : phi) {
+    ls.push_back(source.rows.row(p.source));
+    lt.push_back(target.rows.row(p.target));
+  }
+  const auto ss = orientation_signatures(source.mesh, source.graph, source.normals, ls, source.samples.vertices());
+  const auto st = orientation_signatures(target.mesh, target.graph, target.normals, lt, target.samples.vertices());
+  const std::size_t n = source.samples.size(), pairs = phi.size() * (phi.size() - 1) / 2;
+  std::vector<double> cost(n * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      double m = 0;
+      for (std::size_t p = 0; p < pairs; ++p) {
+        const float a = ss[i * pairs + p], b = st[j * pairs + p];
+        if ((a > 0) != (b > 0)) m += std::min(std::abs(a), std::abs(b));
+      }
+      cost[i * n + j] = weight * m / static_cast<double>(pairs);
+    }
+  }
+  return cost;
+}
+
+std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
+                                             std::vector<std::uint32_t> pi,
+                                             std::span<const double> extra, std::uint32_t rounds) {
+  const std::size_t n = source.size();
+  std::vector<double> cost(n * n);
+  std::vector<float> mapped(n);
+  for (std::uint32_t r = 0; r < rounds; ++r) {
+    for (std::size_t j = 0; j < n; ++j) {
+      // Row j of the target matrix, reordered by the map: mapped[l] = D_t(j, pi[l]).
+      const auto rt = target.row(j);
+      for (std::size_t l = 0; l < n; ++l) mapped[l] = rt[pi[l]];
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto rs = source.row(i);
+        double sum = 0;
+        for (std::size_t l = 0; l < n; ++l) sum += std::abs(rs[l] - mapped[l]);
+        // l = i contributes |0 - D_t(j, pi[i])|: excluded, as Eq. 2 excludes the match itself.
+        sum -= std::abs(rs[i] - mapped[i]);
+        cost[i * n + j] = sum / static_cast<double>(n - 1) + (extra.empty() ? 0.0 : extra[i * n + j]);
+      }
+    }
+    auto next = linear_assignment(cost, n);
+    if (next == pi) break;
+    pi = std::move(next);
+  }
+  return pi;
+}
+
+BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& target,
+                                 const std::vector<BijectionCandidate>& candidates,
+                                 const SelectionOptions& options, const PreparedShape* source_shape,
+                                 const PreparedShape* target_shape, const CancelToken* cancel) {
+  BijectionChoice choice;
+  const bool shapes = source_shape && target_shape;
+  choice.orientation_used = shapes && source_shape->normals.trusted && target_shape->normals.trusted;
+  const std::size_t n = source.size(), m = candidates.size();
+  choice.scores.resize(m);
+  std::vector<std::vector<std::uint32_t>> maps(m);
+  parallel_for(m, options.threads, [&](std::size_t b, std::size_t e) {
+    std::vector<double> cost(n * n);
+    for (std::size_t k = b; k < e; ++k) {
+      const auto extra = choice.orientation_used
+                             ? orientation_mismatch_cost(*source_shape, *target_shape, candidates[k].pairs,
+                                                         options.orientation_weight)
+                             : std::vector<double>{};
+      CorrespondenceProblem problem(source, target, candidates[k].pairs, options.tau, extra);
+      for (std::uint32_t i = 0; i < n; ++i) {
+        for (std::uint32_t j = 0; j < n; ++j) cost[i * n + j] = problem.cost(i, j);
+      }
+      auto pi = refine_assignment(source, target, linear_assignment(cost, n), extra, options.refinement_rounds);
+      CandidateScore& score = choice.scores[k];
+      score.pairs_d_iso = candidates[k].d_iso;
+      const auto d = per_match_d_iso(source, target, pi);
+      score.map_d_iso = std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(n);
+      score.score = score.map_d_iso;
+      if (!extra.empty()) {
+        double o = 0;
+        for (std::size_t i = 0; i < n; ++i) o += extra[i * n + pi[i]];
+        score.score += o / static_cast<double>(n);
+        std::vector<std::uint32_t> target_of(n);
+        for (std::size_t i = 0; i < n; ++i) target_of[i] = target.vertex(pi[i]);
+        score.orientation = orientation_consistency(source_shape->mesh, source_shape->normals, source,
+                                                    target_shape->mesh, target_shape->normals, target_of);
+      }
+      maps[k] = std::move(pi);
+    }
+  });
+
+  // Finalists: the orientation-keeping candidates (all, when none keeps it or it is unknown)
+  // whose score is close to the best of them.
+  std::vector<std::size_t> pool;
+  for (std::size_t k = 0; k < m; ++k) {
+    if (!choice.orientation_used || choice.scores[k].orientation >= 0.5) pool.push_back(k);
+  }
+  if (pool.empty()) {
+    pool.resize(m);
+    std::iota(pool.begin(), pool.end(), std::size_t{0});
+  }
+  std::stable_sort(pool.begin(), pool.end(),
+                   [&](std::size_t a, std::size_t b) { return choice.scores[a].score < choice.scores[b].score; });
+  const double limit = choice.scores[pool.front()].score * options.finalist_ratio;
+  // Finalists must lead to different maps: alternatives of phi that differ only in how the
+  // unmatched extremities are ordered, or that the refinement pulled into the same basin,
+  // would otherwise crowd out the real alternatives.
+  auto same_map = [&](std::size_t a, std::size_t b) {
+    std::size_t same = 0;
+    for (std::size_t i = 0; i < n; ++i) same += maps[a][i] == maps[b][i];
+    return same * 2 > n;
+  };
+  std::vector<std::size_t> finalists;
+  for (std::size_t k : pool) {
+    if (finalists.size() >= std::max<std::size_t>(1, options.max_finalists) || choice.scores[k].score > limit) break;
+    if (std::none_of(finalists.begin(), finalists.end(), [&](std::size_t f) { return same_map(f, k); })) {
+      finalists.push_back(k);
+    }
+  }
+  choice.chosen = finalists.front();
+  if (!shapes || finalists.size() == 1 || options.screening_sweeps == 0) return choice;
+
+  // Screening: a short adaptive-sampling run per finalist; the lowest D_iso wins.
+  AdaptiveSamplingOptions as = options.adaptive_sampling;
+  as.max_sweeps = options.screening_sweeps;
+  parallel_for(finalists.size(), options.threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t f = b; f < e; ++f) {
+      const std::size_t k = finalists[f];
+      GeodesicRows rows(target_shape->rows.n_vertices());
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto src = target_shape->rows.row(maps[k][i]);
+        auto dst = rows.append(target_shape->rows.source(maps[k][i]));
+        std::copy(src.begin(), src.end(), dst.begin());
+      }
+      auto run = adaptive_sampling(source, target_shape->graph, target_shape->diameter, std::move(rows), as,
+                                   nullptr, cancel);
+      if (run) choice.scores[k].screened_d_iso = run->d_iso_after;
+    }
+  });
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k : finalists) {
+    if (choice.scores[k].screened_d_iso < best) {
+      best = choice.scores[k].screened_d_iso;
+      choice.chosen = k;
+    }
+  }
+  return choice;
+}
+
+}  // namespace isocorr
