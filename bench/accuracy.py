@@ -80,11 +80,12 @@ def main():
         ev, tm = j['evaluation'], j['times']
         res = dict(pair=name, dataset=r['source'].split('/')[0], v_src=j['source']['vertices'],
                    v_tgt=j['target']['vertices'], d_iso=j['D_iso'], ga_d_iso=j['ga_D_iso'],
-                   d_grd=ev['D_grd'], flip=ev['frac_err_gt_0.1'], wall=wall, **{k: tm[k] for k in tm})
+                   d_grd=ev['D_grd'], flip=ev['frac_err_gt_0.1'], wall=wall, ambiguous=j['ambiguous_symmetry'],
+                   **{k: tm[k] for k in tm})
         line = (f"{name:58s} {res['v_src']:6d} {res['v_tgt']:6d} {res['d_iso']:7.4f} {res['ga_d_iso']:7.4f} "
                 f"{res['d_grd']:7.4f} {100 * res['flip']:6.1f}% {tm['loading']:5.2f} {tm['geodesics']:5.2f} "
                 f"{tm['initial_bijection']:5.2f} {tm['genetic_algorithm']:5.2f} {tm['adaptive_sampling']:5.2f} "
-                f"{tm['total']:6.2f} {wall:6.2f}")
+                f"{tm['total']:6.2f} {wall:6.2f}" + ('  ambiguous' if res['ambiguous'] else ''))
         if a.check:
             q = subprocess.run(['/usr/bin/python3', os.path.join(a.data, '..', 'evaluator', 'evaluate.py'),
                                 src, tgt, pairs] + gt_args, capture_output=True, text=True)
@@ -109,6 +110,10 @@ def main():
         print(f"{'mean ' + g + f' ({len(rs)} pairs)':72s} {m('d_iso'):7.4f} {m('ga_d_iso'):7.4f} {m('d_grd'):7.4f} "
               f"{100 * m('flip'):6.1f}% {m('loading'):5.2f} {m('geodesics'):5.2f} {m('initial_bijection'):5.2f} "
               f"{m('genetic_algorithm'):5.2f} {m('adaptive_sampling'):5.2f} {m('total'):6.2f} {m('wall'):6.2f}")
+    flagged = [x for x in results if x['ambiguous']]
+    bad = [x for x in results if x['flip'] > 0.05]
+    print(f"pairs with > 5% of matches off by more than 0.1: {len(bad)}; of those flagged ambiguous by isocorr: "
+          f"{sum(1 for x in bad if x['ambiguous'])}; flagged in all: {len(flagged)}")
     worst = max(results, key=lambda x: x['flip'])
     print(f"largest share of matches with error > 0.1: {100 * worst['flip']:.1f}% ({worst['pair']})")
     print(f"files: {out_dir}")

@@ -36,6 +36,8 @@ json to_json(const MatchResult& r) {
                                  {"generations", r.initial_generations},
                                  {"alternatives_scored", r.initial_alternatives},
                                  {"chosen_alternative", r.chosen_alternative}}},
+          {"ambiguous_symmetry", r.ambiguous_symmetry},
+          {"runner_up_gap", std::isinf(r.runner_up_gap) ? json(nullptr) : json(r.runner_up_gap)},
           {"orientation", {{"used", r.orientation_used},
                            {"score", std::isnan(r.orientation_score) ? json(nullptr) : json(r.orientation_score)}}},
           {"warnings", r.warnings},

@@ -149,7 +149,14 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
       }
       auto run = adaptive_sampling(source, target_shape->graph, target_shape->diameter, std::move(rows), as,
                                    nullptr, cancel);
-      if (run) choice.scores[k].screened_d_iso = run->d_iso_after;
+      if (run) {
+        choice.scores[k].screened_d_iso = run->d_iso_after;
+        if (choice.orientation_used) {
+          choice.scores[k].screened_orientation =
+              orientation_consistency(source_shape->mesh, source_shape->normals, source, target_shape->mesh,
+                                      target_shape->normals, run->target_vertices);
+        }
+      }
     }
   });
   double best = std::numeric_limits<double>::infinity();
@@ -157,6 +164,11 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
     if (choice.scores[k].screened_d_iso < best) {
       best = choice.scores[k].screened_d_iso;
       choice.chosen = k;
+    }
+  }
+  for (std::size_t k : finalists) {
+    if (k != choice.chosen && std::isfinite(choice.scores[k].screened_d_iso) && best > 0) {
+      choice.runner_up_gap = std::min(choice.runner_up_gap, (choice.scores[k].screened_d_iso - best) / best);
     }
   }
   return choice;

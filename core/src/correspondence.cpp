@@ -54,6 +54,13 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   result.initial_alternatives = phi->alternatives.size();
   result.chosen_alternative = choice.chosen;
   result.orientation_used = choice.orientation_used;
+  result.runner_up_gap = choice.runner_up_gap;
+  result.ambiguous_symmetry = choice.runner_up_gap < selection.ambiguity_threshold;
+  if (result.ambiguous_symmetry) {
+    result.warnings.push_back("ambiguous: a distinct alternative map (a symmetric flip) fits almost as well "
+                              "(D_iso within " + std::to_string(static_cast<int>(100 * choice.runner_up_gap + 0.5)) +
+                              "%); the map may be flipped left to right");
+  }
 
   if (progress) progress->phase_started(Phase::kGeneticAlgorithm);
   t = Clock::now();

@@ -4,8 +4,35 @@
 
 namespace isocorr {
 
+std::uint32_t extreme_probe(const EdgeGraph& graph, std::span<const Vec3> positions) {
+  std::uint32_t first = 0;
+  while (!graph.in_largest_component(first)) ++first;
+  if (positions.size() != graph.n_vertices()) return first;
+  double c[3] = {0, 0, 0};
+  std::size_t count = 0;
+  for (std::uint32_t v = 0; v < positions.size(); ++v) {
+    if (!graph.in_largest_component(v)) continue;
+    for (int k = 0; k < 3; ++k) c[k] += positions[v][static_cast<std::size_t>(k)];
+    ++count;
+  }
+  for (double& x : c) x /= static_cast<double>(count);
+  std::uint32_t best = first;
+  double far = -1;
+  for (std::uint32_t v = 0; v < positions.size(); ++v) {
+    if (!graph.in_largest_component(v)) continue;
+    const auto& p = positions[v];
+    const double d = (p[0] - c[0]) * (p[0] - c[0]) + (p[1] - c[1]) * (p[1] - c[1]) + (p[2] - c[2]) * (p[2] - c[2]);
+    if (d > far) {
+      far = d;
+      best = v;
+    }
+  }
+  return best;
+}
+
 Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std::size_t count,
-                                                     const CancelToken* cancel) {
+                                                     const CancelToken* cancel,
+                                                     std::span<const Vec3> positions) {
   const std::size_t n = graph.n_vertices();
   if (n == 0 || graph.n_components() == 0) return invalid_argument("mesh has no vertices");
   const std::size_t main_size = graph.component_size(0);
@@ -19,8 +46,7 @@ Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std
   if (count == 0) return out;
   DijkstraWorkspace work;
 
-  std::uint32_t probe = 0;
-  while (!graph.in_largest_component(probe)) ++probe;
+  const std::uint32_t probe = extreme_probe(graph, positions);
   out.start_row.resize(n);
   dijkstra(graph, probe, out.start_row, work);
 

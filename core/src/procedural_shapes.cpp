@@ -131,7 +131,7 @@ TriangleMesh make_creature(const CreatureOptions& options) {
       Vec3 hinge = cross(limb.axis, {0.0, 1.0, 0.0});
       if (dot(hinge, hinge) < 1e-6) hinge = cross(limb.axis, {1.0, 0.0, 0.0});
       hinge = normalize(hinge);
-      const double theta = options.pose * 0.9 * smoothstep((along - joint) / 0.25);
+      const double theta = options.pose * 0.9 * smoothstep((along - joint) / 0.6);
       const Vec3 centre = {limb.axis[0] * joint, limb.axis[1] * joint, limb.axis[2] * joint};
       const Vec3 rel = {p[0] - centre[0], p[1] - centre[1], p[2] - centre[2]};
       const Vec3 r = rotate(rel, hinge, theta);

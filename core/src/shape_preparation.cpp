@@ -25,7 +25,7 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
   out.normals = compute_vertex_normals(mesh);
   if (!out.normals.note.empty()) out.report.warnings.push_back(out.normals.note);
   const std::size_t count = std::max(n_samples, std::min(kReferenceSamples, out.graph.component_size(0)));
-  auto fps = farthest_point_sampling(out.graph, count, cancel);
+  auto fps = farthest_point_sampling(out.graph, count, cancel, mesh.positions);
   if (!fps) return fps.error();
   DijkstraWorkspace work;
   out.diameter = reference_diameter(out.graph, fps->start_row, fps->rows, work);

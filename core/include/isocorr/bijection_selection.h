@@ -27,6 +27,7 @@ struct SelectionOptions {
   double finalist_ratio = 1.2;        // finalists: score within this factor of the best
   std::size_t max_finalists = 3;      // distinct maps only (fewer than half the matches alike)
   std::uint32_t screening_sweeps = 4; // adaptive-sampling sweeps per finalist
+  double ambiguity_threshold = 0.15;  // runner_up_gap below this is reported as ambiguous
   AdaptiveSamplingOptions adaptive_sampling;
   unsigned threads = 0;
 };
@@ -37,11 +38,17 @@ struct CandidateScore {
   double score = 0;         // refined assignment cost (D_iso + orientation term)
   double orientation = std::numeric_limits<double>::quiet_NaN();  // NaN: unknown
   double screened_d_iso = std::numeric_limits<double>::quiet_NaN();  // after screening AS
+  double screened_orientation = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct BijectionChoice {
   std::size_t chosen = 0;
   bool orientation_used = false;
+  // Relative D_iso gap between the chosen candidate and the best distinct runner-up after
+  // screening ((runner_up - chosen) / chosen); infinity when nothing else was close enough to
+  // be screened. A small gap means a symmetric alternative fits about as well: the map may be
+  // flipped (see ambiguity_threshold).
+  double runner_up_gap = std::numeric_limits<double>::infinity();
   std::vector<CandidateScore> scores;  // one per candidate, in the candidates' order
 };
 

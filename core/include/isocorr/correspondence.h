@@ -60,6 +60,10 @@ struct MatchResult {
   std::size_t initial_alternatives = 0;  // candidates for phi that were scored
   std::size_t chosen_alternative = 0;    // 0 = the small GA's own best
   bool orientation_used = false;         // both meshes had trusted orientations
+  // A distinct alternative map (typically a symmetric flip) fitted almost as well: the map may
+  // be mirrored and deserves a check. runner_up_gap is the relative D_iso gap (inf: none).
+  bool ambiguous_symmetry = false;
+  double runner_up_gap = std::numeric_limits<double>::infinity();
   // Share of local neighbour triples whose turning sense the final map keeps (~1 correct,
   // ~0 mirrored); NaN when orientation is unknown.
   double orientation_score = std::numeric_limits<double>::quiet_NaN();

@@ -2,7 +2,10 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
+
+#include "isocorr/mesh.h"
 
 #include "isocorr/geodesics.h"
 #include "isocorr/progress.h"
@@ -16,13 +19,20 @@ struct FarthestPointSamples {
   std::vector<std::uint32_t> samples() const { return rows.sources(); }
 };
 
+// The probe farthest point sampling starts from: with positions, the vertex of the largest
+// component farthest (Euclidean) from that component's centroid, which does not depend on how
+// the vertices are numbered; without, the lowest vertex id of the largest component (vertex 0
+// when it lies there, as ../shared/evaluator does). O(V).
+std::uint32_t extreme_probe(const EdgeGraph& graph, std::span<const Vec3> positions = {});
+
 // Samples `count` vertices of the largest connected component. The first sample is an extreme
-// point: the vertex farthest from a probe (vertex 0, or the lowest id of the largest component
-// when vertex 0 is elsewhere); each next one is the vertex farthest from all chosen so far
-// (ties: lowest id). Deterministic, and a shorter run is a prefix of a longer one.
+// point: the vertex geodesically farthest from extreme_probe(graph, positions); each next one
+// is the vertex farthest from all chosen so far (ties: lowest id). Deterministic, and a shorter
+// run is a prefix of a longer one.
 // Fails with kInvalidArgument when the largest component has fewer than `count` vertices, and
 // kCancelled when `cancel` fires. O(count (V + E) log V) time; rows use 4 count V bytes.
 Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std::size_t count,
-                                                     const CancelToken* cancel = nullptr);
+                                                     const CancelToken* cancel = nullptr,
+                                                     std::span<const Vec3> positions = {});
 
 }  // namespace isocorr
