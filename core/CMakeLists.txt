@@ -12,6 +12,7 @@ add_library(isocorr_core
   src/initial_bijection.cpp
   src/linear_assignment.cpp
   src/mesh_io.cpp
+  src/mesh_layout.cpp
   src/orientation.cpp
   src/orientation_signature.cpp
   src/parallel.cpp

@@ -1,5 +1,7 @@
 #include "isocorr/mesh_io.h"
 
+#include "isocorr/mesh_layout.h"
+
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
@@ -7,9 +9,12 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cerrno>
 #include <cmath>
 #include <fstream>
+#include <cstring>
 #include <mutex>
+#include <optional>
 #include <sstream>
 #include <system_error>
 
@@ -27,25 +32,27 @@ using OpenMesh::VertexHandle;
 // OpenMesh readers push what they parse into a BaseImporter. This one keeps the raw soup:
 // positions in file order and every face as the file listed it, including the faces that a
 // half-edge mesh would reject (non-manifold ones), so that the edge graph sees all of them.
+// Thrown from inside an OpenMesh reader to stop it: the file claims more elements than its
+// size can hold (a hostile or corrupt header), which would otherwise make the reader loop and
+// allocate for every declared element.
+struct TooManyElements {
+  std::string what;
+};
+
 class SoupImporter final : public OpenMesh::IO::BaseImporter {
  public:
+  // Every vertex or face needs at least a few bytes in any format; anything beyond
+  // bytes / 4 elements cannot be real.
+  explicit SoupImporter(std::size_t bytes) : max_elements_(bytes / 4 + 16) {}
   std::vector<Vec3> positions;
   std::vector<std::vector<int>> faces;
 
-  VertexHandle add_vertex(const Vec3f& p) override {
-    positions.push_back({p[0], p[1], p[2]});
-    return VertexHandle(static_cast<int>(positions.size() - 1));
-  }
-  VertexHandle add_vertex(const Vec3d& p) override {
-    positions.push_back({p[0], p[1], p[2]});
-    return VertexHandle(static_cast<int>(positions.size() - 1));
-  }
-  VertexHandle add_vertex() override {
-    positions.push_back({0, 0, 0});
-    return VertexHandle(static_cast<int>(positions.size() - 1));
-  }
+  VertexHandle add_vertex(const Vec3f& p) override { return push({p[0], p[1], p[2]}); }
+  VertexHandle add_vertex(const Vec3d& p) override { return push({p[0], p[1], p[2]}); }
+  VertexHandle add_vertex() override { return push({0, 0, 0}); }
   OpenMesh::HalfedgeHandle add_edge(VertexHandle, VertexHandle) override { return OpenMesh::HalfedgeHandle(); }
   OpenMesh::FaceHandle add_face(const VHandles& indices) override {
+    if (faces.size() >= max_elements_) throw TooManyElements{"more faces than the file can hold"};
     std::vector<int> face;
     face.reserve(indices.size());
     for (const auto& vh : indices) face.push_back(vh.idx());
@@ -96,6 +103,14 @@ class SoupImporter final : public OpenMesh::IO::BaseImporter {
   std::size_t n_vertices() const override { return positions.size(); }
   std::size_t n_faces() const override { return faces.size(); }
   std::size_t n_edges() const override { return 0; }
+
+ private:
+  VertexHandle push(const Vec3& p) {
+    if (positions.size() >= max_elements_) throw TooManyElements{"more vertices than the file can hold"};
+    positions.push_back(p);
+    return VertexHandle(static_cast<int>(positions.size() - 1));
+  }
+  std::size_t max_elements_;
 };
 
 // OpenMesh reports parse problems on its own global streams (omerr/omlog). They are silenced
@@ -107,6 +122,14 @@ void silence_openmesh() {
     omlog().disable();
     omout().disable();
   });
+}
+
+// OpenMesh's readers and writers are process-wide singletons that keep per-file state in
+// members (the PLY reader's property maps, for one), so two files parsed at once corrupt each
+// other. Every call into them holds this lock.
+std::mutex& openmesh_io_mutex() {
+  static std::mutex m;
+  return m;
 }
 
 std::string lower(std::string_view s) {
@@ -204,15 +227,53 @@ Result<TriangleMesh> read_mesh_from_memory(std::string_view bytes, MeshFormat fo
                                            std::string_view source_name) {
   silence_openmesh();
   if (bytes.empty()) return invalid_argument(std::string(source_name) + ": empty file");
-  SoupImporter soup;
+  SoupImporter soup(bytes.size());
   OpenMesh::IO::Options opt;
-  if (format == MeshFormat::kPly || format == MeshFormat::kStl) opt += OpenMesh::IO::Options::Binary;
+  // Binary or ASCII is decided here from the content: the PLY header says it, a binary OFF
+  // says "OFF BINARY", a binary STL's size is 84 + 50 x its face count.
+  bool binary = false;
+  std::string extension = mesh_format_extension(format);
+  switch (format) {
+    case MeshFormat::kPly: {
+      const auto header = bytes.substr(0, std::min<std::size_t>(bytes.size(), 512));
+      binary = header.find("format binary") != std::string_view::npos;
+      if (Status s = check_ply_layout(bytes, source_name); !s) return s.error();
+      break;
+    }
+    case MeshFormat::kOff: {
+      const auto eol = bytes.find('\n');
+      if (bytes.substr(0, eol).find("BINARY") != std::string_view::npos) {
+        return invalid_argument(std::string(source_name) +
+                                ": binary OFF is not supported (use ASCII OFF, or binary PLY or STL)");
+      }
+      if (Status s = check_off_layout(bytes, source_name); !s) return s.error();
+      break;
+    }
+    case MeshFormat::kStl:
+      binary = looks_binary_stl(bytes);
+      extension = binary ? "stlb" : "stla";
+      break;
+    case MeshFormat::kObj: break;
+  }
+  if (binary) opt += OpenMesh::IO::Options::Binary;
+  if (!binary) {
+    std::string_view body = bytes;
+    if (format == MeshFormat::kPly) {
+      const auto end = bytes.find("end_header");
+      body = end == std::string_view::npos ? std::string_view{} : bytes.substr(end);
+    }
+    if (const auto line = line_with_non_finite_number(body)) {
+      return invalid_argument(std::string(source_name) + ": line " + std::to_string(*line) +
+                              " has a non-finite coordinate (nan or inf)");
+    }
+  }
   std::istringstream in(std::string(bytes), std::ios::in | std::ios::binary);
   bool ok = false;
   try {
-    // OpenMesh picks ASCII or binary itself for PLY/STL from the content; the Binary flag only
-    // permits binary parsing.
-    ok = OpenMesh::IO::IOManager().read(in, mesh_format_extension(format), soup, opt);
+    const std::lock_guard<std::mutex> lock(openmesh_io_mutex());
+    ok = OpenMesh::IO::IOManager().read(in, extension, soup, opt);
+  } catch (const TooManyElements& e) {
+    return invalid_argument(std::string(source_name) + ": corrupt header: " + e.what);
   } catch (const std::bad_alloc&) {
     return Error{ErrorCode::kResourceExhausted,
                  std::string(source_name) + ": not enough memory to parse the file"};
@@ -273,6 +334,7 @@ Status write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, b
   if (binary) opt += OpenMesh::IO::Options::Binary;
   bool ok = false;
   try {
+    const std::lock_guard<std::mutex> lock(openmesh_io_mutex());
     ok = OpenMesh::IO::write_mesh(om, path.string(), opt, 10);
   } catch (const std::exception& e) {
     return Error{ErrorCode::kIo, path.string() + ": " + e.what()};

@@ -26,7 +26,8 @@ const char* mesh_format_extension(MeshFormat format);
 // welded into one vertex by the STL reader). Fails with kNotFound (no file), kIo (unreadable)
 // or kInvalidArgument naming the problem: unparsable file, no vertices, no faces, a face that
 // is not a triangle, a face index out of range, a face that repeats a vertex, or a
-// non-finite coordinate. Cost: O(file size).
+// non-finite coordinate. Cost: O(file size). Thread-safe: the layout checks run in parallel,
+// the OpenMesh parse itself is serialized (its readers keep per-file state in singletons).
 Result<TriangleMesh> read_mesh(const std::filesystem::path& path);
 
 // The same from bytes in memory (e.g. an upload). `source_name` appears in error messages.
