@@ -1,1 +1,29 @@
+find_package(GTest CONFIG REQUIRED)
+include(GoogleTest)
 
+add_executable(isocorr_core_tests
+  core/adaptive_sampling_test.cpp
+  core/correspondence_test.cpp
+  core/crossover_test.cpp
+  core/evaluation_test.cpp
+  core/farthest_point_sampling_test.cpp
+  core/genetic_algorithm_test.cpp
+  core/geodesics_test.cpp
+  core/linear_assignment_test.cpp
+  core/mesh_io_test.cpp
+  core/mesh_layout_test.cpp
+  core/orientation_test.cpp
+  core/real_data_test.cpp
+  core/sample_set_test.cpp
+)
+target_link_libraries(isocorr_core_tests PRIVATE isocorr::core GTest::gtest_main isocorr_warnings)
+target_compile_definitions(isocorr_core_tests PRIVATE
+  ISOCORR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+gtest_discover_tests(isocorr_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# CLI tests run the real binary.
+add_executable(isocorr_cli_tests cli/cli_test.cpp)
+target_link_libraries(isocorr_cli_tests PRIVATE isocorr::core GTest::gtest_main nlohmann_json::nlohmann_json)
+target_compile_definitions(isocorr_cli_tests PRIVATE ISOCORR_BINARY="$<TARGET_FILE:isocorr>")
+add_dependencies(isocorr_cli_tests isocorr)
+gtest_discover_tests(isocorr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -1,0 +1,123 @@
+// Runs the real isocorr binary and checks what a user or a script sees: exit codes, one-line
+// errors on stderr, the summary, and the files it writes.
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+namespace {
+
+namespace fs = std::filesystem;
+
+struct CommandResult {
+  int code = -1;
+  std::string out, err;
+};
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+class Cli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("isocorr_cli_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    // Two poses of the procedural creature, and a vertex-shuffled copy with its ground truth.
+    ASSERT_EQ(run({"generate", "creature", (dir_ / "a.off").string(), "--level", "3"}).code, 0);
+    ASSERT_EQ(run({"generate", "creature", (dir_ / "b.ply").string(), "--level", "3", "--pose", "0.8", "--binary"}).code, 0);
+    ASSERT_EQ(run({"generate", "creature", (dir_ / "p.off").string(), "--level", "3", "--permute", "5",
+                   "--gt-out", (dir_ / "p.gt").string()}).code, 0);
+  }
+  static void TearDownTestSuite() { fs::remove_all(dir_); }
+
+  static CommandResult run(const std::vector<std::string>& args) {
+    std::string cmd = ISOCORR_BINARY;
+    for (const auto& a : args) cmd += " '" + a + "'";
+    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
+    cmd += " >'" + out.string() + "' 2>'" + err.string() + "' </dev/null";
+    CommandResult r;
+    const int status = std::system(cmd.c_str());
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = slurp(out);
+    r.err = slurp(err);
+    return r;
+  }
+  static std::string path(const std::string& name) { return (dir_ / name).string(); }
+  static fs::path dir_;
+};
+fs::path Cli::dir_;
+
+TEST_F(Cli, MatchPrintsASummaryAndWritesPairsAndJson) {
+  const CommandResult r = run({"match", path("a.off"), path("b.ply"), "--samples", "40", "--seed", "9", "--pairs",
+                     path("ab.pairs"), "--json", path("ab.json"), "--gt-identity"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("D_iso"), std::string::npos);
+  EXPECT_NE(r.out.find("seed 9"), std::string::npos);
+  EXPECT_NE(r.out.find("D_grd"), std::string::npos);
+  EXPECT_EQ(r.err, "");  // stderr is not a terminal: no progress line
+  std::ifstream pairs(path("ab.pairs"));
+  std::string line;
+  int data_lines = 0, comments = 0;
+  while (std::getline(pairs, line)) (line.rfind("#", 0) == 0 ? comments : data_lines)++;
+  EXPECT_EQ(data_lines, 40);
+  EXPECT_GE(comments, 1);
+  const auto j = nlohmann::json::parse(slurp(path("ab.json")));
+  EXPECT_EQ(j["seed"], 9);
+  EXPECT_EQ(j["matches"].size(), 40u);
+  EXPECT_TRUE(j["matches"][0].contains("d_iso"));
+  EXPECT_TRUE(j["times"].contains("genetic_algorithm"));
+  // 40 samples on a coarse, bent creature: sample spacing alone puts D_grd near 0.06-0.07;
+  // a flipped or scrambled map lands above 0.25.
+  EXPECT_LT(j["evaluation"]["D_grd"].get<double>(), 0.1);
+}
+
+TEST_F(Cli, EvalAgreesWithMatchAndReadsGroundTruthFiles) {
+  ASSERT_EQ(run({"match", path("a.off"), path("p.off"), "--samples", "30", "--pairs", path("ap.pairs"),
+                 "--json", path("ap.json"), "--gt", path("p.gt")}).code, 0);
+  const CommandResult r = run({"eval", path("a.off"), path("p.off"), path("ap.pairs"), "--gt", path("p.gt")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto e = nlohmann::json::parse(r.out);
+  const auto m = nlohmann::json::parse(slurp(path("ap.json")));
+  EXPECT_NEAR(e["D_grd"].get<double>(), m["evaluation"]["D_grd"].get<double>(), 1e-6);
+  EXPECT_NEAR(e["D_iso"].get<double>(), m["D_iso"].get<double>(), 1e-5);
+  EXPECT_LT(e["D_grd"].get<double>(), 0.01);  // an exact isometry
+  EXPECT_EQ(e["n_matches"], 30);
+}
+
+TEST_F(Cli, ErrorsAreOneLineOnStderrWithDistinctExitCodes) {
+  CommandResult r = run({"match", path("missing.off"), path("a.off")});
+  EXPECT_EQ(r.code, 4);
+  EXPECT_EQ(r.out, "");
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_EQ(r.err.rfind("isocorr: ", 0), 0u) << r.err;
+  EXPECT_NE(r.err.find("missing.off"), std::string::npos);
+
+  std::ofstream(path("quad.off")) << "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n";
+  r = run({"match", path("quad.off"), path("a.off")});
+  EXPECT_EQ(r.code, 3);
+  EXPECT_NE(r.err.find("only triangle meshes"), std::string::npos) << r.err;
+
+  r = run({"match", path("a.off"), path("b.ply"), "--samples", "100000"});
+  EXPECT_EQ(r.code, 3);
+  EXPECT_NE(r.err.find("samples"), std::string::npos) << r.err;
+
+  r = run({"match", path("a.off")});
+  EXPECT_EQ(r.code, 2);
+  r = run({"frobnicate"});
+  EXPECT_EQ(r.code, 2);
+  r = run({"eval", path("a.off"), path("b.ply"), path("missing.pairs")});
+  EXPECT_EQ(r.code, 4);
+}
+
+}  // namespace

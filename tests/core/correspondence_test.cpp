@@ -1,0 +1,179 @@
+#include "isocorr/correspondence.h"
+
+#include <gtest/gtest.h>
+
+#include <set>
+
+#include "isocorr/evaluation.h"
+#include "test_pairs.h"
+
+namespace isocorr {
+namespace {
+
+MatchOptions with_samples(std::size_t n) {
+  MatchOptions o;
+  o.samples = n;
+  return o;
+}
+
+MapEvaluation evaluate(const testing::ShapePair& p, const MatchResult& r) {
+  VertexPairs pairs;
+  for (const Match& m : r.matches) {
+    pairs.source.push_back(m.source_vertex);
+    pairs.target.push_back(m.target_vertex);
+  }
+  return *evaluate_map_on_meshes(p.source, p.target, pairs, &p.gt);
+}
+
+TEST(Correspondence, VertexPermutedCopyIsMatchedExactly) {
+  const auto pair = testing::permuted_creature(4, 0.4);
+  MatchOptions options;
+  options.samples = 60;
+  auto r = match_meshes(pair.source, pair.target, options);
+  ASSERT_TRUE(r) << r.error().message;
+  const MapEvaluation ev = evaluate(pair, *r);
+  EXPECT_LT(ev.D_grd, 0.01);
+  EXPECT_EQ(ev.frac_err_above_0_1, 0.0);
+  EXPECT_LT(r->d_iso, 0.01);
+  EXPECT_TRUE(ev.is_bijection);
+  EXPECT_TRUE(r->orientation_used);
+  EXPECT_GT(r->orientation_score, 0.9);
+}
+
+TEST(Correspondence, BentPoseIsMatchedWithoutFlips) {
+  const auto pair = testing::posed_creatures(5, 0.0, 1.0);
+  MatchOptions options;
+  options.samples = 60;
+  auto r = match_meshes(pair.source, pair.target, options);
+  ASSERT_TRUE(r) << r.error().message;
+  const MapEvaluation ev = evaluate(pair, *r);
+  EXPECT_LT(ev.D_grd, 0.05);
+  EXPECT_LT(ev.frac_err_above_0_1, 0.1);
+  EXPECT_GT(r->orientation_score, 0.5);
+  EXPECT_EQ(r->matches.size(), 60u);
+  EXPECT_LE(r->d_iso, r->ga_d_iso + 1e-12);  // adaptive sampling never makes D_iso worse here
+}
+
+TEST(Correspondence, RemeshedCopyIsMatched) {
+  // Level 4 and level 5 share their first 2562 vertices; the finer mesh has a different
+  // triangulation.
+  testing::ShapePair pair;
+  pair.source = make_creature({.subdivisions = 4, .pose = 0.0});
+  pair.target = make_creature({.subdivisions = 5, .pose = 0.6});
+  pair.gt = identity_ground_truth(pair.source.n_vertices());
+  MatchOptions options;
+  options.samples = 50;
+  auto r = match_meshes(pair.source, pair.target, options);
+  ASSERT_TRUE(r) << r.error().message;
+  const MapEvaluation ev = evaluate(pair, *r);
+  EXPECT_LT(ev.D_grd, 0.06);
+  EXPECT_LT(ev.frac_err_above_0_1, 0.1);
+}
+
+TEST(Correspondence, SameSeedSameResultAndThreadCountDoesNotMatter) {
+  const auto pair = testing::posed_creatures(3, 0.2, 0.9);
+  MatchOptions options;
+  options.samples = 40;
+  options.seed = 1234;
+  options.threads = 1;
+  auto a = match_meshes(pair.source, pair.target, options);
+  options.threads = 2;
+  auto b = match_meshes(pair.source, pair.target, options);
+  ASSERT_TRUE(a && b);
+  ASSERT_EQ(a->matches.size(), b->matches.size());
+  for (std::size_t i = 0; i < a->matches.size(); ++i) {
+    EXPECT_EQ(a->matches[i].source_vertex, b->matches[i].source_vertex);
+    EXPECT_EQ(a->matches[i].target_vertex, b->matches[i].target_vertex);
+  }
+  EXPECT_EQ(a->d_iso, b->d_iso);
+  EXPECT_EQ(a->seed, 1234u);
+  EXPECT_EQ(a->generations, b->generations);
+}
+
+TEST(Correspondence, MatchesAreABijectionWithPerMatchConfidence) {
+  const auto pair = testing::posed_creatures(3, 0.0, 0.5);
+  MatchOptions options;
+  options.samples = 40;
+  options.adaptive = false;
+  auto r = match_meshes(pair.source, pair.target, options);
+  ASSERT_TRUE(r);
+  std::set<std::uint32_t> s, t;
+  double mean = 0;
+  for (const Match& m : r->matches) {
+    s.insert(m.source_vertex);
+    t.insert(m.target_vertex);
+    EXPECT_GE(m.d_iso, 0);
+    mean += m.d_iso;
+  }
+  EXPECT_EQ(s.size(), 40u);
+  EXPECT_EQ(t.size(), 40u);
+  EXPECT_NEAR(mean / 40, r->d_iso, 1e-9);
+  EXPECT_FALSE(r->adaptive);
+}
+
+TEST(Correspondence, SampleSetsGiveTheSameMatchesAsMeshes) {
+  const auto pair = testing::posed_creatures(3, 0.0, 0.7);
+  auto s = prepare_shape(pair.source, 40);
+  auto t = prepare_shape(pair.target, 40);
+  ASSERT_TRUE(s && t);
+  MatchOptions options;
+  options.samples = 40;
+  options.adaptive = false;
+  // Without meshes there is no orientation, so compare against a mesh run that cannot use it.
+  PreparedShape s2 = *s, t2 = *t;
+  s2.normals.trusted = false;
+  auto from_meshes = match_prepared(s2, t2, options);
+  auto from_matrices = match_sample_sets(s->samples, t->samples, options);
+  ASSERT_TRUE(from_meshes && from_matrices);
+  for (std::size_t i = 0; i < 40; ++i) {
+    EXPECT_EQ(from_meshes->matches[i].target_vertex, from_matrices->matches[i].target_vertex);
+  }
+  EXPECT_FALSE(from_matrices->warnings.empty());  // orientation unknown is said
+}
+
+TEST(Correspondence, BadOptionsAndInputsAreErrors) {
+  const auto pair = testing::posed_creatures(2);
+  MatchOptions options;
+  options.samples = 2;
+  auto r = match_meshes(pair.source, pair.target, options);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument);
+  options.samples = 5000;
+  r = match_meshes(pair.source, pair.target, options);  // 162 vertices only
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().message.find("largest connected component"), std::string::npos) << r.error().message;
+  auto s = prepare_shape(pair.source, 20);
+  auto t = prepare_shape(pair.target, 20);
+  options.samples = 20;
+  options.adaptive = true;
+  auto m = match_sample_sets(s->samples, t->samples, options);
+  ASSERT_FALSE(m);
+  EXPECT_NE(m.error().message.find("adaptive sampling needs meshes"), std::string::npos);
+}
+
+TEST(Correspondence, CancelStopsTheJob) {
+  const auto pair = testing::posed_creatures(3);
+  CancelToken cancel;
+  cancel.cancel();
+  auto r = match_meshes(pair.source, pair.target, with_samples(30), nullptr, &cancel);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kCancelled);
+}
+
+TEST(Correspondence, LargestComponentIsUsedAndSaid) {
+  auto pair = testing::posed_creatures(3, 0.0, 0.5);
+  // A small floating sphere far away in the target.
+  const TriangleMesh blob = icosphere(1);
+  const auto offset = static_cast<std::uint32_t>(pair.target.n_vertices());
+  for (auto p : blob.positions) pair.target.positions.push_back({p[0] * 0.1 + 20, p[1] * 0.1, p[2] * 0.1});
+  for (auto t : blob.triangles) pair.target.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  auto prepared = prepare_pair(pair.source, pair.target, 40, 0, nullptr, nullptr);
+  ASSERT_TRUE(prepared);
+  EXPECT_EQ(prepared->second.report.n_components, 2u);
+  auto r = match_prepared(prepared->first, prepared->second, with_samples(40));
+  ASSERT_TRUE(r);
+  for (const Match& m : r->matches) EXPECT_LT(m.target_vertex, offset);
+}
+
+}  // namespace
+}  // namespace isocorr
