@@ -22,6 +22,17 @@ json to_json(const MatchResult& r) {
   for (const Match& m : r.matches) {
     matches.push_back({{"source_vertex", m.source_vertex}, {"target_vertex", m.target_vertex}, {"d_iso", m.d_iso}});
   }
+  const auto number = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
+  json alternatives = json::array();
+  for (const ScreenedAlternative& a : r.alternatives) {
+    alternatives.push_back({{"alternative", a.alternative},
+                            {"refined_D_iso", a.refined_d_iso},
+                            {"screened_D_iso", number(a.screened_d_iso)},
+                            {"orientation", number(a.orientation)},
+                            {"area_mismatch", number(a.area_mismatch)},
+                            {"chosen", a.chosen},
+                            {"target_vertices", a.target_vertices}});
+  }
   json phi = json::array();
   for (const auto& [s, t] : r.initial_bijection) phi.push_back({{"source_vertex", s}, {"target_vertex", t}});
   return {{"samples", r.samples},
@@ -35,7 +46,8 @@ json to_json(const MatchResult& r) {
           {"initial_bijection", {{"matches", phi}, {"D_iso", r.initial_bijection_d_iso},
                                  {"generations", r.initial_generations},
                                  {"alternatives_scored", r.initial_alternatives},
-                                 {"chosen_alternative", r.chosen_alternative}}},
+                                 {"chosen_alternative", r.chosen_alternative},
+                                 {"finalists", alternatives}}},
           {"ambiguous_symmetry", r.ambiguous_symmetry},
           {"runner_up_gap", std::isinf(r.runner_up_gap) ? json(nullptr) : json(r.runner_up_gap)},
           {"orientation", {{"used", r.orientation_used},

@@ -100,6 +100,17 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
         score.orientation = orientation_consistency(source_shape->mesh, source_shape->normals, source,
                                                     target_shape->mesh, target_shape->normals, target_of);
       }
+      if (shapes) {
+        std::vector<float> mapped;
+        mapped.reserve(n * std::size(kDiskProfileRadii));
+        for (std::size_t i = 0; i < n; ++i) {
+          const std::size_t j = pi[i] * std::size(kDiskProfileRadii);
+          mapped.insert(mapped.end(), target_shape->sample_profiles.begin() + static_cast<std::ptrdiff_t>(j),
+                        target_shape->sample_profiles.begin() +
+                            static_cast<std::ptrdiff_t>(j + std::size(kDiskProfileRadii)));
+        }
+        score.area_mismatch = disk_profile_mismatch(source_shape->sample_profiles, mapped);
+      }
       maps[k] = std::move(pi);
     }
   });
@@ -133,7 +144,9 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
     }
   }
   choice.chosen = finalists.front();
+  choice.finalists = finalists;
   if (!shapes || finalists.size() == 1 || options.screening_sweeps == 0) return choice;
+  choice.finalist_targets.resize(finalists.size());
 
   // Screening: a short adaptive-sampling run per finalist; the lowest D_iso wins.
   AdaptiveSamplingOptions as = options.adaptive_sampling;
@@ -151,6 +164,10 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
                                    nullptr, cancel);
       if (run) {
         choice.scores[k].screened_d_iso = run->d_iso_after;
+        choice.scores[k].screened_area_mismatch = disk_profile_mismatch(
+            source_shape->sample_profiles,
+            disk_area_profiles(target_shape->vertex_areas, run->target_rows, target_shape->diameter));
+        choice.finalist_targets[f] = run->target_vertices;
         if (choice.orientation_used) {
           choice.scores[k].screened_orientation =
               orientation_consistency(source_shape->mesh, source_shape->normals, source, target_shape->mesh,
@@ -159,16 +176,21 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
       }
     }
   });
+  auto final_score = [&](std::size_t k) {
+    const CandidateScore& sc = choice.scores[k];
+    if (!std::isfinite(sc.screened_d_iso)) return std::numeric_limits<double>::infinity();
+    return sc.screened_d_iso + options.area_weight * sc.screened_area_mismatch;
+  };
   double best = std::numeric_limits<double>::infinity();
   for (std::size_t k : finalists) {
-    if (choice.scores[k].screened_d_iso < best) {
-      best = choice.scores[k].screened_d_iso;
+    if (final_score(k) < best) {
+      best = final_score(k);
       choice.chosen = k;
     }
   }
   for (std::size_t k : finalists) {
-    if (k != choice.chosen && std::isfinite(choice.scores[k].screened_d_iso) && best > 0) {
-      choice.runner_up_gap = std::min(choice.runner_up_gap, (choice.scores[k].screened_d_iso - best) / best);
+    if (k != choice.chosen && std::isfinite(final_score(k)) && best > 0) {
+      choice.runner_up_gap = std::min(choice.runner_up_gap, (final_score(k) - best) / best);
     }
   }
   return choice;

@@ -55,10 +55,23 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   result.chosen_alternative = choice.chosen;
   result.orientation_used = choice.orientation_used;
   result.runner_up_gap = choice.runner_up_gap;
+  for (std::size_t f = 0; f < choice.finalists.size(); ++f) {
+    const std::size_t k = choice.finalists[f];
+    const CandidateScore& sc = choice.scores[k];
+    ScreenedAlternative a;
+    a.alternative = k;
+    a.refined_d_iso = sc.map_d_iso;
+    a.screened_d_iso = sc.screened_d_iso;
+    a.orientation = std::isnan(sc.screened_orientation) ? sc.orientation : sc.screened_orientation;
+    a.area_mismatch = std::isnan(sc.screened_area_mismatch) ? sc.area_mismatch : sc.screened_area_mismatch;
+    a.chosen = k == choice.chosen;
+    if (f < choice.finalist_targets.size()) a.target_vertices = choice.finalist_targets[f];
+    result.alternatives.push_back(std::move(a));
+  }
   result.ambiguous_symmetry = choice.runner_up_gap < selection.ambiguity_threshold;
   if (result.ambiguous_symmetry) {
     result.warnings.push_back("ambiguous: a distinct alternative map (a symmetric flip) fits almost as well "
-                              "(D_iso within " + std::to_string(static_cast<int>(100 * choice.runner_up_gap + 0.5)) +
+                              "(score within " + std::to_string(static_cast<int>(100 * choice.runner_up_gap + 0.5)) +
                               "%); the map may be flipped left to right");
   }
 

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 
+#include "isocorr/disk_area_profile.h"
 #include "isocorr/farthest_point_sampling.h"
 
 namespace isocorr {
@@ -10,7 +11,8 @@ namespace isocorr {
 std::size_t PreparedShape::bytes() const {
   return rows.bytes() + mesh.positions.size() * sizeof(Vec3) +
          mesh.triangles.size() * sizeof(Triangle) + graph.n_edges() * 2 * sizeof(EdgeGraph::Neighbor) +
-         samples.size() * samples.size() * sizeof(float);
+         samples.size() * samples.size() * sizeof(float) + vertex_areas.size() * sizeof(double) +
+         sample_profiles.size() * sizeof(float);
 }
 
 Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
@@ -43,6 +45,8 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
       }
     }
   }
+  out.vertex_areas = barycentric_vertex_areas(mesh);
+  out.sample_profiles = disk_area_profiles(out.vertex_areas, out.rows, out.diameter);
   out.mesh = std::move(mesh);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;

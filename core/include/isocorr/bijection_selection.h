@@ -5,8 +5,10 @@
 // torso from its back. For each alternative phi this builds the map it leads to (the optimal
 // assignment of the descriptor costs plus an orientation-mismatch term, refined by a few
 // rounds of assignment against the whole current map), keeps the alternatives whose maps keep
-// orientation, and, when several remain close, lets a short adaptive-sampling run decide:
-// only the true map becomes nearly isometric when the target samples are allowed to move.
+// orientation, and, when several remain close, lets a short adaptive-sampling run and the
+// geodesic-disk area profiles of the matched points decide (disk_area_profile.h): the true
+// map becomes nearly isometric when the target samples may move, and matches points whose
+// surroundings have the same area at every scale.
 #pragma once
 
 #include <cstdint>
@@ -15,6 +17,7 @@
 #include <vector>
 
 #include "isocorr/adaptive_sampling.h"
+#include "isocorr/disk_area_profile.h"
 #include "isocorr/initial_bijection.h"
 #include "isocorr/shape_preparation.h"
 
@@ -27,7 +30,10 @@ struct SelectionOptions {
   double finalist_ratio = 1.2;        // finalists: score within this factor of the best
   std::size_t max_finalists = 3;      // distinct maps only (fewer than half the matches alike)
   std::uint32_t screening_sweeps = 4; // adaptive-sampling sweeps per finalist
-  double ambiguity_threshold = 0.15;  // runner_up_gap below this is reported as ambiguous
+  // Finalists are ranked by screened D_iso + area_weight x disk-area profile mismatch: the
+  // distances alone cannot tell a human's front from its back, the disk areas can.
+  double area_weight = 1.0;
+  double ambiguity_threshold = 0.05;  // runner_up_gap below this is reported as ambiguous
   AdaptiveSamplingOptions adaptive_sampling;
   unsigned threads = 0;
 };
@@ -39,17 +45,23 @@ struct CandidateScore {
   double orientation = std::numeric_limits<double>::quiet_NaN();  // NaN: unknown
   double screened_d_iso = std::numeric_limits<double>::quiet_NaN();  // after screening AS
   double screened_orientation = std::numeric_limits<double>::quiet_NaN();
+  // disk_profile_mismatch of the refined map, and of the screened map (NaN: not screened).
+  double area_mismatch = std::numeric_limits<double>::quiet_NaN();
+  double screened_area_mismatch = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct BijectionChoice {
   std::size_t chosen = 0;
   bool orientation_used = false;
-  // Relative D_iso gap between the chosen candidate and the best distinct runner-up after
-  // screening ((runner_up - chosen) / chosen); infinity when nothing else was close enough to
-  // be screened. A small gap means a symmetric alternative fits about as well: the map may be
+  // Relative gap between the chosen candidate's final score (screened D_iso + area term) and
+  // the best distinct runner-up's ((runner_up - chosen) / chosen); infinity when nothing else
+  // was close enough to be screened. A small gap means a symmetric alternative fits about as well: the map may be
   // flipped (see ambiguity_threshold).
   double runner_up_gap = std::numeric_limits<double>::infinity();
   std::vector<CandidateScore> scores;  // one per candidate, in the candidates' order
+  std::vector<std::size_t> finalists;  // candidates screened (distinct maps), best score first
+  // Target vertex of every source sample in each finalist's screened map (finalists' order).
+  std::vector<std::vector<std::uint32_t>> finalist_targets;
 };
 
 // Orientation mismatch between every source and target sample for landmarks phi:

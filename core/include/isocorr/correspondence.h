@@ -49,6 +49,17 @@ struct PhaseTimes {
          adaptive_sampling = 0, total = 0;  // seconds
 };
 
+// One alternative of the initial bijection that reached the final choice (screening).
+struct ScreenedAlternative {
+  std::size_t alternative = 0;       // index among the scored alternatives (0: the small GA's best)
+  double refined_d_iso = 0;          // D_iso of the map it leads to, before screening
+  double screened_d_iso = std::numeric_limits<double>::quiet_NaN();  // after the short AS run
+  double orientation = std::numeric_limits<double>::quiet_NaN();     // of the screened map
+  double area_mismatch = std::numeric_limits<double>::quiet_NaN();   // disk-area profiles, screened map
+  bool chosen = false;
+  std::vector<std::uint32_t> target_vertices;  // screened map, one per source sample (may be empty)
+};
+
 struct MatchResult {
   std::vector<Match> matches;        // one per source sample, in sampling order
   double d_iso = 0;                  // Eq. 1 over the final map
@@ -64,6 +75,7 @@ struct MatchResult {
   // be mirrored and deserves a check. runner_up_gap is the relative D_iso gap (inf: none).
   bool ambiguous_symmetry = false;
   double runner_up_gap = std::numeric_limits<double>::infinity();
+  std::vector<ScreenedAlternative> alternatives;  // the finalists, best pre-screening score first
   // Share of local neighbour triples whose turning sense the final map keeps (~1 correct,
   // ~0 mirrored); NaN when orientation is unknown.
   double orientation_score = std::numeric_limits<double>::quiet_NaN();

@@ -3,6 +3,8 @@
 // This is what the service caches per mesh hash and sampling options.
 #pragma once
 
+#include <vector>
+
 #include "isocorr/edge_graph.h"
 #include "isocorr/geodesics.h"
 #include "isocorr/mesh.h"
@@ -21,6 +23,8 @@ struct PreparedShape {
   GeodesicRows rows;   // one full row per sample (raw, mesh units), sample order
   SampleSet samples;   // N x N normalised distances among the samples
   double diameter = 0; // reference maximum geodesic distance (mesh units)
+  std::vector<double> vertex_areas;    // barycentric, mesh units squared
+  std::vector<float> sample_profiles;  // disk_area_profiles of the samples (disk_area_profile.h)
   double seconds = 0;  // wall time of the preparation
 
   // Approximate memory held, for cache accounting.
