@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <optional>
 
 #include "isocorr/correspondence.h"
 #include "isocorr/evaluation.h"
@@ -18,29 +19,59 @@ fs::path data_dir() {
   return ISOCORR_SHARED_DATA;
 }
 
-TEST(RealData, ScapePairIsMatchedAsWellAsThePaper) {
-  const fs::path a = data_dir() / "scape/mesh000.off", b = data_dir() / "scape/mesh001.off";
-  if (!fs::exists(a) || !fs::exists(b)) GTEST_SKIP() << "benchmark data not found at " << data_dir();
+struct PairOutcome {
+  MapEvaluation evaluation;
+  MatchResult result;
+  MeshReport source_report;
+};
+
+// Matches two identically numbered meshes of ../shared/data (identity ground truth) with the
+// default options; nullopt when the data is absent.
+std::optional<PairOutcome> match_identity_pair(const char* source, const char* target) {
+  const fs::path a = data_dir() / source, b = data_dir() / target;
+  if (!fs::exists(a) || !fs::exists(b)) return std::nullopt;
   auto s = read_mesh(a);
   auto t = read_mesh(b);
-  ASSERT_TRUE(s && t);
+  EXPECT_TRUE(s && t);
+  if (!s || !t) return std::nullopt;
   auto prepared = prepare_pair(*s, *t, 100, 0, nullptr, nullptr);
-  ASSERT_TRUE(prepared) << prepared.error().message;
+  EXPECT_TRUE(prepared) << prepared.error().message;
+  if (!prepared) return std::nullopt;
   GeodesicRows rows;
   auto r = match_prepared(prepared->first, prepared->second, {}, nullptr, nullptr, &rows);
-  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_TRUE(r) << r.error().message;
+  if (!r) return std::nullopt;
   VertexPairs pairs;
   for (const Match& m : r->matches) {
     pairs.source.push_back(m.source_vertex);
     pairs.target.push_back(m.target_vertex);
   }
   const GroundTruth gt = identity_ground_truth(s->n_vertices());
-  const MapEvaluation ev = evaluate_map(pairs, prepared->first.rows, prepared->first.diameter, rows,
-                                        prepared->second.diameter, &gt);
-  EXPECT_LT(ev.D_grd, 0.029);  // paper, Table 1, SCAPE GA+AS
-  EXPECT_LT(ev.frac_err_above_0_1, 0.05);
+  PairOutcome out;
+  out.evaluation = evaluate_map(pairs, prepared->first.rows, prepared->first.diameter, rows,
+                                prepared->second.diameter, &gt);
+  out.result = std::move(*r);
+  out.source_report = prepared->first.report;
+  return out;
+}
+
+TEST(RealData, ScapePairIsMatchedAsWellAsThePaper) {
+  const auto o = match_identity_pair("scape/mesh000.off", "scape/mesh001.off");
+  if (!o) GTEST_SKIP() << "benchmark data not found at " << data_dir();
+  EXPECT_LT(o->evaluation.D_grd, 0.029);  // paper, Table 1, SCAPE GA+AS
+  EXPECT_LT(o->evaluation.frac_err_above_0_1, 0.05);
   // The pinched non-manifold vertex of every SCAPE mesh must not stop anything.
-  EXPECT_EQ(prepared->first.report.n_components, 1u);
+  EXPECT_EQ(o->source_report.n_components, 1u);
+}
+
+// FAUST 000 -> 001: the map turned half about the body axis (left<->right with front<->back)
+// keeps orientation and has a lower D_iso than the truth; only the disk-area profiles tell.
+TEST(RealData, FaustPairIsNotTurnedFrontToBack) {
+  const auto o = match_identity_pair("faust/tr_reg_000.off", "faust/tr_reg_001.off");
+  if (!o) GTEST_SKIP() << "benchmark data not found at " << data_dir();
+  EXPECT_LT(o->evaluation.D_grd, 0.04);
+  EXPECT_LT(o->evaluation.frac_err_above_0_1, 0.05);
+  EXPECT_GE(o->result.alternatives.size(), 2u);  // the turned map was a finalist, and lost
 }
 
 }  // namespace
