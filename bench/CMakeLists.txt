@@ -1,1 +1,4 @@
-
+# Benchmarks: measured, never asserted. accuracy.py drives the isocorr binary over the
+# benchmark pairs; the executables here time single components.
+add_executable(isocorr_bench_geodesics geodesics_bench.cpp)
+target_link_libraries(isocorr_bench_geodesics PRIVATE isocorr::core CLI11::CLI11 isocorr_warnings)

@@ -141,6 +141,15 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_option("--as-radius", args->options.adaptive_sampling.search_radius,
                   "Adaptive sampling search radius (normalised; 0 = one-ring as in the paper)")
       ->capture_default_str();
+  cmd->add_option("--as-min-gain", args->options.adaptive_sampling.min_gain,
+                  "Adaptive sampling: smallest energy gain worth a move (each costs a Dijkstra run)")
+      ->capture_default_str();
+  cmd->add_option("--screening-sweeps", args->options.selection.screening_sweeps,
+                  "Adaptive-sampling sweeps that screen each finalist initial bijection (0: off)")
+      ->capture_default_str();
+  cmd->add_option("--area-weight", args->options.selection.area_weight,
+                  "Weight of the disk-area profile mismatch when choosing among finalists")
+      ->capture_default_str();
   cmd->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
   return [args] { return run_match(*args); };
 }

@@ -135,7 +135,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
       const double radius_now = (radius_sum_others + state.nearest(i).d1) / static_cast<double>(n);
       const double local_now = 2 * pair_norm * pair_now + options.alpha * std::abs(radius_now - r_s);
 
-      double best_local = local_now - 1e-12;
+      double best_local = local_now - std::max(1e-12, options.min_gain);
       std::uint32_t best_vertex = vertex[i];
       for (std::uint32_t v : candidates) {
         double pair_new = 0, radius_new = 0, nearest_i = std::numeric_limits<double>::infinity();

@@ -145,7 +145,24 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   }
   choice.chosen = finalists.front();
   choice.finalists = finalists;
-  if (!shapes || finalists.size() == 1 || options.screening_sweeps == 0) return choice;
+  if (!shapes || finalists.size() == 1) return choice;
+  if (options.screening_sweeps == 0) {
+    // No screening: the refined maps themselves, with the area term, decide.
+    auto unscreened = [&](std::size_t k) {
+      return choice.scores[k].map_d_iso + options.area_weight * choice.scores[k].area_mismatch;
+    };
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t k : finalists) {
+      if (unscreened(k) < best) {
+        best = unscreened(k);
+        choice.chosen = k;
+      }
+    }
+    for (std::size_t k : finalists) {
+      if (k != choice.chosen && best > 0) choice.runner_up_gap = std::min(choice.runner_up_gap, (unscreened(k) - best) / best);
+    }
+    return choice;
+  }
   choice.finalist_targets.resize(finalists.size());
 
   // Screening: a short adaptive-sampling run per finalist; the lowest D_iso wins.

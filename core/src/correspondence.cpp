@@ -130,6 +130,13 @@ Status validate_options(const MatchOptions& o) {
   if (!(o.adaptive_sampling.search_radius >= 0) || o.adaptive_sampling.search_radius > 1) {
     return invalid_argument("adaptive sampling search radius must be in [0, 1]");
   }
+  if (!(o.adaptive_sampling.min_gain >= 0) || !std::isfinite(o.adaptive_sampling.min_gain)) {
+    return invalid_argument("adaptive sampling minimum gain must be a non-negative number");
+  }
+  if (!(o.selection.area_weight >= 0) || !std::isfinite(o.selection.area_weight)) {
+    return invalid_argument("area weight must be a non-negative number");
+  }
+  if (o.selection.screening_sweeps > 100) return invalid_argument("screening sweeps must be at most 100");
   return Ok{};
 }
 

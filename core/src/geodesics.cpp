@@ -1,5 +1,7 @@
 #include "isocorr/geodesics.h"
 
+#include <bit>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -12,38 +14,50 @@ void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out
   const std::size_t n = graph.n_vertices();
   auto& dist = work.distance;
   dist.assign(n, std::numeric_limits<double>::infinity());
-  auto& heap = work.heap;
-  heap.clear();
-  // Min-heap of 64-bit keys: the bits of a non-negative float order like the float, so
-  // (distance bits, vertex) compares as one integer and the vertex id breaks ties, which keeps
-  // the settle order deterministic. Distances accumulate in double; a key rounded to float can
-  // only make a vertex be popped a little early, and any later improvement re-queues it, so the
-  // result is exact. Stale entries are skipped on pop (lazy deletion).
-  const auto key = [](double d, std::uint32_t v) {
+  auto& buckets = work.buckets;
+  for (auto& b : buckets) b.clear();
+  // Keys are the bits of the distance rounded to float: for non-negative floats they order
+  // like the floats, and a monotone radix heap needs only that every pushed key is at least
+  // the last popped one (true: a relaxation adds a non-negative length). Distances accumulate
+  // in double; a key rounded to float can only make a vertex pop a little early, and any later
+  // improvement re-queues it, so the result is exact. Stale entries are skipped on pop.
+  const auto key = [](double d) {
     const auto f = static_cast<float>(d);
     std::uint32_t bits;
     std::memcpy(&bits, &f, sizeof bits);
-    return (std::uint64_t{bits} << 32) | v;
+    return bits;
   };
-  const auto greater = std::greater<std::uint64_t>();
+  std::uint32_t last = 0;
+  std::size_t size = 0;
+  const auto bucket_of = [&last](std::uint32_t k) {
+    return k == last ? 0 : 32 - std::countl_zero(k ^ last);
+  };
   dist[source] = 0.0;
-  heap.push_back(key(0.0, source));
-  while (!heap.empty()) {
-    std::pop_heap(heap.begin(), heap.end(), greater);
-    const std::uint64_t top = heap.back();
-    heap.pop_back();
-    const auto v = static_cast<std::uint32_t>(top & 0xffffffffu);
-    std::uint32_t bits = static_cast<std::uint32_t>(top >> 32);
-    float f;
-    std::memcpy(&f, &bits, sizeof f);
+  buckets[0].emplace_back(key(0.0), source);
+  size = 1;
+  while (size > 0) {
+    if (buckets[0].empty()) {
+      // Refill bucket 0 from the first non-empty bucket: its minimum becomes `last`, and
+      // every entry moves to a strictly lower bucket.
+      std::size_t b = 1;
+      while (buckets[b].empty()) ++b;
+      std::uint32_t lowest = buckets[b].front().first;
+      for (const auto& e : buckets[b]) lowest = std::min(lowest, e.first);
+      last = lowest;
+      for (const auto& e : buckets[b]) buckets[static_cast<std::size_t>(bucket_of(e.first))].push_back(e);
+      buckets[b].clear();
+    }
+    const auto [k, v] = buckets[0].back();
+    buckets[0].pop_back();
+    --size;
     const double d = dist[v];
-    if (f > static_cast<float>(d)) continue;  // stale entry
+    if (k != key(d)) continue;  // stale entry: v was improved after this push
     for (const auto& nb : graph.neighbors(v)) {
       const double nd = d + nb.length;
       if (nd < dist[nb.vertex]) {
         dist[nb.vertex] = nd;
-        heap.push_back(key(nd, nb.vertex));
-        std::push_heap(heap.begin(), heap.end(), greater);
+        buckets[static_cast<std::size_t>(bucket_of(key(nd)))].emplace_back(key(nd), nb.vertex);
+        ++size;
       }
     }
   }

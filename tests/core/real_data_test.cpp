@@ -2,6 +2,7 @@
 // copied). Skipped with a message when the data is not beside the checkout.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <optional>
 
@@ -27,7 +28,8 @@ struct PairOutcome {
 
 // Matches two identically numbered meshes of ../shared/data (identity ground truth) with the
 // default options; nullopt when the data is absent.
-std::optional<PairOutcome> match_identity_pair(const char* source, const char* target) {
+std::optional<PairOutcome> match_identity_pair(const char* source, const char* target,
+                                               const MatchOptions& options = {}) {
   const fs::path a = data_dir() / source, b = data_dir() / target;
   if (!fs::exists(a) || !fs::exists(b)) return std::nullopt;
   auto s = read_mesh(a);
@@ -38,7 +40,7 @@ std::optional<PairOutcome> match_identity_pair(const char* source, const char* t
   EXPECT_TRUE(prepared) << prepared.error().message;
   if (!prepared) return std::nullopt;
   GeodesicRows rows;
-  auto r = match_prepared(prepared->first, prepared->second, {}, nullptr, nullptr, &rows);
+  auto r = match_prepared(prepared->first, prepared->second, options, nullptr, nullptr, &rows);
   EXPECT_TRUE(r) << r.error().message;
   if (!r) return std::nullopt;
   VertexPairs pairs;
@@ -72,6 +74,21 @@ TEST(RealData, FaustPairIsNotTurnedFrontToBack) {
   EXPECT_LT(o->evaluation.D_grd, 0.04);
   EXPECT_LT(o->evaluation.frac_err_above_0_1, 0.05);
   EXPECT_GE(o->result.alternatives.size(), 2u);  // the turned map was a finalist, and lost
+}
+
+// Screening the finalists with short adaptive-sampling runs (off by default) must reach the
+// same choice, and reports each finalist's screened D_iso and map.
+TEST(RealData, ScreeningTheFinalistsAgreesWithTheDefaultChoice) {
+  MatchOptions screened;
+  screened.selection.screening_sweeps = 4;
+  const auto o = match_identity_pair("faust/tr_reg_000.off", "faust/tr_reg_001.off", screened);
+  if (!o) GTEST_SKIP() << "benchmark data not found at " << data_dir();
+  EXPECT_LT(o->evaluation.D_grd, 0.04);
+  ASSERT_GE(o->result.alternatives.size(), 2u);
+  for (const auto& a : o->result.alternatives) {
+    EXPECT_TRUE(std::isfinite(a.screened_d_iso));
+    EXPECT_EQ(a.target_vertices.size(), 100u);
+  }
 }
 
 }  // namespace

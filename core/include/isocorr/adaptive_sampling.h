@@ -20,6 +20,9 @@ struct AdaptiveSamplingOptions {
   // Candidate positions for a sample: 0 = its one-ring (paper); > 0 = every vertex within this
   // normalised geodesic radius (a multi-step move per sweep, see docs/algorithm.md).
   double search_radius = 0.0;
+  // A move must lower the energy (Eq. 5, normalised) by more than this; each move costs one
+  // Dijkstra run, and late sweeps make many moves that gain almost nothing.
+  double min_gain = 0.0;
 };
 
 struct AdaptiveSamplingResult {

@@ -29,11 +29,14 @@ struct SelectionOptions {
   std::uint32_t refinement_rounds = 3;
   double finalist_ratio = 1.2;        // finalists: score within this factor of the best
   std::size_t max_finalists = 3;      // distinct maps only (fewer than half the matches alike)
-  std::uint32_t screening_sweeps = 4; // adaptive-sampling sweeps per finalist
+  // Adaptive-sampling sweeps per finalist before the final choice (0: none, the refined maps
+  // decide). With the area term the choice was the same on every benchmark pair either way,
+  // and screening costs ~100 Dijkstra runs per finalist and sweep, so it is off by default.
+  std::uint32_t screening_sweeps = 0;
   // Finalists are ranked by screened D_iso + area_weight x disk-area profile mismatch: the
   // distances alone cannot tell a human's front from its back, the disk areas can.
   double area_weight = 1.0;
-  double ambiguity_threshold = 0.05;  // runner_up_gap below this is reported as ambiguous
+  double ambiguity_threshold = 0.02;  // runner_up_gap below this is reported as ambiguous
   AdaptiveSamplingOptions adaptive_sampling;
   unsigned threads = 0;
 };

@@ -3,6 +3,7 @@
 // distance is normalised by.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <limits>
 #include <span>
@@ -17,11 +18,15 @@ inline constexpr float kUnreachable = std::numeric_limits<float>::infinity();
 // Scratch memory for dijkstra(); reuse one per thread to avoid reallocations.
 struct DijkstraWorkspace {
   std::vector<double> distance;
-  std::vector<std::uint64_t> heap;  // (float distance bits << 32) | vertex
+  // Radix heap buckets of (float distance bits, vertex); bucket b > 0 holds keys whose highest
+  // bit differing from the last popped key is bit b - 1.
+  std::array<std::vector<std::pair<std::uint32_t, std::uint32_t>>, 33> buckets;
 };
 
 // Shortest-path distances from `source` to every vertex, written to `out` (size #V, mesh
-// units; kUnreachable for vertices in other components). O((V + E) log V).
+// units; kUnreachable for vertices in other components). Monotone radix heap on the float
+// bits of the distances: O(E + V log C) with C the float key range, several times faster
+// than a binary heap on meshes.
 void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
               DijkstraWorkspace& work);
 

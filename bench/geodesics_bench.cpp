@@ -1,0 +1,42 @@
+// Single-source Dijkstra throughput on one mesh: the pipeline's dominant cost (one run per
+// sample for sampling, one per adaptive-sampling move).
+//
+//   isocorr_bench_geodesics MESH [--runs K]      prints ms per run and settled vertices per second
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <vector>
+
+#include "isocorr/edge_graph.h"
+#include "isocorr/geodesics.h"
+#include "isocorr/mesh_io.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"Dijkstra throughput on one mesh"};
+  std::string path;
+  unsigned runs = 50;
+  app.add_option("mesh", path, "Mesh file")->required();
+  app.add_option("--runs", runs, "Number of single-source runs")->check(CLI::Range(1u, 100000u));
+  CLI11_PARSE(app, argc, argv);
+  auto mesh = isocorr::read_mesh(path);
+  if (!mesh) {
+    std::fprintf(stderr, "isocorr_bench_geodesics: %s\n", mesh.error().message.c_str());
+    return 3;
+  }
+  const auto graph = isocorr::EdgeGraph::build(*mesh);
+  std::vector<float> row(graph.n_vertices());
+  isocorr::DijkstraWorkspace work;
+  double checksum = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  for (unsigned r = 0; r < runs; ++r) {
+    const auto source = static_cast<std::uint32_t>((static_cast<std::uint64_t>(r) * 7919u) % graph.n_vertices());
+    isocorr::dijkstra(graph, source, row, work);
+    checksum += row[(source + 1) % row.size()];
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  std::printf("%s: %zu vertices, %zu edges, %u runs: %.3f ms per run, %.1f M vertices/s (checksum %.6g)\n",
+              path.c_str(), graph.n_vertices(), graph.n_edges(), runs, 1e3 * seconds / runs,
+              graph.n_vertices() * runs / seconds / 1e6, checksum);
+  return 0;
+}
