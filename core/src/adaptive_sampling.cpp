@@ -5,6 +5,8 @@
 #include <cmath>
 #include <limits>
 
+#include "isocorr/parallel.h"
+
 namespace isocorr {
 namespace {
 
@@ -104,67 +106,96 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
   out.energy_before = energy();
   double current_energy = out.energy_before;
 
-  DijkstraWorkspace work;
+  // The best vertex for match i given the current state (vertex[i] when no candidate gains
+  // more than min_gain). Reads shared state only.
   std::vector<std::uint32_t> candidates;
+  auto best_move = [&](std::size_t i) {
+    candidates.clear();
+    if (options.search_radius > 0) {
+      const auto row = rows.row(i);
+      const auto limit = static_cast<float>(options.search_radius * diameter);
+      for (std::uint32_t v = 0; v < row.size(); ++v) {
+        if (row[v] <= limit && !occupied[v]) candidates.push_back(v);
+      }
+    } else {
+      for (const auto& nb : graph.neighbors(vertex[i])) {
+        if (!occupied[nb.vertex]) candidates.push_back(nb.vertex);
+      }
+    }
+    // Current local terms of match i.
+    double pair_now = 0, radius_sum_others = 0;
+    for (std::size_t l = 0; l < n; ++l) {
+      if (l == i) continue;
+      pair_now += std::abs(source.distance(i, l) - state.d(i, l));
+      radius_sum_others += state.nearest(l).d1;
+    }
+    const double radius_now = (radius_sum_others + state.nearest(i).d1) / static_cast<double>(n);
+    const double local_now = 2 * pair_norm * pair_now + options.alpha * std::abs(radius_now - r_s);
+
+    double best_local = local_now - std::max(1e-12, options.min_gain);
+    std::uint32_t best_vertex = vertex[i];
+    for (std::uint32_t v : candidates) {
+      double pair_new = 0, radius_new = 0, nearest_i = std::numeric_limits<double>::infinity();
+      for (std::size_t l = 0; l < n; ++l) {
+        if (l == i) continue;
+        const double dv = rows.row(l)[v] * inv;
+        pair_new += std::abs(source.distance(i, l) - dv);
+        nearest_i = std::min(nearest_i, dv);
+        const NearestTwo& t = state.nearest(l);
+        const double without_i = t.i1 == i ? t.d2 : t.d1;
+        radius_new += std::min(without_i, dv);
+      }
+      radius_new = (radius_new + nearest_i) / static_cast<double>(n);
+      const double local = 2 * pair_norm * pair_new + options.alpha * std::abs(radius_new - r_s);
+      if (local < best_local) {
+        best_local = local;
+        best_vertex = v;
+      }
+    }
+    return best_vertex;
+  };
+
+  // Matches are visited in pairs (i, i + ceil(N/2)), far apart in sampling order: each
+  // member's move is chosen against the state before the pair (their mutual term is one of
+  // N - 1 in each local energy), then the moved members' geodesic rows are recomputed at once,
+  // one Dijkstra per thread. The pairing is fixed, so results do not depend on the thread count.
+  constexpr std::size_t kBatch = 2;
+  const unsigned threads = options.threads == 0 ? default_thread_count() : options.threads;
+  std::vector<DijkstraWorkspace> work(kBatch);
+  std::vector<std::size_t> movers;
   for (std::uint32_t sweep = 1; sweep <= options.max_sweeps; ++sweep) {
     std::uint32_t moved = 0;
-    for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t half = (n + 1) / 2;
+    for (std::size_t i0 = 0; i0 < half; ++i0) {
       if (cancel && cancel->stop_requested()) {
         return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded,
                      "adaptive sampling stopped"};
       }
-      candidates.clear();
-      if (options.search_radius > 0) {
-        const auto row = rows.row(i);
-        const auto limit = static_cast<float>(options.search_radius * diameter);
-        for (std::uint32_t v = 0; v < row.size(); ++v) {
-          if (row[v] <= limit && !occupied[v]) candidates.push_back(v);
-        }
-      } else {
-        for (const auto& nb : graph.neighbors(vertex[i])) {
-          if (!occupied[nb.vertex]) candidates.push_back(nb.vertex);
-        }
+      std::size_t members[kBatch] = {i0, i0 + half};
+      const std::size_t count = i0 + half < n ? 2 : 1;
+      std::uint32_t chosen[kBatch];
+      for (std::size_t m = 0; m < count; ++m) chosen[m] = best_move(members[m]);
+      movers.clear();
+      for (std::size_t m = 0; m < count; ++m) {
+        const std::size_t i = members[m];
+        const std::uint32_t v = chosen[m];
+        if (v == vertex[i] || occupied[v]) continue;  // no gain, or taken by an earlier member
+        occupied[vertex[i]] = 0;
+        occupied[v] = 1;
+        vertex[i] = v;
+        movers.push_back(i);
       }
-      // Current local terms of match i.
-      double pair_now = 0, radius_sum_others = 0;
-      for (std::size_t l = 0; l < n; ++l) {
-        if (l == i) continue;
-        pair_now += std::abs(source.distance(i, l) - state.d(i, l));
-        radius_sum_others += state.nearest(l).d1;
-      }
-      const double radius_now = (radius_sum_others + state.nearest(i).d1) / static_cast<double>(n);
-      const double local_now = 2 * pair_norm * pair_now + options.alpha * std::abs(radius_now - r_s);
-
-      double best_local = local_now - std::max(1e-12, options.min_gain);
-      std::uint32_t best_vertex = vertex[i];
-      for (std::uint32_t v : candidates) {
-        double pair_new = 0, radius_new = 0, nearest_i = std::numeric_limits<double>::infinity();
+      if (movers.empty()) continue;
+      parallel_for(movers.size(), threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) rows.recompute(movers[k], graph, vertex[movers[k]], work[k]);
+      });
+      for (std::size_t i : movers) {
         for (std::size_t l = 0; l < n; ++l) {
-          if (l == i) continue;
-          const double dv = rows.row(l)[v] * inv;
-          pair_new += std::abs(source.distance(i, l) - dv);
-          nearest_i = std::min(nearest_i, dv);
-          const NearestTwo& t = state.nearest(l);
-          const double without_i = t.i1 == i ? t.d2 : t.d1;
-          radius_new += std::min(without_i, dv);
-        }
-        radius_new = (radius_new + nearest_i) / static_cast<double>(n);
-        const double local = 2 * pair_norm * pair_new + options.alpha * std::abs(radius_new - r_s);
-        if (local < best_local) {
-          best_local = local;
-          best_vertex = v;
+          if (l != i) state.set(i, l, rows.row(l)[vertex[i]] * inv);
         }
       }
-      if (best_vertex == vertex[i]) continue;
-      occupied[vertex[i]] = 0;
-      occupied[best_vertex] = 1;
-      vertex[i] = best_vertex;
-      for (std::size_t l = 0; l < n; ++l) {
-        if (l != i) state.set(i, l, rows.row(l)[best_vertex] * inv);
-      }
-      rows.recompute(i, graph, best_vertex, work);
       state.refresh_nearest();
-      ++moved;
+      moved += static_cast<std::uint32_t>(movers.size());
     }
     out.sweeps = sweep;
     out.moves += moved;

@@ -168,6 +168,7 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   // Screening: a short adaptive-sampling run per finalist; the lowest D_iso wins.
   AdaptiveSamplingOptions as = options.adaptive_sampling;
   as.max_sweeps = options.screening_sweeps;
+  as.threads = 1;  // the finalists are screened in parallel already
   parallel_for(finalists.size(), options.threads, [&](std::size_t b, std::size_t e) {
     for (std::size_t f = b; f < e; ++f) {
       const std::size_t k = finalists[f];

@@ -179,8 +179,10 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
   if (options.adaptive) {
     if (progress) progress->phase_started(Phase::kAdaptiveSampling);
     const auto t = Clock::now();
+    AdaptiveSamplingOptions as_options = options.adaptive_sampling;
+    as_options.threads = options.threads;
     auto as = adaptive_sampling(source.samples, target.graph, target.diameter, std::move(rows),
-                                options.adaptive_sampling, progress, cancel);
+                                as_options, progress, cancel);
     if (!as) return as.error();
     result->times.adaptive_sampling = since(t);
     if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result->times.adaptive_sampling);

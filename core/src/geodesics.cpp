@@ -11,30 +11,27 @@ namespace isocorr {
 
 void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
               DijkstraWorkspace& work) {
-  const std::size_t n = graph.n_vertices();
-  auto& dist = work.distance;
-  dist.assign(n, std::numeric_limits<double>::infinity());
+  // The row itself holds the tentative distances (float, mesh units): float sums over a few
+  // hundred edges stay within ~1e-5 relative, far below what any result can notice, and half
+  // the memory traffic of doubles.
+  std::fill(out.begin(), out.end(), kUnreachable);
   auto& buckets = work.buckets;
   for (auto& b : buckets) b.clear();
-  // Keys are the bits of the distance rounded to float: for non-negative floats they order
-  // like the floats, and a monotone radix heap needs only that every pushed key is at least
-  // the last popped one (true: a relaxation adds a non-negative length). Distances accumulate
-  // in double; a key rounded to float can only make a vertex pop a little early, and any later
-  // improvement re-queues it, so the result is exact. Stale entries are skipped on pop.
-  const auto key = [](double d) {
-    const auto f = static_cast<float>(d);
-    std::uint32_t bits;
-    std::memcpy(&bits, &f, sizeof bits);
-    return bits;
+  // Monotone radix heap on the float bits: for non-negative floats the bits order like the
+  // values, and every pushed key is at least the last popped one (a relaxation adds a
+  // non-negative length). Entries whose key no longer equals the vertex's distance are stale.
+  const auto bits_of = [](float f) {
+    std::uint32_t b;
+    std::memcpy(&b, &f, sizeof b);
+    return b;
   };
   std::uint32_t last = 0;
-  std::size_t size = 0;
+  std::size_t size = 1;
   const auto bucket_of = [&last](std::uint32_t k) {
-    return k == last ? 0 : 32 - std::countl_zero(k ^ last);
+    return static_cast<std::size_t>(k == last ? 0 : 32 - std::countl_zero(k ^ last));
   };
-  dist[source] = 0.0;
-  buckets[0].emplace_back(key(0.0), source);
-  size = 1;
+  out[source] = 0.0f;
+  buckets[0].emplace_back(0u, source);
   while (size > 0) {
     if (buckets[0].empty()) {
       // Refill bucket 0 from the first non-empty bucket: its minimum becomes `last`, and
@@ -44,25 +41,23 @@ void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out
       std::uint32_t lowest = buckets[b].front().first;
       for (const auto& e : buckets[b]) lowest = std::min(lowest, e.first);
       last = lowest;
-      for (const auto& e : buckets[b]) buckets[static_cast<std::size_t>(bucket_of(e.first))].push_back(e);
+      for (const auto& e : buckets[b]) buckets[bucket_of(e.first)].push_back(e);
       buckets[b].clear();
     }
     const auto [k, v] = buckets[0].back();
     buckets[0].pop_back();
     --size;
-    const double d = dist[v];
-    if (k != key(d)) continue;  // stale entry: v was improved after this push
+    const float d = out[v];
+    if (k != bits_of(d)) continue;  // stale entry: v was improved after this push
     for (const auto& nb : graph.neighbors(v)) {
-      const double nd = d + nb.length;
-      if (nd < dist[nb.vertex]) {
-        dist[nb.vertex] = nd;
-        buckets[static_cast<std::size_t>(bucket_of(key(nd)))].emplace_back(key(nd), nb.vertex);
+      const float nd = d + nb.length;
+      if (nd < out[nb.vertex]) {
+        out[nb.vertex] = nd;
+        const std::uint32_t key = bits_of(nd);
+        buckets[bucket_of(key)].emplace_back(key, nb.vertex);
         ++size;
       }
     }
-  }
-  for (std::size_t v = 0; v < n; ++v) {
-    out[v] = std::isinf(dist[v]) ? kUnreachable : static_cast<float>(dist[v]);
   }
 }
 

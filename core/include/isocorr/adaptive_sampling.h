@@ -23,6 +23,7 @@ struct AdaptiveSamplingOptions {
   // A move must lower the energy (Eq. 5, normalised) by more than this; each move costs one
   // Dijkstra run, and late sweeps make many moves that gain almost nothing.
   double min_gain = 0.0;
+  unsigned threads = 0;  // Dijkstra runs in parallel (0: one per core); results do not depend on it
 };
 
 struct AdaptiveSamplingResult {

@@ -17,7 +17,6 @@ inline constexpr float kUnreachable = std::numeric_limits<float>::infinity();
 
 // Scratch memory for dijkstra(); reuse one per thread to avoid reallocations.
 struct DijkstraWorkspace {
-  std::vector<double> distance;
   // Radix heap buckets of (float distance bits, vertex); bucket b > 0 holds keys whose highest
   // bit differing from the last popped key is bit b - 1.
   std::array<std::vector<std::pair<std::uint32_t, std::uint32_t>>, 33> buckets;
