@@ -15,6 +15,7 @@ add_library(isocorr_core
   src/mesh_io.cpp
   src/mesh_layout.cpp
   src/orientation.cpp
+  src/outliers.cpp
   src/orientation_signature.cpp
   src/parallel.cpp
   src/procedural_shapes.cpp

@@ -14,6 +14,7 @@ add_executable(isocorr_core_tests
   core/mesh_io_test.cpp
   core/mesh_layout_test.cpp
   core/orientation_test.cpp
+  core/outliers_test.cpp
   core/real_data_test.cpp
   core/sample_set_test.cpp
 )

@@ -16,7 +16,7 @@ namespace {
 
 struct MatchArgs {
   std::string source, target, pairs_path, json_path, gt_path;
-  bool gt_identity = false, no_adaptive = false, quiet = false;
+  bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false;
   MatchOptions options;
 };
 
@@ -37,6 +37,10 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
                 100.0 * r.orientation_score, r.chosen_alternative, r.initial_alternatives);
   }
   for (const auto& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
+  if (r.outlier_factor > 0) {
+    std::printf("  outliers: %zu of %zu matches have d_iso above %.1fx the mean%s\n", r.outliers, r.matches.size(),
+                r.outlier_factor, a.drop_outliers ? "; left out of the pairs file and the evaluation" : "");
+  }
   std::printf("  time: load %.2fs  geodesics %.2fs  initial bijection %.2fs  GA %.2fs  adaptive %.2fs  total %.2fs\n",
               r.times.loading, r.times.geodesics, r.times.initial_bijection, r.times.genetic_algorithm,
               r.times.adaptive_sampling, r.times.total);
@@ -54,6 +58,7 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
 
 int run_match(MatchArgs& a) {
   a.options.adaptive = !a.no_adaptive;
+  if (a.drop_outliers && a.options.outlier_factor == 0) a.options.outlier_factor = 3.0;
   if (Status s = validate_options(a.options); !s) return report_error(s.error());
   auto meshes = load_pair(a.source, a.target);
   if (!meshes) return report_error(meshes.error());
@@ -82,14 +87,21 @@ int run_match(MatchArgs& a) {
   result->times.total += result->times.loading + result->times.geodesics;
 
   VertexPairs pairs;
-  for (const Match& m : result->matches) {
+  // Rows of the kept matches, in the same order as `pairs`.
+  GeodesicRows source_rows(prepared->first.rows.n_vertices()), target_rows(final_rows.n_vertices());
+  for (std::size_t i = 0; i < result->matches.size(); ++i) {
+    const Match& m = result->matches[i];
+    if (a.drop_outliers && m.outlier) continue;
     pairs.source.push_back(m.source_vertex);
     pairs.target.push_back(m.target_vertex);
+    const auto sr = prepared->first.rows.row(i);
+    std::copy(sr.begin(), sr.end(), source_rows.append(prepared->first.rows.source(i)).begin());
+    const auto tr = final_rows.row(i);
+    std::copy(tr.begin(), tr.end(), target_rows.append(final_rows.source(i)).begin());
   }
   std::optional<MapEvaluation> ev;
   if (gt) {
-    ev = evaluate_map(pairs, prepared->first.rows, prepared->first.diameter, final_rows,
-                      prepared->second.diameter, &*gt);
+    ev = evaluate_map(pairs, source_rows, prepared->first.diameter, target_rows, prepared->second.diameter, &*gt);
   }
   print_summary(a, *meshes, prepared->first, prepared->second, *result, ev ? &*ev : nullptr);
 
@@ -99,6 +111,10 @@ int run_match(MatchArgs& a) {
         "samples " + std::to_string(result->samples) + " seed " + std::to_string(result->seed) +
             " adaptive " + (result->adaptive ? "on" : "off") + " D_iso " + std::to_string(result->d_iso),
         "source_vertex target_vertex (0-based)"};
+    if (a.drop_outliers) {
+      header.insert(header.begin() + 2, std::to_string(result->outliers) + " outlier matches left out (d_iso > " +
+                                            std::to_string(result->outlier_factor) + " x mean)");
+    }
     if (Status s = write_pairs(a.pairs_path, pairs, header); !s) return report_error(s.error());
   }
   if (!a.json_path.empty()) {
@@ -150,6 +166,10 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_option("--area-weight", args->options.selection.area_weight,
                   "Weight of the disk-area profile mismatch when choosing among finalists")
       ->capture_default_str();
+  cmd->add_option("--outlier-factor", args->options.outlier_factor,
+                  "Mark matches with d_iso above this x the mean as outliers (0: none; JSON shows them)");
+  cmd->add_flag("--drop-outliers", args->drop_outliers,
+                "Leave outliers (default factor 3, as the author's code) out of --pairs and the evaluation");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
   return [args] { return run_match(*args); };
 }

@@ -20,7 +20,10 @@ json to_json(const MeshReport& r) {
 json to_json(const MatchResult& r) {
   json matches = json::array();
   for (const Match& m : r.matches) {
-    matches.push_back({{"source_vertex", m.source_vertex}, {"target_vertex", m.target_vertex}, {"d_iso", m.d_iso}});
+    matches.push_back({{"source_vertex", m.source_vertex},
+                       {"target_vertex", m.target_vertex},
+                       {"d_iso", m.d_iso},
+                       {"outlier", m.outlier}});
   }
   const auto number = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
   json alternatives = json::array();
@@ -53,6 +56,7 @@ json to_json(const MatchResult& r) {
           {"orientation", {{"used", r.orientation_used},
                            {"score", std::isnan(r.orientation_score) ? json(nullptr) : json(r.orientation_score)}}},
           {"warnings", r.warnings},
+          {"outliers", {{"factor", r.outlier_factor}, {"count", r.outliers}}},
           {"adaptive_sampling", {{"enabled", r.adaptive}, {"sweeps", r.adaptive_sweeps}, {"moves", r.adaptive_moves}}},
           {"times", {{"loading", r.times.loading},
                      {"geodesics", r.times.geodesics},

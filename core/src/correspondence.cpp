@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "isocorr/correspondence_problem.h"
+#include "isocorr/outliers.h"
 #include "isocorr/parallel.h"
 
 namespace isocorr {
@@ -133,6 +134,9 @@ Status validate_options(const MatchOptions& o) {
   if (!(o.adaptive_sampling.min_gain >= 0) || !std::isfinite(o.adaptive_sampling.min_gain)) {
     return invalid_argument("adaptive sampling minimum gain must be a non-negative number");
   }
+  if (!(o.outlier_factor >= 0) || !std::isfinite(o.outlier_factor)) {
+    return invalid_argument("outlier factor must be a non-negative number (0: keep every match)");
+  }
   if (!(o.selection.area_weight >= 0) || !std::isfinite(o.selection.area_weight)) {
     return invalid_argument("area weight must be a non-negative number");
   }
@@ -152,7 +156,10 @@ Result<MatchResult> match_sample_sets(const SampleSet& source, const SampleSet& 
   const auto t = Clock::now();
   std::vector<std::uint32_t> pi;
   auto result = run_ga(source, target, options, nullptr, nullptr, progress, cancel, pi);
-  if (result) result->times.total = since(t);
+  if (!result) return result;
+  result->outlier_factor = options.outlier_factor;
+  result->outliers = mark_outliers(result->matches, options.outlier_factor);
+  result->times.total = since(t);
   return result;
 }
 
@@ -216,6 +223,8 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
                                  "): it is probably mirrored left to right");
     }
   }
+  result->outlier_factor = options.outlier_factor;
+  result->outliers = mark_outliers(result->matches, options.outlier_factor);
   if (final_target_rows) *final_target_rows = std::move(rows);
   result->times.total = since(t0);
   return result;

@@ -82,6 +82,33 @@ TEST_F(Cli, MatchPrintsASummaryAndWritesPairsAndJson) {
   EXPECT_LT(j["evaluation"]["D_grd"].get<double>(), 0.1);
 }
 
+TEST_F(Cli, DropOutliersLeavesThemOutOfThePairsFileAndSaysSo) {
+  const CommandResult r = run({"match", path("a.off"), path("b.ply"), "--samples", "40", "--outlier-factor", "1.5",
+                               "--drop-outliers", "--pairs", path("in.pairs"), "--json", path("in.json")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(slurp(path("in.json")));
+  const std::size_t outliers = j["outliers"]["count"].get<std::size_t>();
+  EXPECT_GT(outliers, 0u);  // 1.5x the mean always catches some on a bent creature
+  std::size_t marked = 0;
+  for (const auto& m : j["matches"]) marked += m["outlier"].get<bool>() ? 1 : 0;
+  EXPECT_EQ(marked, outliers);
+  EXPECT_EQ(j["matches"].size(), 40u);  // the JSON keeps every match, marked
+  std::ifstream pairs(path("in.pairs"));
+  std::string line;
+  std::size_t data_lines = 0;
+  bool said = false;
+  while (std::getline(pairs, line)) {
+    if (line.rfind("#", 0) == 0) {
+      said = said || line.find("outlier matches left out") != std::string::npos;
+    } else {
+      ++data_lines;
+    }
+  }
+  EXPECT_TRUE(said);
+  EXPECT_EQ(data_lines, 40u - outliers);
+  EXPECT_NE(r.out.find("outliers:"), std::string::npos);
+}
+
 TEST_F(Cli, EvalAgreesWithMatchAndReadsGroundTruthFiles) {
   ASSERT_EQ(run({"match", path("a.off"), path("p.off"), "--samples", "30", "--pairs", path("ap.pairs"),
                  "--json", path("ap.json"), "--gt", path("p.gt")}).code, 0);

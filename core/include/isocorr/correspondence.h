@@ -32,6 +32,8 @@ struct MatchOptions {
   SelectionOptions selection;      // choosing phi among its alternatives (tau, threads and
                                    // adaptive sampling are taken from the fields above)
   std::uint32_t refinement_rounds = 5;  // assignment rounds polishing the GA's elite (0: off)
+  double outlier_factor = 0;       // > 0: mark matches with d_iso above this x the mean (3 in the
+                                   // author's code); 0 keeps every match unmarked
   unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
 };
 
@@ -42,6 +44,7 @@ struct Match {
   std::uint32_t source_vertex = 0;
   std::uint32_t target_vertex = 0;
   double d_iso = 0;  // this match's contribution (Eq. 2 over all other matches); a confidence
+  bool outlier = false;  // d_iso above MatchOptions::outlier_factor x the mean (outliers.h)
 };
 
 struct PhaseTimes {
@@ -87,6 +90,8 @@ struct MatchResult {
   std::uint32_t adaptive_sweeps = 0, adaptive_moves = 0;
   std::uint64_t seed = 0;
   std::size_t samples = 0;
+  double outlier_factor = 0;         // as asked; 0 = no outlier marking
+  std::size_t outliers = 0;          // matches marked as outliers
   PhaseTimes times;
 };
 
