@@ -4,6 +4,7 @@ add_library(isocorr_core
   src/correspondence.cpp
   src/correspondence_problem.cpp
   src/crossover.cpp
+  src/dense_map.cpp
   src/disk_area_profile.cpp
   src/edge_graph.cpp
   src/evaluation.cpp

@@ -5,6 +5,7 @@ add_executable(isocorr_core_tests
   core/adaptive_sampling_test.cpp
   core/correspondence_test.cpp
   core/crossover_test.cpp
+  core/dense_map_test.cpp
   core/disk_area_profile_test.cpp
   core/evaluation_test.cpp
   core/farthest_point_sampling_test.cpp

@@ -1,3 +1,4 @@
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <iostream>
@@ -6,6 +7,7 @@
 #include "commands.h"
 #include "exit_codes.h"
 #include "isocorr/correspondence.h"
+#include "isocorr/dense_map.h"
 #include "isocorr/evaluation.h"
 #include "mesh_loading.h"
 #include "result_json.h"
@@ -15,7 +17,7 @@ namespace isocorr::cli {
 namespace {
 
 struct MatchArgs {
-  std::string source, target, pairs_path, json_path, gt_path;
+  std::string source, target, pairs_path, json_path, gt_path, dense_path;
   bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false;
   MatchOptions options;
 };
@@ -117,6 +119,28 @@ int run_match(MatchArgs& a) {
     }
     if (Status s = write_pairs(a.pairs_path, pairs, header); !s) return report_error(s.error());
   }
+  if (!a.dense_path.empty()) {
+    const auto t = std::chrono::steady_clock::now();
+    auto image = dense_map(prepared->first.rows, prepared->first.diameter, prepared->second.graph, final_rows,
+                           prepared->second.diameter, {.threads = a.options.threads});
+    if (!image) return report_error(image.error());
+    VertexPairs dense;
+    for (std::size_t v = 0; v < image->size(); ++v) {
+      if ((*image)[v] < 0) continue;
+      dense.source.push_back(static_cast<std::uint32_t>(v));
+      dense.target.push_back(static_cast<std::uint32_t>((*image)[v]));
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+    std::printf("  dense map: %zu of %zu source vertices mapped in %.2fs, written to %s\n", dense.source.size(),
+                image->size(), seconds, a.dense_path.c_str());
+    std::vector<std::string> header = {
+        "isocorr match --dense " + a.source + " " + a.target,
+        "every source vertex of the matched component -> the target vertex whose distances to the " +
+            std::to_string(result->samples) + " matched samples are most alike (seed " +
+            std::to_string(result->seed) + ")",
+        "source_vertex target_vertex (0-based)"};
+    if (Status s = write_pairs(a.dense_path, dense, header); !s) return report_error(s.error());
+  }
   if (!a.json_path.empty()) {
     nlohmann::json j = to_json(*result);
     j["source"] = to_json(prepared->first.report);
@@ -166,6 +190,8 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_option("--area-weight", args->options.selection.area_weight,
                   "Weight of the disk-area profile mismatch when choosing among finalists")
       ->capture_default_str();
+  cmd->add_option("--dense", args->dense_path,
+                  "Also write a dense map: every source vertex -> a target vertex (same pairs format)");
   cmd->add_option("--outlier-factor", args->options.outlier_factor,
                   "Mark matches with d_iso above this x the mean as outliers (0: none; JSON shows them)");
   cmd->add_flag("--drop-outliers", args->drop_outliers,
