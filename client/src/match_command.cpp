@@ -18,7 +18,7 @@ namespace {
 
 struct MatchArgs {
   std::string source, target, pairs_path, json_path, gt_path, dense_path;
-  bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false;
+  bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false, landmarks = false;
   MatchOptions options;
 };
 
@@ -28,6 +28,10 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
               a.source.c_str(), meshes.source.n_vertices(), a.target.c_str(), meshes.target.n_vertices());
   for (const auto& w : s.report.warnings) std::printf("  source: %s\n", w.c_str());
   for (const auto& w : t.report.warnings) std::printf("  target: %s\n", w.c_str());
+  if (a.landmarks) {
+    std::printf("  landmarks: %zu extremity matches (initial bijection only; D_iso among them %.4f)\n",
+                r.matches.size(), r.d_iso);
+  }
   std::printf("  D_iso %.4f", r.d_iso);
   if (r.adaptive) std::printf(" (GA alone %.4f; adaptive sampling moved %u samples in %u sweeps)",
                               r.ga_d_iso, r.adaptive_moves, r.adaptive_sweeps);
@@ -59,7 +63,8 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
 }
 
 int run_match(MatchArgs& a) {
-  a.options.adaptive = !a.no_adaptive;
+  a.options.adaptive = !a.no_adaptive && !a.landmarks;
+  a.options.landmarks_only = a.landmarks;
   if (a.drop_outliers && a.options.outlier_factor == 0) a.options.outlier_factor = 3.0;
   if (Status s = validate_options(a.options); !s) return report_error(s.error());
   auto meshes = load_pair(a.source, a.target);
@@ -96,8 +101,8 @@ int run_match(MatchArgs& a) {
     if (a.drop_outliers && m.outlier) continue;
     pairs.source.push_back(m.source_vertex);
     pairs.target.push_back(m.target_vertex);
-    const auto sr = prepared->first.rows.row(i);
-    std::copy(sr.begin(), sr.end(), source_rows.append(prepared->first.rows.source(i)).begin());
+    const auto sr = prepared->first.rows.row(m.sample);
+    std::copy(sr.begin(), sr.end(), source_rows.append(prepared->first.rows.source(m.sample)).begin());
     const auto tr = final_rows.row(i);
     std::copy(tr.begin(), tr.end(), target_rows.append(final_rows.source(i)).begin());
   }
@@ -121,7 +126,7 @@ int run_match(MatchArgs& a) {
   }
   if (!a.dense_path.empty()) {
     const auto t = std::chrono::steady_clock::now();
-    auto image = dense_map(prepared->first.rows, prepared->first.diameter, prepared->second.graph, final_rows,
+    auto image = dense_map(source_rows, prepared->first.diameter, prepared->second.graph, target_rows,
                            prepared->second.diameter, {.threads = a.options.threads});
     if (!image) return report_error(image.error());
     VertexPairs dense;
@@ -169,6 +174,8 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_option("source", args->source, "Source mesh (OFF, OBJ, PLY or STL)")->required();
   cmd->add_option("target", args->target, "Target mesh")->required();
   cmd->add_option("--samples,-n", args->options.samples, "Samples per shape (N)")->capture_default_str();
+  cmd->add_flag("--landmarks", args->landmarks,
+                "Only the flip-resolved extremity matches (initial bijection), fast: for scan registration");
   cmd->add_option("--seed", args->options.seed, "Seed of every random choice")->capture_default_str();
   cmd->add_flag("--no-adaptive", args->no_adaptive, "Skip adaptive sampling (GA only)");
   cmd->add_option("--pairs", args->pairs_path, "Write 'source_vertex target_vertex' lines here");

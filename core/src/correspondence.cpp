@@ -76,6 +76,29 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
                               "%); the map may be flipped left to right");
   }
 
+  if (options.landmarks_only) {
+    // The extremity matches themselves, each with its distortion among them (Eq. 2 over phi).
+    const std::size_t k = chosen.pairs.size();
+    for (std::size_t i = 0; i < k; ++i) {
+      double sum = 0;
+      for (std::size_t l = 0; l < k; ++l) {
+        if (l == i) continue;
+        sum += std::abs(static_cast<double>(source.distance(chosen.pairs[i].source, chosen.pairs[l].source)) -
+                        target.distance(chosen.pairs[i].target, chosen.pairs[l].target));
+      }
+      const SamplePair& p = chosen.pairs[i];
+      result.matches.push_back({p.source, source.vertex(p.source), target.vertex(p.target),
+                                k > 1 ? sum / static_cast<double>(k - 1) : 0.0});
+      pi.push_back(p.target);
+    }
+    result.d_iso = result.ga_d_iso = result.paper_ga_d_iso = chosen.d_iso;
+    result.orientation_score = choice.scores[choice.chosen].orientation;  // of the map phi leads to
+    if (!choice.orientation_used) {
+      result.warnings.push_back("orientation unknown: a left-right mirrored map cannot be ruled out");
+    }
+    return result;
+  }
+
   if (progress) progress->phase_started(Phase::kGeneticAlgorithm);
   t = Clock::now();
   const auto orientation_cost =
@@ -105,7 +128,7 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   const auto d = per_match_d_iso(source, target, pi);
   result.matches.resize(pi.size());
   for (std::size_t i = 0; i < pi.size(); ++i) {
-    result.matches[i] = {source.vertex(i), target.vertex(pi[i]), d[i]};
+    result.matches[i] = {static_cast<std::uint32_t>(i), source.vertex(i), target.vertex(pi[i]), d[i]};
   }
   result.ga_d_iso = std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size());
   result.d_iso = result.ga_d_iso;
@@ -183,7 +206,7 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     auto dst = rows.append(target.rows.source(pi[i]));
     std::copy(src.begin(), src.end(), dst.begin());
   }
-  if (options.adaptive) {
+  if (options.adaptive && !options.landmarks_only) {
     if (progress) progress->phase_started(Phase::kAdaptiveSampling);
     const auto t = Clock::now();
     AdaptiveSamplingOptions as_options = options.adaptive_sampling;
@@ -213,7 +236,7 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     }
     result->d_iso = total / static_cast<double>(n);
   }
-  if (result->orientation_used) {
+  if (result->orientation_used && !options.landmarks_only) {
     std::vector<std::uint32_t> target_of(result->matches.size());
     for (std::size_t i = 0; i < target_of.size(); ++i) target_of[i] = result->matches[i].target_vertex;
     result->orientation_score = orientation_consistency(source.mesh, source.normals, source.samples,

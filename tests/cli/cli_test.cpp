@@ -109,6 +109,17 @@ TEST_F(Cli, DropOutliersLeavesThemOutOfThePairsFileAndSaysSo) {
   EXPECT_NE(r.out.find("outliers:"), std::string::npos);
 }
 
+TEST_F(Cli, LandmarksWritesOnlyTheExtremityMatches) {
+  const CommandResult r = run({"match", path("a.off"), path("b.ply"), "--samples", "40", "--landmarks",
+                               "--pairs", path("lm.pairs"), "--json", path("lm.json")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("landmarks:"), std::string::npos);
+  const auto j = nlohmann::json::parse(slurp(path("lm.json")));
+  EXPECT_EQ(j["matches"].size(), j["initial_bijection"]["matches"].size());
+  EXPECT_LT(j["matches"].size(), 13u);
+  EXPECT_EQ(j["generations"], 0);
+}
+
 TEST_F(Cli, EvalAgreesWithMatchAndReadsGroundTruthFiles) {
   ASSERT_EQ(run({"match", path("a.off"), path("p.off"), "--samples", "30", "--pairs", path("ap.pairs"),
                  "--json", path("ap.json"), "--gt", path("p.gt")}).code, 0);

@@ -70,6 +70,28 @@ TEST(Correspondence, RemeshedCopyIsMatched) {
   EXPECT_LT(ev.frac_err_above_0_1, 0.1);
 }
 
+TEST(Correspondence, LandmarksAreTheFlipResolvedExtremitiesOnly) {
+  const auto pair = testing::posed_creatures(4, 0.0, 0.8);
+  MatchOptions options;
+  options.samples = 60;
+  options.landmarks_only = true;
+  options.adaptive = false;
+  auto r = match_meshes(pair.source, pair.target, options);
+  ASSERT_TRUE(r) << r.error().message;
+  // The creature has six limb tips (head, two arms, two legs, tail).
+  EXPECT_GE(r->matches.size(), 5u);
+  EXPECT_LE(r->matches.size(), 12u);
+  EXPECT_EQ(r->generations, 0u);
+  EXPECT_EQ(r->matches.size(), r->initial_bijection.size());
+  for (std::size_t i = 0; i < r->matches.size(); ++i) {
+    EXPECT_EQ(r->matches[i].source_vertex, r->initial_bijection[i].first);
+    EXPECT_EQ(r->matches[i].target_vertex, r->initial_bijection[i].second);
+  }
+  const MapEvaluation ev = evaluate(pair, *r);
+  EXPECT_LT(ev.D_grd, 0.05);
+  EXPECT_EQ(ev.frac_err_above_0_1, 0.0);
+}
+
 TEST(Correspondence, SameSeedSameResultAndThreadCountDoesNotMatter) {
   const auto pair = testing::posed_creatures(3, 0.2, 0.9);
   MatchOptions options;

@@ -35,12 +35,16 @@ struct MatchOptions {
   double outlier_factor = 0;       // > 0: mark matches with d_iso above this x the mean (3 in the
                                    // author's code); 0 keeps every match unmarked
   unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
+  // Landmarks only: stop after the initial bijection (its alternatives resolved as usual) and
+  // return its handful of extremity matches; no GA, no adaptive sampling.
+  bool landmarks_only = false;
 };
 
 // Checks option ranges; kInvalidArgument naming the option.
 Status validate_options(const MatchOptions& options);
 
 struct Match {
+  std::uint32_t sample = 0;  // index of the source sample (row of PreparedShape::rows)
   std::uint32_t source_vertex = 0;
   std::uint32_t target_vertex = 0;
   double d_iso = 0;  // this match's contribution (Eq. 2 over all other matches); a confidence
