@@ -31,6 +31,7 @@ find_package(Eigen3 3.3 CONFIG REQUIRED)
 find_package(OpenMesh CONFIG REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
+find_package(PNG REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(client)

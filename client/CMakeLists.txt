@@ -5,6 +5,7 @@ add_executable(isocorr
   src/match_command.cpp
   src/eval_command.cpp
   src/generate_command.cpp
+  src/render_command.cpp
   src/result_json.cpp
   src/terminal_progress.cpp
 )

@@ -10,6 +10,7 @@ add_library(isocorr_core
   src/evaluation.cpp
   src/farthest_point_sampling.cpp
   src/genetic_algorithm.cpp
+  src/image.cpp
   src/geodesics.cpp
   src/initial_bijection.cpp
   src/linear_assignment.cpp
@@ -20,6 +21,7 @@ add_library(isocorr_core
   src/orientation_signature.cpp
   src/parallel.cpp
   src/procedural_shapes.cpp
+  src/render.cpp
   src/progress.cpp
   src/sample_set.cpp
   src/shape_preparation.cpp
@@ -30,7 +32,7 @@ target_include_directories(isocorr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/inclu
 target_compile_features(isocorr_core PUBLIC cxx_std_20)
 target_link_libraries(isocorr_core
   PUBLIC Threads::Threads
-  PRIVATE OpenMeshCore Eigen3::Eigen isocorr_warnings)
+  PRIVATE OpenMeshCore Eigen3::Eigen PNG::PNG isocorr_warnings)
 # OpenMesh's headers trip our stricter warnings; they are system headers to us.
 get_target_property(_om_inc OpenMeshCore INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(isocorr_core SYSTEM PRIVATE ${_om_inc})

@@ -17,6 +17,7 @@ add_executable(isocorr_core_tests
   core/orientation_test.cpp
   core/outliers_test.cpp
   core/real_data_test.cpp
+  core/render_test.cpp
   core/sample_set_test.cpp
 )
 target_link_libraries(isocorr_core_tests PRIVATE isocorr::core GTest::gtest_main isocorr_warnings)

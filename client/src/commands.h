@@ -13,5 +13,6 @@ using Runner = std::function<int()>;
 Runner add_match_command(CLI::App& app);
 Runner add_eval_command(CLI::App& app);
 Runner add_generate_command(CLI::App& app);
+Runner add_render_command(CLI::App& app);
 
 }  // namespace isocorr::cli

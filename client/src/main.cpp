@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   add(isocorr::cli::add_match_command);
   add(isocorr::cli::add_eval_command);
   add(isocorr::cli::add_generate_command);
+  add(isocorr::cli::add_render_command);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

@@ -307,18 +307,25 @@ Result<TriangleMesh> read_mesh(const std::filesystem::path& path) {
   return read_mesh_from_memory(buffer.str(), *format, name);
 }
 
-Status write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, bool binary) {
+namespace {
+
+// Builds an OpenMesh triangle mesh (faces a half-edge mesh cannot hold are an error) and
+// writes it; `colours`, when not empty, become per-vertex colours.
+Status write_through_openmesh(const TriangleMesh& mesh, std::span<const Rgb> colours,
+                              const std::filesystem::path& path, bool binary) {
   silence_openmesh();
   if (Status s = check_mesh(mesh, path.string()); !s) return s;
   auto format = mesh_format_from_name(path.extension().string());
   if (!format) return format.error();
   OpenMesh::TriMesh_ArrayKernelT<> om;
+  if (!colours.empty()) om.request_vertex_colors();
   std::vector<OpenMesh::VertexHandle> handles;
   handles.reserve(mesh.n_vertices());
-  for (const Vec3& p : mesh.positions) {
-    handles.push_back(om.add_vertex(OpenMesh::Vec3f(static_cast<float>(p[0]),
-                                                    static_cast<float>(p[1]),
+  for (std::size_t v = 0; v < mesh.n_vertices(); ++v) {
+    const Vec3& p = mesh.positions[v];
+    handles.push_back(om.add_vertex(OpenMesh::Vec3f(static_cast<float>(p[0]), static_cast<float>(p[1]),
                                                     static_cast<float>(p[2]))));
+    if (!colours.empty()) om.set_color(handles.back(), OpenMesh::Vec3uc(colours[v].r, colours[v].g, colours[v].b));
   }
   // Faces a half-edge mesh cannot hold (non-manifold) are refused by OpenMesh; writing such a
   // mesh would silently drop faces, so it is an error.
@@ -332,6 +339,7 @@ Status write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, b
   }
   OpenMesh::IO::Options opt;
   if (binary) opt += OpenMesh::IO::Options::Binary;
+  if (!colours.empty()) opt += OpenMesh::IO::Options::VertexColor;
   bool ok = false;
   try {
     const std::lock_guard<std::mutex> lock(openmesh_io_mutex());
@@ -341,6 +349,23 @@ Status write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, b
   }
   if (!ok) return Error{ErrorCode::kIo, path.string() + ": cannot write"};
   return Ok{};
+}
+
+}  // namespace
+
+Status write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path, bool binary) {
+  return write_through_openmesh(mesh, {}, path, binary);
+}
+
+Status write_coloured_ply(const TriangleMesh& mesh, std::span<const Rgb> colours,
+                          const std::filesystem::path& path, bool binary) {
+  if (colours.size() != mesh.n_vertices()) {
+    return invalid_argument(path.string() + ": " + std::to_string(colours.size()) + " colours for " +
+                            std::to_string(mesh.n_vertices()) + " vertices");
+  }
+  auto format = mesh_format_from_name(path.extension().string());
+  if (!format || *format != MeshFormat::kPly) return invalid_argument(path.string() + ": coloured meshes are written as .ply");
+  return write_through_openmesh(mesh, colours, path, binary);
 }
 
 }  // namespace isocorr

@@ -120,6 +120,26 @@ TEST_F(Cli, LandmarksWritesOnlyTheExtremityMatches) {
   EXPECT_EQ(j["generations"], 0);
 }
 
+TEST_F(Cli, RenderWritesAPictureAndColouredMeshes) {
+  ASSERT_EQ(run({"match", path("a.off"), path("b.ply"), "--samples", "30", "--pairs", path("r.pairs"), "--dense",
+                 path("rd.pairs")}).code, 0);
+  CommandResult r = run({"render", path("a.off"), path("b.ply"), path("r.pairs"), "--png", path("r.png"), "--ply",
+                         path("r"), "--width", "320", "--height", "160"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_GT(fs::file_size(path("r.png")), 1000u);
+  EXPECT_TRUE(fs::exists(path("r_source.ply")));
+  EXPECT_TRUE(fs::exists(path("r_target.ply")));
+  r = run({"render", path("a.off"), path("b.ply"), path("rd.pairs"), "--png", path("rd.png")});
+  ASSERT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.out.find("dense colouring"), std::string::npos);
+  r = run({"render", path("a.off"), path("b.ply"), path("r.pairs")});
+  EXPECT_EQ(r.code, 3);  // nothing to write
+  std::ofstream(path("far.pairs")) << "0 999999\n";
+  r = run({"render", path("a.off"), path("b.ply"), path("far.pairs"), "--png", path("far.png")});
+  EXPECT_EQ(r.code, 3);
+  EXPECT_NE(r.err.find("refers to a vertex"), std::string::npos) << r.err;
+}
+
 TEST_F(Cli, EvalAgreesWithMatchAndReadsGroundTruthFiles) {
   ASSERT_EQ(run({"match", path("a.off"), path("p.off"), "--samples", "30", "--pairs", path("ap.pairs"),
                  "--json", path("ap.json"), "--gt", path("p.gt")}).code, 0);

@@ -4,9 +4,11 @@
 #pragma once
 
 #include <filesystem>
+#include <span>
 #include <string>
 #include <string_view>
 
+#include "isocorr/image.h"
 #include "isocorr/mesh.h"
 #include "isocorr/status.h"
 
@@ -42,5 +44,10 @@ Status check_mesh(const TriangleMesh& mesh, std::string_view source_name = "mesh
 // PLY and STL are written binary when `binary` is set. Fails with kIo or kInvalidArgument.
 Status write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path,
                   bool binary = false);
+
+// Writes a PLY with one RGB colour per vertex (what MeshLab shows), binary or ASCII.
+// Fails with kInvalidArgument when the colours do not match the vertices, kIo on write errors.
+Status write_coloured_ply(const TriangleMesh& mesh, std::span<const Rgb> colours,
+                          const std::filesystem::path& path, bool binary = true);
 
 }  // namespace isocorr
