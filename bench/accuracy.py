@@ -2,8 +2,8 @@
 """Accuracy and speed of `isocorr match` on every pair of ../shared/data/pairs.tsv.
 
 Runs the real binary once per pair (N samples, every match kept), reads its JSON result and
-prints one table: pair, vertices, D_iso, D_grd, share of matches with error > 0.1, seconds per
-phase, then the means per dataset. With --check, each pairs file is also scored by the
+prints one table: pair, vertices, D_iso, D_grd (final, GA alone, and the best map onto the same
+target samples), share of matches with error > 0.1, seconds per phase, then the means per dataset. With --check, each pairs file is also scored by the
 independent evaluator (../shared/evaluator/evaluate.py) and the two D_grd must agree.
 
     bench/accuracy.py [--binary build/client/isocorr] [--data ../shared/data] [--samples 100]
@@ -47,7 +47,7 @@ def main():
     rows = [r for r in rows if a.only in r['source'] or a.only in r['target']]
 
     header = (f"{'pair':58s} {'V_src':>6s} {'V_tgt':>6s} {'D_iso':>7s} {'GA_Diso':>7s} {'D_grd':>7s} "
-              f"{'err>0.1':>7s} {'load':>5s} {'geod':>5s} {'phi':>5s} {'GA':>5s} {'AS':>5s} {'total':>6s} {'wall':>6s}"
+              f"{'GA_grd':>7s} {'oracle':>7s} {'err>0.1':>7s} {'load':>5s} {'geod':>5s} {'phi':>5s} {'GA':>5s} {'AS':>5s} {'total':>6s} {'wall':>6s}"
               + ('  check' if a.check else ''))
     print(header)
     print('-' * len(header))
@@ -81,9 +81,10 @@ def main():
         res = dict(pair=name, dataset=r['source'].split('/')[0], v_src=j['source']['vertices'],
                    v_tgt=j['target']['vertices'], d_iso=j['D_iso'], ga_d_iso=j['ga_D_iso'],
                    d_grd=ev['D_grd'], flip=ev['frac_err_gt_0.1'], wall=wall, ambiguous=j['ambiguous_symmetry'],
+                   ga_d_grd=ev.get('ga_D_grd', float('nan')), oracle=ev.get('oracle_D_grd', float('nan')),
                    **{k: tm[k] for k in tm})
         line = (f"{name:58s} {res['v_src']:6d} {res['v_tgt']:6d} {res['d_iso']:7.4f} {res['ga_d_iso']:7.4f} "
-                f"{res['d_grd']:7.4f} {100 * res['flip']:6.1f}% {tm['loading']:5.2f} {tm['geodesics']:5.2f} "
+                f"{res['d_grd']:7.4f} {res['ga_d_grd']:7.4f} {res['oracle']:7.4f} {100 * res['flip']:6.1f}% {tm['loading']:5.2f} {tm['geodesics']:5.2f} "
                 f"{tm['initial_bijection']:5.2f} {tm['genetic_algorithm']:5.2f} {tm['adaptive_sampling']:5.2f} "
                 f"{tm['total']:6.2f} {wall:6.2f}" + ('  ambiguous' if res['ambiguous'] else ''))
         if a.check:
@@ -108,12 +109,16 @@ def main():
     for g, rs in groups.items():
         m = lambda k: sum(x[k] for x in rs) / len(rs)
         print(f"{'mean ' + g + f' ({len(rs)} pairs)':72s} {m('d_iso'):7.4f} {m('ga_d_iso'):7.4f} {m('d_grd'):7.4f} "
-              f"{100 * m('flip'):6.1f}% {m('loading'):5.2f} {m('geodesics'):5.2f} {m('initial_bijection'):5.2f} "
+              f"{m('ga_d_grd'):7.4f} {m('oracle'):7.4f} {100 * m('flip'):6.1f}% {m('loading'):5.2f} {m('geodesics'):5.2f} {m('initial_bijection'):5.2f} "
               f"{m('genetic_algorithm'):5.2f} {m('adaptive_sampling'):5.2f} {m('total'):6.2f} {m('wall'):6.2f}")
     flagged = [x for x in results if x['ambiguous']]
     bad = [x for x in results if x['flip'] > 0.05]
     print(f"pairs with > 5% of matches off by more than 0.1: {len(bad)}; of those flagged ambiguous by isocorr: "
           f"{sum(1 for x in bad if x['ambiguous'])}; flagged in all: {len(flagged)}")
+    gaps = [x['ga_d_grd'] / x['oracle'] - 1 for x in results if x['oracle'] > 0]
+    if gaps:
+        print(f"GA alone above the best map onto the same target samples: mean {100 * sum(gaps) / len(gaps):.1f}%, "
+              f"worst {100 * max(gaps):.1f}%; pairs within 10%: {sum(1 for g in gaps if g <= 0.10)} of {len(gaps)}")
     worst = max(results, key=lambda x: x['flip'])
     print(f"largest share of matches with error > 0.1: {100 * worst['flip']:.1f}% ({worst['pair']})")
     print(f"files: {out_dir}")

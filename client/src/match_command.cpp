@@ -23,7 +23,8 @@ struct MatchArgs {
 };
 
 void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedShape& s,
-                   const PreparedShape& t, const MatchResult& r, const MapEvaluation* ev) {
+                   const PreparedShape& t, const MatchResult& r, const MapEvaluation* ev,
+                   const MapEvaluation* ga_ev, const OracleMap* oracle) {
   std::printf("isocorr match: %zu samples  %s (%zu vertices) -> %s (%zu vertices)\n", r.samples,
               a.source.c_str(), meshes.source.n_vertices(), a.target.c_str(), meshes.target.n_vertices());
   for (const auto& w : s.report.warnings) std::printf("  source: %s\n", w.c_str());
@@ -53,6 +54,10 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
   if (ev && ev->n_gt_known > 0) {
     std::printf("  ground truth: D_grd %.4f  matches with error > 0.1: %.1f%%  (%zu of %zu with known truth)\n",
                 ev->D_grd, 100.0 * ev->frac_err_above_0_1, ev->n_gt_known, ev->n_matches);
+  }
+  if (ga_ev && oracle) {
+    std::printf("  GA alone: D_grd %.4f; best possible map onto the same target samples: D_grd %.4f\n", ga_ev->D_grd,
+                oracle->D_grd);
   }
   const std::size_t shown = std::min<std::size_t>(r.matches.size(), 10);
   std::printf("  matches (source vertex -> target vertex, d_iso), first %zu of %zu%s:\n", shown,
@@ -106,11 +111,30 @@ int run_match(MatchArgs& a) {
     const auto tr = final_rows.row(i);
     std::copy(tr.begin(), tr.end(), target_rows.append(final_rows.source(i)).begin());
   }
-  std::optional<MapEvaluation> ev;
+  std::optional<MapEvaluation> ev, ga_ev;
+  std::optional<OracleMap> oracle;
   if (gt) {
     ev = evaluate_map(pairs, source_rows, prepared->first.diameter, target_rows, prepared->second.diameter, &*gt);
+    if (!a.landmarks && result->ga_target_samples.size() == result->matches.size()) {
+      // The GA's own map (before adaptive sampling) and the best any map onto the same target
+      // samples could do: how far the GA is from its optimum.
+      VertexPairs ga_pairs;
+      GeodesicRows ga_rows(prepared->second.rows.n_vertices());
+      for (std::size_t i = 0; i < result->matches.size(); ++i) {
+        const std::uint32_t j = result->ga_target_samples[i];
+        ga_pairs.source.push_back(result->matches[i].source_vertex);
+        ga_pairs.target.push_back(prepared->second.rows.source(j));
+        const auto row = prepared->second.rows.row(j);
+        std::copy(row.begin(), row.end(), ga_rows.append(prepared->second.rows.source(j)).begin());
+      }
+      ga_ev = evaluate_map(ga_pairs, prepared->first.rows, prepared->first.diameter, ga_rows,
+                           prepared->second.diameter, &*gt);
+      oracle = best_bijection_onto_samples(prepared->first.samples.vertices(), prepared->second.rows,
+                                           prepared->second.diameter, *gt);
+    }
   }
-  print_summary(a, *meshes, prepared->first, prepared->second, *result, ev ? &*ev : nullptr);
+  print_summary(a, *meshes, prepared->first, prepared->second, *result, ev ? &*ev : nullptr,
+                ga_ev ? &*ga_ev : nullptr, oracle ? &*oracle : nullptr);
 
   if (!a.pairs_path.empty()) {
     std::vector<std::string> header = {
@@ -157,6 +181,10 @@ int run_match(MatchArgs& a) {
     if (ev) {
       j["evaluation"] = to_json(*ev, false);
       j["evaluation"]["ground_truth"] = gt->description;
+      if (ga_ev && oracle) {
+        j["evaluation"]["ga_D_grd"] = ga_ev->D_grd;
+        j["evaluation"]["oracle_D_grd"] = oracle->D_grd;
+      }
     }
     std::ofstream out(a.json_path);
     out << j.dump(2) << '\n';

@@ -126,6 +126,7 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   }
 
   const auto d = per_match_d_iso(source, target, pi);
+  result.ga_target_samples = pi;
   result.matches.resize(pi.size());
   for (std::size_t i = 0; i < pi.size(); ++i) {
     result.matches[i] = {static_cast<std::uint32_t>(i), source.vertex(i), target.vertex(pi[i]), d[i]};

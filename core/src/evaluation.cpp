@@ -1,5 +1,7 @@
 #include "isocorr/evaluation.h"
 
+#include "isocorr/linear_assignment.h"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -213,6 +215,36 @@ Result<MapEvaluation> evaluate_map_on_meshes(const TriangleMesh& source, const T
   });
   if (!failure.empty()) return invalid_argument(failure);
   return evaluate_map(pairs, sides[0].rows, sides[0].diameter, sides[1].rows, sides[1].diameter, gt);
+}
+
+OracleMap best_bijection_onto_samples(std::span<const std::uint32_t> source_sample_vertices,
+                                      const GeodesicRows& target_sample_rows, double target_diameter,
+                                      const GroundTruth& gt) {
+  const std::size_t n = source_sample_vertices.size();
+  OracleMap out;
+  if (n == 0 || target_sample_rows.n_rows() != n || !(target_diameter > 0)) return out;
+  std::vector<double> cost(n * n, 0.0);
+  std::vector<bool> known(n, false);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint32_t v = source_sample_vertices[i];
+    const std::int64_t g = v < gt.target_of_source.size() ? gt.target_of_source[v] : -1;
+    if (g < 0 || static_cast<std::size_t>(g) >= target_sample_rows.n_vertices()) continue;
+    known[i] = true;
+    for (std::size_t j = 0; j < n; ++j) {
+      const float d = target_sample_rows.row(j)[static_cast<std::size_t>(g)];
+      cost[i * n + j] = d == kUnreachable ? 1.0 : std::min(1.0, d / target_diameter);
+    }
+  }
+  const auto assignment = linear_assignment(cost, n);
+  out.target_sample = assignment;
+  double total = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!known[i]) continue;
+    total += cost[i * n + assignment[i]];
+    ++out.n_gt_known;
+  }
+  out.D_grd = out.n_gt_known ? total / static_cast<double>(out.n_gt_known) : 0.0;
+  return out;
 }
 
 }  // namespace isocorr

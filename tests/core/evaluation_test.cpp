@@ -1,6 +1,10 @@
 #include "isocorr/evaluation.h"
 
+#include "isocorr/correspondence.h"
+
 #include <gtest/gtest.h>
+
+#include "test_pairs.h"
 
 #include <cmath>
 #include <filesystem>
@@ -90,6 +94,33 @@ TEST(Evaluation, FilesAreReadWithClearErrors) {
   const TriangleMesh m = icosphere(1);
   EXPECT_FALSE(evaluate_map_on_meshes(m, m, VertexPairs{{0}, {9999}}, nullptr));
   fs::remove_all(dir);
+}
+
+TEST(Evaluation, OracleIsExactOnACopyAndNeverWorseThanTheGa) {
+  const auto pair = testing::posed_creatures(3, 0.0, 0.8);
+  auto prepared = prepare_pair(pair.source, pair.target, 40, 0, nullptr, nullptr);
+  ASSERT_TRUE(prepared);
+  MatchOptions options;
+  options.samples = 40;
+  options.adaptive = false;
+  auto r = match_prepared(prepared->first, prepared->second, options);
+  ASSERT_TRUE(r);
+  const OracleMap oracle = best_bijection_onto_samples(prepared->first.samples.vertices(), prepared->second.rows,
+                                                       prepared->second.diameter, pair.gt);
+  EXPECT_EQ(oracle.n_gt_known, 40u);
+  // Any bijection onto the same samples, the GA's included, has at least the oracle's D_grd.
+  double ga = 0;
+  for (std::size_t i = 0; i < 40; ++i) {
+    const auto truth = static_cast<std::size_t>(pair.gt.target_of_source[prepared->first.samples.vertex(i)]);
+    ga += prepared->second.rows.row(r->ga_target_samples[i])[truth] / prepared->second.diameter;
+  }
+  EXPECT_LE(oracle.D_grd, ga / 40 + 1e-12);
+  // Source samples as targets (same mesh, identity truth): the oracle finds the identity.
+  auto self = prepare_pair(pair.source, pair.source, 40, 0, nullptr, nullptr);
+  ASSERT_TRUE(self);
+  const OracleMap exact = best_bijection_onto_samples(self->first.samples.vertices(), self->second.rows,
+                                                      self->second.diameter, identity_ground_truth(pair.source.n_vertices()));
+  EXPECT_NEAR(exact.D_grd, 0.0, 1e-9);
 }
 
 }  // namespace

@@ -69,6 +69,8 @@ struct ScreenedAlternative {
 
 struct MatchResult {
   std::vector<Match> matches;        // one per source sample, in sampling order
+  // The GA's (refined) map before adaptive sampling: target sample index of each match.
+  std::vector<std::uint32_t> ga_target_samples;
   double d_iso = 0;                  // Eq. 1 over the final map
   double ga_d_iso = 0;               // Eq. 1 over the GA's (refined) map, before adaptive sampling
   double paper_ga_d_iso = 0;         // Eq. 1 over the GA's elite as the paper's GA leaves it

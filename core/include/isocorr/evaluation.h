@@ -72,4 +72,19 @@ Result<MapEvaluation> evaluate_map_on_meshes(const TriangleMesh& source, const T
                                              const VertexPairs& pairs, const GroundTruth* gt,
                                              unsigned threads = 0);
 
+// The floor of a sparse map onto given target samples: the one-to-one assignment of the source
+// samples to the target samples (rows of target_sample_rows, raw) minimising the summed
+// normalised geodesic distance between each match's target sample and the source sample's
+// true image (Hungarian method). Source samples whose truth is unknown are assigned at no
+// cost and left out of `D_grd`. Used to judge the GA: any map onto these samples has at least
+// this D_grd. O(N^3).
+struct OracleMap {
+  std::vector<std::uint32_t> target_sample;  // per source sample: index of its target sample
+  double D_grd = 0;                          // over the source samples with known truth
+  std::size_t n_gt_known = 0;
+};
+OracleMap best_bijection_onto_samples(std::span<const std::uint32_t> source_sample_vertices,
+                                      const GeodesicRows& target_sample_rows, double target_diameter,
+                                      const GroundTruth& gt);
+
 }  // namespace isocorr
