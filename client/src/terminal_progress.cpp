@@ -45,4 +45,20 @@ void TerminalProgress::adaptive_iteration(const AdaptiveSamplingStats& s) {
   redraw(buf, false);
 }
 
+void TerminalProgress::bijection_chosen(const BijectionChoiceStats& s) {
+  if (!enabled_) return;
+  char buf[224];
+  int n = std::snprintf(buf, sizeof buf, "%-18s %zu extremity matches; alternative %zu of %zu chosen among %zu finalists",
+                        "initial_bijection", s.extremity_matches, s.chosen, s.alternatives, s.finalists);
+  if (s.orientation >= 0 && n > 0 && static_cast<std::size_t>(n) < sizeof buf) {
+    n += std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), "; orientation %.0f%%", 100 * s.orientation);
+  }
+  if (s.runner_up_gap >= 0 && n > 0 && static_cast<std::size_t>(n) < sizeof buf) {
+    std::snprintf(buf + n, sizeof buf - static_cast<std::size_t>(n), "; runner-up %.0f%% behind%s", 100 * s.runner_up_gap,
+                  s.ambiguous ? " (ambiguous)" : "");
+  }
+  std::cerr << "\r\033[K" << buf << '\n' << std::flush;
+  line_open_ = false;
+}
+
 }  // namespace isocorr::cli

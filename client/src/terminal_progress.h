@@ -16,6 +16,7 @@ class TerminalProgress final : public ProgressSink {
   void phase_finished(Phase phase, double seconds) override;
   void generation(Phase phase, const GenerationStats& stats) override;
   void adaptive_iteration(const AdaptiveSamplingStats& stats) override;
+  void bijection_chosen(const BijectionChoiceStats& stats) override;
 
  private:
   void redraw(const std::string& line, bool force);

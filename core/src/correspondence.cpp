@@ -76,6 +76,18 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
                               "%); the map may be flipped left to right");
   }
 
+  if (progress) {
+    BijectionChoiceStats stats;
+    stats.extremity_matches = chosen.pairs.size();
+    stats.alternatives = phi->alternatives.size();
+    stats.finalists = choice.finalists.size();
+    stats.chosen = choice.chosen;
+    const double o = choice.scores[choice.chosen].orientation;
+    stats.orientation = std::isnan(o) ? -1.0 : o;
+    stats.runner_up_gap = std::isinf(choice.runner_up_gap) ? -1.0 : choice.runner_up_gap;
+    stats.ambiguous = result.ambiguous_symmetry;
+    progress->bijection_chosen(stats);
+  }
   if (options.landmarks_only) {
     // The extremity matches themselves, each with its distortion among them (Eq. 2 over phi).
     const std::size_t k = chosen.pairs.size();

@@ -2,6 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
 #include <set>
 
 #include "isocorr/evaluation.h"
@@ -90,6 +93,42 @@ TEST(Correspondence, LandmarksAreTheFlipResolvedExtremitiesOnly) {
   const MapEvaluation ev = evaluate(pair, *r);
   EXPECT_LT(ev.D_grd, 0.05);
   EXPECT_EQ(ev.frac_err_above_0_1, 0.0);
+}
+
+TEST(Correspondence, ProgressReportsPhasesInOrderAndTheChosenAlternative) {
+  struct Recorder : ProgressSink {
+    std::vector<std::string> events;
+    std::vector<BijectionChoiceStats> choices;
+    std::uint32_t generations = 0, sweeps = 0;
+    void phase_started(Phase p) override { events.push_back(std::string("start ") + phase_name(p)); }
+    void phase_finished(Phase p, double) override { events.push_back(std::string("end ") + phase_name(p)); }
+    void generation(Phase p, const GenerationStats& g) override {
+      if (p == Phase::kGeneticAlgorithm) {
+        EXPECT_EQ(g.generation, generations + 1);
+        ++generations;
+      }
+    }
+    void adaptive_iteration(const AdaptiveSamplingStats& a) override { sweeps = a.iteration; }
+    void bijection_chosen(const BijectionChoiceStats& c) override {
+      events.push_back("chosen");
+      choices.push_back(c);
+    }
+  } rec;
+  const auto pair = testing::posed_creatures(3, 0.0, 0.6);
+  MatchOptions options;
+  options.samples = 40;
+  auto r = match_meshes(pair.source, pair.target, options, &rec);
+  ASSERT_TRUE(r);
+  const std::vector<std::string> expected = {"start geodesics", "end geodesics", "start initial_bijection",
+                                             "end initial_bijection", "chosen", "start genetic_algorithm",
+                                             "end genetic_algorithm", "start adaptive_sampling", "end adaptive_sampling"};
+  EXPECT_EQ(rec.events, expected);
+  ASSERT_EQ(rec.choices.size(), 1u);
+  EXPECT_EQ(rec.choices[0].chosen, r->chosen_alternative);
+  EXPECT_EQ(rec.choices[0].extremity_matches, r->initial_bijection.size());
+  EXPECT_EQ(rec.choices[0].ambiguous, r->ambiguous_symmetry);
+  EXPECT_EQ(rec.generations, r->generations);
+  EXPECT_EQ(rec.sweeps, r->adaptive_sweeps);
 }
 
 TEST(Correspondence, SameSeedSameResultAndThreadCountDoesNotMatter) {

@@ -4,6 +4,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -33,6 +34,17 @@ struct AdaptiveSamplingStats {
   double elapsed_seconds = 0;
 };
 
+// Which alternative of the initial bijection was chosen, and how sure the choice is.
+struct BijectionChoiceStats {
+  std::size_t extremity_matches = 0;   // matches in phi
+  std::size_t alternatives = 0;        // alternatives of phi scored
+  std::size_t finalists = 0;           // distinct maps that reached the final choice
+  std::size_t chosen = 0;              // index of the chosen alternative (0: the small GA's best)
+  double orientation = -1;             // orientation score of its map in [0, 1]; -1: unknown
+  double runner_up_gap = -1;           // relative score gap to the runner-up; -1: no runner-up
+  bool ambiguous = false;              // the gap is below the ambiguity threshold
+};
+
 // Receives events on the thread that runs the job. Implementations must be quick (copy and
 // return); the default implementations ignore the event.
 class ProgressSink {
@@ -42,6 +54,7 @@ class ProgressSink {
   virtual void phase_finished(Phase, double /*seconds*/) {}
   virtual void generation(Phase, const GenerationStats&) {}
   virtual void adaptive_iteration(const AdaptiveSamplingStats&) {}
+  virtual void bijection_chosen(const BijectionChoiceStats&) {}
 };
 
 // Set from any thread; polled by core between generations, sweeps and Dijkstra runs.
