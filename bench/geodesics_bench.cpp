@@ -1,15 +1,18 @@
 // Single-source Dijkstra throughput on one mesh: the pipeline's dominant cost (one run per
 // sample for sampling, one per adaptive-sampling move).
 //
-//   isocorr_bench_geodesics MESH [--runs K]      prints ms per run and settled vertices per second
+//   isocorr_bench_geodesics MESH [--runs K] [--method dijkstra|heat]
+//       prints the set-up time (heat: factorisation), ms per run and vertices per second
 #include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <cstdio>
+#include <memory>
 #include <vector>
 
 #include "isocorr/edge_graph.h"
 #include "isocorr/geodesics.h"
+#include "isocorr/heat_geodesics.h"
 #include "isocorr/mesh_io.h"
 
 int main(int argc, char** argv) {
@@ -18,6 +21,8 @@ int main(int argc, char** argv) {
   unsigned runs = 50;
   app.add_option("mesh", path, "Mesh file")->required();
   app.add_option("--runs", runs, "Number of single-source runs")->check(CLI::Range(1u, 100000u));
+  std::string method = "dijkstra";
+  app.add_option("--method", method, "dijkstra or heat")->check(CLI::IsMember({"dijkstra", "heat"}));
   CLI11_PARSE(app, argc, argv);
   auto mesh = isocorr::read_mesh(path);
   if (!mesh) {
@@ -27,16 +32,32 @@ int main(int argc, char** argv) {
   const auto graph = isocorr::EdgeGraph::build(*mesh);
   std::vector<float> row(graph.n_vertices());
   isocorr::DijkstraWorkspace work;
+  const auto setup0 = std::chrono::steady_clock::now();
+  std::shared_ptr<const isocorr::HeatGeodesics> heat;
+  if (method == "heat") {
+    auto built = isocorr::HeatGeodesics::build(*mesh);
+    if (!built) {
+      std::fprintf(stderr, "isocorr_bench_geodesics: %s\n", built.error().message.c_str());
+      return 3;
+    }
+    heat = *built;
+  }
+  const double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup0).count();
   double checksum = 0;
   const auto t0 = std::chrono::steady_clock::now();
   for (unsigned r = 0; r < runs; ++r) {
     const auto source = static_cast<std::uint32_t>((static_cast<std::uint64_t>(r) * 7919u) % graph.n_vertices());
-    isocorr::dijkstra(graph, source, row, work);
+    if (heat) {
+      heat->distances(graph, source, row);
+    } else {
+      isocorr::dijkstra(graph, source, row, work);
+    }
     checksum += row[(source + 1) % row.size()];
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("%s: %zu vertices, %zu edges, %u runs: %.3f ms per run, %.1f M vertices/s (checksum %.6g)\n",
-              path.c_str(), graph.n_vertices(), graph.n_edges(), runs, 1e3 * seconds / runs,
+  std::printf("%s (%s): %zu vertices, %zu edges, set-up %.3f s, %u runs: %.3f ms per run, %.1f M vertices/s "
+              "(checksum %.6g)\n",
+              path.c_str(), method.c_str(), graph.n_vertices(), graph.n_edges(), setup, runs, 1e3 * seconds / runs,
               graph.n_vertices() * runs / seconds / 1e6, checksum);
   return 0;
 }

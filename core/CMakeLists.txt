@@ -6,10 +6,12 @@ add_library(isocorr_core
   src/crossover.cpp
   src/dense_map.cpp
   src/disk_area_profile.cpp
+  src/distance_solver.cpp
   src/edge_graph.cpp
   src/evaluation.cpp
   src/farthest_point_sampling.cpp
   src/genetic_algorithm.cpp
+  src/heat_geodesics.cpp
   src/image.cpp
   src/geodesics.cpp
   src/initial_bijection.cpp

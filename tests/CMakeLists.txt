@@ -10,6 +10,7 @@ add_executable(isocorr_core_tests
   core/evaluation_test.cpp
   core/farthest_point_sampling_test.cpp
   core/genetic_algorithm_test.cpp
+  core/heat_geodesics_test.cpp
   core/geodesics_test.cpp
   core/linear_assignment_test.cpp
   core/mesh_io_test.cpp

@@ -17,7 +17,7 @@ namespace isocorr::cli {
 namespace {
 
 struct MatchArgs {
-  std::string source, target, pairs_path, json_path, gt_path, dense_path;
+  std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "dijkstra";
   bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false, landmarks = false;
   MatchOptions options;
 };
@@ -70,6 +70,9 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
 int run_match(MatchArgs& a) {
   a.options.adaptive = !a.no_adaptive && !a.landmarks;
   a.options.landmarks_only = a.landmarks;
+  auto method = geodesic_method_from_name(a.geodesics);
+  if (!method) return report_error(method.error());
+  a.options.geodesics = *method;
   if (a.drop_outliers && a.options.outlier_factor == 0) a.options.outlier_factor = 3.0;
   if (Status s = validate_options(a.options); !s) return report_error(s.error());
   auto meshes = load_pair(a.source, a.target);
@@ -89,7 +92,7 @@ int run_match(MatchArgs& a) {
 
   TerminalProgress progress(!a.quiet && stderr_is_terminal());
   auto prepared = prepare_pair(meshes->source, meshes->target, a.options.samples, a.options.threads,
-                               &progress, nullptr);
+                               &progress, nullptr, a.options.geodesics);
   if (!prepared) return report_error(prepared.error());
   GeodesicRows final_rows;
   auto result = match_prepared(prepared->first, prepared->second, a.options, &progress, nullptr, &final_rows);
@@ -113,7 +116,12 @@ int run_match(MatchArgs& a) {
   }
   std::optional<MapEvaluation> ev, ga_ev;
   std::optional<OracleMap> oracle;
-  if (gt) {
+  if (gt && a.options.geodesics != GeodesicMethod::kDijkstra) {
+    // The yardstick is edge-path distances (as ../shared/evaluator): evaluate from scratch.
+    auto e = evaluate_map_on_meshes(meshes->source, meshes->target, pairs, &*gt, a.options.threads);
+    if (!e) return report_error(e.error());
+    ev = std::move(*e);
+  } else if (gt) {
     ev = evaluate_map(pairs, source_rows, prepared->first.diameter, target_rows, prepared->second.diameter, &*gt);
     if (!a.landmarks && result->ga_target_samples.size() == result->matches.size()) {
       // The GA's own map (before adaptive sampling) and the best any map onto the same target
@@ -172,6 +180,7 @@ int run_match(MatchArgs& a) {
   }
   if (!a.json_path.empty()) {
     nlohmann::json j = to_json(*result);
+    j["geodesics"] = geodesic_method_name(a.options.geodesics);
     j["source"] = to_json(prepared->first.report);
     j["source"]["path"] = a.source;
     j["source"]["diameter"] = prepared->first.diameter;
@@ -212,6 +221,11 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_flag("--gt-identity", args->gt_identity, "Ground truth is identity on vertex ids; adds D_grd");
   cmd->add_option("--threads", args->options.threads, "Worker threads (0: one per core); results do not depend on it");
   cmd->add_option("--max-generations", args->options.ga.max_generations, "Upper bound on GA generations")
+      ->capture_default_str();
+  cmd->add_option("--geodesics", args->geodesics,
+                  "Distances for sampling, fitness and adaptive sampling: dijkstra (edge paths, the paper) or "
+                  "heat (heat method); evaluation always uses edge paths")
+      ->check(CLI::IsMember({"dijkstra", "heat"}))
       ->capture_default_str();
   cmd->add_option("--as-radius", args->options.adaptive_sampling.search_radius,
                   "Adaptive sampling search radius (normalised; 0 = one-ring as in the paper)")

@@ -87,7 +87,8 @@ double map_d_iso(const SampleSet& s, const TargetState& t) {
 Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const EdgeGraph& graph,
                                                  double diameter, GeodesicRows rows,
                                                  const AdaptiveSamplingOptions& options,
-                                                 ProgressSink* progress, const CancelToken* cancel) {
+                                                 ProgressSink* progress, const CancelToken* cancel,
+                                                 const DistanceSolver* solver) {
   const std::size_t n = source.size();
   if (rows.n_rows() != n) return invalid_argument("adaptive sampling needs one target row per match");
   if (n < 3) return invalid_argument("adaptive sampling needs at least 3 matches");
@@ -187,7 +188,13 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
       }
       if (movers.empty()) continue;
       parallel_for(movers.size(), threads, [&](std::size_t b, std::size_t e) {
-        for (std::size_t k = b; k < e; ++k) rows.recompute(movers[k], graph, vertex[movers[k]], work[k]);
+        for (std::size_t k = b; k < e; ++k) {
+          if (solver) {
+            rows.recompute(movers[k], graph, *solver, vertex[movers[k]]);
+          } else {
+            rows.recompute(movers[k], graph, vertex[movers[k]], work[k]);
+          }
+        }
       });
       for (std::size_t i : movers) {
         for (std::size_t l = 0; l < n; ++l) {

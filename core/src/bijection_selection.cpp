@@ -179,7 +179,7 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
         std::copy(src.begin(), src.end(), dst.begin());
       }
       auto run = adaptive_sampling(source, target_shape->graph, target_shape->diameter, std::move(rows), as,
-                                   nullptr, cancel);
+                                   nullptr, cancel, &target_shape->solver);
       if (run) {
         choice.scores[k].screened_d_iso = run->d_iso_after;
         choice.scores[k].screened_area_mismatch = disk_profile_mismatch(

@@ -225,7 +225,7 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     AdaptiveSamplingOptions as_options = options.adaptive_sampling;
     as_options.threads = options.threads;
     auto as = adaptive_sampling(source.samples, target.graph, target.diameter, std::move(rows),
-                                as_options, progress, cancel);
+                                as_options, progress, cancel, &target.solver);
     if (!as) return as.error();
     result->times.adaptive_sampling = since(t);
     if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result->times.adaptive_sampling);
@@ -269,13 +269,14 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
 Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source, TriangleMesh target,
                                                              std::size_t n_samples, unsigned threads,
                                                              ProgressSink* progress,
-                                                             const CancelToken* cancel) {
+                                                             const CancelToken* cancel,
+                                                             GeodesicMethod method) {
   if (progress) progress->phase_started(Phase::kGeodesics);
   const auto t = Clock::now();
   std::optional<Result<PreparedShape>> prepared[2];
   TriangleMesh* meshes[2] = {&source, &target};
   parallel_for(2, threads == 0 ? 2 : std::min(threads, 2u), [&](std::size_t b, std::size_t e) {
-    for (std::size_t k = b; k < e; ++k) prepared[k].emplace(prepare_shape(std::move(*meshes[k]), n_samples, cancel));
+    for (std::size_t k = b; k < e; ++k) prepared[k].emplace(prepare_shape(std::move(*meshes[k]), n_samples, cancel, method));
   });
   for (int k = 0; k < 2; ++k) {
     if (!*prepared[k]) {
@@ -293,7 +294,7 @@ Result<MatchResult> match_meshes(TriangleMesh source, TriangleMesh target, const
   if (Status s = validate_options(options); !s) return s.error();
   const auto t = Clock::now();
   auto pair = prepare_pair(std::move(source), std::move(target), options.samples, options.threads,
-                           progress, cancel);
+                           progress, cancel, options.geodesics);
   if (!pair) return pair.error();
   const double geodesics = since(t);
   auto result = match_prepared(pair->first, pair->second, options, progress, cancel);

@@ -32,7 +32,8 @@ std::uint32_t extreme_probe(const EdgeGraph& graph, std::span<const Vec3> positi
 
 Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std::size_t count,
                                                      const CancelToken* cancel,
-                                                     std::span<const Vec3> positions) {
+                                                     std::span<const Vec3> positions,
+                                                     const DistanceSolver* solver) {
   const std::size_t n = graph.n_vertices();
   if (n == 0 || graph.n_components() == 0) return invalid_argument("mesh has no vertices");
   const std::size_t main_size = graph.component_size(0);
@@ -48,7 +49,11 @@ Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std
 
   const std::uint32_t probe = extreme_probe(graph, positions);
   out.start_row.resize(n);
-  dijkstra(graph, probe, out.start_row, work);
+  if (solver) {
+    solver->distances(graph, probe, out.start_row);
+  } else {
+    dijkstra(graph, probe, out.start_row, work);
+  }
 
   // min_dist[v]: distance from v to the nearest chosen sample; -1 outside the largest
   // component so those vertices are never chosen.
@@ -63,7 +68,11 @@ Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std
     }
     const auto next = static_cast<std::uint32_t>(
         std::max_element(min_dist.begin(), min_dist.end()) - min_dist.begin());
-    out.rows.compute(graph, next, work);
+    if (solver) {
+      out.rows.compute(graph, *solver, next);
+    } else {
+      out.rows.compute(graph, next, work);
+    }
     const auto row = out.rows.row(s);
     for (std::size_t v = 0; v < n; ++v) {
       // The probe is not a sample: after the first pick, distances are to samples only.

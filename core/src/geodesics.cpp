@@ -1,5 +1,7 @@
 #include "isocorr/geodesics.h"
 
+#include "isocorr/distance_solver.h"
+
 #include <bit>
 
 #include <algorithm>
@@ -78,6 +80,17 @@ void GeodesicRows::recompute(std::size_t r, const EdgeGraph& graph, std::uint32_
   dijkstra(graph, source, mutable_row(r), work);
 }
 
+void GeodesicRows::compute(const EdgeGraph& graph, const DistanceSolver& solver, std::uint32_t source) {
+  auto row = append(source);
+  solver.distances(graph, source, row);
+}
+
+void GeodesicRows::recompute(std::size_t r, const EdgeGraph& graph, const DistanceSolver& solver,
+                             std::uint32_t source) {
+  sources_[r] = source;
+  solver.distances(graph, source, mutable_row(r));
+}
+
 void GeodesicRows::truncate(std::size_t k) {
   if (k >= sources_.size()) return;
   sources_.resize(k);
@@ -103,7 +116,7 @@ std::pair<double, std::size_t> finite_max(std::span<const float> row) {
 }  // namespace
 
 double reference_diameter(const EdgeGraph& graph, std::span<const float> start_row,
-                          const GeodesicRows& fps_rows, DijkstraWorkspace& work) {
+                          const GeodesicRows& fps_rows, DijkstraWorkspace& work, const DistanceSolver* solver) {
   double m = std::max(0.0, finite_max(start_row).first);
   double longest = -1.0;
   std::size_t far_end = 0;
@@ -120,7 +133,11 @@ double reference_diameter(const EdgeGraph& graph, std::span<const float> start_r
   std::vector<float> row(graph.n_vertices());
   auto v = static_cast<std::uint32_t>(far_end);
   for (int sweep = 0; sweep < 10; ++sweep) {
-    dijkstra(graph, v, row, work);
+    if (solver) {
+      solver->distances(graph, v, row);
+    } else {
+      dijkstra(graph, v, row, work);
+    }
     const auto [value, at] = finite_max(row);
     if (value <= m * (1 + 1e-12)) break;
     m = value;

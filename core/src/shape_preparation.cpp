@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <string>
 
 #include "isocorr/disk_area_profile.h"
 #include "isocorr/farthest_point_sampling.h"
@@ -16,7 +18,7 @@ std::size_t PreparedShape::bytes() const {
 }
 
 Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
-                                    const CancelToken* cancel) {
+                                    const CancelToken* cancel, GeodesicMethod method) {
   const auto t0 = std::chrono::steady_clock::now();
   if (n_samples < 3) {
     return invalid_argument("need at least 3 samples, got " + std::to_string(n_samples));
@@ -27,10 +29,38 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
   out.normals = compute_vertex_normals(mesh);
   if (!out.normals.note.empty()) out.report.warnings.push_back(out.normals.note);
   const std::size_t count = std::max(n_samples, std::min(kReferenceSamples, out.graph.component_size(0)));
-  auto fps = farthest_point_sampling(out.graph, count, cancel, mesh.positions);
+  if (method == GeodesicMethod::kHeat) {
+    // The cotangent Laplacian misbehaves around obtuse slivers (negative weights); say so.
+    std::size_t slivers = 0;
+    for (const Triangle& t : mesh.triangles) {
+      for (int c = 0; c < 3; ++c) {
+        const Vec3& p = mesh.positions[t[static_cast<std::size_t>(c)]];
+        const Vec3& q = mesh.positions[t[static_cast<std::size_t>((c + 1) % 3)]];
+        const Vec3& r = mesh.positions[t[static_cast<std::size_t>((c + 2) % 3)]];
+        const double u[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]}, v[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+        const double dot = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+        const double nu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+        const double nv = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        if (nu > 0 && nv > 0 && dot / (nu * nv) < -0.8660254) {  // angle above 150 degrees
+          ++slivers;
+          break;
+        }
+      }
+    }
+    const double share = mesh.triangles.empty() ? 0.0 : static_cast<double>(slivers) / static_cast<double>(mesh.triangles.size());
+    if (share > 0.005) {
+      out.report.warnings.push_back(std::to_string(static_cast<int>(share * 1000 + 0.5) / 10.0).substr(0, 4) +
+                                    "% of faces have an angle above 150 degrees: heat-method distances are unreliable "
+                                    "on such meshes (--geodesics dijkstra)");
+    }
+  }
+  auto solver = DistanceSolver::create(mesh, method);
+  if (!solver) return solver.error();
+  out.solver = std::move(*solver);
+  auto fps = farthest_point_sampling(out.graph, count, cancel, mesh.positions, &out.solver);
   if (!fps) return fps.error();
   DijkstraWorkspace work;
-  out.diameter = reference_diameter(out.graph, fps->start_row, fps->rows, work);
+  out.diameter = reference_diameter(out.graph, fps->start_row, fps->rows, work, &out.solver);
   if (!(out.diameter > 0)) return invalid_argument("mesh has zero extent (all sampled vertices coincide)");
   out.rows = std::move(fps->rows);
   out.rows.truncate(n_samples);

@@ -131,6 +131,19 @@ TEST(Correspondence, ProgressReportsPhasesInOrderAndTheChosenAlternative) {
   EXPECT_EQ(rec.sweeps, r->adaptive_sweeps);
 }
 
+TEST(Correspondence, HeatGeodesicsAreAnOption) {
+  const auto pair = testing::permuted_creature(4);
+  MatchOptions options;
+  options.samples = 50;
+  options.geodesics = GeodesicMethod::kHeat;
+  auto r = match_meshes(pair.source, pair.target, options);
+  ASSERT_TRUE(r) << r.error().message;
+  const MapEvaluation ev = evaluate(pair, *r);  // judged with edge-path distances, as always
+  EXPECT_LT(ev.D_grd, 0.01);
+  // Not asserted: on the bent creature (long, stretched limb triangles) heat distances come
+  // out ~10% short and the map fails (D_grd 0.36 at 50 samples); see docs/algorithm.md.
+}
+
 TEST(Correspondence, SameSeedSameResultAndThreadCountDoesNotMatter) {
   const auto pair = testing::posed_creatures(3, 0.2, 0.9);
   MatchOptions options;

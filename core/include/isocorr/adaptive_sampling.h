@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "isocorr/distance_solver.h"
 #include "isocorr/edge_graph.h"
 #include "isocorr/geodesics.h"
 #include "isocorr/progress.h"
@@ -38,13 +39,14 @@ struct AdaptiveSamplingResult {
 // Energy (normalised form of Eq. 5): D_iso of the map + alpha |r_t - r_s|, where r is the mean
 // distance from a sample to its nearest other sample. Moves of match i consider only the terms
 // that involve i (the paper's local updates); a move is taken when it lowers the energy, and
-// the moved sample's geodesic row is recomputed (one Dijkstra run).
-// `target_rows` holds the current target vertex rows in match order (row i: match i).
-// Cost per sweep: O(N (C N + N^2)) for C candidates, plus one Dijkstra per move.
+// the moved sample's geodesic row is recomputed (one distance run of `solver`; Dijkstra when
+// null). `target_rows` holds the current target vertex rows in match order (row i: match i).
+// Cost per sweep: O(N (C N + N^2)) for C candidates, plus one distance run per move.
 // Fails with kCancelled/kDeadlineExceeded.
 Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const EdgeGraph& target_graph,
                                                  double target_diameter, GeodesicRows target_rows,
                                                  const AdaptiveSamplingOptions& options,
-                                                 ProgressSink* progress, const CancelToken* cancel);
+                                                 ProgressSink* progress, const CancelToken* cancel,
+                                                 const DistanceSolver* solver = nullptr);
 
 }  // namespace isocorr

@@ -35,6 +35,7 @@ struct MatchOptions {
   double outlier_factor = 0;       // > 0: mark matches with d_iso above this x the mean (3 in the
                                    // author's code); 0 keeps every match unmarked
   unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
+  GeodesicMethod geodesics = GeodesicMethod::kDijkstra;  // used by match_meshes / prepare_pair callers
   // Landmarks only: stop after the initial bijection (its alternatives resolved as usual) and
   // return its handful of extremity matches; no GA, no adaptive sampling.
   bool landmarks_only = false;
@@ -123,6 +124,7 @@ Result<MatchResult> match_meshes(TriangleMesh source, TriangleMesh target, const
 Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source, TriangleMesh target,
                                                              std::size_t n_samples, unsigned threads,
                                                              ProgressSink* progress,
-                                                             const CancelToken* cancel);
+                                                             const CancelToken* cancel,
+                                                             GeodesicMethod method = GeodesicMethod::kDijkstra);
 
 }  // namespace isocorr

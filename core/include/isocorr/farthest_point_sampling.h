@@ -5,6 +5,7 @@
 #include <span>
 #include <vector>
 
+#include "isocorr/distance_solver.h"
 #include "isocorr/mesh.h"
 
 #include "isocorr/geodesics.h"
@@ -31,8 +32,10 @@ std::uint32_t extreme_probe(const EdgeGraph& graph, std::span<const Vec3> positi
 // run is a prefix of a longer one.
 // Fails with kInvalidArgument when the largest component has fewer than `count` vertices, and
 // kCancelled when `cancel` fires. O(count (V + E) log V) time; rows use 4 count V bytes.
+// `solver` (optional) gives the distances; Dijkstra without it.
 Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std::size_t count,
                                                      const CancelToken* cancel = nullptr,
-                                                     std::span<const Vec3> positions = {});
+                                                     std::span<const Vec3> positions = {},
+                                                     const DistanceSolver* solver = nullptr);
 
 }  // namespace isocorr

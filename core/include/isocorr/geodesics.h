@@ -15,6 +15,8 @@ namespace isocorr {
 
 inline constexpr float kUnreachable = std::numeric_limits<float>::infinity();
 
+class DistanceSolver;
+
 // Scratch memory for dijkstra(); reuse one per thread to avoid reallocations.
 struct DijkstraWorkspace {
   // Radix heap buckets of (float distance bits, vertex); bucket b > 0 holds keys whose highest
@@ -53,6 +55,9 @@ class GeodesicRows {
   // Replaces row r with the row of a new source vertex.
   void recompute(std::size_t r, const EdgeGraph& graph, std::uint32_t source,
                  DijkstraWorkspace& work);
+  // The same with the distances of `solver` (distance_solver.h).
+  void compute(const EdgeGraph& graph, const DistanceSolver& solver, std::uint32_t source);
+  void recompute(std::size_t r, const EdgeGraph& graph, const DistanceSolver& solver, std::uint32_t source);
   // Keeps only the first k rows.
   void truncate(std::size_t k);
   std::size_t bytes() const { return data_.size() * sizeof(float); }
@@ -74,6 +79,7 @@ inline constexpr std::size_t kReferenceSamples = 100;
 // far end of the longest row (at most 10 extra Dijkstra runs). A lower bound of the true
 // maximum that equals the independent evaluator's normaliser. O(10 (V + E) log V).
 double reference_diameter(const EdgeGraph& graph, std::span<const float> start_row,
-                          const GeodesicRows& fps_rows, DijkstraWorkspace& work);
+                          const GeodesicRows& fps_rows, DijkstraWorkspace& work,
+                          const DistanceSolver* solver = nullptr);
 
 }  // namespace isocorr

@@ -5,6 +5,7 @@
 
 #include <vector>
 
+#include "isocorr/distance_solver.h"
 #include "isocorr/edge_graph.h"
 #include "isocorr/geodesics.h"
 #include "isocorr/mesh.h"
@@ -23,6 +24,7 @@ struct PreparedShape {
   GeodesicRows rows;   // one full row per sample (raw, mesh units), sample order
   SampleSet samples;   // N x N normalised distances among the samples
   double diameter = 0; // reference maximum geodesic distance (mesh units)
+  DistanceSolver solver;  // where every distance row of this shape comes from
   std::vector<double> vertex_areas;    // barycentric, mesh units squared
   std::vector<float> sample_profiles;  // disk_area_profiles of the samples (disk_area_profile.h)
   double seconds = 0;  // wall time of the preparation
@@ -36,7 +38,10 @@ struct PreparedShape {
 // least that many Dijkstra runs whatever n_samples is). Fails with kInvalidArgument when the
 // largest component has fewer than max(n_samples, 3) vertices, or kCancelled/kDeadlineExceeded.
 // O(max(N, 100) (V + E) log V) time, 4 max(N, 100) V bytes transiently, 4 N V kept.
+// `method` chooses the distances (distance_solver.h); with kHeat the diameter is the heat
+// method's too.
 Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
-                                    const CancelToken* cancel = nullptr);
+                                    const CancelToken* cancel = nullptr,
+                                    GeodesicMethod method = GeodesicMethod::kDijkstra);
 
 }  // namespace isocorr
