@@ -64,6 +64,28 @@ std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const Samp
   return pi;
 }
 
+namespace {
+
+// Chooses the finalist with the lowest score and records the relative gap to the best other
+// finite one (first lowest on ties).
+template <typename Score>
+void choose_lowest(BijectionChoice& choice, const std::vector<std::size_t>& finalists, Score score) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k : finalists) {
+    if (score(k) < best) {
+      best = score(k);
+      choice.chosen = k;
+    }
+  }
+  for (std::size_t k : finalists) {
+    if (k != choice.chosen && std::isfinite(score(k)) && best > 0) {
+      choice.runner_up_gap = std::min(choice.runner_up_gap, (score(k) - best) / best);
+    }
+  }
+}
+
+}  // namespace
+
 BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& target,
                                  const std::vector<BijectionCandidate>& candidates,
                                  const SelectionOptions& options, const PreparedShape* source_shape,
@@ -148,19 +170,9 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   if (!shapes || finalists.size() == 1) return choice;
   if (options.screening_sweeps == 0) {
     // No screening: the refined maps themselves, with the area term, decide.
-    auto unscreened = [&](std::size_t k) {
+    choose_lowest(choice, finalists, [&](std::size_t k) {
       return choice.scores[k].map_d_iso + options.area_weight * choice.scores[k].area_mismatch;
-    };
-    double best = std::numeric_limits<double>::infinity();
-    for (std::size_t k : finalists) {
-      if (unscreened(k) < best) {
-        best = unscreened(k);
-        choice.chosen = k;
-      }
-    }
-    for (std::size_t k : finalists) {
-      if (k != choice.chosen && best > 0) choice.runner_up_gap = std::min(choice.runner_up_gap, (unscreened(k) - best) / best);
-    }
+    });
     return choice;
   }
   choice.finalist_targets.resize(finalists.size());
@@ -194,23 +206,11 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
       }
     }
   });
-  auto final_score = [&](std::size_t k) {
+  choose_lowest(choice, finalists, [&](std::size_t k) {
     const CandidateScore& sc = choice.scores[k];
     if (!std::isfinite(sc.screened_d_iso)) return std::numeric_limits<double>::infinity();
     return sc.screened_d_iso + options.area_weight * sc.screened_area_mismatch;
-  };
-  double best = std::numeric_limits<double>::infinity();
-  for (std::size_t k : finalists) {
-    if (final_score(k) < best) {
-      best = final_score(k);
-      choice.chosen = k;
-    }
-  }
-  for (std::size_t k : finalists) {
-    if (k != choice.chosen && std::isfinite(final_score(k)) && best > 0) {
-      choice.runner_up_gap = std::min(choice.runner_up_gap, (final_score(k) - best) / best);
-    }
-  }
+  });
   return choice;
 }
 

@@ -1,5 +1,7 @@
 #include "isocorr/disk_area_profile.h"
 
+#include "isocorr/vec3.h"
+
 #include <cmath>
 #include <cstddef>
 #include <numbers>
@@ -14,12 +16,7 @@ std::vector<double> barycentric_vertex_areas(const TriangleMesh& mesh) {
   std::vector<double> area(mesh.n_vertices(), 0.0);
   for (const Triangle& t : mesh.triangles) {
     const Vec3& a = mesh.positions[t[0]];
-    const Vec3& b = mesh.positions[t[1]];
-    const Vec3& c = mesh.positions[t[2]];
-    const double u[3] = {b[0] - a[0], b[1] - a[1], b[2] - a[2]};
-    const double v[3] = {c[0] - a[0], c[1] - a[1], c[2] - a[2]};
-    const double n[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
-    const double third = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]) / 6.0;
+    const double third = norm(cross(sub(mesh.positions[t[1]], a), sub(mesh.positions[t[2]], a))) / 6.0;
     for (std::uint32_t id : t) area[id] += third;
   }
   return area;

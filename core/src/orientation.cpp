@@ -4,16 +4,9 @@
 #include <cmath>
 #include <numeric>
 
+#include "isocorr/vec3.h"
+
 namespace isocorr {
-namespace {
-
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-}  // namespace
 
 VertexNormals compute_vertex_normals(const TriangleMesh& mesh) {
   VertexNormals out;

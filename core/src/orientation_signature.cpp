@@ -3,16 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include "isocorr/vec3.h"
+
 namespace isocorr {
-namespace {
-
-Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-
-}  // namespace
 
 Vec3 distance_gradient(const TriangleMesh& mesh, const EdgeGraph& graph, const VertexNormals& normals,
                        std::span<const float> row, std::uint32_t v) {

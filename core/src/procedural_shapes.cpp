@@ -6,18 +6,10 @@
 #include <numeric>
 
 #include "isocorr/random.h"
+#include "isocorr/vec3.h"
 
 namespace isocorr {
 namespace {
-
-Vec3 normalize(const Vec3& v) {
-  const double n = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-  return {v[0] / n, v[1] / n, v[2] / n};
-}
-double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3 cross(const Vec3& a, const Vec3& b) {
-  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
-}
 
 // Rodrigues' rotation of v about the unit axis k by angle theta.
 Vec3 rotate(const Vec3& v, const Vec3& k, double theta) {

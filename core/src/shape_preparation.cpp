@@ -7,6 +7,7 @@
 
 #include "isocorr/disk_area_profile.h"
 #include "isocorr/farthest_point_sampling.h"
+#include "isocorr/vec3.h"
 
 namespace isocorr {
 
@@ -35,13 +36,10 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
     for (const Triangle& t : mesh.triangles) {
       for (int c = 0; c < 3; ++c) {
         const Vec3& p = mesh.positions[t[static_cast<std::size_t>(c)]];
-        const Vec3& q = mesh.positions[t[static_cast<std::size_t>((c + 1) % 3)]];
-        const Vec3& r = mesh.positions[t[static_cast<std::size_t>((c + 2) % 3)]];
-        const double u[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]}, v[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
-        const double dot = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
-        const double nu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
-        const double nv = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
-        if (nu > 0 && nv > 0 && dot / (nu * nv) < -0.8660254) {  // angle above 150 degrees
+        const Vec3 u = sub(mesh.positions[t[static_cast<std::size_t>((c + 1) % 3)]], p);
+        const Vec3 v = sub(mesh.positions[t[static_cast<std::size_t>((c + 2) % 3)]], p);
+        const double nu = norm(u), nv = norm(v);
+        if (nu > 0 && nv > 0 && dot(u, v) / (nu * nv) < -0.8660254) {  // angle above 150 degrees
           ++slivers;
           break;
         }
