@@ -32,3 +32,10 @@ target_link_libraries(isocorr_cli_tests PRIVATE isocorr::core GTest::gtest_main 
 target_compile_definitions(isocorr_cli_tests PRIVATE ISOCORR_BINARY="$<TARGET_FILE:isocorr>")
 add_dependencies(isocorr_cli_tests isocorr)
 gtest_discover_tests(isocorr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# Service tests start the real daemon on port 0.
+add_executable(isocorr_server_tests server/server_test.cpp)
+target_link_libraries(isocorr_server_tests PRIVATE isocorr::core isocorr_proto GTest::gtest_main)
+target_compile_definitions(isocorr_server_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>")
+add_dependencies(isocorr_server_tests isocorrd)
+gtest_discover_tests(isocorr_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -1,0 +1,20 @@
+# Generated C++ for the service API. Regenerated only when the .proto changes.
+set(_proto ${CMAKE_CURRENT_SOURCE_DIR}/isocorr/v1/correspondence.proto)
+set(_out ${CMAKE_CURRENT_BINARY_DIR}/generated)
+set(_srcs ${_out}/isocorr/v1/correspondence.pb.cc ${_out}/isocorr/v1/correspondence.grpc.pb.cc)
+set(_hdrs ${_out}/isocorr/v1/correspondence.pb.h ${_out}/isocorr/v1/correspondence.grpc.pb.h)
+find_program(ISOCORR_GRPC_CPP_PLUGIN grpc_cpp_plugin REQUIRED)
+add_custom_command(
+  OUTPUT ${_srcs} ${_hdrs}
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${_out}
+  COMMAND protobuf::protoc
+          --proto_path=${CMAKE_CURRENT_SOURCE_DIR}
+          --cpp_out=${_out}
+          --grpc_out=${_out}
+          --plugin=protoc-gen-grpc=${ISOCORR_GRPC_CPP_PLUGIN}
+          ${_proto}
+  DEPENDS ${_proto}
+  COMMENT "protoc: isocorr/v1/correspondence.proto")
+add_library(isocorr_proto STATIC ${_srcs} ${_hdrs})
+target_include_directories(isocorr_proto SYSTEM PUBLIC ${_out})
+target_link_libraries(isocorr_proto PUBLIC gRPC::grpc++ protobuf::libprotobuf)

@@ -1,0 +1,15 @@
+# The daemon: a library (tested directly) and the isocorrd binary.
+add_library(isocorr_server STATIC
+  src/correspondence_service.cpp
+  src/job_conversion.cpp
+  src/job_manager.cpp
+  src/mesh_store.cpp
+  src/shape_cache.cpp
+  src/status_mapping.cpp
+)
+target_include_directories(isocorr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr_proto OpenSSL::Crypto PRIVATE isocorr_warnings)
+
+add_executable(isocorrd src/main.cpp)
+target_link_libraries(isocorrd PRIVATE isocorr_server gRPC::grpc++_reflection spdlog::spdlog CLI11::CLI11 isocorr_warnings)
+install(TARGETS isocorrd RUNTIME DESTINATION bin)

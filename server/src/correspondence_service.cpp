@@ -1,0 +1,120 @@
+#include "correspondence_service.h"
+
+#include <chrono>
+
+#include "job_conversion.h"
+#include "status_mapping.h"
+
+namespace isocorr::server {
+
+grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext*, grpc::ServerReader<v1::UploadMeshRequest>* reader,
+                                               v1::MeshRef* response) {
+  v1::UploadMeshRequest part;
+  if (!reader->Read(&part) || !part.has_header()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "an upload starts with a header (format and size)"};
+  }
+  const v1::MeshHeader header = part.header();
+  auto format = to_mesh_format(header.format());
+  if (!format) return to_grpc_status(format.error());
+  if (header.size_bytes() > max_upload_bytes_) {
+    return {grpc::StatusCode::RESOURCE_EXHAUSTED, "upload of " + std::to_string(header.size_bytes()) +
+                                                      " bytes is above the server's limit of " +
+                                                      std::to_string(max_upload_bytes_)};
+  }
+  std::string bytes;
+  bytes.reserve(static_cast<std::size_t>(header.size_bytes()));
+  while (reader->Read(&part)) {
+    if (!part.has_chunk()) return {grpc::StatusCode::INVALID_ARGUMENT, "a second header in one upload"};
+    if (bytes.size() + part.chunk().size() > header.size_bytes()) {
+      return {grpc::StatusCode::INVALID_ARGUMENT, "the upload sent more bytes than its header declared (" +
+                                                      std::to_string(header.size_bytes()) + ")"};
+    }
+    bytes += part.chunk();
+  }
+  if (bytes.size() != header.size_bytes()) {
+    return {grpc::StatusCode::INVALID_ARGUMENT, "the upload stopped after " + std::to_string(bytes.size()) + " of " +
+                                                    std::to_string(header.size_bytes()) + " bytes"};
+  }
+  const std::string name = header.name().empty() ? "uploaded mesh" : header.name().substr(0, 200);
+  auto put = meshes_.put(bytes, *format, name);
+  if (!put) return to_grpc_status(put.error());
+  response->set_mesh_id(put->first.id);
+  response->set_size_bytes(put->first.size_bytes);
+  response->set_vertices(static_cast<std::uint32_t>(put->first.vertices));
+  response->set_faces(static_cast<std::uint32_t>(put->first.faces));
+  response->set_already_stored(put->second);
+  return grpc::Status::OK;
+}
+
+grpc::Status CorrespondenceService::SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest* request,
+                                              v1::Job* response) {
+  auto job = jobs_.submit(*request);
+  if (!job) return to_grpc_status(job.error());
+  *response = std::move(*job);
+  return grpc::Status::OK;
+}
+
+grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, const std::string& job_id,
+                                                  grpc::ServerWriter<v1::JobEvent>* writer) {
+  auto record = jobs_.find(job_id);
+  if (!record) return to_grpc_status(record.error());
+  // A late watcher first gets the current state, then everything since submission.
+  auto snapshot = jobs_.get(job_id);
+  if (!snapshot) return to_grpc_status(snapshot.error());
+  v1::JobEvent first;
+  first.set_job_id(job_id);
+  first.set_sequence(0);
+  first.set_time_unix(std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
+  *first.mutable_snapshot() = std::move(*snapshot);
+  first.mutable_snapshot()->clear_result();
+  if (!writer->Write(first)) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
+  std::uint64_t next = 1;
+  std::vector<v1::JobEvent> batch;
+  for (;;) {
+    if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
+    if (stopping_) return {grpc::StatusCode::UNAVAILABLE, "the server is shutting down"};
+    batch.clear();
+    const bool more = jobs_.wait_events(**record, next, batch,
+                                        std::chrono::steady_clock::now() + std::chrono::milliseconds(200));
+    for (const auto& e : batch) {
+      if (!writer->Write(e)) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
+      next = e.sequence() + 1;
+    }
+    if (!more) return grpc::Status::OK;
+  }
+}
+
+grpc::Status CorrespondenceService::WatchJob(grpc::ServerContext* context, const v1::WatchJobRequest* request,
+                                             grpc::ServerWriter<v1::JobEvent>* writer) {
+  return stream_events(context, request->job_id(), writer);
+}
+
+grpc::Status CorrespondenceService::SubmitAndWatch(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
+                                                   grpc::ServerWriter<v1::JobEvent>* writer) {
+  auto job = jobs_.submit(*request);
+  if (!job) return to_grpc_status(job.error());
+  return stream_events(context, job->job_id(), writer);
+}
+
+grpc::Status CorrespondenceService::GetJob(grpc::ServerContext*, const v1::GetJobRequest* request, v1::Job* response) {
+  auto job = jobs_.get(request->job_id());
+  if (!job) return to_grpc_status(job.error());
+  *response = std::move(*job);
+  return grpc::Status::OK;
+}
+
+grpc::Status CorrespondenceService::ListJobs(grpc::ServerContext*, const v1::ListJobsRequest* request,
+                                             v1::ListJobsResponse* response) {
+  for (auto& j : jobs_.list(request->limit())) *response->add_jobs() = std::move(j);
+  return grpc::Status::OK;
+}
+
+grpc::Status CorrespondenceService::CancelJob(grpc::ServerContext*, const v1::CancelJobRequest* request,
+                                              v1::Job* response) {
+  auto job = jobs_.cancel(request->job_id());
+  if (!job) return to_grpc_status(job.error());
+  *response = std::move(*job);
+  return grpc::Status::OK;
+}
+
+}  // namespace isocorr::server

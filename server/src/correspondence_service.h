@@ -1,0 +1,42 @@
+// The gRPC face of the daemon: turns calls into JobManager / MeshStore operations and their
+// errors into statuses. Runs on gRPC's threads and never does a job's work there.
+#pragma once
+
+#include <atomic>
+
+#include "isocorr/v1/correspondence.grpc.pb.h"
+#include "job_manager.h"
+#include "mesh_store.h"
+
+namespace isocorr::server {
+
+class CorrespondenceService final : public v1::Correspondence::Service {
+ public:
+  CorrespondenceService(JobManager& jobs, MeshStore& meshes, std::size_t max_upload_bytes)
+      : jobs_(jobs), meshes_(meshes), max_upload_bytes_(max_upload_bytes) {}
+
+  grpc::Status UploadMesh(grpc::ServerContext* context, grpc::ServerReader<v1::UploadMeshRequest>* reader,
+                          v1::MeshRef* response) override;
+  grpc::Status SubmitJob(grpc::ServerContext* context, const v1::SubmitJobRequest* request, v1::Job* response) override;
+  grpc::Status WatchJob(grpc::ServerContext* context, const v1::WatchJobRequest* request,
+                        grpc::ServerWriter<v1::JobEvent>* writer) override;
+  grpc::Status SubmitAndWatch(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
+                              grpc::ServerWriter<v1::JobEvent>* writer) override;
+  grpc::Status GetJob(grpc::ServerContext* context, const v1::GetJobRequest* request, v1::Job* response) override;
+  grpc::Status ListJobs(grpc::ServerContext* context, const v1::ListJobsRequest* request,
+                        v1::ListJobsResponse* response) override;
+  grpc::Status CancelJob(grpc::ServerContext* context, const v1::CancelJobRequest* request, v1::Job* response) override;
+
+  // Ends every watch stream soon (shutdown).
+  void stop_watches() { stopping_ = true; }
+
+ private:
+  grpc::Status stream_events(grpc::ServerContext* context, const std::string& job_id,
+                             grpc::ServerWriter<v1::JobEvent>* writer);
+  JobManager& jobs_;
+  MeshStore& meshes_;
+  std::size_t max_upload_bytes_;
+  std::atomic<bool> stopping_{false};
+};
+
+}  // namespace isocorr::server

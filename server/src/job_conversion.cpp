@@ -1,0 +1,86 @@
+#include "job_conversion.h"
+
+#include <cmath>
+
+namespace isocorr::server {
+
+Result<MatchOptions> to_match_options(const v1::JobOptions& o, std::size_t max_samples) {
+  MatchOptions m;
+  m.samples = o.samples() == 0 ? 100 : o.samples();
+  if (m.samples > max_samples) {
+    return Error{ErrorCode::kResourceExhausted, "samples " + std::to_string(m.samples) +
+                                                    " is above the server's limit of " + std::to_string(max_samples)};
+  }
+  m.seed = o.seed() == 0 ? 1 : o.seed();
+  m.adaptive = o.has_adaptive_sampling() ? o.adaptive_sampling() : true;
+  m.ga.max_generations = o.max_generations() == 0 ? 1000 : o.max_generations();
+  m.landmarks_only = o.landmarks_only();
+  if (m.landmarks_only) m.adaptive = false;
+  m.outlier_factor = o.outlier_factor();
+  if (!(o.deadline_seconds() >= 0) || !std::isfinite(o.deadline_seconds())) {
+    return invalid_argument("deadline_seconds must be a non-negative number");
+  }
+  m.threads = 1;  // one job per worker; the workers are the parallelism
+  if (Status s = validate_options(m); !s) return s.error();
+  return m;
+}
+
+Result<MeshFormat> to_mesh_format(v1::MeshFormat format) {
+  switch (format) {
+    case v1::MESH_FORMAT_OFF: return MeshFormat::kOff;
+    case v1::MESH_FORMAT_OBJ: return MeshFormat::kObj;
+    case v1::MESH_FORMAT_PLY: return MeshFormat::kPly;
+    case v1::MESH_FORMAT_STL: return MeshFormat::kStl;
+    default: return invalid_argument("mesh format missing or unknown (expected OFF, OBJ, PLY or STL)");
+  }
+}
+
+v1::Phase to_proto(Phase phase) {
+  switch (phase) {
+    case Phase::kLoading: return v1::PHASE_LOADING;
+    case Phase::kGeodesics: return v1::PHASE_GEODESICS;
+    case Phase::kInitialBijection: return v1::PHASE_INITIAL_BIJECTION;
+    case Phase::kGeneticAlgorithm: return v1::PHASE_GENETIC_ALGORITHM;
+    case Phase::kAdaptiveSampling: return v1::PHASE_ADAPTIVE_SAMPLING;
+  }
+  return v1::PHASE_UNSPECIFIED;
+}
+
+v1::JobResult to_proto(const MatchResult& r) {
+  v1::JobResult out;
+  for (const Match& m : r.matches) {
+    auto* p = out.add_matches();
+    p->set_source_vertex(m.source_vertex);
+    p->set_target_vertex(m.target_vertex);
+    p->set_d_iso(m.d_iso);
+    p->set_outlier(m.outlier);
+  }
+  out.set_d_iso(r.d_iso);
+  out.set_ga_d_iso(r.ga_d_iso);
+  out.set_seed(r.seed);
+  out.set_samples(static_cast<std::uint32_t>(r.samples));
+  out.set_generations(r.generations);
+  out.set_ga_stop(r.ga_stop);
+  for (const auto& [s, t] : r.initial_bijection) {
+    auto* p = out.add_initial_bijection();
+    p->set_source_vertex(s);
+    p->set_target_vertex(t);
+  }
+  out.set_chosen_alternative(static_cast<std::uint32_t>(r.chosen_alternative));
+  out.set_orientation_score(std::isnan(r.orientation_score) ? -1.0 : r.orientation_score);
+  out.set_ambiguous_symmetry(r.ambiguous_symmetry);
+  for (const auto& w : r.warnings) out.add_warnings(w);
+  auto* t = out.mutable_times();
+  t->set_loading(r.times.loading);
+  t->set_geodesics(r.times.geodesics);
+  t->set_initial_bijection(r.times.initial_bijection);
+  t->set_genetic_algorithm(r.times.genetic_algorithm);
+  t->set_adaptive_sampling(r.times.adaptive_sampling);
+  t->set_total(r.times.total);
+  out.set_adaptive_sweeps(r.adaptive_sweeps);
+  out.set_adaptive_moves(r.adaptive_moves);
+  out.set_outliers(static_cast<std::uint32_t>(r.outliers));
+  return out;
+}
+
+}  // namespace isocorr::server

@@ -1,0 +1,441 @@
+#include "job_manager.h"
+
+#include <chrono>
+
+#include "isocorr/correspondence.h"
+#include "isocorr/parallel.h"
+#include "job_conversion.h"
+#include "status_mapping.h"
+
+namespace isocorr::server {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double unix_now() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// Appends core's progress to a job's event log and wakes its watchers.
+class EventSink final : public ProgressSink {
+ public:
+  explicit EventSink(JobRecord& record) : record_(record) {}
+  void phase_started(Phase phase) override {
+    v1::JobEvent e;
+    e.mutable_phase_started()->set_phase(to_proto(phase));
+    push(std::move(e));
+  }
+  void phase_finished(Phase phase, double seconds) override { finished(phase, seconds, false); }
+  void finished(Phase phase, double seconds, bool cached) {
+    v1::JobEvent e;
+    auto* f = e.mutable_phase_finished();
+    f->set_phase(to_proto(phase));
+    f->set_seconds(seconds);
+    f->set_cached(cached);
+    push(std::move(e));
+  }
+  void generation(Phase phase, const GenerationStats& s) override {
+    v1::JobEvent e;
+    auto* g = e.mutable_generation();
+    g->set_generation(s.generation);
+    g->set_best_fitness(s.best_fitness);
+    g->set_best_d_iso(s.best_d_iso);
+    g->set_mean_fitness(s.mean_fitness);
+    g->set_elapsed_seconds(s.elapsed_seconds);
+    g->set_phase(to_proto(phase));
+    push(std::move(e));
+  }
+  void adaptive_iteration(const AdaptiveSamplingStats& s) override {
+    v1::JobEvent e;
+    auto* a = e.mutable_adaptive_iteration();
+    a->set_iteration(s.iteration);
+    a->set_moved(s.moved);
+    a->set_energy(s.energy);
+    a->set_d_iso(s.d_iso);
+    a->set_elapsed_seconds(s.elapsed_seconds);
+    push(std::move(e));
+  }
+  void bijection_chosen(const BijectionChoiceStats& s) override {
+    v1::JobEvent e;
+    auto* b = e.mutable_bijection_chosen();
+    b->set_extremity_matches(static_cast<std::uint32_t>(s.extremity_matches));
+    b->set_alternatives(static_cast<std::uint32_t>(s.alternatives));
+    b->set_finalists(static_cast<std::uint32_t>(s.finalists));
+    b->set_chosen(static_cast<std::uint32_t>(s.chosen));
+    b->set_orientation(s.orientation);
+    b->set_runner_up_gap(s.runner_up_gap);
+    b->set_ambiguous(s.ambiguous);
+    push(std::move(e));
+  }
+
+ private:
+  void push(v1::JobEvent e) {
+    const std::lock_guard<std::mutex> lock(record_.mutex);
+    e.set_job_id(record_.job.job_id());
+    e.set_sequence(record_.events.size() + 1);
+    e.set_time_unix(unix_now());
+    record_.events.push_back(std::move(e));
+    record_.changed.notify_all();
+  }
+  JobRecord& record_;
+};
+
+Error stopped_error(const CancelToken& cancel, const std::string& what) {
+  return cancel.cancelled() ? Error{ErrorCode::kCancelled, what + " was cancelled"}
+                            : Error{ErrorCode::kDeadlineExceeded, what + " passed its deadline"};
+}
+
+// A side of a job, ready to run: a prepared mesh or a sample set from a matrix.
+struct ResolvedShape {
+  std::shared_ptr<const PreparedShape> prepared;
+  std::optional<SampleSet> samples;
+  const SampleSet& sample_set() const { return prepared ? prepared->samples : *samples; }
+};
+
+Result<SampleSet> sample_set_of(const v1::GeodesicMatrix& m, const char* side) {
+  std::vector<std::uint32_t> vertices(m.sample_vertices().begin(), m.sample_vertices().end());
+  const std::size_t n = vertices.size();
+  if (static_cast<std::size_t>(m.distances_size()) != n * n) {
+    return invalid_argument(std::string(side) + " geodesic matrix: " + std::to_string(m.distances_size()) +
+                            " distances for " + std::to_string(n) + " samples (expected " + std::to_string(n * n) + ")");
+  }
+  std::vector<double> d(m.distances().begin(), m.distances().end());
+  auto s = SampleSet::from_matrix(std::move(vertices), d, m.diameter());
+  if (!s) return Error{s.error().code, std::string(side) + " geodesic matrix: " + s.error().message};
+  return s;
+}
+
+}  // namespace
+
+JobManager::JobManager(MeshStore& meshes, ShapeCache& cache, JobManagerOptions options)
+    : meshes_(meshes), cache_(cache), options_(std::move(options)) {
+  const unsigned n = options_.workers == 0 ? default_thread_count() : options_.workers;
+  for (unsigned i = 0; i < n; ++i) workers_.emplace_back([this] { worker_loop(); });
+}
+
+JobManager::~JobManager() {
+  shutdown(std::chrono::milliseconds(0));
+  for (auto& w : workers_) {
+    if (w.joinable()) w.join();
+  }
+}
+
+Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request) {
+  auto options = to_match_options(request.options(), options_.max_samples);
+  if (!options) return options.error();
+  v1::SubmitJobRequest stored = request;
+  std::string descriptions[2];
+  bool matrices[2] = {false, false};
+  v1::ShapeInput* sides[2] = {stored.mutable_source(), stored.mutable_target()};
+  const char* names[2] = {"source", "target"};
+  for (int k = 0; k < 2; ++k) {
+    v1::ShapeInput& in = *sides[k];
+    switch (in.kind_case()) {
+      case v1::ShapeInput::kMeshId: {
+        auto m = meshes_.find(in.mesh_id());
+        if (!m) return Error{ErrorCode::kNotFound, std::string(names[k]) + ": " + m.error().message};
+        descriptions[k] = in.mesh_id();
+        break;
+      }
+      case v1::ShapeInput::kInlineMesh: {
+        auto format = to_mesh_format(in.inline_mesh().format());
+        if (!format) return Error{format.error().code, std::string(names[k]) + ": " + format.error().message};
+        auto put = meshes_.put(in.inline_mesh().data(), *format, names[k]);
+        if (!put) return put.error();
+        in.set_mesh_id(put->first.id);  // from here on the job refers to the stored mesh
+        descriptions[k] = put->first.id;
+        break;
+      }
+      case v1::ShapeInput::kGeodesics: {
+        auto s = sample_set_of(in.geodesics(), names[k]);
+        if (!s) return s.error();
+        if (s->size() != options->samples) {
+          return invalid_argument(std::string(names[k]) + " geodesic matrix has " + std::to_string(s->size()) +
+                                  " samples but the job asks for " + std::to_string(options->samples));
+        }
+        matrices[k] = true;
+        descriptions[k] = "geodesic matrix (" + std::to_string(s->size()) + " samples)";
+        break;
+      }
+      default: return invalid_argument(std::string(names[k]) + " is missing (a mesh id, an inline mesh or a geodesic matrix)");
+    }
+  }
+  if ((matrices[0] || matrices[1]) && options->adaptive) {
+    return invalid_argument("adaptive sampling needs meshes: set adaptive_sampling = false for geodesic matrices");
+  }
+  if ((matrices[0] || matrices[1]) && options->landmarks_only) {
+    return invalid_argument("landmarks need meshes (orientation), not geodesic matrices");
+  }
+
+  auto record = std::make_shared<JobRecord>();
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (stopping_) return Error{ErrorCode::kCancelled, "the server is shutting down"};
+  if (queue_.size() >= options_.queue_size) {
+    return Error{ErrorCode::kResourceExhausted,
+                 "the queue is full (" + std::to_string(options_.queue_size) + " jobs waiting); try again later"};
+  }
+  record->order = next_order_++;
+  char id[64];
+  std::snprintf(id, sizeof id, "%s-%08llx", options_.server_id.c_str(), static_cast<unsigned long long>(record->order));
+  record->job.set_job_id(id);
+  record->job.set_state(v1::JOB_STATE_QUEUED);
+  *record->job.mutable_options() = request.options();
+  record->job.set_submitted_unix(unix_now());
+  record->job.set_source_description(descriptions[0]);
+  record->job.set_target_description(descriptions[1]);
+  record->request = std::move(stored);
+  if (request.options().deadline_seconds() > 0) {
+    record->cancel.set_deadline(Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                   std::chrono::duration<double>(request.options().deadline_seconds())));
+  }
+  queue_.emplace(std::make_pair(-static_cast<std::int64_t>(request.options().priority()), record->order), record);
+  jobs_.emplace(record->job.job_id(), record);
+  const std::uint32_t position = position_of(*record);
+  {
+    const std::lock_guard<std::mutex> job_lock(record->mutex);
+    v1::JobEvent e;
+    e.set_job_id(record->job.job_id());
+    e.set_sequence(1);
+    e.set_time_unix(unix_now());
+    e.mutable_queued()->set_position(position);
+    record->events.push_back(std::move(e));
+  }
+  work_.notify_one();
+  v1::Job out = record->job;
+  out.set_queue_position(position);
+  return out;
+}
+
+std::uint32_t JobManager::position_of(const JobRecord& record) const {
+  std::uint32_t ahead = 0;
+  for (const auto& [key, r] : queue_) {
+    if (r.get() == &record) return ahead;
+    ++ahead;
+  }
+  return 0;
+}
+
+Result<std::shared_ptr<JobRecord>> JobManager::find(const std::string& job_id) const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  auto it = jobs_.find(job_id);
+  if (it == jobs_.end()) return Error{ErrorCode::kNotFound, "unknown job '" + job_id.substr(0, 80) + "'"};
+  return it->second;
+}
+
+Result<v1::Job> JobManager::get(const std::string& job_id) const {
+  auto record = find(job_id);
+  if (!record) return record.error();
+  std::uint32_t position = 0;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    position = position_of(**record);
+  }
+  const std::lock_guard<std::mutex> lock((*record)->mutex);
+  v1::Job out = (*record)->job;
+  if (out.state() == v1::JOB_STATE_QUEUED) out.set_queue_position(position);
+  return out;
+}
+
+std::vector<v1::Job> JobManager::list(std::size_t limit) const {
+  std::vector<std::shared_ptr<JobRecord>> records;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [id, r] : jobs_) records.push_back(r);
+  }
+  std::sort(records.begin(), records.end(), [](const auto& a, const auto& b) { return a->order > b->order; });
+  if (limit > 0 && records.size() > limit) records.resize(limit);
+  std::vector<v1::Job> out;
+  for (const auto& r : records) {
+    const std::lock_guard<std::mutex> lock(r->mutex);
+    out.push_back(r->job);
+    out.back().clear_result();
+  }
+  return out;
+}
+
+Result<v1::Job> JobManager::cancel(const std::string& job_id) {
+  auto record = find(job_id);
+  if (!record) return record.error();
+  bool was_queued = false;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    for (auto it = queue_.begin(); it != queue_.end(); ++it) {
+      if (it->second == *record) {
+        queue_.erase(it);
+        was_queued = true;
+        break;
+      }
+    }
+  }
+  (*record)->cancel.cancel();
+  if (was_queued) finish(**record, v1::JOB_STATE_CANCELLED, Error{ErrorCode::kCancelled, "cancelled while queued"}, nullptr);
+  return get(job_id);
+}
+
+bool JobManager::wait_events(JobRecord& record, std::uint64_t next_sequence, std::vector<v1::JobEvent>& out,
+                             std::chrono::steady_clock::time_point until) const {
+  std::unique_lock<std::mutex> lock(record.mutex);
+  record.changed.wait_until(lock, until, [&] { return record.events.size() >= next_sequence || record.finished(); });
+  for (std::size_t i = next_sequence - 1; i < record.events.size(); ++i) out.push_back(record.events[i]);
+  const bool last_seen = !record.events.empty() && record.events.back().has_finished() &&
+                         next_sequence - 1 + out.size() >= record.events.size();
+  return !last_seen;
+}
+
+void JobManager::finish(JobRecord& record, v1::JobState state, const std::optional<Error>& error,
+                        const v1::JobResult* result) {
+  {
+    const std::lock_guard<std::mutex> lock(record.mutex);
+    if (record.finished()) return;
+    record.job.set_state(state);
+    record.job.set_finished_unix(unix_now());
+    if (result) *record.job.mutable_result() = *result;
+    if (error) {
+      record.job.mutable_error()->set_code(static_cast<int>(to_grpc_code(error->code)));
+      record.job.mutable_error()->set_message(error->message);
+    }
+    v1::JobEvent e;
+    e.set_job_id(record.job.job_id());
+    e.set_sequence(record.events.size() + 1);
+    e.set_time_unix(unix_now());
+    *e.mutable_finished() = record.job;
+    record.events.push_back(std::move(e));
+    record.changed.notify_all();
+  }
+  const std::lock_guard<std::mutex> lock(mutex_);
+  finished_order_.push_back(record.job.job_id());
+  forget_old_jobs();
+}
+
+void JobManager::forget_old_jobs() {
+  while (finished_order_.size() > options_.max_jobs_kept) {
+    jobs_.erase(finished_order_.front());
+    finished_order_.pop_front();
+  }
+}
+
+void JobManager::worker_loop() {
+  for (;;) {
+    std::shared_ptr<JobRecord> record;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      work_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
+      if (queue_.empty()) return;  // stopping and nothing left
+      record = queue_.begin()->second;
+      queue_.erase(queue_.begin());
+      running_.insert(record);
+    }
+    run(record);
+    const std::lock_guard<std::mutex> lock(mutex_);
+    running_.erase(record);
+    work_.notify_all();
+  }
+}
+
+void JobManager::run(const std::shared_ptr<JobRecord>& record) {
+  if (record->cancel.stop_requested()) {
+    finish(*record, v1::JOB_STATE_CANCELLED, stopped_error(record->cancel, "the job"), nullptr);
+    return;
+  }
+  v1::SubmitJobRequest request;
+  {
+    const std::lock_guard<std::mutex> lock(record->mutex);
+    record->job.set_state(v1::JOB_STATE_RUNNING);
+    record->job.set_started_unix(unix_now());
+    request = record->request;
+  }
+  EventSink sink(*record);
+  const auto fail = [&](const Error& e) {
+    const bool stopped = e.code == ErrorCode::kCancelled || e.code == ErrorCode::kDeadlineExceeded;
+    finish(*record, stopped ? v1::JOB_STATE_CANCELLED : v1::JOB_STATE_FAILED, e, nullptr);
+  };
+  auto options = to_match_options(request.options(), options_.max_samples);
+  if (!options) return fail(options.error());
+
+  // Loading and geodesics: from the cache when another job prepared the same mesh.
+  const auto t0 = Clock::now();
+  ResolvedShape shapes[2];
+  const v1::ShapeInput* inputs[2] = {&request.source(), &request.target()};
+  double loading = 0, geodesics = 0;
+  bool all_cached = true;
+  sink.phase_started(Phase::kGeodesics);
+  for (int k = 0; k < 2; ++k) {
+    const v1::ShapeInput& in = *inputs[k];
+    if (in.kind_case() == v1::ShapeInput::kGeodesics) {
+      auto s = sample_set_of(in.geodesics(), k == 0 ? "source" : "target");
+      if (!s) return fail(s.error());
+      shapes[k].samples = std::move(*s);
+      continue;
+    }
+    if (auto hit = cache_.find(in.mesh_id(), options->samples)) {
+      shapes[k].prepared = std::move(hit);
+      continue;
+    }
+    all_cached = false;
+    const auto tl = Clock::now();
+    auto mesh = meshes_.load(in.mesh_id());
+    if (!mesh) return fail(mesh.error());
+    loading += std::chrono::duration<double>(Clock::now() - tl).count();
+    const auto tg = Clock::now();
+    auto prepared = prepare_shape(std::move(*mesh), options->samples, &record->cancel);
+    if (!prepared) {
+      Error e = prepared.error();
+      e.message = std::string(k == 0 ? "source: " : "target: ") + e.message;
+      return fail(e);
+    }
+    geodesics += std::chrono::duration<double>(Clock::now() - tg).count();
+    auto shared = std::make_shared<const PreparedShape>(std::move(*prepared));
+    cache_.insert(in.mesh_id(), options->samples, shared);
+    shapes[k].prepared = std::move(shared);
+  }
+  sink.finished(Phase::kGeodesics, geodesics, all_cached);
+  if (record->cancel.stop_requested()) return fail(stopped_error(record->cancel, "the job"));
+
+  Result<MatchResult> result = Error{ErrorCode::kInternal, "not run"};
+  if (shapes[0].prepared && shapes[1].prepared) {
+    result = match_prepared(*shapes[0].prepared, *shapes[1].prepared, *options, &sink, &record->cancel);
+  } else {
+    result = match_sample_sets(shapes[0].sample_set(), shapes[1].sample_set(), *options, &sink, &record->cancel);
+  }
+  if (!result) return fail(result.error());
+  result->times.loading = loading;
+  result->times.geodesics = geodesics;
+  result->times.total = std::chrono::duration<double>(Clock::now() - t0).count();
+  v1::JobResult proto = to_proto(*result);
+  proto.mutable_times()->set_geodesics_cached(all_cached);
+  finish(*record, v1::JOB_STATE_SUCCEEDED, std::nullopt, &proto);
+}
+
+void JobManager::shutdown(std::chrono::milliseconds grace) {
+  std::vector<std::shared_ptr<JobRecord>> queued;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (!stopping_) {
+      stopping_ = true;
+      for (auto& [key, r] : queue_) queued.push_back(r);
+      queue_.clear();
+    }
+  }
+  for (auto& r : queued) {
+    r->cancel.cancel();
+    finish(*r, v1::JOB_STATE_CANCELLED, Error{ErrorCode::kCancelled, "the server shut down before the job ran"}, nullptr);
+  }
+  // Running jobs get the grace period, then are cancelled at their next check.
+  const auto until = Clock::now() + grace;
+  std::unique_lock<std::mutex> lock(mutex_);
+  work_.wait_until(lock, until, [&] { return running_.empty(); });
+  for (auto& r : running_) r->cancel.cancel();
+  work_.notify_all();
+}
+
+std::size_t JobManager::queued() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return queue_.size();
+}
+
+std::size_t JobManager::running() const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return running_.size();
+}
+
+}  // namespace isocorr::server

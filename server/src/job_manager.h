@@ -1,0 +1,105 @@
+// The daemon's jobs: a bounded priority queue (higher priority first, FIFO within one), a pool
+// of worker threads that run them (never gRPC's threads), each job's event log that watchers
+// replay and follow, cancellation and deadlines. Independent of gRPC transport; it speaks the
+// service's messages.
+#pragma once
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <set>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "isocorr/progress.h"
+#include "isocorr/v1/correspondence.pb.h"
+#include "mesh_store.h"
+#include "shape_cache.h"
+
+namespace isocorr::server {
+
+namespace v1 = ::isocorr::v1;
+
+struct JobManagerOptions {
+  unsigned workers = 0;           // 0: one per core
+  std::size_t queue_size = 256;   // queued jobs at most (running ones not counted)
+  std::size_t max_samples = 1000;
+  std::size_t max_jobs_kept = 10000;  // finished jobs beyond this are forgotten, oldest first
+  std::string server_id = "local";    // prefix of job ids
+};
+
+// One job and everything watchers need; guarded by `mutex`.
+struct JobRecord {
+  std::mutex mutex;
+  std::condition_variable changed;
+  v1::Job job;                       // state, options, timestamps, result or error
+  v1::SubmitJobRequest request;
+  std::vector<v1::JobEvent> events;  // sequence 1, 2, ... (index + 1)
+  CancelToken cancel;
+  std::uint64_t order = 0;           // submission order
+  bool finished() const {
+    return job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
+           job.state() == v1::JOB_STATE_CANCELLED;
+  }
+};
+
+class JobManager {
+ public:
+  JobManager(MeshStore& meshes, ShapeCache& cache, JobManagerOptions options);
+  ~JobManager();
+  JobManager(const JobManager&) = delete;
+  JobManager& operator=(const JobManager&) = delete;
+
+  // Checks the request (options, mesh references, matrices) and queues it. kInvalidArgument or
+  // kNotFound for a bad request, kResourceExhausted when the queue is full, kCancelled after
+  // shutdown began.
+  Result<v1::Job> submit(const v1::SubmitJobRequest& request);
+
+  Result<std::shared_ptr<JobRecord>> find(const std::string& job_id) const;
+  // The job's current state (with its position while queued).
+  Result<v1::Job> get(const std::string& job_id) const;
+  std::vector<v1::Job> list(std::size_t limit) const;
+  Result<v1::Job> cancel(const std::string& job_id);
+
+  // Waits until the job has events from `next_sequence` on, or has finished, or `until`
+  // passes; appends them to `out`. Returns true while more events may come.
+  bool wait_events(JobRecord& record, std::uint64_t next_sequence, std::vector<v1::JobEvent>& out,
+                   std::chrono::steady_clock::time_point until) const;
+
+  // Stops taking jobs, lets running ones finish for up to `grace`, then cancels them and every
+  // queued job (each ends CANCELLED with a message). Idempotent.
+  void shutdown(std::chrono::milliseconds grace);
+
+  std::size_t queued() const;
+  std::size_t running() const;
+
+ private:
+  void worker_loop();
+  void run(const std::shared_ptr<JobRecord>& record);
+  void finish(JobRecord& record, v1::JobState state, const std::optional<Error>& error,
+              const v1::JobResult* result);
+  std::uint32_t position_of(const JobRecord& record) const;  // caller holds mutex_
+  void forget_old_jobs();                                     // caller holds mutex_
+
+  MeshStore& meshes_;
+  ShapeCache& cache_;
+  JobManagerOptions options_;
+  mutable std::mutex mutex_;
+  std::condition_variable work_;
+  // Queue order: (-priority, order) -> job.
+  std::map<std::pair<std::int64_t, std::uint64_t>, std::shared_ptr<JobRecord>> queue_;
+  std::map<std::string, std::shared_ptr<JobRecord>> jobs_;
+  std::deque<std::string> finished_order_;
+  std::set<std::shared_ptr<JobRecord>> running_;
+  std::uint64_t next_order_ = 1;
+  bool stopping_ = false;
+  std::vector<std::thread> workers_;
+};
+
+}  // namespace isocorr::server

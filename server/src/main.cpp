@@ -1,0 +1,123 @@
+// isocorrd: the isocorr correspondence daemon (gRPC).
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <thread>
+
+#include "correspondence_service.h"
+#include "job_manager.h"
+#include "mesh_store.h"
+#include "shape_cache.h"
+
+namespace {
+
+struct DaemonArgs {
+  std::string listen = "127.0.0.1:50051";
+  std::string port_file, data_dir = "isocorr-data", server_id = "local";
+  unsigned workers = 0;
+  std::size_t queue_size = 256, cache_mb = 1024, max_message_mb = 16, max_upload_mb = 512, max_samples = 1000;
+  std::size_t max_vertices = 2'000'000;
+  double grace_seconds = 30;
+};
+
+// Writes the port alone on a line, atomically (a reader never sees half a file).
+bool write_port_file(const std::string& path, int port) {
+  const std::string temporary = path + ".tmp";
+  {
+    std::ofstream out(temporary, std::ios::trunc);
+    out << port << '\n';
+    if (!out) return false;
+  }
+  std::error_code ec;
+  std::filesystem::rename(temporary, path, ec);
+  return !ec;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  DaemonArgs a;
+  CLI::App app{"isocorrd: the isocorr correspondence daemon (gRPC)"};
+  app.add_option("--listen", a.listen, "Address to listen on (HOST:PORT; port 0 picks a free one)")->capture_default_str();
+  app.add_option("--port-file", a.port_file, "Write the chosen port here, alone on a line, once calls are accepted");
+  app.add_option("--data-dir", a.data_dir, "Directory for stored meshes")->capture_default_str();
+  app.add_option("--workers", a.workers, "Worker threads running jobs (0: one per core)")->capture_default_str();
+  app.add_option("--queue-size", a.queue_size, "Queued jobs at most; more get RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 20))
+      ->capture_default_str();
+  app.add_option("--cache-mb", a.cache_mb, "Memory for cached per-mesh geodesics (MiB)")->capture_default_str();
+  app.add_option("--max-message-mb", a.max_message_mb, "Largest gRPC message accepted (MiB)")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1024}))
+      ->capture_default_str();
+  app.add_option("--max-upload-mb", a.max_upload_mb, "Largest mesh upload (MiB)")->capture_default_str();
+  app.add_option("--max-samples", a.max_samples, "Largest N a job may ask for")->capture_default_str();
+  app.add_option("--max-vertices", a.max_vertices, "Largest mesh accepted (vertices)")->capture_default_str();
+  app.add_option("--grace-seconds", a.grace_seconds, "On SIGTERM/SIGINT: how long running jobs may finish")
+      ->check(CLI::Range(0.0, 3600.0))
+      ->capture_default_str();
+  app.add_option("--server-id", a.server_id, "Prefix of this server's job ids")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  // Logs go to stderr (containers and service managers collect it), one line per event.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("isocorrd"));
+
+  // Signals are taken by one thread with sigwait; block them everywhere else first.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+
+  using namespace isocorr::server;
+  std::error_code ec;
+  std::filesystem::create_directories(a.data_dir, ec);
+  if (ec) {
+    spdlog::error("cannot create data directory {}: {}", a.data_dir, ec.message());
+    return 1;
+  }
+  MeshStore meshes(a.data_dir, {.max_bytes = a.max_upload_mb << 20, .max_vertices = a.max_vertices,
+                                .max_faces = 2 * a.max_vertices + 1024});
+  ShapeCache cache(a.cache_mb << 20);
+  JobManager jobs(meshes, cache,
+                  {.workers = a.workers, .queue_size = a.queue_size, .max_samples = a.max_samples,
+                   .server_id = a.server_id});
+  CorrespondenceService service(jobs, meshes, a.max_upload_mb << 20);
+
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  int port = 0;
+  builder.AddListeningPort(a.listen, grpc::InsecureServerCredentials(), &port);
+  builder.SetMaxReceiveMessageSize(static_cast<int>(a.max_message_mb << 20));
+  builder.SetMaxSendMessageSize(static_cast<int>(a.max_message_mb << 20));
+  builder.RegisterService(&service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server || port == 0) {
+    spdlog::error("cannot listen on {}", a.listen);
+    return 1;
+  }
+  if (!a.port_file.empty() && !write_port_file(a.port_file, port)) {
+    spdlog::error("cannot write the port file {}", a.port_file);
+    return 1;
+  }
+  spdlog::info("isocorrd listening on port {} (workers {}, queue {}, cache {} MiB, data {})", port,
+               a.workers == 0 ? std::thread::hardware_concurrency() : a.workers, a.queue_size, a.cache_mb, a.data_dir);
+
+  int received = 0;
+  sigwait(&signals, &received);
+  spdlog::info("signal {}: draining (running jobs get {} s)", received, a.grace_seconds);
+  server->GetHealthCheckService()->SetServingStatus(false);
+  jobs.shutdown(std::chrono::milliseconds(static_cast<long long>(a.grace_seconds * 1000)));
+  spdlog::info("jobs drained");
+  service.stop_watches();
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  spdlog::info("isocorrd stopped");
+  return 0;
+}

@@ -1,0 +1,106 @@
+#include "mesh_store.h"
+
+#include <openssl/evp.h>
+
+#include <fstream>
+#include <sstream>
+
+namespace isocorr::server {
+
+std::string mesh_id_of(std::string_view bytes) {
+  unsigned char digest[EVP_MAX_MD_SIZE];
+  unsigned int length = 0;
+  EVP_Digest(bytes.data(), bytes.size(), digest, &length, EVP_sha256(), nullptr);
+  static const char* hex = "0123456789abcdef";
+  std::string out = "sha256:";
+  for (unsigned int i = 0; i < length; ++i) {
+    out.push_back(hex[digest[i] >> 4]);
+    out.push_back(hex[digest[i] & 15]);
+  }
+  return out;
+}
+
+MeshStore::MeshStore(std::filesystem::path data_dir, MeshLimits limits) : limits_(limits) {
+  if (!data_dir.empty()) {
+    dir_ = data_dir / "meshes";
+    std::filesystem::create_directories(dir_);
+  }
+}
+
+std::filesystem::path MeshStore::file_of(const StoredMesh& m) const {
+  return dir_ / (m.id.substr(7) + "." + mesh_format_extension(m.format));
+}
+
+Status MeshStore::check_limits(const TriangleMesh& mesh, std::string_view name) const {
+  if (mesh.n_vertices() > limits_.max_vertices) {
+    return Error{ErrorCode::kResourceExhausted, std::string(name) + ": " + std::to_string(mesh.n_vertices()) +
+                                                    " vertices, above the server's limit of " +
+                                                    std::to_string(limits_.max_vertices)};
+  }
+  if (mesh.n_faces() > limits_.max_faces) {
+    return Error{ErrorCode::kResourceExhausted, std::string(name) + ": " + std::to_string(mesh.n_faces()) +
+                                                    " faces, above the server's limit of " +
+                                                    std::to_string(limits_.max_faces)};
+  }
+  return Ok{};
+}
+
+Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshFormat format, std::string_view name) {
+  if (bytes.size() > limits_.max_bytes) {
+    return Error{ErrorCode::kResourceExhausted, std::string(name) + ": " + std::to_string(bytes.size()) +
+                                                    " bytes, above the server's limit of " +
+                                                    std::to_string(limits_.max_bytes)};
+  }
+  const std::string id = mesh_id_of(bytes);
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (auto it = index_.find(id); it != index_.end()) return std::make_pair(it->second, true);
+  }
+  auto mesh = read_mesh_from_memory(bytes, format, name);
+  if (!mesh) return mesh.error();
+  if (Status s = check_limits(*mesh, name); !s) return s.error();
+  StoredMesh entry{id, format, bytes.size(), mesh->n_vertices(), mesh->n_faces()};
+  if (!dir_.empty()) {
+    const auto path = file_of(entry);
+    const auto temporary = path.string() + ".part";
+    {
+      std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
+      out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+      if (!out) return Error{ErrorCode::kIo, "cannot store mesh " + id};
+    }
+    std::error_code ec;
+    std::filesystem::rename(temporary, path, ec);
+    if (ec) return Error{ErrorCode::kIo, "cannot store mesh " + id + ": " + ec.message()};
+  }
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (dir_.empty()) memory_.emplace(id, std::string(bytes));
+  const auto [it, inserted] = index_.emplace(id, entry);
+  return std::make_pair(it->second, !inserted);
+}
+
+Result<StoredMesh> MeshStore::find(const std::string& id) const {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  auto it = index_.find(id);
+  if (it == index_.end()) return Error{ErrorCode::kNotFound, "unknown mesh '" + id.substr(0, 80) + "'"};
+  return it->second;
+}
+
+Result<TriangleMesh> MeshStore::load(const std::string& id) const {
+  auto entry = find(id);
+  if (!entry) return entry.error();
+  std::string bytes;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (auto it = memory_.find(id); it != memory_.end()) bytes = it->second;
+  }
+  if (bytes.empty()) {
+    std::ifstream in(file_of(*entry), std::ios::binary);
+    if (!in) return Error{ErrorCode::kIo, "stored mesh " + id + " cannot be read"};
+    std::ostringstream buffer;
+    buffer << in.rdbuf();
+    bytes = buffer.str();
+  }
+  return read_mesh_from_memory(bytes, entry->format, id);
+}
+
+}  // namespace isocorr::server

@@ -1,0 +1,57 @@
+// Meshes stored by the SHA-256 of their bytes: the same bytes are stored and parsed once.
+// Files live in DATA_DIR/meshes/<hex>.<format>; their names come from the hash alone, never
+// from anything a client sent.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <string>
+#include <string_view>
+
+#include "isocorr/mesh.h"
+#include "isocorr/mesh_io.h"
+#include "isocorr/status.h"
+
+namespace isocorr::server {
+
+// "sha256:" + 64 lower-case hex digits of the bytes' SHA-256 (OpenSSL). O(bytes).
+std::string mesh_id_of(std::string_view bytes);
+
+struct StoredMesh {
+  std::string id;
+  MeshFormat format = MeshFormat::kOff;
+  std::size_t size_bytes = 0;
+  std::size_t vertices = 0, faces = 0;
+};
+
+struct MeshLimits {
+  std::size_t max_bytes = 512u << 20;
+  std::size_t max_vertices = 2'000'000;
+  std::size_t max_faces = 4'000'000;
+};
+
+class MeshStore {
+ public:
+  // Uses (and creates) DATA_DIR/meshes; an empty data_dir keeps meshes in memory only.
+  MeshStore(std::filesystem::path data_dir, MeshLimits limits);
+
+  // Parses and checks the bytes (kInvalidArgument naming the problem, kResourceExhausted
+  // past a limit), then stores them. Returns the entry and whether it was already stored.
+  Result<std::pair<StoredMesh, bool>> put(std::string_view bytes, MeshFormat format, std::string_view name);
+
+  // The parsed mesh of a stored id; kNotFound for an unknown or malformed id.
+  Result<TriangleMesh> load(const std::string& id) const;
+  Result<StoredMesh> find(const std::string& id) const;
+
+ private:
+  Status check_limits(const TriangleMesh& mesh, std::string_view name) const;
+  std::filesystem::path file_of(const StoredMesh& m) const;
+  std::filesystem::path dir_;
+  MeshLimits limits_;
+  mutable std::mutex mutex_;
+  std::map<std::string, StoredMesh> index_;
+  std::map<std::string, std::string> memory_;  // bytes, when there is no data directory
+};
+
+}  // namespace isocorr::server

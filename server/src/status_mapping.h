@@ -1,0 +1,16 @@
+// One place where core errors become gRPC statuses.
+#pragma once
+
+#include <grpcpp/support/status.h>
+
+#include "isocorr/status.h"
+
+namespace isocorr::server {
+
+// kInvalidArgument -> INVALID_ARGUMENT, kNotFound -> NOT_FOUND, kResourceExhausted ->
+// RESOURCE_EXHAUSTED, kCancelled -> CANCELLED, kDeadlineExceeded -> DEADLINE_EXCEEDED,
+// kIo and kInternal -> INTERNAL; the message is kept.
+grpc::StatusCode to_grpc_code(ErrorCode code);
+grpc::Status to_grpc_status(const Error& error);
+
+}  // namespace isocorr::server

@@ -1,0 +1,384 @@
+// Integration tests: the real isocorrd binary on port 0, talked to over real gRPC.
+#include <gtest/gtest.h>
+#include <grpcpp/grpcpp.h>
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <future>
+#include <sstream>
+#include <thread>
+
+#include "isocorr/correspondence.h"
+#include "isocorr/mesh_io.h"
+#include "isocorr/procedural_shapes.h"
+#include "isocorr/v1/correspondence.grpc.pb.h"
+
+extern char** environ;
+
+namespace isocorr {
+namespace {
+
+namespace fs = std::filesystem;
+namespace v1 = ::isocorr::v1;
+using namespace std::chrono_literals;
+
+std::string off_bytes(const TriangleMesh& m) {
+  std::ostringstream s;
+  s << "OFF\n" << m.n_vertices() << ' ' << m.n_faces() << " 0\n";
+  s.precision(17);
+  for (const Vec3& p : m.positions) s << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
+  for (const Triangle& t : m.triangles) s << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+  return s.str();
+}
+
+// The daemon as a child process; stopped with SIGTERM when the object goes.
+class Daemon {
+ public:
+  explicit Daemon(std::vector<std::string> extra = {}) {
+    dir_ = fs::temp_directory_path() / ("isocorrd_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++));
+    fs::create_directories(dir_);
+    const fs::path port_file = dir_ / "port";
+    std::vector<std::string> args = {ISOCORRD_BINARY, "--listen", "127.0.0.1:0", "--port-file", port_file.string(),
+                                     "--data-dir", (dir_ / "data").string(), "--grace-seconds", "2"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    std::vector<char*> argv;
+    for (auto& s : args) argv.push_back(s.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t actions;
+    posix_spawn_file_actions_init(&actions);
+    posix_spawn_file_actions_addopen(&actions, 2, (dir_ / "log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
+    EXPECT_EQ(posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ), 0);
+    posix_spawn_file_actions_destroy(&actions);
+    for (int i = 0; i < 200 && port_ == 0; ++i) {
+      std::ifstream in(port_file);
+      if (!(in >> port_)) port_ = 0;
+      if (port_ == 0) std::this_thread::sleep_for(25ms);
+    }
+    EXPECT_NE(port_, 0) << "the daemon did not write its port file";
+    channel_ = grpc::CreateChannel("127.0.0.1:" + std::to_string(port_), grpc::InsecureChannelCredentials());
+  }
+  ~Daemon() { EXPECT_EQ(stop(), 0); fs::remove_all(dir_); }
+  int stop() {
+    if (pid_ <= 0) return exit_code_;
+    channel_.reset();
+    kill(pid_, SIGTERM);
+    int status = 0;
+    waitpid(pid_, &status, 0);
+    pid_ = -1;
+    exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return exit_code_;
+  }
+  std::unique_ptr<v1::Correspondence::Stub> stub() const { return v1::Correspondence::NewStub(channel_); }
+  bool alive() const { return pid_ > 0 && ::kill(pid_, 0) == 0; }
+
+ private:
+  static inline int counter_ = 0;
+  fs::path dir_;
+  pid_t pid_ = -1;
+  int port_ = 0;
+  int exit_code_ = 0;
+  std::shared_ptr<grpc::Channel> channel_;
+};
+
+v1::SubmitJobRequest creature_job(unsigned level, double pose_b, unsigned samples, std::uint64_t seed = 7) {
+  v1::SubmitJobRequest r;
+  r.mutable_source()->mutable_inline_mesh()->set_format(v1::MESH_FORMAT_OFF);
+  r.mutable_source()->mutable_inline_mesh()->set_data(off_bytes(make_creature({.subdivisions = level})));
+  r.mutable_target()->mutable_inline_mesh()->set_format(v1::MESH_FORMAT_OFF);
+  r.mutable_target()->mutable_inline_mesh()->set_data(off_bytes(make_creature({.subdivisions = level, .pose = pose_b})));
+  r.mutable_options()->set_samples(samples);
+  r.mutable_options()->set_seed(seed);
+  return r;
+}
+
+std::vector<v1::JobEvent> watch_all(v1::Correspondence::Stub& stub, const std::string& id, grpc::Status* status) {
+  grpc::ClientContext ctx;
+  v1::WatchJobRequest req;
+  req.set_job_id(id);
+  auto reader = stub.WatchJob(&ctx, req);
+  std::vector<v1::JobEvent> events;
+  v1::JobEvent e;
+  while (reader->Read(&e)) events.push_back(e);
+  *status = reader->Finish();
+  return events;
+}
+
+TEST(Server, JobStreamsProgressInOrderAndMatchesTheInProcessResult) {
+  Daemon d;
+  auto stub = d.stub();
+  const auto request = creature_job(3, 0.7, 40);
+  grpc::ClientContext ctx;
+  auto reader = stub->SubmitAndWatch(&ctx, request);
+  std::vector<v1::JobEvent> events;
+  v1::JobEvent e;
+  while (reader->Read(&e)) events.push_back(e);
+  ASSERT_TRUE(reader->Finish().ok());
+  ASSERT_GE(events.size(), 8u);
+  EXPECT_TRUE(events.front().has_snapshot());
+  EXPECT_TRUE(events.back().has_finished());
+  std::uint32_t last_generation = 0;
+  bool saw_queued = false, saw_chosen = false, saw_as = false;
+  for (std::size_t i = 1; i < events.size(); ++i) {
+    EXPECT_EQ(events[i].sequence(), i) << "events arrive in order, none missing";
+    if (events[i].has_queued()) saw_queued = true;
+    if (events[i].has_bijection_chosen()) saw_chosen = true;
+    if (events[i].has_adaptive_iteration()) saw_as = true;
+    if (events[i].has_generation() && events[i].generation().phase() == v1::PHASE_GENETIC_ALGORITHM) {
+      EXPECT_EQ(events[i].generation().generation(), last_generation + 1);
+      last_generation = events[i].generation().generation();
+    }
+  }
+  EXPECT_TRUE(saw_queued && saw_chosen && saw_as);
+  const v1::Job& job = events.back().finished();
+  ASSERT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED) << job.error().message();
+  EXPECT_EQ(job.result().generations(), last_generation);
+
+  // The same job in-process gives the same matches.
+  MatchOptions options;
+  options.samples = 40;
+  options.seed = 7;
+  // From the same bytes the daemon parsed (OFF text: float precision, as `isocorr match` reads it).
+  auto source = read_mesh_from_memory(request.source().inline_mesh().data(), MeshFormat::kOff);
+  auto target = read_mesh_from_memory(request.target().inline_mesh().data(), MeshFormat::kOff);
+  ASSERT_TRUE(source && target);
+  auto local = match_meshes(*source, *target, options);
+  ASSERT_TRUE(local);
+  ASSERT_EQ(job.result().matches_size(), static_cast<int>(local->matches.size()));
+  for (std::size_t i = 0; i < local->matches.size(); ++i) {
+    EXPECT_EQ(job.result().matches(static_cast<int>(i)).source_vertex(), local->matches[i].source_vertex);
+    EXPECT_EQ(job.result().matches(static_cast<int>(i)).target_vertex(), local->matches[i].target_vertex);
+  }
+  EXPECT_DOUBLE_EQ(job.result().d_iso(), local->d_iso);
+  EXPECT_EQ(job.result().seed(), 7u);
+
+  // Get returns the result; a late watcher gets the snapshot and the whole log.
+  grpc::ClientContext gctx;
+  v1::GetJobRequest get;
+  get.set_job_id(job.job_id());
+  v1::Job got;
+  ASSERT_TRUE(stub->GetJob(&gctx, get, &got).ok());
+  EXPECT_EQ(got.result().matches_size(), 40);
+  grpc::Status st;
+  const auto replay = watch_all(*stub, job.job_id(), &st);
+  EXPECT_TRUE(st.ok());
+  EXPECT_EQ(replay.size(), events.size());
+  EXPECT_EQ(replay.front().snapshot().state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+TEST(Server, SixteenClientsAtOnceAreAllAnsweredAndSecondJobsSkipGeodesics) {
+  Daemon d;
+  std::vector<std::future<v1::Job>> clients;
+  for (int c = 0; c < 16; ++c) {
+    clients.push_back(std::async(std::launch::async, [&d, c] {
+      auto stub = d.stub();
+      grpc::ClientContext ctx;
+      auto reader = stub->SubmitAndWatch(&ctx, creature_job(2, 0.5, 20, 100 + c));
+      v1::JobEvent e, last;
+      while (reader->Read(&e)) last = e;
+      EXPECT_TRUE(reader->Finish().ok());
+      return last.finished();
+    }));
+  }
+  std::size_t cached = 0;
+  for (auto& f : clients) {
+    const v1::Job job = f.get();
+    EXPECT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED) << job.error().message();
+    cached += job.result().times().geodesics_cached() ? 1 : 0;
+  }
+  // Every job uses the same two meshes: all but the first few (run concurrently) hit the cache.
+  EXPECT_GE(cached, 12u);
+}
+
+TEST(Server, CancelMidGaEndsPromptlyAndFreesTheWorker) {
+  Daemon d({"--workers", "1"});
+  auto stub = d.stub();
+  auto big = creature_job(4, 0.8, 150);
+  big.mutable_options()->set_max_generations(100000);
+  grpc::ClientContext ctx;
+  v1::Job submitted;
+  ASSERT_TRUE(stub->SubmitJob(&ctx, big, &submitted).ok());
+  // Wait for the GA to start, then cancel.
+  grpc::ClientContext wctx;
+  v1::WatchJobRequest w;
+  w.set_job_id(submitted.job_id());
+  auto reader = stub->WatchJob(&wctx, w);
+  v1::JobEvent e;
+  while (reader->Read(&e)) {
+    if (e.has_generation() && e.generation().phase() == v1::PHASE_GENETIC_ALGORITHM) break;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  grpc::ClientContext cctx;
+  v1::CancelJobRequest cancel;
+  cancel.set_job_id(submitted.job_id());
+  v1::Job after;
+  ASSERT_TRUE(stub->CancelJob(&cctx, cancel, &after).ok());
+  v1::JobEvent last;
+  while (reader->Read(&e)) last = e;
+  reader->Finish();
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 2s);
+  ASSERT_TRUE(last.has_finished());
+  EXPECT_EQ(last.finished().state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(last.finished().error().code(), static_cast<int>(grpc::StatusCode::CANCELLED));
+  // The single worker is free again.
+  grpc::ClientContext sctx;
+  auto small = stub->SubmitAndWatch(&sctx, creature_job(2, 0.3, 20));
+  while (small->Read(&e)) last = e;
+  EXPECT_TRUE(small->Finish().ok());
+  EXPECT_EQ(last.finished().state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+TEST(Server, QueueFullIsResourceExhausted) {
+  Daemon d({"--workers", "1", "--queue-size", "2"});
+  auto stub = d.stub();
+  auto slow = creature_job(4, 0.8, 150);
+  slow.mutable_options()->set_max_generations(100000);
+  grpc::StatusCode last = grpc::StatusCode::OK;
+  std::vector<std::string> ids;
+  for (int i = 0; i < 6 && last == grpc::StatusCode::OK; ++i) {
+    grpc::ClientContext ctx;
+    v1::Job job;
+    last = stub->SubmitJob(&ctx, slow, &job).error_code();
+    if (last == grpc::StatusCode::OK) ids.push_back(job.job_id());
+  }
+  EXPECT_EQ(last, grpc::StatusCode::RESOURCE_EXHAUSTED);
+  for (const auto& id : ids) {
+    grpc::ClientContext ctx;
+    v1::CancelJobRequest c;
+    c.set_job_id(id);
+    v1::Job j;
+    EXPECT_TRUE(stub->CancelJob(&ctx, c, &j).ok());
+  }
+}
+
+TEST(Server, GeodesicMatricesGiveTheSameMatchesAsTheMeshes) {
+  Daemon d;
+  auto stub = d.stub();
+  // Sample sets exactly as the daemon prepares the meshes.
+  auto a = prepare_shape(make_creature({.subdivisions = 3}), 30);
+  auto b = prepare_shape(make_creature({.subdivisions = 3, .pose = 0.6}), 30);
+  ASSERT_TRUE(a && b);
+  auto with_meshes = creature_job(3, 0.6, 30, 11);
+  with_meshes.mutable_options()->set_adaptive_sampling(false);
+  v1::SubmitJobRequest with_matrices = with_meshes;
+  const PreparedShape* shapes[2] = {&*a, &*b};
+  v1::ShapeInput* sides[2] = {with_matrices.mutable_source(), with_matrices.mutable_target()};
+  for (int k = 0; k < 2; ++k) {
+    auto* m = sides[k]->mutable_geodesics();
+    for (std::uint32_t v : shapes[k]->samples.vertices()) m->add_sample_vertices(v);
+    for (std::size_t i = 0; i < 30; ++i) {
+      for (std::size_t j = 0; j < 30; ++j) m->add_distances(static_cast<float>(shapes[k]->samples.distance(i, j) * shapes[k]->diameter));
+    }
+    m->set_diameter(shapes[k]->diameter);
+  }
+  v1::Job results[2];
+  const v1::SubmitJobRequest* requests[2] = {&with_meshes, &with_matrices};
+  for (int k = 0; k < 2; ++k) {
+    grpc::ClientContext ctx;
+    auto reader = stub->SubmitAndWatch(&ctx, *requests[k]);
+    v1::JobEvent e;
+    while (reader->Read(&e)) {
+      if (e.has_finished()) results[k] = e.finished();
+    }
+    ASSERT_TRUE(reader->Finish().ok());
+    ASSERT_EQ(results[k].state(), v1::JOB_STATE_SUCCEEDED) << results[k].error().message();
+  }
+  ASSERT_EQ(results[0].result().matches_size(), results[1].result().matches_size());
+  std::size_t same = 0;
+  for (int i = 0; i < results[0].result().matches_size(); ++i) {
+    same += results[0].result().matches(i).target_vertex() == results[1].result().matches(i).target_vertex();
+  }
+  // Matrices lose the orientation and area cues (no meshes), so a few matches may differ.
+  EXPECT_GE(same, 27u);
+}
+
+TEST(Server, BadRequestsAreInvalidArgumentAndTheDaemonKeepsServing) {
+  Daemon d;
+  auto stub = d.stub();
+  auto bad = creature_job(2, 0.5, 20);
+  bad.mutable_source()->mutable_inline_mesh()->set_data("OFF\n1000000000 1 0\n0 0 0\n");
+  grpc::ClientContext c1;
+  v1::Job job;
+  auto st = stub->SubmitJob(&c1, bad, &job);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("source"), std::string::npos) << st.error_message();
+
+  auto no_target = creature_job(2, 0.5, 20);
+  no_target.clear_target();
+  grpc::ClientContext c2;
+  EXPECT_EQ(stub->SubmitJob(&c2, no_target, &job).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+
+  auto unknown = creature_job(2, 0.5, 20);
+  unknown.mutable_target()->set_mesh_id("sha256:0000");
+  grpc::ClientContext c3;
+  EXPECT_EQ(stub->SubmitJob(&c3, unknown, &job).error_code(), grpc::StatusCode::NOT_FOUND);
+
+  auto too_many = creature_job(2, 0.5, 20);
+  too_many.mutable_options()->set_samples(100000);
+  grpc::ClientContext c4;
+  EXPECT_EQ(stub->SubmitJob(&c4, too_many, &job).error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+
+  grpc::ClientContext c5;
+  v1::GetJobRequest g;
+  g.set_job_id("no-such-job");
+  EXPECT_EQ(stub->GetJob(&c5, g, &job).error_code(), grpc::StatusCode::NOT_FOUND);
+
+  // An upload that stops half-way.
+  grpc::ClientContext c6;
+  v1::MeshRef ref;
+  auto writer = stub->UploadMesh(&c6, &ref);
+  v1::UploadMeshRequest part;
+  part.mutable_header()->set_format(v1::MESH_FORMAT_OFF);
+  part.mutable_header()->set_size_bytes(1000);
+  writer->Write(part);
+  part.set_chunk("OFF\n3 1 0\n");
+  writer->Write(part);
+  writer->WritesDone();
+  EXPECT_EQ(writer->Finish().error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+
+  // Still serving.
+  grpc::ClientContext c7;
+  auto reader = stub->SubmitAndWatch(&c7, creature_job(2, 0.5, 20));
+  v1::JobEvent e, last;
+  while (reader->Read(&e)) last = e;
+  EXPECT_TRUE(reader->Finish().ok());
+  EXPECT_EQ(last.finished().state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_TRUE(d.alive());
+}
+
+TEST(Server, UploadsAreContentAddressed) {
+  Daemon d;
+  auto stub = d.stub();
+  const std::string bytes = off_bytes(make_creature({.subdivisions = 3}));
+  std::string ids[2];
+  for (int k = 0; k < 2; ++k) {
+    grpc::ClientContext ctx;
+    v1::MeshRef ref;
+    auto writer = stub->UploadMesh(&ctx, &ref);
+    v1::UploadMeshRequest part;
+    part.mutable_header()->set_format(v1::MESH_FORMAT_OFF);
+    part.mutable_header()->set_size_bytes(bytes.size());
+    writer->Write(part);
+    for (std::size_t at = 0; at < bytes.size(); at += 4096) {
+      part.set_chunk(bytes.substr(at, 4096));
+      writer->Write(part);
+    }
+    writer->WritesDone();
+    ASSERT_TRUE(writer->Finish().ok());
+    EXPECT_EQ(ref.already_stored(), k == 1);
+    EXPECT_EQ(ref.vertices(), 642u);
+    ids[k] = ref.mesh_id();
+  }
+  EXPECT_EQ(ids[0], ids[1]);
+  EXPECT_EQ(ids[0].rfind("sha256:", 0), 0u);
+}
+
+}  // namespace
+}  // namespace isocorr
