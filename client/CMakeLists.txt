@@ -6,8 +6,11 @@ add_executable(isocorr
   src/eval_command.cpp
   src/generate_command.cpp
   src/render_command.cpp
+  src/remote_client.cpp
+  src/remote_commands.cpp
   src/result_json.cpp
   src/terminal_progress.cpp
 )
-target_link_libraries(isocorr PRIVATE isocorr::core CLI11::CLI11 nlohmann_json::nlohmann_json isocorr_warnings)
+target_link_libraries(isocorr PRIVATE isocorr::core isocorr_proto CLI11::CLI11 nlohmann_json::nlohmann_json
+                                      isocorr_warnings)
 install(TARGETS isocorr RUNTIME DESTINATION bin)

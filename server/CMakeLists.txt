@@ -8,7 +8,8 @@ add_library(isocorr_server STATIC
   src/status_mapping.cpp
 )
 target_include_directories(isocorr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr_proto OpenSSL::Crypto PRIVATE isocorr_warnings)
+target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr_proto OpenSSL::Crypto
+                                      PRIVATE spdlog::spdlog isocorr_warnings)
 
 add_executable(isocorrd src/main.cpp)
 target_link_libraries(isocorrd PRIVATE isocorr_server gRPC::grpc++_reflection spdlog::spdlog CLI11::CLI11 isocorr_warnings)

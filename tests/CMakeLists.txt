@@ -39,3 +39,10 @@ target_link_libraries(isocorr_server_tests PRIVATE isocorr::core isocorr_proto G
 target_compile_definitions(isocorr_server_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>")
 add_dependencies(isocorr_server_tests isocorrd)
 gtest_discover_tests(isocorr_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+add_executable(isocorr_client_cli_tests server/client_cli_test.cpp)
+target_link_libraries(isocorr_client_cli_tests PRIVATE GTest::gtest_main)
+target_compile_definitions(isocorr_client_cli_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>"
+                                                            ISOCORR_BINARY="$<TARGET_FILE:isocorr>")
+add_dependencies(isocorr_client_cli_tests isocorrd isocorr)
+gtest_discover_tests(isocorr_client_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

@@ -3,6 +3,8 @@
 #pragma once
 
 #include <functional>
+#include <utility>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -14,5 +16,7 @@ Runner add_match_command(CLI::App& app);
 Runner add_eval_command(CLI::App& app);
 Runner add_generate_command(CLI::App& app);
 Runner add_render_command(CLI::App& app);
+// upload, submit, watch, get, cancel, list (need --server) and geodesics.
+void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>>& out);
 
 }  // namespace isocorr::cli

@@ -11,6 +11,8 @@ int main(int argc, char** argv) {
   CLI::App app{"isocorr: sparse isometric correspondence between 3D shapes "
                "(genetic algorithm with adaptive sampling, Sahillioglu 2018)"};
   app.require_subcommand(1);
+  app.add_option("--server", "isocorrd address (HOST:PORT): match runs there; upload, submit, watch, get, list "
+                             "and cancel need it");
   app.set_version_flag("--version", "isocorr 0.1.0");
   std::map<CLI::App*, isocorr::cli::Runner> runners;
   auto add = [&](isocorr::cli::Runner (*f)(CLI::App&)) {
@@ -22,6 +24,9 @@ int main(int argc, char** argv) {
   add(isocorr::cli::add_eval_command);
   add(isocorr::cli::add_generate_command);
   add(isocorr::cli::add_render_command);
+  std::vector<std::pair<CLI::App*, isocorr::cli::Runner>> remote;
+  isocorr::cli::add_remote_commands(app, remote);
+  for (auto& [sub, run] : remote) runners[sub] = std::move(run);
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {

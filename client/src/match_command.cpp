@@ -10,6 +10,7 @@
 #include "isocorr/dense_map.h"
 #include "isocorr/evaluation.h"
 #include "mesh_loading.h"
+#include "remote_client.h"
 #include "result_json.h"
 #include "terminal_progress.h"
 
@@ -203,6 +204,76 @@ int run_match(MatchArgs& a) {
   return kExitOk;
 }
 
+// The job's options as the service takes them.
+v1::JobOptions to_job_options(const MatchArgs& a) {
+  v1::JobOptions o;
+  o.set_samples(static_cast<std::uint32_t>(a.options.samples));
+  o.set_seed(a.options.seed);
+  o.set_adaptive_sampling(!a.no_adaptive && !a.landmarks);
+  o.set_max_generations(a.options.ga.max_generations);
+  o.set_landmarks_only(a.landmarks);
+  o.set_outlier_factor(a.drop_outliers && a.options.outlier_factor == 0 ? 3.0 : a.options.outlier_factor);
+  return o;
+}
+
+int run_remote_match(MatchArgs& a, const std::string& server) {
+  if (!a.dense_path.empty() || a.geodesics != "dijkstra") {
+    return report_error(invalid_argument("--dense and --geodesics are not available with --server"));
+  }
+  RemoteClient client(server);
+  auto source = client.upload(a.source);
+  if (!source) return report_error(source.error());
+  auto target = client.upload(a.target);
+  if (!target) return report_error(target.error());
+  v1::SubmitJobRequest request;
+  request.mutable_source()->set_mesh_id(source->mesh_id());
+  request.mutable_target()->set_mesh_id(target->mesh_id());
+  *request.mutable_options() = to_job_options(a);
+  auto job = client.submit(request);
+  if (!job) return report_error(job.error());
+  TerminalProgress progress(!a.quiet && stderr_is_terminal());
+  auto done = client.watch(job->job_id(), [&](const v1::JobEvent& e) { show_job_event(progress, e); });
+  if (!done) return report_error(done.error());
+  if (done->state() != v1::JOB_STATE_SUCCEEDED) return report_error(job_error(*done));
+  MatchResult result = to_match_result(done->result());
+  std::printf("isocorr match: job %s on %s, %zu samples  %s (%u vertices) -> %s (%u vertices)\n",
+              done->job_id().c_str(), server.c_str(), result.samples, a.source.c_str(), source->vertices(),
+              a.target.c_str(), target->vertices());
+  std::printf("  D_iso %.4f  seed %llu  generations %u (%s)\n", result.d_iso,
+              static_cast<unsigned long long>(result.seed), result.generations, result.ga_stop.c_str());
+  for (const auto& w : result.warnings) std::printf("  warning: %s\n", w.c_str());
+  std::printf("  time on the server: geodesics %.2fs%s  initial bijection %.2fs  GA %.2fs  adaptive %.2fs  total %.2fs\n",
+              result.times.geodesics, done->result().times().geodesics_cached() ? " (cached)" : "",
+              result.times.initial_bijection, result.times.genetic_algorithm, result.times.adaptive_sampling,
+              result.times.total);
+  VertexPairs pairs;
+  for (const Match& m : result.matches) {
+    if (a.drop_outliers && m.outlier) continue;
+    pairs.source.push_back(m.source_vertex);
+    pairs.target.push_back(m.target_vertex);
+  }
+  if (!a.pairs_path.empty()) {
+    const std::vector<std::string> header = {
+        "isocorr match --server " + server + " " + a.source + " " + a.target + " (job " + done->job_id() + ")",
+        "samples " + std::to_string(result.samples) + " seed " + std::to_string(result.seed) + " adaptive " +
+            (result.adaptive ? "on" : "off") + " D_iso " + std::to_string(result.d_iso),
+        "source_vertex target_vertex (0-based)"};
+    if (Status s = write_pairs(a.pairs_path, pairs, header); !s) return report_error(s.error());
+  }
+  if (!a.json_path.empty()) {
+    nlohmann::json j = to_json(result);
+    j["job_id"] = done->job_id();
+    j["server"] = server;
+    j["source"] = {{"path", a.source}, {"mesh_id", source->mesh_id()}, {"vertices", source->vertices()}};
+    j["target"] = {{"path", a.target}, {"mesh_id", target->mesh_id()}, {"vertices", target->vertices()}};
+    std::ofstream out(a.json_path);
+    out << j.dump(2) << '\n';
+    out.close();
+    if (!out) return report_error(Error{ErrorCode::kIo, a.json_path + ": cannot write"});
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 Runner add_match_command(CLI::App& app) {
@@ -246,7 +317,11 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_flag("--drop-outliers", args->drop_outliers,
                 "Leave outliers (default factor 3, as the author's code) out of --pairs and the evaluation");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
-  return [args] { return run_match(*args); };
+  return [args, &app] {
+    const auto* server = app.get_option_no_throw("--server");
+    if (server && server->count() > 0) return run_remote_match(*args, server->as<std::string>());
+    return run_match(*args);
+  };
 }
 
 }  // namespace isocorr::cli

@@ -2,6 +2,8 @@
 
 #include <chrono>
 
+#include <spdlog/spdlog.h>
+
 #include "isocorr/correspondence.h"
 #include "isocorr/parallel.h"
 #include "job_conversion.h"
@@ -201,6 +203,8 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request) {
     record->events.push_back(std::move(e));
   }
   work_.notify_one();
+  spdlog::info("job {} queued at position {} (priority {}, {} samples): {} -> {}", record->job.job_id(), position,
+               request.options().priority(), options->samples, descriptions[0], descriptions[1]);
   v1::Job out = record->job;
   out.set_queue_position(position);
   return out;
@@ -290,6 +294,14 @@ void JobManager::finish(JobRecord& record, v1::JobState state, const std::option
     record.job.set_state(state);
     record.job.set_finished_unix(unix_now());
     if (result) *record.job.mutable_result() = *result;
+    const double seconds = record.job.started_unix() > 0 ? record.job.finished_unix() - record.job.started_unix() : 0.0;
+    if (error) {
+      spdlog::info("job {} {} after {:.2f} s: {}", record.job.job_id(), v1::JobState_Name(state), seconds, error->message);
+    } else {
+      spdlog::info("job {} {} in {:.2f} s (D_iso {:.4f}, geodesics {})", record.job.job_id(), v1::JobState_Name(state),
+                   seconds, result ? result->d_iso() : 0.0,
+                   result && result->times().geodesics_cached() ? "cached" : "computed");
+    }
     if (error) {
       record.job.mutable_error()->set_code(static_cast<int>(to_grpc_code(error->code)));
       record.job.mutable_error()->set_message(error->message);
@@ -342,6 +354,7 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
     const std::lock_guard<std::mutex> lock(record->mutex);
     record->job.set_state(v1::JOB_STATE_RUNNING);
     record->job.set_started_unix(unix_now());
+    spdlog::info("job {} running", record->job.job_id());
     request = record->request;
   }
   EventSink sink(*record);

@@ -1,0 +1,198 @@
+#include "remote_client.h"
+
+#include <fstream>
+#include <sstream>
+
+#include "isocorr/mesh_io.h"
+
+namespace isocorr::cli {
+namespace {
+
+ErrorCode code_of(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::INVALID_ARGUMENT:
+    case grpc::StatusCode::FAILED_PRECONDITION:
+    case grpc::StatusCode::OUT_OF_RANGE: return ErrorCode::kInvalidArgument;
+    case grpc::StatusCode::NOT_FOUND: return ErrorCode::kNotFound;
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return ErrorCode::kResourceExhausted;
+    case grpc::StatusCode::CANCELLED: return ErrorCode::kCancelled;
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return ErrorCode::kDeadlineExceeded;
+    case grpc::StatusCode::UNAVAILABLE: return ErrorCode::kIo;
+    default: return ErrorCode::kInternal;
+  }
+}
+
+}  // namespace
+
+Error to_error(const grpc::Status& status, const std::string& server) {
+  if (status.error_code() == grpc::StatusCode::UNAVAILABLE) {
+    return {ErrorCode::kIo, "cannot reach the server at " + server + ": " + status.error_message()};
+  }
+  return {code_of(status.error_code()), status.error_message()};
+}
+
+Error job_error(const v1::Job& job) {
+  const auto code = code_of(static_cast<grpc::StatusCode>(job.error().code()));
+  return {code, "job " + job.job_id() + ": " + job.error().message()};
+}
+
+RemoteClient::RemoteClient(const std::string& address)
+    : address_(address),
+      stub_(v1::Correspondence::NewStub(grpc::CreateChannel(address, grpc::InsecureChannelCredentials()))) {}
+
+Result<v1::MeshRef> RemoteClient::upload(const std::string& path) {
+  auto format = mesh_format_from_name(std::filesystem::path(path).extension().string());
+  if (!format) return invalid_argument(path + ": " + format.error().message);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{ErrorCode::kNotFound, path + ": no such file"};
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  const std::string bytes = buffer.str();
+  grpc::ClientContext ctx;
+  v1::MeshRef ref;
+  auto writer = stub_->UploadMesh(&ctx, &ref);
+  v1::UploadMeshRequest part;
+  auto* header = part.mutable_header();
+  header->set_format(*format == MeshFormat::kOff   ? v1::MESH_FORMAT_OFF
+                     : *format == MeshFormat::kObj ? v1::MESH_FORMAT_OBJ
+                     : *format == MeshFormat::kPly ? v1::MESH_FORMAT_PLY
+                                                   : v1::MESH_FORMAT_STL);
+  header->set_size_bytes(bytes.size());
+  header->set_name(std::filesystem::path(path).filename().string());
+  bool ok = writer->Write(part);
+  constexpr std::size_t kChunk = 1 << 20;
+  for (std::size_t at = 0; ok && at < bytes.size(); at += kChunk) {
+    part.set_chunk(bytes.substr(at, kChunk));
+    ok = writer->Write(part);
+  }
+  writer->WritesDone();
+  const grpc::Status status = writer->Finish();
+  if (!status.ok()) return to_error(status, address_);
+  return ref;
+}
+
+Result<v1::Job> RemoteClient::submit(const v1::SubmitJobRequest& request) {
+  grpc::ClientContext ctx;
+  v1::Job job;
+  const grpc::Status status = stub_->SubmitJob(&ctx, request, &job);
+  if (!status.ok()) return to_error(status, address_);
+  return job;
+}
+
+Result<v1::Job> RemoteClient::watch(const std::string& job_id,
+                                    const std::function<void(const v1::JobEvent&)>& on_event) {
+  grpc::ClientContext ctx;
+  v1::WatchJobRequest request;
+  request.set_job_id(job_id);
+  auto reader = stub_->WatchJob(&ctx, request);
+  v1::JobEvent event;
+  std::optional<v1::Job> final_job;
+  while (reader->Read(&event)) {
+    on_event(event);
+    if (event.has_finished()) final_job = event.finished();
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return to_error(status, address_);
+  if (!final_job) return Error{ErrorCode::kInternal, "the watch ended before job " + job_id + " did"};
+  return *final_job;
+}
+
+Result<v1::Job> RemoteClient::get(const std::string& job_id) {
+  grpc::ClientContext ctx;
+  v1::GetJobRequest request;
+  request.set_job_id(job_id);
+  v1::Job job;
+  const grpc::Status status = stub_->GetJob(&ctx, request, &job);
+  if (!status.ok()) return to_error(status, address_);
+  return job;
+}
+
+Result<std::vector<v1::Job>> RemoteClient::list(unsigned limit) {
+  grpc::ClientContext ctx;
+  v1::ListJobsRequest request;
+  request.set_limit(limit);
+  v1::ListJobsResponse response;
+  const grpc::Status status = stub_->ListJobs(&ctx, request, &response);
+  if (!status.ok()) return to_error(status, address_);
+  return std::vector<v1::Job>(response.jobs().begin(), response.jobs().end());
+}
+
+Result<v1::Job> RemoteClient::cancel(const std::string& job_id) {
+  grpc::ClientContext ctx;
+  v1::CancelJobRequest request;
+  request.set_job_id(job_id);
+  v1::Job job;
+  const grpc::Status status = stub_->CancelJob(&ctx, request, &job);
+  if (!status.ok()) return to_error(status, address_);
+  return job;
+}
+
+MatchResult to_match_result(const v1::JobResult& r) {
+  MatchResult out;
+  for (int i = 0; i < r.matches_size(); ++i) {
+    const auto& m = r.matches(i);
+    out.matches.push_back({static_cast<std::uint32_t>(i), m.source_vertex(), m.target_vertex(), m.d_iso(), m.outlier()});
+  }
+  out.d_iso = r.d_iso();
+  out.ga_d_iso = r.ga_d_iso();
+  out.seed = r.seed();
+  out.samples = r.samples();
+  out.generations = r.generations();
+  out.ga_stop = r.ga_stop();
+  for (const auto& m : r.initial_bijection()) out.initial_bijection.emplace_back(m.source_vertex(), m.target_vertex());
+  out.chosen_alternative = r.chosen_alternative();
+  out.orientation_used = r.orientation_score() >= 0;
+  out.orientation_score = r.orientation_score() >= 0 ? r.orientation_score() : std::numeric_limits<double>::quiet_NaN();
+  out.ambiguous_symmetry = r.ambiguous_symmetry();
+  out.warnings.assign(r.warnings().begin(), r.warnings().end());
+  out.times.loading = r.times().loading();
+  out.times.geodesics = r.times().geodesics();
+  out.times.initial_bijection = r.times().initial_bijection();
+  out.times.genetic_algorithm = r.times().genetic_algorithm();
+  out.times.adaptive_sampling = r.times().adaptive_sampling();
+  out.times.total = r.times().total();
+  out.adaptive = r.adaptive_sweeps() > 0;
+  out.adaptive_sweeps = r.adaptive_sweeps();
+  out.adaptive_moves = r.adaptive_moves();
+  out.outliers = r.outliers();
+  return out;
+}
+
+void show_job_event(ProgressSink& progress, const v1::JobEvent& e) {
+  const auto phase = [](v1::Phase p) {
+    switch (p) {
+      case v1::PHASE_LOADING: return Phase::kLoading;
+      case v1::PHASE_GEODESICS: return Phase::kGeodesics;
+      case v1::PHASE_INITIAL_BIJECTION: return Phase::kInitialBijection;
+      case v1::PHASE_GENETIC_ALGORITHM: return Phase::kGeneticAlgorithm;
+      default: return Phase::kAdaptiveSampling;
+    }
+  };
+  if (e.has_phase_started()) progress.phase_started(phase(e.phase_started().phase()));
+  if (e.has_phase_finished()) progress.phase_finished(phase(e.phase_finished().phase()), e.phase_finished().seconds());
+  if (e.has_generation()) {
+    GenerationStats g;
+    g.generation = e.generation().generation();
+    g.best_fitness = e.generation().best_fitness();
+    g.best_d_iso = e.generation().best_d_iso();
+    g.mean_fitness = e.generation().mean_fitness();
+    g.elapsed_seconds = e.generation().elapsed_seconds();
+    progress.generation(phase(e.generation().phase()), g);
+  }
+  if (e.has_adaptive_iteration()) {
+    AdaptiveSamplingStats s;
+    s.iteration = e.adaptive_iteration().iteration();
+    s.moved = e.adaptive_iteration().moved();
+    s.energy = e.adaptive_iteration().energy();
+    s.d_iso = e.adaptive_iteration().d_iso();
+    s.elapsed_seconds = e.adaptive_iteration().elapsed_seconds();
+    progress.adaptive_iteration(s);
+  }
+  if (e.has_bijection_chosen()) {
+    const auto& b = e.bijection_chosen();
+    progress.bijection_chosen({b.extremity_matches(), b.alternatives(), b.finalists(), b.chosen(), b.orientation(),
+                               b.runner_up_gap(), b.ambiguous()});
+  }
+}
+
+}  // namespace isocorr::cli

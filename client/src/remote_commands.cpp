@@ -1,0 +1,273 @@
+// Subcommands that talk to isocorrd (isocorr --server HOST:PORT ...), and `geodesics`, which
+// computes what a job can be given instead of a mesh.
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <memory>
+
+#include <nlohmann/json.hpp>
+
+#include "commands.h"
+#include "exit_codes.h"
+#include "isocorr/evaluation.h"
+#include "isocorr/mesh_io.h"
+#include "isocorr/shape_preparation.h"
+#include "remote_client.h"
+#include "result_json.h"
+#include "terminal_progress.h"
+
+namespace isocorr::cli {
+namespace {
+
+// The --server address, or an error naming the option.
+Result<std::string> server_of(CLI::App& app) {
+  const auto* option = app.get_option_no_throw("--server");
+  if (!option || option->count() == 0) {
+    return invalid_argument("this command talks to a server: give --server HOST:PORT before it");
+  }
+  return option->as<std::string>();
+}
+
+const char* state_name(v1::JobState s) {
+  switch (s) {
+    case v1::JOB_STATE_QUEUED: return "queued";
+    case v1::JOB_STATE_RUNNING: return "running";
+    case v1::JOB_STATE_SUCCEEDED: return "succeeded";
+    case v1::JOB_STATE_FAILED: return "failed";
+    case v1::JOB_STATE_CANCELLED: return "cancelled";
+    default: return "unknown";
+  }
+}
+
+// A shape for a job: a mesh file (uploaded) or a geodesics file written by `isocorr geodesics`.
+Result<v1::ShapeInput> shape_input(RemoteClient& client, const std::string& path) {
+  v1::ShapeInput in;
+  if (path.size() > 15 && path.substr(path.size() - 15) == ".geodesics.json") {
+    std::ifstream f(path);
+    if (!f) return Error{ErrorCode::kNotFound, path + ": no such file"};
+    const auto j = nlohmann::json::parse(f, nullptr, false);
+    if (j.is_discarded() || !j.contains("sample_vertices") || !j.contains("distances")) {
+      return invalid_argument(path + ": not a geodesics file (sample_vertices, distances, diameter)");
+    }
+    auto* m = in.mutable_geodesics();
+    try {
+      for (const auto& v : j["sample_vertices"]) m->add_sample_vertices(v.get<std::uint32_t>());
+      for (const auto& row : j["distances"]) {
+        for (const auto& d : row) m->add_distances(d.get<float>());
+      }
+      m->set_diameter(j.value("diameter", 0.0));
+    } catch (const nlohmann::json::exception& e) {
+      return invalid_argument(path + ": " + e.what());
+    }
+    return in;
+  }
+  auto ref = client.upload(path);
+  if (!ref) return ref.error();
+  in.set_mesh_id(ref->mesh_id());
+  return in;
+}
+
+int write_job_outputs(const v1::Job& job, const std::string& pairs_path, const std::string& json_path) {
+  const MatchResult result = to_match_result(job.result());
+  if (!pairs_path.empty()) {
+    VertexPairs pairs;
+    for (const Match& m : result.matches) {
+      pairs.source.push_back(m.source_vertex);
+      pairs.target.push_back(m.target_vertex);
+    }
+    const std::vector<std::string> header = {
+        "isocorr job " + job.job_id() + ": " + job.source_description() + " -> " + job.target_description(),
+        "samples " + std::to_string(result.samples) + " seed " + std::to_string(result.seed) + " D_iso " +
+            std::to_string(result.d_iso),
+        "source_vertex target_vertex (0-based)"};
+    if (Status s = write_pairs(pairs_path, pairs, header); !s) return report_error(s.error());
+  }
+  if (!json_path.empty()) {
+    nlohmann::json j = to_json(result);
+    j["job_id"] = job.job_id();
+    j["source"] = {{"description", job.source_description()}};
+    j["target"] = {{"description", job.target_description()}};
+    std::ofstream out(json_path);
+    out << j.dump(2) << '\n';
+    out.close();
+    if (!out) return report_error(Error{ErrorCode::kIo, json_path + ": cannot write"});
+  }
+  return kExitOk;
+}
+
+}  // namespace
+
+void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>>& out) {
+  {
+    auto files = std::make_shared<std::vector<std::string>>();
+    CLI::App* cmd = app.add_subcommand("upload", "Upload meshes to the server; prints one mesh id a line");
+    cmd->add_option("meshes", *files, "Mesh files")->required();
+    out.emplace_back(cmd, [files, &app] {
+      auto server = server_of(app);
+      if (!server) return report_error(server.error());
+      RemoteClient client(*server);
+      for (const auto& f : *files) {
+        auto ref = client.upload(f);
+        if (!ref) return report_error(ref.error());
+        std::printf("%s\n", ref->mesh_id().c_str());
+      }
+      return kExitOk;
+    });
+  }
+  {
+    struct SubmitArgs {
+      std::string source, target;
+      unsigned samples = 100, max_generations = 1000;
+      std::uint64_t seed = 1;
+      int priority = 0;
+      double deadline = 0;
+      bool no_adaptive = false, landmarks = false;
+    };
+    auto a = std::make_shared<SubmitArgs>();
+    CLI::App* cmd = app.add_subcommand("submit", "Queue a job on the server; prints only its id");
+    cmd->add_option("source", a->source, "Source mesh, or a .geodesics.json file")->required();
+    cmd->add_option("target", a->target, "Target mesh, or a .geodesics.json file")->required();
+    cmd->add_option("--samples,-n", a->samples, "Samples per shape (N)")->capture_default_str();
+    cmd->add_option("--seed", a->seed, "Seed of every random choice")->capture_default_str();
+    cmd->add_flag("--no-adaptive", a->no_adaptive, "Skip adaptive sampling (needed for geodesic matrices)");
+    cmd->add_flag("--landmarks", a->landmarks, "Only the flip-resolved extremity matches");
+    cmd->add_option("--max-generations", a->max_generations, "Upper bound on GA generations")->capture_default_str();
+    cmd->add_option("--priority", a->priority, "Higher runs first")->capture_default_str();
+    cmd->add_option("--deadline", a->deadline, "Seconds the job may take from now (0: none)");
+    out.emplace_back(cmd, [a, &app] {
+      auto server = server_of(app);
+      if (!server) return report_error(server.error());
+      RemoteClient client(*server);
+      v1::SubmitJobRequest request;
+      auto s = shape_input(client, a->source);
+      if (!s) return report_error(s.error());
+      auto t = shape_input(client, a->target);
+      if (!t) return report_error(t.error());
+      *request.mutable_source() = std::move(*s);
+      *request.mutable_target() = std::move(*t);
+      auto* o = request.mutable_options();
+      o->set_samples(a->samples);
+      o->set_seed(a->seed);
+      o->set_adaptive_sampling(!a->no_adaptive && !a->landmarks);
+      o->set_landmarks_only(a->landmarks);
+      o->set_max_generations(a->max_generations);
+      o->set_priority(a->priority);
+      o->set_deadline_seconds(a->deadline);
+      auto job = client.submit(request);
+      if (!job) return report_error(job.error());
+      std::printf("%s\n", job->job_id().c_str());
+      return kExitOk;
+    });
+  }
+  {
+    struct JobArgs {
+      std::string job, pairs, json;
+      bool quiet = false;
+    };
+    auto w = std::make_shared<JobArgs>();
+    CLI::App* watch = app.add_subcommand("watch", "Follow a job's progress until it ends (exit 0: it succeeded)");
+    watch->add_option("job", w->job, "Job id")->required();
+    watch->add_option("--pairs", w->pairs, "Then write the pairs file");
+    watch->add_option("--json", w->json, "Then write the whole result as JSON");
+    watch->add_flag("--quiet,-q", w->quiet, "No progress line on stderr");
+    out.emplace_back(watch, [w, &app] {
+      auto server = server_of(app);
+      if (!server) return report_error(server.error());
+      RemoteClient client(*server);
+      TerminalProgress progress(!w->quiet && stderr_is_terminal());
+      auto done = client.watch(w->job, [&](const v1::JobEvent& e) { show_job_event(progress, e); });
+      if (!done) return report_error(done.error());
+      std::printf("%s %s\n", done->job_id().c_str(), state_name(done->state()));
+      if (done->state() != v1::JOB_STATE_SUCCEEDED) return report_error(job_error(*done));
+      return write_job_outputs(*done, w->pairs, w->json);
+    });
+    auto g = std::make_shared<JobArgs>();
+    CLI::App* get = app.add_subcommand("get", "A job's state; with --pairs/--json its result (exit 0: it succeeded)");
+    get->add_option("job", g->job, "Job id")->required();
+    get->add_option("--pairs", g->pairs, "Write the pairs file (as match --pairs)");
+    get->add_option("--json", g->json, "Write the whole result as JSON (as match --json)");
+    out.emplace_back(get, [g, &app] {
+      auto server = server_of(app);
+      if (!server) return report_error(server.error());
+      RemoteClient client(*server);
+      auto job = client.get(g->job);
+      if (!job) return report_error(job.error());
+      std::printf("%s %s", job->job_id().c_str(), state_name(job->state()));
+      if (job->state() == v1::JOB_STATE_QUEUED) std::printf(" (position %u)", job->queue_position());
+      if (job->state() == v1::JOB_STATE_SUCCEEDED) std::printf(" D_iso %.4f", job->result().d_iso());
+      std::printf("\n");
+      if (job->state() == v1::JOB_STATE_FAILED || job->state() == v1::JOB_STATE_CANCELLED) {
+        return report_error(job_error(*job));
+      }
+      if (job->state() != v1::JOB_STATE_SUCCEEDED) return exit_code_for(ErrorCode::kNotFound);  // no result yet
+      return write_job_outputs(*job, g->pairs, g->json);
+    });
+    auto c = std::make_shared<JobArgs>();
+    CLI::App* cancel = app.add_subcommand("cancel", "Cancel a queued or running job");
+    cancel->add_option("job", c->job, "Job id")->required();
+    out.emplace_back(cancel, [c, &app] {
+      auto server = server_of(app);
+      if (!server) return report_error(server.error());
+      RemoteClient client(*server);
+      auto job = client.cancel(c->job);
+      if (!job) return report_error(job.error());
+      std::printf("%s %s\n", job->job_id().c_str(), state_name(job->state()));
+      return kExitOk;
+    });
+  }
+  {
+    auto limit = std::make_shared<unsigned>(0);
+    CLI::App* cmd = app.add_subcommand("list", "Jobs on the server, newest first");
+    cmd->add_option("--limit", *limit, "At most this many (0: all)");
+    out.emplace_back(cmd, [limit, &app] {
+      auto server = server_of(app);
+      if (!server) return report_error(server.error());
+      RemoteClient client(*server);
+      auto jobs = client.list(*limit);
+      if (!jobs) return report_error(jobs.error());
+      for (const auto& j : *jobs) {
+        std::printf("%s  %-9s  %s -> %s\n", j.job_id().c_str(), state_name(j.state()), j.source_description().c_str(),
+                    j.target_description().c_str());
+      }
+      return kExitOk;
+    });
+  }
+  {
+    struct GeodesicsArgs {
+      std::string mesh, out;
+      std::size_t samples = 100;
+    };
+    auto a = std::make_shared<GeodesicsArgs>();
+    CLI::App* cmd = app.add_subcommand(
+        "geodesics", "Compute a mesh's N samples and their geodesic matrix (JSON) to submit instead of the mesh");
+    cmd->add_option("mesh", a->mesh, "Mesh file")->required();
+    cmd->add_option("--samples,-n", a->samples, "Samples (N)")->capture_default_str();
+    cmd->add_option("--out,-o", a->out, "Output file (name it *.geodesics.json)")->required();
+    out.emplace_back(cmd, [a] {
+      auto mesh = read_mesh(a->mesh);
+      if (!mesh) return report_error(mesh.error());
+      auto shape = prepare_shape(std::move(*mesh), a->samples);
+      if (!shape) return report_error(shape.error());
+      nlohmann::json j;
+      j["mesh"] = a->mesh;
+      j["sample_vertices"] = shape->samples.vertices();
+      j["diameter"] = shape->diameter;
+      nlohmann::json rows = nlohmann::json::array();
+      for (std::size_t i = 0; i < shape->samples.size(); ++i) {
+        nlohmann::json row = nlohmann::json::array();
+        for (std::size_t k = 0; k < shape->samples.size(); ++k) row.push_back(shape->samples.distance(i, k) * shape->diameter);
+        rows.push_back(std::move(row));
+      }
+      j["distances"] = std::move(rows);
+      std::ofstream out(a->out);
+      out << j.dump() << '\n';
+      out.close();
+      if (!out) return report_error(Error{ErrorCode::kIo, a->out + ": cannot write"});
+      std::printf("isocorr geodesics: %zu samples of %s written to %s\n", shape->samples.size(), a->mesh.c_str(),
+                  a->out.c_str());
+      return kExitOk;
+    });
+  }
+}
+
+}  // namespace isocorr::cli

@@ -1,0 +1,143 @@
+// The isocorr client against a real daemon: same outputs as in-process, scripts' names.
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+struct Outcome {
+  int code = -1;
+  std::string out, err;
+};
+
+class ClientCli : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = fs::temp_directory_path() / ("isocorr_client_cli_" + std::to_string(::getpid()));
+    fs::create_directories(dir_);
+    ASSERT_EQ(run({"generate", "creature", path("a.off"), "--level", "3"}).code, 0);
+    ASSERT_EQ(run({"generate", "creature", path("b.off"), "--level", "3", "--pose", "0.7"}).code, 0);
+    const std::string cmd = std::string(ISOCORRD_BINARY) + " --listen 127.0.0.1:0 --port-file '" + path("port") +
+                            "' --data-dir '" + path("data") + "' 2>'" + path("daemon.log") + "' & echo $! > '" +
+                            path("pid") + "'";
+    ASSERT_EQ(std::system(cmd.c_str()), 0);
+    for (int i = 0; i < 200 && port_.empty(); ++i) {
+      std::ifstream in(path("port"));
+      std::getline(in, port_);
+      if (port_.empty()) std::this_thread::sleep_for(25ms);
+    }
+    ASSERT_FALSE(port_.empty());
+    server_ = "127.0.0.1:" + port_;
+  }
+  static void TearDownTestSuite() {
+    const pid_t pid = std::stoi(slurp(path("pid")));
+    kill(pid, SIGTERM);
+    for (int i = 0; i < 200 && kill(pid, 0) == 0; ++i) std::this_thread::sleep_for(25ms);
+    fs::remove_all(dir_);
+  }
+  static Outcome run(const std::vector<std::string>& args) {
+    std::string cmd = ISOCORR_BINARY;
+    for (const auto& a : args) cmd += " '" + a + "'";
+    cmd += " >'" + path("out") + "' 2>'" + path("err") + "' </dev/null";
+    Outcome r;
+    const int status = std::system(cmd.c_str());
+    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    r.out = slurp(path("out"));
+    r.err = slurp(path("err"));
+    return r;
+  }
+  static std::string path(const std::string& name) { return (dir_ / name).string(); }
+  static std::string data_lines(const std::string& file) {
+    std::istringstream in(slurp(file));
+    std::string line, out;
+    while (std::getline(in, line)) {
+      if (line.rfind("#", 0) != 0) out += line + "\n";
+    }
+    return out;
+  }
+  static inline fs::path dir_;
+  static inline std::string port_, server_;
+};
+
+TEST_F(ClientCli, MatchThroughTheServerWritesWhatInProcessMatchWrites) {
+  Outcome local = run({"match", path("a.off"), path("b.off"), "--samples", "30", "--seed", "5", "--pairs", path("l.pairs")});
+  ASSERT_EQ(local.code, 0) << local.err;
+  Outcome remote = run({"--server", server_, "match", path("a.off"), path("b.off"), "--samples", "30", "--seed", "5",
+                    "--pairs", path("r.pairs"), "--json", path("r.json")});
+  ASSERT_EQ(remote.code, 0) << remote.err;
+  EXPECT_EQ(data_lines(path("r.pairs")), data_lines(path("l.pairs")));
+  EXPECT_NE(slurp(path("r.json")).find("\"job_id\""), std::string::npos);
+}
+
+TEST_F(ClientCli, SubmitPrintsOnlyTheJobIdAndGetWritesTheSameFiles) {
+  Outcome submit = run({"--server", server_, "submit", path("a.off"), path("b.off"), "--samples", "30", "--seed", "5"});
+  ASSERT_EQ(submit.code, 0) << submit.err;
+  std::string id = submit.out;
+  while (!id.empty() && id.back() == '\n') id.pop_back();
+  EXPECT_EQ(id.find('\n'), std::string::npos);
+  EXPECT_FALSE(id.empty());
+  Outcome watch = run({"--server", server_, "watch", id, "-q"});
+  EXPECT_EQ(watch.code, 0) << watch.err;
+  Outcome get = run({"--server", server_, "get", id, "--pairs", path("g.pairs"), "--json", path("g.json")});
+  EXPECT_EQ(get.code, 0) << get.err;
+  Outcome local = run({"match", path("a.off"), path("b.off"), "--samples", "30", "--seed", "5", "--pairs", path("l2.pairs")});
+  ASSERT_EQ(local.code, 0);
+  EXPECT_EQ(data_lines(path("g.pairs")), data_lines(path("l2.pairs")));
+  Outcome list = run({"--server", server_, "list"});
+  EXPECT_EQ(list.code, 0);
+  EXPECT_NE(list.out.find(id), std::string::npos);
+}
+
+TEST_F(ClientCli, ErrorsMapToExitCodes) {
+  Outcome r = run({"--server", server_, "get", "no-such-job"});
+  EXPECT_EQ(r.code, 4);
+  EXPECT_EQ(r.err.rfind("isocorr: ", 0), 0u);
+  r = run({"--server", server_, "submit", path("a.off"), path("b.off"), "--samples", "100000"});
+  EXPECT_EQ(r.code, 6) << r.err;
+  std::ofstream(path("bad.off")) << "OFF\n3 1 0\n0 0 0\n";
+  r = run({"--server", server_, "upload", path("bad.off")});
+  EXPECT_EQ(r.code, 3) << r.err;
+  r = run({"--server", "127.0.0.1:1", "list"});
+  EXPECT_EQ(r.code, 5) << r.err;
+  EXPECT_NE(r.err.find("cannot reach the server"), std::string::npos);
+  r = run({"list"});
+  EXPECT_EQ(r.code, 3);
+  EXPECT_NE(r.err.find("--server"), std::string::npos);
+}
+
+TEST_F(ClientCli, GeodesicMatricesCanBeSubmittedInsteadOfMeshes) {
+  ASSERT_EQ(run({"geodesics", path("a.off"), "-n", "30", "-o", path("a.geodesics.json")}).code, 0);
+  ASSERT_EQ(run({"geodesics", path("b.off"), "-n", "30", "-o", path("b.geodesics.json")}).code, 0);
+  Outcome submit = run({"--server", server_, "submit", path("a.geodesics.json"), path("b.geodesics.json"), "-n", "30",
+                    "--no-adaptive"});
+  ASSERT_EQ(submit.code, 0) << submit.err;
+  std::string id = submit.out.substr(0, submit.out.find('\n'));
+  Outcome watch = run({"--server", server_, "watch", id, "-q", "--pairs", path("m.pairs")});
+  EXPECT_EQ(watch.code, 0) << watch.err;
+  EXPECT_FALSE(data_lines(path("m.pairs")).empty());
+  // Adaptive sampling needs meshes.
+  Outcome refused = run({"--server", server_, "submit", path("a.geodesics.json"), path("b.geodesics.json"), "-n", "30"});
+  EXPECT_EQ(refused.code, 3);
+  EXPECT_NE(refused.err.find("adaptive sampling needs meshes"), std::string::npos) << refused.err;
+}
+
+}  // namespace
