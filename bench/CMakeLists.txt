@@ -2,3 +2,6 @@
 # benchmark pairs; the executables here time single components.
 add_executable(isocorr_bench_geodesics geodesics_bench.cpp)
 target_link_libraries(isocorr_bench_geodesics PRIVATE isocorr::core CLI11::CLI11 isocorr_warnings)
+
+add_executable(isocorr_bench_service service_bench.cpp)
+target_link_libraries(isocorr_bench_service PRIVATE isocorr_server CLI11::CLI11 spdlog::spdlog isocorr_warnings)

@@ -1,6 +1,7 @@
 #include "correspondence_service.h"
 
 #include <chrono>
+#include <thread>
 
 #include "job_conversion.h"
 #include "status_mapping.h"
@@ -70,17 +71,24 @@ grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, 
   if (!writer->Write(first)) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
   std::uint64_t next = 1;
   std::vector<v1::JobEvent> batch;
+  // Events are sent in batches at most every kCoalesce: a GA generation can take a millisecond,
+  // and waking this thread and writing one message per generation would slow the job down on
+  // a busy machine; a few milliseconds of delay are far below what a person or pipeline sees.
+  constexpr auto kCoalesce = std::chrono::milliseconds(10);
   for (;;) {
     if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
     if (stopping_) return {grpc::StatusCode::UNAVAILABLE, "the server is shutting down"};
     batch.clear();
     const bool more = jobs_.wait_events(**record, next, batch,
                                         std::chrono::steady_clock::now() + std::chrono::milliseconds(200));
-    for (const auto& e : batch) {
-      if (!writer->Write(e)) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
-      next = e.sequence() + 1;
+    for (std::size_t i = 0; i < batch.size(); ++i) {
+      grpc::WriteOptions options;
+      if (i + 1 < batch.size()) options.set_buffer_hint();
+      if (!writer->Write(batch[i], options)) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
+      next = batch[i].sequence() + 1;
     }
     if (!more) return grpc::Status::OK;
+    if (!batch.empty()) std::this_thread::sleep_for(kCoalesce);
   }
 }
 
