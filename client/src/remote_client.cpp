@@ -1,6 +1,9 @@
 #include "remote_client.h"
 
+#include <grpcpp/generic/generic_stub.h>
+
 #include <fstream>
+#include <future>
 #include <sstream>
 
 #include "isocorr/mesh_io.h"
@@ -38,7 +41,30 @@ Error job_error(const v1::Job& job) {
 
 RemoteClient::RemoteClient(const std::string& address)
     : address_(address),
-      stub_(v1::Correspondence::NewStub(grpc::CreateChannel(address, grpc::InsecureChannelCredentials()))) {}
+      channel_(grpc::CreateChannel(address, grpc::InsecureChannelCredentials())),
+      stub_(v1::Correspondence::NewStub(channel_)) {}
+
+Result<bool> RemoteClient::healthy(double timeout_seconds) {
+  // HealthCheckRequest{service: ""} encodes to no bytes; the reply's field 1 is the status
+  // (1 = SERVING). A generic call needs no generated health stubs.
+  grpc::GenericStub generic(channel_);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() +
+                   std::chrono::milliseconds(static_cast<long long>(timeout_seconds * 1000)));
+  grpc::ByteBuffer request, response;
+  grpc::Slice empty;
+  request = grpc::ByteBuffer(&empty, 1);
+  std::promise<grpc::Status> done;
+  generic.UnaryCall(&ctx, "/grpc.health.v1.Health/Check", grpc::StubOptions(), &request, &response,
+                    [&done](grpc::Status s) { done.set_value(std::move(s)); });
+  const grpc::Status status = done.get_future().get();
+  if (!status.ok()) return to_error(status, address_);
+  std::vector<grpc::Slice> slices;
+  if (!response.Dump(&slices).ok()) return Error{ErrorCode::kInternal, "unreadable health reply"};
+  std::string bytes;
+  for (const auto& s : slices) bytes.append(reinterpret_cast<const char*>(s.begin()), s.size());
+  return bytes.size() >= 2 && bytes[0] == 0x08 && bytes[1] == 0x01;
+}
 
 Result<v1::MeshRef> RemoteClient::upload(const std::string& path) {
   auto format = mesh_format_from_name(std::filesystem::path(path).extension().string());

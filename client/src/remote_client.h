@@ -36,9 +36,12 @@ class RemoteClient {
   Result<v1::Job> get(const std::string& job_id);
   Result<std::vector<v1::Job>> list(unsigned limit);
   Result<v1::Job> cancel(const std::string& job_id);
+  // Asks the standard grpc.health.v1 service (overall status, service ""); true when SERVING.
+  Result<bool> healthy(double timeout_seconds);
 
  private:
   std::string address_;
+  std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Correspondence::Stub> stub_;
 };
 

@@ -233,6 +233,20 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     });
   }
   {
+    auto timeout = std::make_shared<double>(3.0);
+    CLI::App* cmd = app.add_subcommand("health", "Ask the server's grpc.health.v1 service (exit 0: serving)");
+    cmd->add_option("--timeout", *timeout, "Seconds to wait for the answer")->capture_default_str();
+    out.emplace_back(cmd, [timeout, &app] {
+      auto server = server_of(app);
+      if (!server) return report_error(server.error());
+      RemoteClient client(*server);
+      auto serving = client.healthy(*timeout);
+      if (!serving) return report_error(serving.error());
+      std::printf("%s\n", *serving ? "SERVING" : "NOT_SERVING");
+      return *serving ? kExitOk : exit_code_for(ErrorCode::kIo);
+    });
+  }
+  {
     struct GeodesicsArgs {
       std::string mesh, out;
       std::size_t samples = 100;
@@ -259,10 +273,10 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
         rows.push_back(std::move(row));
       }
       j["distances"] = std::move(rows);
-      std::ofstream out(a->out);
-      out << j.dump() << '\n';
-      out.close();
-      if (!out) return report_error(Error{ErrorCode::kIo, a->out + ": cannot write"});
+      std::ofstream file(a->out);
+      file << j.dump() << '\n';
+      file.close();
+      if (!file) return report_error(Error{ErrorCode::kIo, a->out + ": cannot write"});
       std::printf("isocorr geodesics: %zu samples of %s written to %s\n", shape->samples.size(), a->mesh.c_str(),
                   a->out.c_str());
       return kExitOk;

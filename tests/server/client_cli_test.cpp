@@ -107,6 +107,14 @@ TEST_F(ClientCli, SubmitPrintsOnlyTheJobIdAndGetWritesTheSameFiles) {
   EXPECT_NE(list.out.find(id), std::string::npos);
 }
 
+TEST_F(ClientCli, HealthAsksTheStandardHealthService) {
+  Outcome r = run({"--server", server_, "health"});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_EQ(r.out, "SERVING\n");
+  r = run({"--server", "127.0.0.1:1", "health", "--timeout", "1"});
+  EXPECT_NE(r.code, 0);
+}
+
 TEST_F(ClientCli, ErrorsMapToExitCodes) {
   Outcome r = run({"--server", server_, "get", "no-such-job"});
   EXPECT_EQ(r.code, 4);
