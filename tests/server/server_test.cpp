@@ -258,6 +258,39 @@ TEST(Server, QueueFullIsResourceExhausted) {
   }
 }
 
+TEST(Server, DeadlinesEndJobsAsDeadlineExceededAndPrioritiesOrderTheQueue) {
+  Daemon d({"--workers", "1"});
+  auto stub = d.stub();
+  // A job that cannot finish in 0.3 s.
+  auto slow = creature_job(4, 0.8, 150);
+  slow.mutable_options()->set_max_generations(100000);
+  slow.mutable_options()->set_deadline_seconds(0.3);
+  grpc::ClientContext c1;
+  v1::Job first;
+  ASSERT_TRUE(stub->SubmitJob(&c1, slow, &first).ok());
+  // While it runs, queue a low- and a high-priority job: the high one runs first.
+  auto low = creature_job(2, 0.3, 20);
+  low.mutable_options()->set_priority(0);
+  auto high = creature_job(2, 0.3, 20, 8);
+  high.mutable_options()->set_priority(5);
+  v1::Job low_job, high_job;
+  grpc::ClientContext c2, c3;
+  ASSERT_TRUE(stub->SubmitJob(&c2, low, &low_job).ok());
+  ASSERT_TRUE(stub->SubmitJob(&c3, high, &high_job).ok());
+  EXPECT_EQ(high_job.queue_position(), 0u);  // ahead of the low one
+  grpc::Status st;
+  const auto slow_events = watch_all(*stub, first.job_id(), &st);
+  ASSERT_TRUE(st.ok());
+  const v1::Job& ended = slow_events.back().finished();
+  EXPECT_EQ(ended.state(), v1::JOB_STATE_CANCELLED);
+  EXPECT_EQ(ended.error().code(), static_cast<int>(grpc::StatusCode::DEADLINE_EXCEEDED)) << ended.error().message();
+  const auto low_events = watch_all(*stub, low_job.job_id(), &st);
+  const auto high_events = watch_all(*stub, high_job.job_id(), &st);
+  ASSERT_EQ(low_events.back().finished().state(), v1::JOB_STATE_SUCCEEDED);
+  ASSERT_EQ(high_events.back().finished().state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_LT(high_events.back().finished().started_unix(), low_events.back().finished().started_unix());
+}
+
 TEST(Server, GeodesicMatricesGiveTheSameMatchesAsTheMeshes) {
   Daemon d;
   auto stub = d.stub();
