@@ -39,6 +39,7 @@ endif()
 find_package(gRPC CONFIG REQUIRED)
 find_package(spdlog CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(SQLite3 REQUIRED)
 
 add_subdirectory(core)
 add_subdirectory(proto)

@@ -30,6 +30,7 @@
 #include "isocorr/mesh_io.h"
 #include "isocorr/procedural_shapes.h"
 #include "job_manager.h"
+#include "job_store.h"
 #include "mesh_store.h"
 #include "shape_cache.h"
 
@@ -107,7 +108,8 @@ int main(int argc, char** argv) {
   using namespace isocorr::server;
   MeshStore meshes({}, {});
   ShapeCache cache(std::size_t{2} << 30);
-  JobManager manager(meshes, cache, {.workers = 0, .queue_size = 4096});
+  auto store = JobStore::open({});  // nothing kept: the figures are about the live path
+  JobManager manager(meshes, cache, **store, {.workers = 0, .queue_size = 4096});
   CorrespondenceService service(manager, meshes, std::size_t{1} << 30);
   grpc::ServerBuilder builder;
   int port = 0;

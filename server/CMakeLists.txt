@@ -3,12 +3,13 @@ add_library(isocorr_server STATIC
   src/correspondence_service.cpp
   src/job_conversion.cpp
   src/job_manager.cpp
+  src/job_store.cpp
   src/mesh_store.cpp
   src/shape_cache.cpp
   src/status_mapping.cpp
 )
 target_include_directories(isocorr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
-target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr_proto OpenSSL::Crypto
+target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr_proto OpenSSL::Crypto SQLite::SQLite3
                                       PRIVATE spdlog::spdlog isocorr_warnings)
 
 add_executable(isocorrd src/main.cpp)

@@ -46,3 +46,9 @@ target_compile_definitions(isocorr_client_cli_tests PRIVATE ISOCORRD_BINARY="$<T
                                                             ISOCORR_BINARY="$<TARGET_FILE:isocorr>")
 add_dependencies(isocorr_client_cli_tests isocorrd isocorr)
 gtest_discover_tests(isocorr_client_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+add_executable(isocorr_recovery_tests server/recovery_test.cpp)
+target_link_libraries(isocorr_recovery_tests PRIVATE isocorr::core isocorr_proto GTest::gtest_main)
+target_compile_definitions(isocorr_recovery_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>")
+add_dependencies(isocorr_recovery_tests isocorrd)
+gtest_discover_tests(isocorr_recovery_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

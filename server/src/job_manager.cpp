@@ -109,8 +109,10 @@ Result<SampleSet> sample_set_of(const v1::GeodesicMatrix& m, const char* side) {
 
 }  // namespace
 
-JobManager::JobManager(MeshStore& meshes, ShapeCache& cache, JobManagerOptions options)
-    : meshes_(meshes), cache_(cache), options_(std::move(options)) {
+JobManager::JobManager(MeshStore& meshes, ShapeCache& cache, JobStore& store, JobManagerOptions options,
+                       std::vector<std::string>* recovered_log)
+    : meshes_(meshes), cache_(cache), store_(store), options_(std::move(options)) {
+  recover(recovered_log);
   const unsigned n = options_.workers == 0 ? default_thread_count() : options_.workers;
   for (unsigned i = 0; i < n; ++i) workers_.emplace_back([this] { worker_loop(); });
 }
@@ -120,6 +122,54 @@ JobManager::~JobManager() {
   for (auto& w : workers_) {
     if (w.joinable()) w.join();
   }
+}
+
+void JobManager::recover(std::vector<std::string>* log) {
+  std::vector<std::string> skipped;
+  auto stored = store_.load_all(&skipped);
+  if (log) {
+    for (const auto& id : skipped) log->push_back("job " + id + ": unreadable entry in the job database, removed");
+  }
+  if (!stored) {
+    if (log) log->push_back("cannot read the job database: " + stored.error().message);
+    return;
+  }
+  const std::lock_guard<std::mutex> lock(mutex_);
+  for (auto& s : *stored) {
+    auto record = std::make_shared<JobRecord>();
+    record->order = s.order;
+    record->job = std::move(s.job);
+    record->request = std::move(s.request);
+    next_order_ = std::max(next_order_, s.order + 1);
+    v1::JobEvent e;
+    e.set_job_id(record->job.job_id());
+    e.set_sequence(1);
+    e.set_time_unix(unix_now());
+    if (record->finished()) {
+      *e.mutable_finished() = record->job;
+      record->events.push_back(std::move(e));
+      finished_order_.push_back(record->job.job_id());
+    } else {
+      // Queued or interrupted while running: from scratch, in the old order and priority.
+      record->job.set_state(v1::JOB_STATE_QUEUED);
+      record->job.set_started_unix(0);
+      record->job.clear_result();
+      if (record->job.options().deadline_seconds() > 0) {
+        const double left = record->job.submitted_unix() + record->job.options().deadline_seconds() - unix_now();
+        record->cancel.set_deadline(Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                                       std::chrono::duration<double>(std::max(0.0, left))));
+      }
+      queue_.emplace(std::make_pair(-static_cast<std::int64_t>(record->job.options().priority()), record->order), record);
+      e.mutable_queued()->set_position(static_cast<std::uint32_t>(queue_.size() - 1));
+      record->events.push_back(std::move(e));
+    }
+    jobs_.emplace(record->job.job_id(), record);
+  }
+  if (log && !stored->empty()) {
+    log->push_back("recovered " + std::to_string(stored->size()) + " jobs (" + std::to_string(queue_.size()) +
+                   " queued again)");
+  }
+  forget_old_jobs();
 }
 
 Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request) {
@@ -189,6 +239,10 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request) {
   if (request.options().deadline_seconds() > 0) {
     record->cancel.set_deadline(Clock::now() + std::chrono::duration_cast<Clock::duration>(
                                                    std::chrono::duration<double>(request.options().deadline_seconds())));
+  }
+  // Committed before the id is returned: a crash from here on loses nothing.
+  if (Status s = store_.save(record->order, record->job, record->request); !s) {
+    return Error{ErrorCode::kIo, "cannot record the job: " + s.error().message};
   }
   queue_.emplace(std::make_pair(-static_cast<std::int64_t>(request.options().priority()), record->order), record);
   jobs_.emplace(record->job.job_id(), record);
@@ -271,6 +325,7 @@ Result<v1::Job> JobManager::cancel(const std::string& job_id) {
       }
     }
   }
+  (*record)->cancelled_by_client = true;
   (*record)->cancel.cancel();
   if (was_queued) finish(**record, v1::JOB_STATE_CANCELLED, Error{ErrorCode::kCancelled, "cancelled while queued"}, nullptr);
   return get(job_id);
@@ -287,7 +342,7 @@ bool JobManager::wait_events(JobRecord& record, std::uint64_t next_sequence, std
 }
 
 void JobManager::finish(JobRecord& record, v1::JobState state, const std::optional<Error>& error,
-                        const v1::JobResult* result) {
+                        const v1::JobResult* result, bool persist) {
   {
     const std::lock_guard<std::mutex> lock(record.mutex);
     if (record.finished()) return;
@@ -312,6 +367,11 @@ void JobManager::finish(JobRecord& record, v1::JobState state, const std::option
     e.set_time_unix(unix_now());
     *e.mutable_finished() = record.job;
     record.events.push_back(std::move(e));
+    if (persist) {
+      if (Status s = store_.save(record.order, record.job, record.request); !s) {
+        spdlog::error("job {}: {}", record.job.job_id(), s.error().message);
+      }
+    }
     record.changed.notify_all();
   }
   const std::lock_guard<std::mutex> lock(mutex_);
@@ -360,7 +420,16 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
   EventSink sink(*record);
   const auto fail = [&](const Error& e) {
     const bool stopped = e.code == ErrorCode::kCancelled || e.code == ErrorCode::kDeadlineExceeded;
-    finish(*record, stopped ? v1::JOB_STATE_CANCELLED : v1::JOB_STATE_FAILED, e, nullptr);
+    // A job stopped by a shutdown (not by its client or deadline) runs again after a restart.
+    bool shutting_down = false;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      shutting_down = stopping_;
+    }
+    const bool by_shutdown = stopped && shutting_down && !record->cancelled_by_client.load();
+    finish(*record, stopped ? v1::JOB_STATE_CANCELLED : v1::JOB_STATE_FAILED,
+           by_shutdown ? Error{ErrorCode::kCancelled, "the server shut down while the job ran (it runs again after a restart)"} : e,
+           nullptr, !by_shutdown);
   };
   auto options = to_match_options(request.options(), options_.max_samples);
   if (!options) return fail(options.error());
@@ -431,7 +500,9 @@ void JobManager::shutdown(std::chrono::milliseconds grace) {
   }
   for (auto& r : queued) {
     r->cancel.cancel();
-    finish(*r, v1::JOB_STATE_CANCELLED, Error{ErrorCode::kCancelled, "the server shut down before the job ran"}, nullptr);
+    finish(*r, v1::JOB_STATE_CANCELLED,
+           Error{ErrorCode::kCancelled, "the server shut down before the job ran (it runs again after a restart)"},
+           nullptr, /*persist=*/false);
   }
   // Running jobs get the grace period, then are cancelled at their next check.
   const auto until = Clock::now() + grace;

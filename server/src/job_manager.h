@@ -4,6 +4,7 @@
 // service's messages.
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <cstdint>
@@ -19,6 +20,7 @@
 
 #include "isocorr/progress.h"
 #include "isocorr/v1/correspondence.pb.h"
+#include "job_store.h"
 #include "mesh_store.h"
 #include "shape_cache.h"
 
@@ -42,6 +44,7 @@ struct JobRecord {
   v1::SubmitJobRequest request;
   std::vector<v1::JobEvent> events;  // sequence 1, 2, ... (index + 1)
   CancelToken cancel;
+  std::atomic<bool> cancelled_by_client{false};
   std::uint64_t order = 0;           // submission order
   bool finished() const {
     return job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
@@ -51,7 +54,11 @@ struct JobRecord {
 
 class JobManager {
  public:
-  JobManager(MeshStore& meshes, ShapeCache& cache, JobManagerOptions options);
+  // Jobs found in `store` are taken up again first: finished ones stay retrievable, queued and
+  // running ones are queued again in their order and priority (running ones start from
+  // scratch: same seed, same result). `recovered_log` receives one line per skipped entry.
+  JobManager(MeshStore& meshes, ShapeCache& cache, JobStore& store, JobManagerOptions options,
+             std::vector<std::string>* recovered_log = nullptr);
   ~JobManager();
   JobManager(const JobManager&) = delete;
   JobManager& operator=(const JobManager&) = delete;
@@ -82,13 +89,17 @@ class JobManager {
  private:
   void worker_loop();
   void run(const std::shared_ptr<JobRecord>& record);
+  // Ends a job; `persist` false leaves the stored record as it was (a shutdown cancels jobs
+  // only for this process: they run again after a restart).
   void finish(JobRecord& record, v1::JobState state, const std::optional<Error>& error,
-              const v1::JobResult* result);
+              const v1::JobResult* result, bool persist = true);
+  void recover(std::vector<std::string>* log);
   std::uint32_t position_of(const JobRecord& record) const;  // caller holds mutex_
   void forget_old_jobs();                                     // caller holds mutex_
 
   MeshStore& meshes_;
   ShapeCache& cache_;
+  JobStore& store_;
   JobManagerOptions options_;
   mutable std::mutex mutex_;
   std::condition_variable work_;

@@ -14,6 +14,7 @@
 
 #include "correspondence_service.h"
 #include "job_manager.h"
+#include "job_store.h"
 #include "mesh_store.h"
 #include "shape_cache.h"
 
@@ -26,6 +27,8 @@ struct DaemonArgs {
   std::size_t queue_size = 256, cache_mb = 1024, max_message_mb = 16, max_upload_mb = 512, max_samples = 1000;
   std::size_t max_vertices = 2'000'000;
   double grace_seconds = 30;
+  double retention_hours = 168;
+  std::size_t retention_mb = 1024;
 };
 
 // Writes the port alone on a line, atomically (a reader never sees half a file).
@@ -64,6 +67,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
   app.add_option("--server-id", a.server_id, "Prefix of this server's job ids")->capture_default_str();
+  app.add_option("--retention-hours", a.retention_hours, "Finished jobs are kept this long")->capture_default_str();
+  app.add_option("--retention-mb", a.retention_mb, "and, newest first, up to this much of stored results")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   // Logs go to stderr (containers and service managers collect it), one line per event.
   spdlog::set_default_logger(spdlog::stderr_color_mt("isocorrd"));
@@ -82,12 +88,26 @@ int main(int argc, char** argv) {
     spdlog::error("cannot create data directory {}: {}", a.data_dir, ec.message());
     return 1;
   }
-  MeshStore meshes(a.data_dir, {.max_bytes = a.max_upload_mb << 20, .max_vertices = a.max_vertices,
-                                .max_faces = 2 * a.max_vertices + 1024});
+  auto store = JobStore::open(a.data_dir);
+  if (!store) {
+    spdlog::error("cannot start: {}", store.error().message);
+    return 1;
+  }
+  if (auto dropped = (*store)->apply_retention(a.retention_hours * 3600, std::uint64_t{a.retention_mb} << 20);
+      dropped && *dropped > 0) {
+    spdlog::info("retention: {} finished jobs forgotten", *dropped);
+  }
+  std::vector<std::string> recovery;
+  MeshStore meshes(a.data_dir,
+                   {.max_bytes = a.max_upload_mb << 20, .max_vertices = a.max_vertices,
+                    .max_faces = 2 * a.max_vertices + 1024},
+                   &recovery);
   ShapeCache cache(a.cache_mb << 20);
-  JobManager jobs(meshes, cache,
+  JobManager jobs(meshes, cache, **store,
                   {.workers = a.workers, .queue_size = a.queue_size, .max_samples = a.max_samples,
-                   .server_id = a.server_id});
+                   .server_id = a.server_id},
+                  &recovery);
+  for (const auto& line : recovery) spdlog::info("{}", line);
   CorrespondenceService service(jobs, meshes, a.max_upload_mb << 20);
 
   grpc::EnableDefaultHealthCheckService(true);

@@ -20,10 +20,25 @@ std::string mesh_id_of(std::string_view bytes) {
   return out;
 }
 
-MeshStore::MeshStore(std::filesystem::path data_dir, MeshLimits limits) : limits_(limits) {
-  if (!data_dir.empty()) {
-    dir_ = data_dir / "meshes";
-    std::filesystem::create_directories(dir_);
+MeshStore::MeshStore(std::filesystem::path data_dir, MeshLimits limits, std::vector<std::string>* log)
+    : limits_(limits) {
+  if (data_dir.empty()) return;
+  dir_ = data_dir / "meshes";
+  quarantine_ = data_dir / "quarantine";
+  std::filesystem::create_directories(dir_);
+  std::error_code ec;
+  for (const auto& entry : std::filesystem::directory_iterator(dir_, ec)) {
+    const std::string stem = entry.path().stem().string();
+    auto format = mesh_format_from_name(entry.path().extension().string());
+    const bool hex = stem.size() == 64 && stem.find_first_not_of("0123456789abcdef") == std::string::npos;
+    if (!entry.is_regular_file() || !hex || !format) {
+      std::filesystem::create_directories(quarantine_, ec);
+      std::filesystem::rename(entry.path(), quarantine_ / entry.path().filename(), ec);
+      if (log) log->push_back("mesh store: " + entry.path().filename().string() + " is not a stored mesh; moved to quarantine");
+      continue;
+    }
+    StoredMesh m{"sha256:" + stem, *format, static_cast<std::size_t>(entry.file_size(ec)), 0, 0};
+    index_.emplace(m.id, m);
   }
 }
 
@@ -99,6 +114,15 @@ Result<TriangleMesh> MeshStore::load(const std::string& id) const {
     std::ostringstream buffer;
     buffer << in.rdbuf();
     bytes = buffer.str();
+    if (mesh_id_of(bytes) != id) {
+      // Damaged on disk (truncated, overwritten): never use it, keep it for inspection.
+      std::error_code ec;
+      std::filesystem::create_directories(quarantine_, ec);
+      std::filesystem::rename(file_of(*entry), quarantine_ / file_of(*entry).filename(), ec);
+      const std::lock_guard<std::mutex> lock(mutex_);
+      index_.erase(id);
+      return Error{ErrorCode::kNotFound, "stored mesh " + id + " was damaged on disk and is quarantined; upload it again"};
+    }
   }
   return read_mesh_from_memory(bytes, entry->format, id);
 }

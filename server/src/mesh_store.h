@@ -8,6 +8,7 @@
 #include <mutex>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "isocorr/mesh.h"
 #include "isocorr/mesh_io.h"
@@ -33,24 +34,27 @@ struct MeshLimits {
 
 class MeshStore {
  public:
-  // Uses (and creates) DATA_DIR/meshes; an empty data_dir keeps meshes in memory only.
-  MeshStore(std::filesystem::path data_dir, MeshLimits limits);
+  // Uses (and creates) DATA_DIR/meshes and indexes the meshes already there (names that are not
+  // "<64 hex>.<format>" are moved to DATA_DIR/quarantine and listed in `log`); an empty
+  // data_dir keeps meshes in memory only.
+  MeshStore(std::filesystem::path data_dir, MeshLimits limits, std::vector<std::string>* log = nullptr);
 
   // Parses and checks the bytes (kInvalidArgument naming the problem, kResourceExhausted
   // past a limit), then stores them. Returns the entry and whether it was already stored.
   Result<std::pair<StoredMesh, bool>> put(std::string_view bytes, MeshFormat format, std::string_view name);
 
-  // The parsed mesh of a stored id; kNotFound for an unknown or malformed id.
+  // The parsed mesh of a stored id; kNotFound for an unknown id. A stored file whose bytes no
+  // longer hash to its id is moved to quarantine and reported as kNotFound.
   Result<TriangleMesh> load(const std::string& id) const;
   Result<StoredMesh> find(const std::string& id) const;
 
  private:
   Status check_limits(const TriangleMesh& mesh, std::string_view name) const;
   std::filesystem::path file_of(const StoredMesh& m) const;
-  std::filesystem::path dir_;
+  std::filesystem::path dir_, quarantine_;
   MeshLimits limits_;
   mutable std::mutex mutex_;
-  std::map<std::string, StoredMesh> index_;
+  mutable std::map<std::string, StoredMesh> index_;  // load() forgets quarantined entries
   std::map<std::string, std::string> memory_;  // bytes, when there is no data directory
 };
 

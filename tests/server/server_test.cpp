@@ -2,12 +2,6 @@
 #include <gtest/gtest.h>
 #include <grpcpp/grpcpp.h>
 
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -18,9 +12,8 @@
 #include "isocorr/correspondence.h"
 #include "isocorr/mesh_io.h"
 #include "isocorr/procedural_shapes.h"
+#include "daemon_process.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
-
-extern char** environ;
 
 namespace isocorr {
 namespace {
@@ -28,65 +21,8 @@ namespace {
 namespace fs = std::filesystem;
 namespace v1 = ::isocorr::v1;
 using namespace std::chrono_literals;
-
-std::string off_bytes(const TriangleMesh& m) {
-  std::ostringstream s;
-  s << "OFF\n" << m.n_vertices() << ' ' << m.n_faces() << " 0\n";
-  s.precision(17);
-  for (const Vec3& p : m.positions) s << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
-  for (const Triangle& t : m.triangles) s << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
-  return s.str();
-}
-
-// The daemon as a child process; stopped with SIGTERM when the object goes.
-class Daemon {
- public:
-  explicit Daemon(std::vector<std::string> extra = {}) {
-    dir_ = fs::temp_directory_path() / ("isocorrd_test_" + std::to_string(::getpid()) + "_" + std::to_string(counter_++));
-    fs::create_directories(dir_);
-    const fs::path port_file = dir_ / "port";
-    std::vector<std::string> args = {ISOCORRD_BINARY, "--listen", "127.0.0.1:0", "--port-file", port_file.string(),
-                                     "--data-dir", (dir_ / "data").string(), "--grace-seconds", "2"};
-    args.insert(args.end(), extra.begin(), extra.end());
-    std::vector<char*> argv;
-    for (auto& s : args) argv.push_back(s.data());
-    argv.push_back(nullptr);
-    posix_spawn_file_actions_t actions;
-    posix_spawn_file_actions_init(&actions);
-    posix_spawn_file_actions_addopen(&actions, 2, (dir_ / "log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-    posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-    EXPECT_EQ(posix_spawn(&pid_, argv[0], &actions, nullptr, argv.data(), environ), 0);
-    posix_spawn_file_actions_destroy(&actions);
-    for (int i = 0; i < 200 && port_ == 0; ++i) {
-      std::ifstream in(port_file);
-      if (!(in >> port_)) port_ = 0;
-      if (port_ == 0) std::this_thread::sleep_for(25ms);
-    }
-    EXPECT_NE(port_, 0) << "the daemon did not write its port file";
-    channel_ = grpc::CreateChannel("127.0.0.1:" + std::to_string(port_), grpc::InsecureChannelCredentials());
-  }
-  ~Daemon() { EXPECT_EQ(stop(), 0); fs::remove_all(dir_); }
-  int stop() {
-    if (pid_ <= 0) return exit_code_;
-    channel_.reset();
-    kill(pid_, SIGTERM);
-    int status = 0;
-    waitpid(pid_, &status, 0);
-    pid_ = -1;
-    exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    return exit_code_;
-  }
-  std::unique_ptr<v1::Correspondence::Stub> stub() const { return v1::Correspondence::NewStub(channel_); }
-  bool alive() const { return pid_ > 0 && ::kill(pid_, 0) == 0; }
-
- private:
-  static inline int counter_ = 0;
-  fs::path dir_;
-  pid_t pid_ = -1;
-  int port_ = 0;
-  int exit_code_ = 0;
-  std::shared_ptr<grpc::Channel> channel_;
-};
+using testing::Daemon;
+using testing::off_bytes;
 
 v1::SubmitJobRequest creature_job(unsigned level, double pose_b, unsigned samples, std::uint64_t seed = 7) {
   v1::SubmitJobRequest r;

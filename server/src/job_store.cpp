@@ -1,0 +1,157 @@
+#include "job_store.h"
+
+#include <sqlite3.h>
+
+#include <chrono>
+
+namespace isocorr::server {
+namespace {
+
+// Statement with automatic finalisation.
+class Statement {
+ public:
+  Statement(sqlite3* db, const char* sql) { ok_ = sqlite3_prepare_v2(db, sql, -1, &stmt_, nullptr) == SQLITE_OK; }
+  ~Statement() { sqlite3_finalize(stmt_); }
+  Statement(const Statement&) = delete;
+  Statement& operator=(const Statement&) = delete;
+  bool ok() const { return ok_; }
+  sqlite3_stmt* get() { return stmt_; }
+
+ private:
+  sqlite3_stmt* stmt_ = nullptr;
+  bool ok_ = false;
+};
+
+}  // namespace
+
+Result<std::unique_ptr<JobStore>> JobStore::open(const std::filesystem::path& data_dir) {
+  std::unique_ptr<JobStore> store(new JobStore());
+  if (data_dir.empty()) return store;
+  store->path_ = data_dir / "jobs.sqlite3";
+  const std::string name = store->path_.string();
+  if (sqlite3_open_v2(name.c_str(), &store->db_, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE | SQLITE_OPEN_FULLMUTEX,
+                      nullptr) != SQLITE_OK) {
+    std::string why = store->db_ ? sqlite3_errmsg(store->db_) : "cannot open";
+    return invalid_argument(name + ": " + why);
+  }
+  sqlite3_busy_timeout(store->db_, 5000);
+  // A damaged file fails here (not a database, malformed pages), never later mid-job.
+  {
+    Statement check(store->db_, "PRAGMA quick_check");
+    if (!check.ok()) return invalid_argument(name + ": not a usable job database (" + sqlite3_errmsg(store->db_) + ")");
+    while (sqlite3_step(check.get()) == SQLITE_ROW) {
+      const auto* text = reinterpret_cast<const char*>(sqlite3_column_text(check.get(), 0));
+      if (!text || std::string(text) != "ok") {
+        return invalid_argument(name + ": the job database is damaged (" + std::string(text ? text : "?") +
+                                "); move it away to start with an empty one");
+      }
+    }
+  }
+  for (const char* sql : {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=NORMAL",
+                          "CREATE TABLE IF NOT EXISTS jobs (id TEXT PRIMARY KEY, ord INTEGER NOT NULL, "
+                          "state INTEGER NOT NULL, finished REAL NOT NULL DEFAULT 0, job BLOB NOT NULL, "
+                          "request BLOB NOT NULL)"}) {
+    if (Status s = store->exec(sql); !s) return invalid_argument(name + ": " + s.error().message);
+  }
+  return store;
+}
+
+JobStore::~JobStore() {
+  if (db_) sqlite3_close(db_);
+}
+
+Status JobStore::exec(const char* sql) {
+  char* error = nullptr;
+  if (sqlite3_exec(db_, sql, nullptr, nullptr, &error) != SQLITE_OK) {
+    std::string message = error ? error : "sqlite error";
+    sqlite3_free(error);
+    return Error{ErrorCode::kIo, message};
+  }
+  return Ok{};
+}
+
+Status JobStore::save(std::uint64_t order, const v1::Job& job, const v1::SubmitJobRequest& request) {
+  if (!db_) return Ok{};
+  const std::string job_bytes = job.SerializeAsString();
+  const std::string request_bytes = request.SerializeAsString();
+  const std::lock_guard<std::mutex> lock(mutex_);
+  Statement st(db_, "INSERT OR REPLACE INTO jobs (id, ord, state, finished, job, request) VALUES (?, ?, ?, ?, ?, ?)");
+  if (!st.ok()) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
+  sqlite3_bind_text(st.get(), 1, job.job_id().c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_int64(st.get(), 2, static_cast<sqlite3_int64>(order));
+  sqlite3_bind_int(st.get(), 3, static_cast<int>(job.state()));
+  sqlite3_bind_double(st.get(), 4, job.finished_unix());
+  sqlite3_bind_blob(st.get(), 5, job_bytes.data(), static_cast<int>(job_bytes.size()), SQLITE_TRANSIENT);
+  sqlite3_bind_blob(st.get(), 6, request_bytes.data(), static_cast<int>(request_bytes.size()), SQLITE_TRANSIENT);
+  if (sqlite3_step(st.get()) != SQLITE_DONE) {
+    return Error{ErrorCode::kIo, path_.string() + ": cannot store job " + job.job_id() + ": " + sqlite3_errmsg(db_)};
+  }
+  return Ok{};
+}
+
+Result<std::vector<StoredJob>> JobStore::load_all(std::vector<std::string>* skipped) {
+  std::vector<StoredJob> out;
+  if (!db_) return out;
+  const std::lock_guard<std::mutex> lock(mutex_);
+  std::vector<std::string> bad;
+  {
+    Statement st(db_, "SELECT id, ord, job, request FROM jobs ORDER BY ord");
+    if (!st.ok()) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
+    int rc = 0;
+    while ((rc = sqlite3_step(st.get())) == SQLITE_ROW) {
+      StoredJob j;
+      const auto* id = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 0));
+      j.order = static_cast<std::uint64_t>(sqlite3_column_int64(st.get(), 1));
+      const void* jb = sqlite3_column_blob(st.get(), 2);
+      const int jn = sqlite3_column_bytes(st.get(), 2);
+      const void* rb = sqlite3_column_blob(st.get(), 3);
+      const int rn = sqlite3_column_bytes(st.get(), 3);
+      const bool parsed = j.job.ParseFromArray(jb, jn) && j.request.ParseFromArray(rb, rn) && id &&
+                          j.job.job_id() == id;
+      if (!parsed) {
+        bad.emplace_back(id ? id : "?");
+        continue;
+      }
+      out.push_back(std::move(j));
+    }
+    if (rc != SQLITE_DONE) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
+  }
+  for (const auto& id : bad) {
+    Statement del(db_, "DELETE FROM jobs WHERE id = ?");
+    sqlite3_bind_text(del.get(), 1, id.c_str(), -1, SQLITE_TRANSIENT);
+    sqlite3_step(del.get());
+  }
+  if (skipped) *skipped = std::move(bad);
+  return out;
+}
+
+Result<std::size_t> JobStore::apply_retention(double max_age_seconds, std::uint64_t max_bytes) {
+  if (!db_) return std::size_t{0};
+  const std::lock_guard<std::mutex> lock(mutex_);
+  const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+  std::size_t dropped = 0;
+  {
+    Statement st(db_, "DELETE FROM jobs WHERE state IN (3, 4, 5) AND finished > 0 AND finished < ?");
+    sqlite3_bind_double(st.get(), 1, now - max_age_seconds);
+    if (sqlite3_step(st.get()) != SQLITE_DONE) return Error{ErrorCode::kIo, sqlite3_errmsg(db_)};
+    dropped += static_cast<std::size_t>(sqlite3_changes(db_));
+  }
+  // Newest finished jobs are kept while their results fit in max_bytes.
+  std::vector<std::string> victims;
+  {
+    Statement st(db_, "SELECT id, length(job) FROM jobs WHERE state IN (3, 4, 5) ORDER BY finished DESC");
+    std::uint64_t total = 0;
+    while (sqlite3_step(st.get()) == SQLITE_ROW) {
+      total += static_cast<std::uint64_t>(sqlite3_column_int64(st.get(), 1));
+      if (total > max_bytes) victims.emplace_back(reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 0)));
+    }
+  }
+  for (const auto& id : victims) {
+    Statement del(db_, "DELETE FROM jobs WHERE id = ?");
+    sqlite3_bind_text(del.get(), 1, id.c_str(), -1, SQLITE_TRANSIENT);
+    if (sqlite3_step(del.get()) == SQLITE_DONE) ++dropped;
+  }
+  return dropped;
+}
+
+}  // namespace isocorr::server
