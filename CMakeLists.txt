@@ -16,14 +16,19 @@ endif()
 
 option(ISOCORR_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(ISOCORR_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(ISOCORR_TSAN "Build with ThreadSanitizer" OFF)
 
 # Warnings are attached per target through this interface library, never globally.
 add_library(isocorr_warnings INTERFACE)
 target_compile_options(isocorr_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                        -Wno-sign-conversion)
 if(ISOCORR_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
+  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(ISOCORR_TSAN)
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 find_package(Threads REQUIRED)

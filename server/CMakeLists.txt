@@ -7,6 +7,7 @@ add_library(isocorr_server STATIC
   src/mesh_store.cpp
   src/shape_cache.cpp
   src/status_mapping.cpp
+  src/token_table.cpp
 )
 target_include_directories(isocorr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr_proto OpenSSL::Crypto SQLite::SQLite3

@@ -52,3 +52,10 @@ target_link_libraries(isocorr_recovery_tests PRIVATE isocorr::core isocorr_proto
 target_compile_definitions(isocorr_recovery_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>")
 add_dependencies(isocorr_recovery_tests isocorrd)
 gtest_discover_tests(isocorr_recovery_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+add_executable(isocorr_security_tests server/security_test.cpp)
+target_link_libraries(isocorr_security_tests PRIVATE isocorr::core isocorr_proto GTest::gtest_main)
+target_compile_definitions(isocorr_security_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>"
+                                                          ISOCORR_BINARY="$<TARGET_FILE:isocorr>")
+add_dependencies(isocorr_security_tests isocorrd isocorr)
+gtest_discover_tests(isocorr_security_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

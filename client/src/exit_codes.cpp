@@ -12,6 +12,7 @@ int exit_code_for(ErrorCode code) {
     case ErrorCode::kResourceExhausted: return 6;
     case ErrorCode::kCancelled: return 7;
     case ErrorCode::kDeadlineExceeded: return 8;
+    case ErrorCode::kUnauthenticated: return 9;
     case ErrorCode::kInternal: return 70;
   }
   return 70;

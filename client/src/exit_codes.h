@@ -6,7 +6,8 @@
 namespace isocorr::cli {
 
 // 0 success; 2 bad command line; 3 invalid input (mesh, options, files); 4 not found;
-// 5 I/O error; 6 resource limit; 7 cancelled; 8 deadline exceeded; 70 internal error.
+// 5 I/O error (or the server cannot be reached); 6 resource limit; 7 cancelled; 8 deadline
+// exceeded; 9 not authenticated (missing or unknown token); 70 internal error.
 inline constexpr int kExitOk = 0;
 inline constexpr int kExitUsage = 2;
 int exit_code_for(ErrorCode code);

@@ -13,6 +13,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.add_option("--server", "isocorrd address (HOST:PORT): match runs there; upload, submit, watch, get, list "
                              "and cancel need it");
+  app.add_option("--token", "Token for a server that requires one (default: $ISOCORR_TOKEN)");
+  app.add_option("--tls-ca", "Talk TLS, verifying the server against this CA certificate (PEM)");
+  app.add_option("--tls-cert", "Client certificate (PEM) for a server that requires one");
+  app.add_option("--tls-key", "Client private key (PEM)");
   app.set_version_flag("--version", "isocorr 0.1.0");
   std::map<CLI::App*, isocorr::cli::Runner> runners;
   auto add = [&](isocorr::cli::Runner (*f)(CLI::App&)) {

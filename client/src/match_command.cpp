@@ -216,11 +216,12 @@ v1::JobOptions to_job_options(const MatchArgs& a) {
   return o;
 }
 
-int run_remote_match(MatchArgs& a, const std::string& server) {
+int run_remote_match(MatchArgs& a, const Connection& connection) {
   if (!a.dense_path.empty() || a.geodesics != "dijkstra") {
     return report_error(invalid_argument("--dense and --geodesics are not available with --server"));
   }
-  RemoteClient client(server);
+  const std::string& server = connection.address;
+  RemoteClient client(connection);
   auto source = client.upload(a.source);
   if (!source) return report_error(source.error());
   auto target = client.upload(a.target);
@@ -319,7 +320,11 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
   return [args, &app] {
     const auto* server = app.get_option_no_throw("--server");
-    if (server && server->count() > 0) return run_remote_match(*args, server->as<std::string>());
+    if (server && server->count() > 0) {
+      auto connection = connection_from(app);
+      if (!connection) return report_error(connection.error());
+      return run_remote_match(*args, *connection);
+    }
     return run_match(*args);
   };
 }

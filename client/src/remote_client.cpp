@@ -2,6 +2,8 @@
 
 #include <grpcpp/generic/generic_stub.h>
 
+#include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <future>
 #include <sstream>
@@ -21,6 +23,8 @@ ErrorCode code_of(grpc::StatusCode code) {
     case grpc::StatusCode::CANCELLED: return ErrorCode::kCancelled;
     case grpc::StatusCode::DEADLINE_EXCEEDED: return ErrorCode::kDeadlineExceeded;
     case grpc::StatusCode::UNAVAILABLE: return ErrorCode::kIo;
+    case grpc::StatusCode::UNAUTHENTICATED:
+    case grpc::StatusCode::PERMISSION_DENIED: return ErrorCode::kUnauthenticated;
     default: return ErrorCode::kInternal;
   }
 }
@@ -39,10 +43,60 @@ Error job_error(const v1::Job& job) {
   return {code, "job " + job.job_id() + ": " + job.error().message()};
 }
 
-RemoteClient::RemoteClient(const std::string& address)
-    : address_(address),
-      channel_(grpc::CreateChannel(address, grpc::InsecureChannelCredentials())),
-      stub_(v1::Correspondence::NewStub(channel_)) {}
+RemoteClient::RemoteClient(const std::string& address) : RemoteClient(Connection{address, "", "", "", ""}) {}
+
+namespace {
+
+Result<std::string> read_pem(const std::string& path, const char* what) {
+  std::ifstream in(path);
+  if (!in) return Error{ErrorCode::kNotFound, path + ": cannot read the " + std::string(what)};
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace
+
+Result<Connection> connection_from(CLI::App& app) {
+  Connection c;
+  const auto value = [&app](const char* name) {
+    const auto* o = app.get_option_no_throw(name);
+    return o && o->count() > 0 ? o->as<std::string>() : std::string();
+  };
+  c.address = value("--server");
+  if (c.address.empty()) return invalid_argument("this command talks to a server: give --server HOST:PORT before it");
+  c.token = value("--token");
+  if (c.token.empty()) {
+    if (const char* env = std::getenv("ISOCORR_TOKEN")) c.token = env;
+  }
+  c.tls_ca = value("--tls-ca");
+  c.tls_cert = value("--tls-cert");
+  c.tls_key = value("--tls-key");
+  for (const std::string* f : {&c.tls_ca, &c.tls_cert, &c.tls_key}) {
+    if (!f->empty() && !std::filesystem::exists(*f)) return Error{ErrorCode::kNotFound, *f + ": no such file"};
+  }
+  if (c.tls_cert.empty() != c.tls_key.empty()) return invalid_argument("--tls-cert and --tls-key go together");
+  return c;
+}
+
+RemoteClient::RemoteClient(const Connection& c) : address_(c.address), token_(c.token) {
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (!c.tls_ca.empty()) {
+    grpc::SslCredentialsOptions ssl;
+    if (auto ca = read_pem(c.tls_ca, "CA certificate")) ssl.pem_root_certs = *ca;
+    if (!c.tls_cert.empty()) {
+      if (auto cert = read_pem(c.tls_cert, "client certificate")) ssl.pem_cert_chain = *cert;
+      if (auto key = read_pem(c.tls_key, "client key")) ssl.pem_private_key = *key;
+    }
+    credentials = grpc::SslCredentials(ssl);
+  }
+  channel_ = grpc::CreateChannel(c.address, credentials);
+  stub_ = v1::Correspondence::NewStub(channel_);
+}
+
+void RemoteClient::authorize(grpc::ClientContext& ctx) const {
+  if (!token_.empty()) ctx.AddMetadata("authorization", "Bearer " + token_);
+}
 
 Result<bool> RemoteClient::healthy(double timeout_seconds) {
   // HealthCheckRequest{service: ""} encodes to no bytes; the reply's field 1 is the status
@@ -75,6 +129,7 @@ Result<v1::MeshRef> RemoteClient::upload(const std::string& path) {
   buffer << in.rdbuf();
   const std::string bytes = buffer.str();
   grpc::ClientContext ctx;
+  authorize(ctx);
   v1::MeshRef ref;
   auto writer = stub_->UploadMesh(&ctx, &ref);
   v1::UploadMeshRequest part;
@@ -99,6 +154,7 @@ Result<v1::MeshRef> RemoteClient::upload(const std::string& path) {
 
 Result<v1::Job> RemoteClient::submit(const v1::SubmitJobRequest& request) {
   grpc::ClientContext ctx;
+  authorize(ctx);
   v1::Job job;
   const grpc::Status status = stub_->SubmitJob(&ctx, request, &job);
   if (!status.ok()) return to_error(status, address_);
@@ -108,6 +164,7 @@ Result<v1::Job> RemoteClient::submit(const v1::SubmitJobRequest& request) {
 Result<v1::Job> RemoteClient::watch(const std::string& job_id,
                                     const std::function<void(const v1::JobEvent&)>& on_event) {
   grpc::ClientContext ctx;
+  authorize(ctx);
   v1::WatchJobRequest request;
   request.set_job_id(job_id);
   auto reader = stub_->WatchJob(&ctx, request);
@@ -125,6 +182,7 @@ Result<v1::Job> RemoteClient::watch(const std::string& job_id,
 
 Result<v1::Job> RemoteClient::get(const std::string& job_id) {
   grpc::ClientContext ctx;
+  authorize(ctx);
   v1::GetJobRequest request;
   request.set_job_id(job_id);
   v1::Job job;
@@ -135,6 +193,7 @@ Result<v1::Job> RemoteClient::get(const std::string& job_id) {
 
 Result<std::vector<v1::Job>> RemoteClient::list(unsigned limit) {
   grpc::ClientContext ctx;
+  authorize(ctx);
   v1::ListJobsRequest request;
   request.set_limit(limit);
   v1::ListJobsResponse response;
@@ -145,6 +204,7 @@ Result<std::vector<v1::Job>> RemoteClient::list(unsigned limit) {
 
 Result<v1::Job> RemoteClient::cancel(const std::string& job_id) {
   grpc::ClientContext ctx;
+  authorize(ctx);
   v1::CancelJobRequest request;
   request.set_job_id(job_id);
   v1::Job job;

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include <CLI/CLI.hpp>
 #include <grpcpp/grpcpp.h>
 
 #include "isocorr/correspondence.h"
@@ -24,9 +25,22 @@ namespace v1 = ::isocorr::v1;
 // the server's words.
 Error to_error(const grpc::Status& status, const std::string& server);
 
+// How to reach the server: plain, TLS (server verified against a CA, optionally with a client
+// certificate), and the token sent with every call.
+struct Connection {
+  std::string address;
+  std::string token;                   // "" : none
+  std::string tls_ca, tls_cert, tls_key;  // PEM file paths; tls_ca turns TLS on
+};
+
+// The connection the command line asks for: --server, --token (or ISOCORR_TOKEN), --tls-ca,
+// --tls-cert, --tls-key on the top-level app.
+Result<Connection> connection_from(CLI::App& app);
+
 class RemoteClient {
  public:
   explicit RemoteClient(const std::string& address);
+  explicit RemoteClient(const Connection& connection);
 
   // Streams a mesh file (format from its extension) in 1 MiB chunks.
   Result<v1::MeshRef> upload(const std::string& path);
@@ -40,7 +54,8 @@ class RemoteClient {
   Result<bool> healthy(double timeout_seconds);
 
  private:
-  std::string address_;
+  void authorize(grpc::ClientContext& ctx) const;
+  std::string address_, token_;
   std::shared_ptr<grpc::Channel> channel_;
   std::unique_ptr<v1::Correspondence::Stub> stub_;
 };

@@ -19,15 +19,6 @@
 namespace isocorr::cli {
 namespace {
 
-// The --server address, or an error naming the option.
-Result<std::string> server_of(CLI::App& app) {
-  const auto* option = app.get_option_no_throw("--server");
-  if (!option || option->count() == 0) {
-    return invalid_argument("this command talks to a server: give --server HOST:PORT before it");
-  }
-  return option->as<std::string>();
-}
-
 const char* state_name(v1::JobState s) {
   switch (s) {
     case v1::JOB_STATE_QUEUED: return "queued";
@@ -103,9 +94,9 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     CLI::App* cmd = app.add_subcommand("upload", "Upload meshes to the server; prints one mesh id a line");
     cmd->add_option("meshes", *files, "Mesh files")->required();
     out.emplace_back(cmd, [files, &app] {
-      auto server = server_of(app);
-      if (!server) return report_error(server.error());
-      RemoteClient client(*server);
+      auto connection = connection_from(app);
+      if (!connection) return report_error(connection.error());
+      RemoteClient client(*connection);
       for (const auto& f : *files) {
         auto ref = client.upload(f);
         if (!ref) return report_error(ref.error());
@@ -135,9 +126,9 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     cmd->add_option("--priority", a->priority, "Higher runs first")->capture_default_str();
     cmd->add_option("--deadline", a->deadline, "Seconds the job may take from now (0: none)");
     out.emplace_back(cmd, [a, &app] {
-      auto server = server_of(app);
-      if (!server) return report_error(server.error());
-      RemoteClient client(*server);
+      auto connection = connection_from(app);
+      if (!connection) return report_error(connection.error());
+      RemoteClient client(*connection);
       v1::SubmitJobRequest request;
       auto s = shape_input(client, a->source);
       if (!s) return report_error(s.error());
@@ -171,9 +162,9 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     watch->add_option("--json", w->json, "Then write the whole result as JSON");
     watch->add_flag("--quiet,-q", w->quiet, "No progress line on stderr");
     out.emplace_back(watch, [w, &app] {
-      auto server = server_of(app);
-      if (!server) return report_error(server.error());
-      RemoteClient client(*server);
+      auto connection = connection_from(app);
+      if (!connection) return report_error(connection.error());
+      RemoteClient client(*connection);
       TerminalProgress progress(!w->quiet && stderr_is_terminal());
       auto done = client.watch(w->job, [&](const v1::JobEvent& e) { show_job_event(progress, e); });
       if (!done) return report_error(done.error());
@@ -187,9 +178,9 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     get->add_option("--pairs", g->pairs, "Write the pairs file (as match --pairs)");
     get->add_option("--json", g->json, "Write the whole result as JSON (as match --json)");
     out.emplace_back(get, [g, &app] {
-      auto server = server_of(app);
-      if (!server) return report_error(server.error());
-      RemoteClient client(*server);
+      auto connection = connection_from(app);
+      if (!connection) return report_error(connection.error());
+      RemoteClient client(*connection);
       auto job = client.get(g->job);
       if (!job) return report_error(job.error());
       std::printf("%s %s", job->job_id().c_str(), state_name(job->state()));
@@ -206,9 +197,9 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     CLI::App* cancel = app.add_subcommand("cancel", "Cancel a queued or running job");
     cancel->add_option("job", c->job, "Job id")->required();
     out.emplace_back(cancel, [c, &app] {
-      auto server = server_of(app);
-      if (!server) return report_error(server.error());
-      RemoteClient client(*server);
+      auto connection = connection_from(app);
+      if (!connection) return report_error(connection.error());
+      RemoteClient client(*connection);
       auto job = client.cancel(c->job);
       if (!job) return report_error(job.error());
       std::printf("%s %s\n", job->job_id().c_str(), state_name(job->state()));
@@ -220,9 +211,9 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     CLI::App* cmd = app.add_subcommand("list", "Jobs on the server, newest first");
     cmd->add_option("--limit", *limit, "At most this many (0: all)");
     out.emplace_back(cmd, [limit, &app] {
-      auto server = server_of(app);
-      if (!server) return report_error(server.error());
-      RemoteClient client(*server);
+      auto connection = connection_from(app);
+      if (!connection) return report_error(connection.error());
+      RemoteClient client(*connection);
       auto jobs = client.list(*limit);
       if (!jobs) return report_error(jobs.error());
       for (const auto& j : *jobs) {
@@ -237,9 +228,9 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     CLI::App* cmd = app.add_subcommand("health", "Ask the server's grpc.health.v1 service (exit 0: serving)");
     cmd->add_option("--timeout", *timeout, "Seconds to wait for the answer")->capture_default_str();
     out.emplace_back(cmd, [timeout, &app] {
-      auto server = server_of(app);
-      if (!server) return report_error(server.error());
-      RemoteClient client(*server);
+      auto connection = connection_from(app);
+      if (!connection) return report_error(connection.error());
+      RemoteClient client(*connection);
       auto serving = client.healthy(*timeout);
       if (!serving) return report_error(serving.error());
       std::printf("%s\n", *serving ? "SERVING" : "NOT_SERVING");

@@ -8,8 +8,25 @@
 
 namespace isocorr::server {
 
-grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext*, grpc::ServerReader<v1::UploadMeshRequest>* reader,
+grpc::Status CorrespondenceService::authenticate(const grpc::ServerContext* context, std::string* owner) const {
+  owner->clear();
+  if (!tokens_) return grpc::Status::OK;
+  const auto& metadata = context->client_metadata();
+  auto it = metadata.find("authorization");
+  if (it == metadata.end()) {
+    return {grpc::StatusCode::UNAUTHENTICATED, "this server needs a token: authorization: Bearer TOKEN"};
+  }
+  auto name = tokens_->client_of(std::string_view(it->second.data(), it->second.size()));
+  if (!name) return {grpc::StatusCode::UNAUTHENTICATED, "unknown token"};
+  *owner = std::move(*name);
+  return grpc::Status::OK;
+}
+
+grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext* context,
+                                               grpc::ServerReader<v1::UploadMeshRequest>* reader,
                                                v1::MeshRef* response) {
+  std::string owner;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
   v1::UploadMeshRequest part;
   if (!reader->Read(&part) || !part.has_header()) {
     return {grpc::StatusCode::INVALID_ARGUMENT, "an upload starts with a header (format and size)"};
@@ -37,7 +54,7 @@ grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext*, grpc::Serve
                                                     std::to_string(header.size_bytes()) + " bytes"};
   }
   const std::string name = header.name().empty() ? "uploaded mesh" : header.name().substr(0, 200);
-  auto put = meshes_.put(bytes, *format, name);
+  auto put = meshes_.put(bytes, *format, name, owner);
   if (!put) return to_grpc_status(put.error());
   response->set_mesh_id(put->first.id);
   response->set_size_bytes(put->first.size_bytes);
@@ -47,20 +64,22 @@ grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext*, grpc::Serve
   return grpc::Status::OK;
 }
 
-grpc::Status CorrespondenceService::SubmitJob(grpc::ServerContext*, const v1::SubmitJobRequest* request,
+grpc::Status CorrespondenceService::SubmitJob(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
                                               v1::Job* response) {
-  auto job = jobs_.submit(*request);
+  std::string owner;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  auto job = jobs_.submit(*request, owner);
   if (!job) return to_grpc_status(job.error());
   *response = std::move(*job);
   return grpc::Status::OK;
 }
 
 grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, const std::string& job_id,
-                                                  grpc::ServerWriter<v1::JobEvent>* writer) {
-  auto record = jobs_.find(job_id);
+                                                  const std::string& owner, grpc::ServerWriter<v1::JobEvent>* writer) {
+  auto record = jobs_.find(job_id, owner);
   if (!record) return to_grpc_status(record.error());
   // A late watcher first gets the current state, then everything since submission.
-  auto snapshot = jobs_.get(job_id);
+  auto snapshot = jobs_.get(job_id, owner);
   if (!snapshot) return to_grpc_status(snapshot.error());
   v1::JobEvent first;
   first.set_job_id(job_id);
@@ -94,32 +113,43 @@ grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, 
 
 grpc::Status CorrespondenceService::WatchJob(grpc::ServerContext* context, const v1::WatchJobRequest* request,
                                              grpc::ServerWriter<v1::JobEvent>* writer) {
-  return stream_events(context, request->job_id(), writer);
+  std::string owner;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  return stream_events(context, request->job_id(), owner, writer);
 }
 
 grpc::Status CorrespondenceService::SubmitAndWatch(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
                                                    grpc::ServerWriter<v1::JobEvent>* writer) {
-  auto job = jobs_.submit(*request);
+  std::string owner;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  auto job = jobs_.submit(*request, owner);
   if (!job) return to_grpc_status(job.error());
-  return stream_events(context, job->job_id(), writer);
+  return stream_events(context, job->job_id(), owner, writer);
 }
 
-grpc::Status CorrespondenceService::GetJob(grpc::ServerContext*, const v1::GetJobRequest* request, v1::Job* response) {
-  auto job = jobs_.get(request->job_id());
+grpc::Status CorrespondenceService::GetJob(grpc::ServerContext* context, const v1::GetJobRequest* request,
+                                           v1::Job* response) {
+  std::string owner;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  auto job = jobs_.get(request->job_id(), owner);
   if (!job) return to_grpc_status(job.error());
   *response = std::move(*job);
   return grpc::Status::OK;
 }
 
-grpc::Status CorrespondenceService::ListJobs(grpc::ServerContext*, const v1::ListJobsRequest* request,
+grpc::Status CorrespondenceService::ListJobs(grpc::ServerContext* context, const v1::ListJobsRequest* request,
                                              v1::ListJobsResponse* response) {
-  for (auto& j : jobs_.list(request->limit())) *response->add_jobs() = std::move(j);
+  std::string owner;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  for (auto& j : jobs_.list(request->limit(), owner)) *response->add_jobs() = std::move(j);
   return grpc::Status::OK;
 }
 
-grpc::Status CorrespondenceService::CancelJob(grpc::ServerContext*, const v1::CancelJobRequest* request,
+grpc::Status CorrespondenceService::CancelJob(grpc::ServerContext* context, const v1::CancelJobRequest* request,
                                               v1::Job* response) {
-  auto job = jobs_.cancel(request->job_id());
+  std::string owner;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  auto job = jobs_.cancel(request->job_id(), owner);
   if (!job) return to_grpc_status(job.error());
   *response = std::move(*job);
   return grpc::Status::OK;

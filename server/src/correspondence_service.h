@@ -7,13 +7,16 @@
 #include "isocorr/v1/correspondence.grpc.pb.h"
 #include "job_manager.h"
 #include "mesh_store.h"
+#include "token_table.h"
 
 namespace isocorr::server {
 
 class CorrespondenceService final : public v1::Correspondence::Service {
  public:
-  CorrespondenceService(JobManager& jobs, MeshStore& meshes, std::size_t max_upload_bytes)
-      : jobs_(jobs), meshes_(meshes), max_upload_bytes_(max_upload_bytes) {}
+  // `tokens` null: no authentication, one anonymous owner.
+  CorrespondenceService(JobManager& jobs, MeshStore& meshes, std::size_t max_upload_bytes,
+                        const TokenTable* tokens = nullptr)
+      : jobs_(jobs), meshes_(meshes), max_upload_bytes_(max_upload_bytes), tokens_(tokens) {}
 
   grpc::Status UploadMesh(grpc::ServerContext* context, grpc::ServerReader<v1::UploadMeshRequest>* reader,
                           v1::MeshRef* response) override;
@@ -31,11 +34,14 @@ class CorrespondenceService final : public v1::Correspondence::Service {
   void stop_watches() { stopping_ = true; }
 
  private:
-  grpc::Status stream_events(grpc::ServerContext* context, const std::string& job_id,
+  grpc::Status stream_events(grpc::ServerContext* context, const std::string& job_id, const std::string& owner,
                              grpc::ServerWriter<v1::JobEvent>* writer);
+  // The calling client's name, or UNAUTHENTICATED.
+  grpc::Status authenticate(const grpc::ServerContext* context, std::string* owner) const;
   JobManager& jobs_;
   MeshStore& meshes_;
   std::size_t max_upload_bytes_;
+  const TokenTable* tokens_;
   std::atomic<bool> stopping_{false};
 };
 

@@ -172,7 +172,7 @@ void JobManager::recover(std::vector<std::string>* log) {
   forget_old_jobs();
 }
 
-Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request) {
+Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request, const std::string& owner) {
   auto options = to_match_options(request.options(), options_.max_samples);
   if (!options) return options.error();
   v1::SubmitJobRequest stored = request;
@@ -184,7 +184,7 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request) {
     v1::ShapeInput& in = *sides[k];
     switch (in.kind_case()) {
       case v1::ShapeInput::kMeshId: {
-        auto m = meshes_.find(in.mesh_id());
+        auto m = meshes_.find_for(in.mesh_id(), owner);
         if (!m) return Error{ErrorCode::kNotFound, std::string(names[k]) + ": " + m.error().message};
         descriptions[k] = in.mesh_id();
         break;
@@ -192,7 +192,7 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request) {
       case v1::ShapeInput::kInlineMesh: {
         auto format = to_mesh_format(in.inline_mesh().format());
         if (!format) return Error{format.error().code, std::string(names[k]) + ": " + format.error().message};
-        auto put = meshes_.put(in.inline_mesh().data(), *format, names[k]);
+        auto put = meshes_.put(in.inline_mesh().data(), *format, names[k], owner);
         if (!put) return put.error();
         in.set_mesh_id(put->first.id);  // from here on the job refers to the stored mesh
         descriptions[k] = put->first.id;
@@ -235,6 +235,7 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request) {
   record->job.set_submitted_unix(unix_now());
   record->job.set_source_description(descriptions[0]);
   record->job.set_target_description(descriptions[1]);
+  record->job.set_owner(owner);
   record->request = std::move(stored);
   if (request.options().deadline_seconds() > 0) {
     record->cancel.set_deadline(Clock::now() + std::chrono::duration_cast<Clock::duration>(
@@ -273,15 +274,18 @@ std::uint32_t JobManager::position_of(const JobRecord& record) const {
   return 0;
 }
 
-Result<std::shared_ptr<JobRecord>> JobManager::find(const std::string& job_id) const {
+Result<std::shared_ptr<JobRecord>> JobManager::find(const std::string& job_id, const std::string& owner) const {
   const std::lock_guard<std::mutex> lock(mutex_);
   auto it = jobs_.find(job_id);
-  if (it == jobs_.end()) return Error{ErrorCode::kNotFound, "unknown job '" + job_id.substr(0, 80) + "'"};
+  // Another client's job is as unknown as a job that never was: ids reveal nothing.
+  if (it == jobs_.end() || (!owner.empty() && it->second->job.owner() != owner)) {
+    return Error{ErrorCode::kNotFound, "unknown job '" + job_id.substr(0, 80) + "'"};
+  }
   return it->second;
 }
 
-Result<v1::Job> JobManager::get(const std::string& job_id) const {
-  auto record = find(job_id);
+Result<v1::Job> JobManager::get(const std::string& job_id, const std::string& owner) const {
+  auto record = find(job_id, owner);
   if (!record) return record.error();
   std::uint32_t position = 0;
   {
@@ -294,11 +298,13 @@ Result<v1::Job> JobManager::get(const std::string& job_id) const {
   return out;
 }
 
-std::vector<v1::Job> JobManager::list(std::size_t limit) const {
+std::vector<v1::Job> JobManager::list(std::size_t limit, const std::string& owner) const {
   std::vector<std::shared_ptr<JobRecord>> records;
   {
     const std::lock_guard<std::mutex> lock(mutex_);
-    for (const auto& [id, r] : jobs_) records.push_back(r);
+    for (const auto& [id, r] : jobs_) {
+      if (owner.empty() || r->job.owner() == owner) records.push_back(r);
+    }
   }
   std::sort(records.begin(), records.end(), [](const auto& a, const auto& b) { return a->order > b->order; });
   if (limit > 0 && records.size() > limit) records.resize(limit);
@@ -311,8 +317,8 @@ std::vector<v1::Job> JobManager::list(std::size_t limit) const {
   return out;
 }
 
-Result<v1::Job> JobManager::cancel(const std::string& job_id) {
-  auto record = find(job_id);
+Result<v1::Job> JobManager::cancel(const std::string& job_id, const std::string& owner) {
+  auto record = find(job_id, owner);
   if (!record) return record.error();
   bool was_queued = false;
   {
@@ -328,7 +334,7 @@ Result<v1::Job> JobManager::cancel(const std::string& job_id) {
   (*record)->cancelled_by_client = true;
   (*record)->cancel.cancel();
   if (was_queued) finish(**record, v1::JOB_STATE_CANCELLED, Error{ErrorCode::kCancelled, "cancelled while queued"}, nullptr);
-  return get(job_id);
+  return get(job_id, owner);
 }
 
 bool JobManager::wait_events(JobRecord& record, std::uint64_t next_sequence, std::vector<v1::JobEvent>& out,

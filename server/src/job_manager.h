@@ -66,13 +66,15 @@ class JobManager {
   // Checks the request (options, mesh references, matrices) and queues it. kInvalidArgument or
   // kNotFound for a bad request, kResourceExhausted when the queue is full, kCancelled after
   // shutdown began.
-  Result<v1::Job> submit(const v1::SubmitJobRequest& request);
+  // `owner` is the authenticated client ("" without authentication): jobs and meshes belong to
+  // the client that created them, and every lookup by another client is kNotFound.
+  Result<v1::Job> submit(const v1::SubmitJobRequest& request, const std::string& owner = "");
 
-  Result<std::shared_ptr<JobRecord>> find(const std::string& job_id) const;
+  Result<std::shared_ptr<JobRecord>> find(const std::string& job_id, const std::string& owner = "") const;
   // The job's current state (with its position while queued).
-  Result<v1::Job> get(const std::string& job_id) const;
-  std::vector<v1::Job> list(std::size_t limit) const;
-  Result<v1::Job> cancel(const std::string& job_id);
+  Result<v1::Job> get(const std::string& job_id, const std::string& owner = "") const;
+  std::vector<v1::Job> list(std::size_t limit, const std::string& owner = "") const;
+  Result<v1::Job> cancel(const std::string& job_id, const std::string& owner = "");
 
   // Waits until the job has events from `next_sequence` on, or has finished, or `until`
   // passes; appends them to `out`. Returns true while more events may come.

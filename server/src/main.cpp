@@ -10,6 +10,8 @@
 #include <csignal>
 #include <filesystem>
 #include <fstream>
+#include <optional>
+#include <sstream>
 #include <thread>
 
 #include "correspondence_service.h"
@@ -17,6 +19,7 @@
 #include "job_store.h"
 #include "mesh_store.h"
 #include "shape_cache.h"
+#include "token_table.h"
 
 namespace {
 
@@ -27,6 +30,7 @@ struct DaemonArgs {
   std::size_t queue_size = 256, cache_mb = 1024, max_message_mb = 16, max_upload_mb = 512, max_samples = 1000;
   std::size_t max_vertices = 2'000'000;
   double grace_seconds = 30;
+  std::string tls_cert, tls_key, tls_client_ca, tokens_file;
   double retention_hours = 168;
   std::size_t retention_mb = 1024;
 };
@@ -67,6 +71,10 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
   app.add_option("--server-id", a.server_id, "Prefix of this server's job ids")->capture_default_str();
+  app.add_option("--tls-cert", a.tls_cert, "Server certificate (PEM): serve TLS");
+  app.add_option("--tls-key", a.tls_key, "Server private key (PEM)");
+  app.add_option("--tls-client-ca", a.tls_client_ca, "CA (PEM) that client certificates must chain to: mutual TLS");
+  app.add_option("--tokens", a.tokens_file, "File of 'NAME TOKEN' lines: every call needs a token (health excepted)");
   app.add_option("--retention-hours", a.retention_hours, "Finished jobs are kept this long")->capture_default_str();
   app.add_option("--retention-mb", a.retention_mb, "and, newest first, up to this much of stored results")
       ->capture_default_str();
@@ -108,13 +116,49 @@ int main(int argc, char** argv) {
                    .server_id = a.server_id},
                   &recovery);
   for (const auto& line : recovery) spdlog::info("{}", line);
-  CorrespondenceService service(jobs, meshes, a.max_upload_mb << 20);
+  std::optional<TokenTable> tokens;
+  if (!a.tokens_file.empty()) {
+    auto loaded = TokenTable::load(a.tokens_file);
+    if (!loaded) {
+      spdlog::error("cannot start: {}", loaded.error().message);
+      return 1;
+    }
+    tokens = std::move(*loaded);
+    spdlog::info("token authentication on: {} clients", tokens->size());
+  }
+  CorrespondenceService service(jobs, meshes, a.max_upload_mb << 20, tokens ? &*tokens : nullptr);
+  std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
+  if (!a.tls_cert.empty() || !a.tls_key.empty()) {
+    const auto read = [](const std::string& path, std::string* out) {
+      std::ifstream in(path);
+      std::stringstream s;
+      s << in.rdbuf();
+      *out = s.str();
+      return static_cast<bool>(in) && !out->empty();
+    };
+    grpc::SslServerCredentialsOptions ssl;
+    grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+    if (!read(a.tls_cert, &pair.cert_chain) || !read(a.tls_key, &pair.private_key)) {
+      spdlog::error("cannot start: --tls-cert and --tls-key must both name readable PEM files");
+      return 1;
+    }
+    ssl.pem_key_cert_pairs.push_back(pair);
+    if (!a.tls_client_ca.empty()) {
+      if (!read(a.tls_client_ca, &ssl.pem_root_certs)) {
+        spdlog::error("cannot start: cannot read --tls-client-ca {}", a.tls_client_ca);
+        return 1;
+      }
+      ssl.client_certificate_request = GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
+    }
+    credentials = grpc::SslServerCredentials(ssl);
+    spdlog::info("TLS on{}", a.tls_client_ca.empty() ? "" : " (client certificates required)");
+  }
 
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   int port = 0;
-  builder.AddListeningPort(a.listen, grpc::InsecureServerCredentials(), &port);
+  builder.AddListeningPort(a.listen, credentials, &port);
   builder.SetMaxReceiveMessageSize(static_cast<int>(a.max_message_mb << 20));
   builder.SetMaxSendMessageSize(static_cast<int>(a.max_message_mb << 20));
   builder.RegisterService(&service);

@@ -29,6 +29,7 @@ MeshStore::MeshStore(std::filesystem::path data_dir, MeshLimits limits, std::vec
   std::error_code ec;
   for (const auto& entry : std::filesystem::directory_iterator(dir_, ec)) {
     const std::string stem = entry.path().stem().string();
+    if (entry.path().extension() == ".owners") continue;  // read with its mesh below
     auto format = mesh_format_from_name(entry.path().extension().string());
     const bool hex = stem.size() == 64 && stem.find_first_not_of("0123456789abcdef") == std::string::npos;
     if (!entry.is_regular_file() || !hex || !format) {
@@ -39,6 +40,10 @@ MeshStore::MeshStore(std::filesystem::path data_dir, MeshLimits limits, std::vec
     }
     StoredMesh m{"sha256:" + stem, *format, static_cast<std::size_t>(entry.file_size(ec)), 0, 0};
     index_.emplace(m.id, m);
+    std::ifstream owners(dir_ / (stem + ".owners"));
+    for (std::string line; std::getline(owners, line);) {
+      if (!line.empty()) owners_[m.id].insert(line);
+    }
   }
 }
 
@@ -60,7 +65,26 @@ Status MeshStore::check_limits(const TriangleMesh& mesh, std::string_view name) 
   return Ok{};
 }
 
-Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshFormat format, std::string_view name) {
+void MeshStore::add_owner(const StoredMesh& m, const std::string& owner) {
+  // Caller holds mutex_.
+  if (!owners_[m.id].insert(owner).second || dir_.empty()) return;
+  std::ofstream out(dir_ / (m.id.substr(7) + ".owners"), std::ios::app);
+  out << owner << '\n';
+}
+
+Result<StoredMesh> MeshStore::find_for(const std::string& id, const std::string& owner) const {
+  auto m = find(id);
+  if (!m || owner.empty()) return m;
+  const std::lock_guard<std::mutex> lock(mutex_);
+  auto it = owners_.find(id);
+  if (it == owners_.end() || !it->second.count(owner)) {
+    return Error{ErrorCode::kNotFound, "unknown mesh '" + id.substr(0, 80) + "'"};
+  }
+  return m;
+}
+
+Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshFormat format, std::string_view name,
+                                                   const std::string& owner) {
   if (bytes.size() > limits_.max_bytes) {
     return Error{ErrorCode::kResourceExhausted, std::string(name) + ": " + std::to_string(bytes.size()) +
                                                     " bytes, above the server's limit of " +
@@ -69,7 +93,11 @@ Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshF
   const std::string id = mesh_id_of(bytes);
   {
     const std::lock_guard<std::mutex> lock(mutex_);
-    if (auto it = index_.find(id); it != index_.end()) return std::make_pair(it->second, true);
+    if (auto it = index_.find(id); it != index_.end()) {
+      const bool known = owners_[id].count(owner) > 0 || owner.empty();
+      add_owner(it->second, owner);
+      return std::make_pair(it->second, known);
+    }
   }
   auto mesh = read_mesh_from_memory(bytes, format, name);
   if (!mesh) return mesh.error();
@@ -90,6 +118,7 @@ Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshF
   const std::lock_guard<std::mutex> lock(mutex_);
   if (dir_.empty()) memory_.emplace(id, std::string(bytes));
   const auto [it, inserted] = index_.emplace(id, entry);
+  add_owner(it->second, owner);
   return std::make_pair(it->second, !inserted);
 }
 

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
+#include <set>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -41,12 +42,17 @@ class MeshStore {
 
   // Parses and checks the bytes (kInvalidArgument naming the problem, kResourceExhausted
   // past a limit), then stores them. Returns the entry and whether it was already stored.
-  Result<std::pair<StoredMesh, bool>> put(std::string_view bytes, MeshFormat format, std::string_view name);
+  // `owner` (a client name; "" without authentication) may use the mesh from then on; the
+  // "already stored" answer is only true when this owner had stored it before.
+  Result<std::pair<StoredMesh, bool>> put(std::string_view bytes, MeshFormat format, std::string_view name,
+                                          const std::string& owner = "");
 
   // The parsed mesh of a stored id; kNotFound for an unknown id. A stored file whose bytes no
   // longer hash to its id is moved to quarantine and reported as kNotFound.
   Result<TriangleMesh> load(const std::string& id) const;
   Result<StoredMesh> find(const std::string& id) const;
+  // find() for one client: kNotFound unless `owner` stored the mesh (owner "" sees all).
+  Result<StoredMesh> find_for(const std::string& id, const std::string& owner) const;
 
  private:
   Status check_limits(const TriangleMesh& mesh, std::string_view name) const;
@@ -56,6 +62,10 @@ class MeshStore {
   mutable std::mutex mutex_;
   mutable std::map<std::string, StoredMesh> index_;  // load() forgets quarantined entries
   std::map<std::string, std::string> memory_;  // bytes, when there is no data directory
+  // Owners per mesh id, kept in <hex>.owners beside the mesh (names come from the server's
+  // token file, never from a request).
+  mutable std::map<std::string, std::set<std::string>> owners_;
+  void add_owner(const StoredMesh& m, const std::string& owner);
 };
 
 }  // namespace isocorr::server

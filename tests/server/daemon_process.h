@@ -71,6 +71,7 @@ class Daemon {
     std::filesystem::remove_all(dir_);
   }
   bool started() const { return port_ != 0; }
+  int port() const { return port_; }
   // SIGTERM and wait; the exit code.
   int stop() {
     if (pid_ <= 0) return exit_code_;

@@ -16,6 +16,7 @@ enum class ErrorCode {
   kResourceExhausted,  // a configured limit was exceeded
   kCancelled,          // the caller cancelled the work
   kDeadlineExceeded,   // the caller's deadline passed
+  kUnauthenticated,    // the caller did not prove who it is (a missing or unknown token)
   kInternal,           // a bug: an invariant of core itself did not hold
 };
 
