@@ -18,12 +18,14 @@ add_executable(isocorr_core_tests
   core/orientation_test.cpp
   core/outliers_test.cpp
   core/real_data_test.cpp
+  core/regression_corpus_test.cpp
   core/render_test.cpp
   core/sample_set_test.cpp
 )
 target_link_libraries(isocorr_core_tests PRIVATE isocorr::core GTest::gtest_main isocorr_warnings)
 target_compile_definitions(isocorr_core_tests PRIVATE
-  ISOCORR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data")
+  ISOCORR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
+  ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
 gtest_discover_tests(isocorr_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
 # CLI tests run the real binary.
@@ -36,7 +38,8 @@ gtest_discover_tests(isocorr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3
 # Service tests start the real daemon on port 0.
 add_executable(isocorr_server_tests server/server_test.cpp)
 target_link_libraries(isocorr_server_tests PRIVATE isocorr::core isocorr_proto GTest::gtest_main)
-target_compile_definitions(isocorr_server_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>")
+target_compile_definitions(isocorr_server_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>"
+                                                        ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
 add_dependencies(isocorr_server_tests isocorrd)
 gtest_discover_tests(isocorr_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 

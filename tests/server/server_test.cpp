@@ -3,6 +3,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <future>
@@ -320,6 +321,68 @@ TEST(Server, BadRequestsAreInvalidArgumentAndTheDaemonKeepsServing) {
   EXPECT_TRUE(reader->Finish().ok());
   EXPECT_EQ(last.finished().state(), v1::JOB_STATE_SUCCEEDED);
   EXPECT_TRUE(d.alive());
+}
+
+TEST(Server, TheRegressionCorpusIsRefusedAndTheDaemonKeepsServing) {
+  Daemon d;
+  auto stub = d.stub();
+  std::size_t refused = 0;
+  for (const auto& entry : fs::directory_iterator(fs::path(ISOCORR_REGRESSIONS) / "meshes")) {
+    std::ifstream in(entry.path(), std::ios::binary);
+    std::stringstream bytes;
+    bytes << in.rdbuf();
+    const std::string ext = entry.path().extension().string();
+    auto r = creature_job(2, 0.5, 20);
+    r.mutable_target()->mutable_inline_mesh()->set_data(bytes.str());
+    r.mutable_target()->mutable_inline_mesh()->set_format(ext == ".ply"   ? v1::MESH_FORMAT_PLY
+                                                          : ext == ".obj" ? v1::MESH_FORMAT_OBJ
+                                                          : ext == ".stl" ? v1::MESH_FORMAT_STL
+                                                                          : v1::MESH_FORMAT_OFF);
+    grpc::ClientContext ctx;
+    v1::Job job;
+    const auto st = stub->SubmitJob(&ctx, r, &job);
+    EXPECT_TRUE(st.error_code() == grpc::StatusCode::INVALID_ARGUMENT ||
+                st.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED)
+        << entry.path().filename() << ": " << st.error_code() << " " << st.error_message();
+    EXPECT_NE(st.error_message().find("target"), std::string::npos) << st.error_message();
+    refused += st.ok() ? 0 : 1;
+  }
+  EXPECT_GE(refused, 30u);
+  // Broken geodesic matrices: wrong size, asymmetric, negative, NaN.
+  const auto matrix_job = [](std::vector<float> d, std::vector<std::uint32_t> ids) {
+    v1::SubmitJobRequest r;
+    for (auto* side : {r.mutable_source(), r.mutable_target()}) {
+      auto* m = side->mutable_geodesics();
+      for (auto v : ids) m->add_sample_vertices(v);
+      for (float x : d) m->add_distances(x);
+    }
+    r.mutable_options()->set_samples(static_cast<std::uint32_t>(ids.size()));
+    r.mutable_options()->set_adaptive_sampling(false);
+    return r;
+  };
+  const std::vector<std::uint32_t> ids = {0, 1, 2};
+  const std::vector<std::vector<float>> bad = {
+      {0, 1, 2, 1, 0, 1, 2, 1},                                      // 8 entries for 3 samples
+      {0, 1, 2, 1, 0, 1, 5, 1, 0},                                   // asymmetric
+      {0, -1, 2, -1, 0, 1, 2, 1, 0},                                 // negative
+      {0, std::nanf(""), 2, std::nanf(""), 0, 1, 2, 1, 0},           // NaN
+  };
+  for (const auto& d : bad) {
+    grpc::ClientContext ctx;
+    v1::Job job;
+    EXPECT_EQ(stub->SubmitJob(&ctx, matrix_job(d, ids), &job).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  }
+  grpc::ClientContext ctx;
+  v1::Job job;
+  EXPECT_EQ(stub->SubmitJob(&ctx, matrix_job({0, 1, 2, 1, 0, 1, 2, 1, 0}, {0, 1, 1}), &job).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);  // repeated sample ids
+  // Still serving.
+  grpc::ClientContext last;
+  auto reader = stub->SubmitAndWatch(&last, creature_job(2, 0.5, 20));
+  v1::JobEvent e, fin;
+  while (reader->Read(&e)) fin = e;
+  EXPECT_TRUE(reader->Finish().ok());
+  EXPECT_EQ(fin.finished().state(), v1::JOB_STATE_SUCCEEDED);
 }
 
 TEST(Server, UploadsAreContentAddressed) {
