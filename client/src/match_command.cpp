@@ -68,6 +68,20 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
   }
 }
 
+// The ground truth --gt or --gt-identity asks for (nullopt: none).
+Result<std::optional<GroundTruth>> ground_truth_for(const MatchArgs& a, std::size_t n_source, std::size_t n_target) {
+  if (!a.gt_path.empty()) {
+    auto g = read_ground_truth(a.gt_path, n_source, n_target);
+    if (!g) return g.error();
+    return std::optional<GroundTruth>(std::move(*g));
+  }
+  if (a.gt_identity) {
+    if (n_source != n_target) return invalid_argument("--gt-identity needs meshes with equal vertex counts");
+    return std::optional<GroundTruth>(identity_ground_truth(n_source));
+  }
+  return std::optional<GroundTruth>();
+}
+
 int run_match(MatchArgs& a) {
   a.options.adaptive = !a.no_adaptive && !a.landmarks;
   a.options.landmarks_only = a.landmarks;
@@ -79,17 +93,9 @@ int run_match(MatchArgs& a) {
   auto meshes = load_pair(a.source, a.target);
   if (!meshes) return report_error(meshes.error());
 
-  std::optional<GroundTruth> gt;
-  if (!a.gt_path.empty()) {
-    auto g = read_ground_truth(a.gt_path, meshes->source.n_vertices(), meshes->target.n_vertices());
-    if (!g) return report_error(g.error());
-    gt = std::move(*g);
-  } else if (a.gt_identity) {
-    if (meshes->source.n_vertices() != meshes->target.n_vertices()) {
-      return report_error(invalid_argument("--gt-identity needs meshes with equal vertex counts"));
-    }
-    gt = identity_ground_truth(meshes->source.n_vertices());
-  }
+  auto truth = ground_truth_for(a, meshes->source.n_vertices(), meshes->target.n_vertices());
+  if (!truth) return report_error(truth.error());
+  std::optional<GroundTruth> gt = std::move(*truth);
 
   TerminalProgress progress(!a.quiet && stderr_is_terminal());
   auto prepared = prepare_pair(meshes->source, meshes->target, a.options.samples, a.options.threads,
@@ -253,6 +259,19 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
     pairs.source.push_back(m.source_vertex);
     pairs.target.push_back(m.target_vertex);
   }
+  std::optional<MapEvaluation> ev;
+  if (!a.gt_path.empty() || a.gt_identity) {
+    // The evaluation runs here, from the local files (the server only matches).
+    auto meshes = load_pair(a.source, a.target);
+    if (!meshes) return report_error(meshes.error());
+    auto truth = ground_truth_for(a, meshes->source.n_vertices(), meshes->target.n_vertices());
+    if (!truth) return report_error(truth.error());
+    auto e = evaluate_map_on_meshes(meshes->source, meshes->target, pairs, &**truth);
+    if (!e) return report_error(e.error());
+    ev = std::move(*e);
+    std::printf("  ground truth: D_grd %.4f  matches with error > 0.1: %.1f%%  (%zu of %zu with known truth)\n",
+                ev->D_grd, 100.0 * ev->frac_err_above_0_1, ev->n_gt_known, ev->n_matches);
+  }
   if (!a.pairs_path.empty()) {
     const std::vector<std::string> header = {
         "isocorr match --server " + server + " " + a.source + " " + a.target + " (job " + done->job_id() + ")",
@@ -267,6 +286,7 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
     j["server"] = server;
     j["source"] = {{"path", a.source}, {"mesh_id", source->mesh_id()}, {"vertices", source->vertices()}};
     j["target"] = {{"path", a.target}, {"mesh_id", target->mesh_id()}, {"vertices", target->vertices()}};
+    if (ev) j["evaluation"] = to_json(*ev, false);
     std::ofstream out(a.json_path);
     out << j.dump(2) << '\n';
     out.close();

@@ -1,0 +1,24 @@
+// libFuzzer target: request validation. Arbitrary bytes parsed as a SubmitJobRequest go through
+// the daemon's checks (options, inline meshes, geodesic matrices); refusing is fine, crashing is
+// not.
+#include <cstddef>
+#include <cstdint>
+
+#include "job_manager.h"
+#include "job_store.h"
+#include "mesh_store.h"
+#include "shape_cache.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  using namespace isocorr::server;
+  static MeshStore meshes({}, {.max_bytes = 1 << 20, .max_vertices = 20000, .max_faces = 40000});
+  static ShapeCache cache(64 << 20);
+  static auto store = JobStore::open({});
+  // No workers run: only validation and queueing are exercised; the queue is drained by cancel.
+  static JobManager jobs(meshes, cache, **store, {.workers = 1, .queue_size = 4, .max_samples = 200});
+  isocorr::v1::SubmitJobRequest request;
+  if (!request.ParseFromArray(data, static_cast<int>(size))) return 0;
+  auto job = jobs.submit(request);
+  if (job) (void)jobs.cancel(job->job_id());
+  return 0;
+}
