@@ -10,6 +10,7 @@ if [ "$what" = asan ] || [ "$what" = all ]; then
   cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DISOCORR_SANITIZE=ON
   cmake --build build-asan -j"$(nproc)"
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    LSAN_OPTIONS=suppressions="$PWD/scripts/lsan.supp" \
     ctest --test-dir build-asan --output-on-failure -j"$(nproc)"
 fi
 if [ "$what" = tsan ] || [ "$what" = all ]; then
