@@ -16,8 +16,8 @@ for f in tests/regressions/meshes/*; do
   case "$f" in *.off) b='\x00' ;; *.obj) b='\x01' ;; *.ply) b='\x02' ;; *.stl) b='\x03' ;; *) continue ;; esac
   { printf "$b"; cat "$f"; } > "build-fuzz/corpus-mesh/$(basename "$f")"
 done
-build-fuzz/fuzz/isocorr_fuzz_mesh_reader -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+build-fuzz/fuzz/isocorr_fuzz_mesh_reader -seed=1 -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
   -artifact_prefix=build-fuzz/crashes/ build-fuzz/corpus-mesh
-build-fuzz/fuzz/isocorr_fuzz_request -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
+build-fuzz/fuzz/isocorr_fuzz_request -seed=1 -max_total_time="$seconds" -timeout=10 -rss_limit_mb=2048 \
   -artifact_prefix=build-fuzz/crashes/ build-fuzz/corpus-request
 echo "fuzz: no crash in ${seconds}s per target"

@@ -7,3 +7,5 @@ bash scripts/setup.sh
 cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release
 cmake --build build -j"$(nproc)"
 ctest --test-dir build --output-on-failure -j"$(nproc)"
+# A short, bounded fuzz run of the mesh readers and request validation (clang, libFuzzer).
+bash scripts/fuzz.sh 20

@@ -253,7 +253,9 @@ Result<TriangleMesh> read_mesh_from_memory(std::string_view bytes, MeshFormat fo
       binary = looks_binary_stl(bytes);
       extension = binary ? "stlb" : "stla";
       break;
-    case MeshFormat::kObj: break;
+    case MeshFormat::kObj:
+      if (Status s = check_obj_layout(bytes, source_name); !s) return s.error();
+      break;
   }
   if (binary) opt += OpenMesh::IO::Options::Binary;
   if (!binary) {

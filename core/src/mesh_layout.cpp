@@ -199,6 +199,67 @@ bool looks_binary_stl(std::string_view bytes) {
 }
 
 
+Status check_obj_layout(std::string_view text, std::string_view name) {
+  const std::string where(name);
+  long long counts[3] = {0, 0, 0};  // v, vt, vn defined so far
+  std::size_t start = 0, line_number = 0;
+  const auto index_ok = [](std::string_view part, long long defined) {
+    long long v = 0;
+    std::string_view digits = part;
+    const bool negative = !digits.empty() && digits.front() == '-';
+    if (negative) digits.remove_prefix(1);
+    if (!parse_non_negative(digits, &v) || v == 0) return false;
+    return v <= defined;
+  };
+  while (start < text.size()) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string_view::npos) end = text.size();
+    std::string_view line = text.substr(start, end - start);
+    start = end + 1;
+    ++line_number;
+    if (const auto hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
+    const auto words = split_words(line);
+    if (words.empty()) continue;
+    const std::string at = where + ": line " + std::to_string(line_number);
+    const std::string_view key = words[0];
+    if (key == "v" || key == "vt" || key == "vn") {
+      const std::size_t needed = key == "v" ? 3 : 1;
+      if (words.size() < needed + 1) return invalid_argument(at + ": '" + std::string(key) + "' needs " + std::to_string(needed) + " numbers");
+      for (std::size_t k = 1; k < words.size(); ++k) {
+        if (!is_number(words[k], false)) {
+          return invalid_argument(at + ": '" + std::string(words[k].substr(0, 32)) + "' is not a number");
+        }
+      }
+      ++counts[key == "v" ? 0 : key == "vt" ? 1 : 2];
+    } else if (key == "f") {
+      if (words.size() < 4) return invalid_argument(at + ": a face needs at least three vertices");
+      for (std::size_t k = 1; k < words.size(); ++k) {
+        std::string_view ref = words[k];
+        std::string_view parts[3];
+        std::size_t n_parts = 0;
+        while (n_parts < 3) {
+          const auto slash = ref.find('/');
+          parts[n_parts++] = ref.substr(0, slash);
+          if (slash == std::string_view::npos) {
+            ref = {};
+            break;
+          }
+          ref.remove_prefix(slash + 1);
+        }
+        if (!ref.empty()) return invalid_argument(at + ": malformed vertex reference '" + std::string(words[k].substr(0, 32)) + "'");
+        for (std::size_t p = 0; p < n_parts; ++p) {
+          if (p > 0 && parts[p].empty()) continue;  // "v//n": no texture index
+          if (!index_ok(parts[p], counts[p])) {
+            return invalid_argument(at + ": vertex reference '" + std::string(words[k].substr(0, 32)) +
+                                    "' does not name an element defined before it");
+          }
+        }
+      }
+    }
+  }
+  return Ok{};
+}
+
 namespace {
 
 struct PlyProperty {
@@ -301,6 +362,8 @@ Status check_ply_layout(std::string_view bytes, std::string_view name) {
                                 words[1] != "binary_big_endian")) {
         return bad(at + ": unknown format (expected ascii, binary_little_endian or binary_big_endian)");
       }
+      // 1.0 is the only PLY version; OpenMesh's reader loops on anything else.
+      if (words[2] != "1.0" && words[2] != "1") return bad(at + ": PLY version must be 1.0");
       if (!format.empty()) return bad(at + ": a second format line");
       format = std::string(words[1]);
       continue;

@@ -71,6 +71,7 @@ TEST(MeshLayout, PlyHeadersThatLieAreRefused) {
   expect_refused(check_ply_layout("ply\nformat ascii 1.0\nelement vertex 3\nproperty quad x\nend_header\n", "x"), "unknown property type");
   expect_refused(check_ply_layout("ply\nformat ascii 1.0\nelement edge 3\nend_header\n", "x"), "element 'edge' is not supported");
   expect_refused(check_ply_layout("ply\nformat utf8 1.0\nend_header\n", "x"), "unknown format");
+  expect_refused(check_ply_layout("ply\nformat ascii \xd5\xd1\nend_header\n", "x"), "version must be 1.0");
   expect_refused(check_ply_layout("garbage", "x"), "not a PLY file");
   expect_refused(check_ply_layout(ply_header("ascii", 1000000000, 1) + "0 0 0\n", "x"), "ends inside vertex 1 of 1000000000");
   expect_refused(check_ply_layout(ply_header("ascii", 3, 1) + "0 0 0\n1 0 0\n0 1 0\n200 0 1 2\n", "x"), "ends inside face 0");
@@ -85,6 +86,18 @@ TEST(MeshLayout, PlyHeadersThatLieAreRefused) {
   expect_refused(check_ply_layout("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
                                  "element face 1\nproperty list uchar int vertex_indices\nend_header\n", "x"),
                  "no 'z' property");
+}
+
+TEST(MeshLayout, ObjReferencesMustNameDefinedElements) {
+  EXPECT_TRUE(check_obj_layout("o x\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1/1 2//1 -1\n", "ok.obj"));
+  expect_refused(check_obj_layout("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 0 1 2\n", "x"), "does not name an element");
+  expect_refused(check_obj_layout("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 4\n", "x"), "does not name an element");
+  expect_refused(check_obj_layout("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 -4\n", "x"), "does not name an element");
+  expect_refused(check_obj_layout("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/5 2 3\n", "x"), "does not name an element");
+  expect_refused(check_obj_layout("v 0 0\n", "x"), "needs 3 numbers");
+  expect_refused(check_obj_layout("v 0 0 zero\n", "x"), "not a number");
+  expect_refused(check_obj_layout("v 0 0 0\nv 1 0 0\nf 1 2\n", "x"), "at least three vertices");
+  expect_refused(check_obj_layout("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1/1/1 2 3\n", "x"), "malformed");
 }
 
 TEST(MeshLayout, NonFiniteTokensAreFoundByLine) {

@@ -21,6 +21,12 @@ namespace isocorr {
 // Cost: O(bytes).
 Status check_off_layout(std::string_view bytes, std::string_view source_name);
 
+// OBJ: every "v" line has three numbers (then optional ones), every "vt"/"vn" line numbers only,
+// every "f" line at least three references "v", "v/t", "v//n" or "v/t/n" whose indices are
+// non-zero integers naming an element defined before the line (negative: counted back).
+// Other statements (o, g, s, usemtl, ...) are left to the reader. Cost: O(bytes).
+Status check_obj_layout(std::string_view bytes, std::string_view source_name);
+
 // PLY (ASCII, binary little- or big-endian): a complete header ("ply", one "format" line,
 // "end_header" within the first 64 KiB) with only the elements "vertex" (scalar properties,
 // among them x, y and z) and "face" (one list property vertex_indices / vertex_index, of an
