@@ -26,6 +26,8 @@
 #include <sstream>
 #include <thread>
 
+#include "bench_util.h"
+#include "isocorr/mesh_io.h"
 #include "isocorr/procedural_shapes.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
 
@@ -34,22 +36,10 @@ extern char** environ;
 namespace {
 
 namespace v1 = ::isocorr::v1;
+using isocorr::bench::percentile;
 using Clock = std::chrono::steady_clock;
 
-std::string off_bytes(const isocorr::TriangleMesh& m) {
-  std::ostringstream s;
-  s << "OFF\n" << m.n_vertices() << ' ' << m.n_faces() << " 0\n";
-  s.precision(9);
-  for (const auto& p : m.positions) s << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
-  for (const auto& t : m.triangles) s << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
-  return s.str();
-}
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-}
 
 long peak_kb(pid_t pid) {
   std::ifstream in("/proc/" + std::to_string(pid) + "/status");
@@ -100,8 +90,8 @@ int main(int argc, char** argv) {
   }
   if (port == 0) return 1;
   auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());
-  const std::string a = off_bytes(isocorr::make_creature({.subdivisions = 3}));
-  const std::string b = off_bytes(isocorr::make_creature({.subdivisions = 3, .pose = 0.7}));
+  const std::string a = isocorr::mesh_to_off_text(isocorr::make_creature({.subdivisions = 3}));
+  const std::string b = isocorr::mesh_to_off_text(isocorr::make_creature({.subdivisions = 3, .pose = 0.7}));
 
   std::mutex m;
   std::map<std::string, std::size_t> codes;

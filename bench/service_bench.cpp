@@ -28,6 +28,8 @@
 #include "correspondence_service.h"
 #include "isocorr/correspondence.h"
 #include "isocorr/mesh_io.h"
+#include "bench_util.h"
+#include "isocorr/mesh_io.h"
 #include "isocorr/procedural_shapes.h"
 #include "job_manager.h"
 #include "job_store.h"
@@ -37,26 +39,14 @@
 namespace {
 
 namespace v1 = ::isocorr::v1;
+using isocorr::bench::percentile;
 using Clock = std::chrono::steady_clock;
 
 double now_unix() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-std::string off_bytes(const isocorr::TriangleMesh& m) {
-  std::ostringstream s;
-  s << "OFF\n" << m.n_vertices() << ' ' << m.n_faces() << " 0\n";
-  s.precision(9);
-  for (const auto& p : m.positions) s << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
-  for (const auto& t : m.triangles) s << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
-  return s.str();
-}
 
-double percentile(std::vector<double> v, double q) {
-  if (v.empty()) return 0;
-  std::sort(v.begin(), v.end());
-  return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-}
 
 }  // namespace
 
@@ -74,8 +64,8 @@ int main(int argc, char** argv) {
 
   std::string bytes[2];
   if (source_path.empty()) {
-    bytes[0] = off_bytes(isocorr::make_creature({.subdivisions = 5}));
-    bytes[1] = off_bytes(isocorr::make_creature({.subdivisions = 5, .pose = 0.8}));
+    bytes[0] = isocorr::mesh_to_off_text(isocorr::make_creature({.subdivisions = 5}));
+    bytes[1] = isocorr::mesh_to_off_text(isocorr::make_creature({.subdivisions = 5, .pose = 0.8}));
   } else {
     for (int k = 0; k < 2; ++k) {
       std::ifstream in(k == 0 ? source_path : target_path, std::ios::binary);

@@ -370,4 +370,13 @@ Status write_coloured_ply(const TriangleMesh& mesh, std::span<const Rgb> colours
   return write_through_openmesh(mesh, colours, path, binary);
 }
 
+std::string mesh_to_off_text(const TriangleMesh& mesh) {
+  std::ostringstream s;
+  s << "OFF\n" << mesh.n_vertices() << ' ' << mesh.n_faces() << " 0\n";
+  s.precision(9);
+  for (const Vec3& p : mesh.positions) s << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
+  for (const Triangle& t : mesh.triangles) s << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
+  return s.str();
+}
+
 }  // namespace isocorr

@@ -19,20 +19,15 @@
 #include <vector>
 
 #include "isocorr/mesh.h"
+#include "isocorr/mesh_io.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
 
 extern char** environ;
 
 namespace isocorr::testing {
 
-inline std::string off_bytes(const TriangleMesh& m) {
-  std::ostringstream s;
-  s << "OFF\n" << m.n_vertices() << ' ' << m.n_faces() << " 0\n";
-  s.precision(17);
-  for (const Vec3& p : m.positions) s << p[0] << ' ' << p[1] << ' ' << p[2] << '\n';
-  for (const Triangle& t : m.triangles) s << "3 " << t[0] << ' ' << t[1] << ' ' << t[2] << '\n';
-  return s.str();
-}
+// The mesh as OFF bytes, to send inline.
+inline std::string off_bytes(const TriangleMesh& m) { return mesh_to_off_text(m); }
 
 // The daemon as a child process on port 0, with its own data directory (or `data_dir`, which
 // is then kept). Stopped with SIGTERM when the object goes, unless it was killed.

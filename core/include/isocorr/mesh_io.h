@@ -45,6 +45,10 @@ Status check_mesh(const TriangleMesh& mesh, std::string_view source_name = "mesh
 Status write_mesh(const TriangleMesh& mesh, const std::filesystem::path& path,
                   bool binary = false);
 
+// The mesh as ASCII OFF text (9 significant digits: float precision, what every reader keeps),
+// e.g. to send it inline. O(V + F).
+std::string mesh_to_off_text(const TriangleMesh& mesh);
+
 // Writes a PLY with one RGB colour per vertex (what MeshLab shows), binary or ASCII.
 // Fails with kInvalidArgument when the colours do not match the vertices, kIo on write errors.
 Status write_coloured_ply(const TriangleMesh& mesh, std::span<const Rgb> colours,
