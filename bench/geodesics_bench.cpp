@@ -58,6 +58,6 @@ int main(int argc, char** argv) {
   std::printf("%s (%s): %zu vertices, %zu edges, set-up %.3f s, %u runs: %.3f ms per run, %.1f M vertices/s "
               "(checksum %.6g)\n",
               path.c_str(), method.c_str(), graph.n_vertices(), graph.n_edges(), setup, runs, 1e3 * seconds / runs,
-              graph.n_vertices() * runs / seconds / 1e6, checksum);
+              static_cast<double>(graph.n_vertices()) * runs / seconds / 1e6, checksum);
   return 0;
 }
