@@ -175,6 +175,11 @@ Status check_off_layout(std::string_view text, std::string_view name) {
       return bad("line " + std::to_string(lines.line_number()) + ": face " + std::to_string(f) +
                  " has an invalid corner count '" + std::string(words[0].substr(0, 32)) + "'");
     }
+    // OpenMesh's reader runs away on faces with fewer than three corners.
+    if (corners < 3) {
+      return bad("line " + std::to_string(lines.line_number()) + ": face " + std::to_string(f) + " has " +
+                 std::to_string(corners) + " corners (at least 3)");
+    }
     if (static_cast<long long>(words.size()) < corners + 1) {
       return bad("line " + std::to_string(lines.line_number()) + ": face " + std::to_string(f) +
                  " lists fewer than its " + std::to_string(corners) + " vertex ids");
