@@ -101,7 +101,8 @@ int main(int argc, char** argv) {
   std::vector<std::thread> threads;
   for (unsigned c = 0; c < clients; ++c) {
     threads.emplace_back([&, c] {
-      std::mt19937 rng(seed * 1000 + c);
+      std::mt19937 rng_engine(seed * 1000 + c);
+      const auto rng = [&rng_engine] { return static_cast<std::uint32_t>(rng_engine()); };
       auto stub = v1::Correspondence::NewStub(channel);
       const auto count = [&](grpc::StatusCode code) {
         const std::lock_guard<std::mutex> lock(m);
@@ -190,7 +191,8 @@ int main(int argc, char** argv) {
   std::printf("\nsubmit latency p50 %.1f ms, p99 %.1f ms; submit-to-result p50 %.2f s, p99 %.2f s\n",
               1e3 * percentile(submit_latency, 0.5), 1e3 * percentile(submit_latency, 0.99),
               percentile(job_latency, 0.5), percentile(job_latency, 0.99));
-  std::printf("daemon peak resident memory %.1f MiB; exit status after SIGTERM %d\n", peak / 1024.0,
+  std::printf("daemon peak resident memory %.1f MiB; exit status after SIGTERM %d\n",
+              static_cast<double>(peak) / 1024.0,
               WIFEXITED(status) ? WEXITSTATUS(status) : -1);
   fs::remove_all(dir);
   return lost.load() == 0 && WIFEXITED(status) && WEXITSTATUS(status) == 0 ? 0 : 1;

@@ -4,6 +4,8 @@
 #include <cstddef>
 #include <cstdint>
 
+#include <google/protobuf/stubs/logging.h>
+
 #include "job_manager.h"
 #include "job_store.h"
 #include "mesh_store.h"
@@ -11,6 +13,9 @@
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace isocorr::server;
+  // Malformed strings are expected here; protobuf's complaint about each would drown the log.
+  static const bool quiet = (google::protobuf::SetLogHandler(nullptr), true);
+  (void)quiet;
   static MeshStore meshes({}, {.max_bytes = 1 << 20, .max_vertices = 20000, .max_faces = 40000});
   static ShapeCache cache(64 << 20);
   static auto store = JobStore::open({});
