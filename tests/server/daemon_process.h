@@ -88,7 +88,14 @@ class Daemon {
     s << in.rdbuf();
     return s.str();
   }
-  std::unique_ptr<v1::Correspondence::Stub> stub() const { return v1::Correspondence::NewStub(channel_); }
+  std::unique_ptr<v1::Correspondence::Stub> stub() const {
+    if (!channel_) {
+      ADD_FAILURE() << "the daemon did not start:\n" << log();
+      // A channel to nowhere: calls fail with UNAVAILABLE instead of crashing the test.
+      return v1::Correspondence::NewStub(grpc::CreateChannel("127.0.0.1:1", grpc::InsecureChannelCredentials()));
+    }
+    return v1::Correspondence::NewStub(channel_);
+  }
   bool alive() const { return pid_ > 0 && ::kill(pid_, 0) == 0; }
 
  private:
