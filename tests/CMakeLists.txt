@@ -35,30 +35,17 @@ target_compile_definitions(isocorr_cli_tests PRIVATE ISOCORR_BINARY="$<TARGET_FI
 add_dependencies(isocorr_cli_tests isocorr)
 gtest_discover_tests(isocorr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
-# Service tests start the real daemon on port 0.
-add_executable(isocorr_server_tests server/server_test.cpp)
-target_link_libraries(isocorr_server_tests PRIVATE isocorr::core isocorr_proto GTest::gtest_main)
-target_compile_definitions(isocorr_server_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>"
-                                                        ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
-add_dependencies(isocorr_server_tests isocorrd)
-gtest_discover_tests(isocorr_server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
-
-add_executable(isocorr_client_cli_tests server/client_cli_test.cpp)
-target_link_libraries(isocorr_client_cli_tests PRIVATE GTest::gtest_main)
-target_compile_definitions(isocorr_client_cli_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>"
-                                                            ISOCORR_BINARY="$<TARGET_FILE:isocorr>")
-add_dependencies(isocorr_client_cli_tests isocorrd isocorr)
-gtest_discover_tests(isocorr_client_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
-
-add_executable(isocorr_recovery_tests server/recovery_test.cpp)
-target_link_libraries(isocorr_recovery_tests PRIVATE isocorr::core isocorr_proto GTest::gtest_main)
-target_compile_definitions(isocorr_recovery_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>")
-add_dependencies(isocorr_recovery_tests isocorrd)
-gtest_discover_tests(isocorr_recovery_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
-
-add_executable(isocorr_security_tests server/security_test.cpp)
-target_link_libraries(isocorr_security_tests PRIVATE isocorr::core isocorr_proto GTest::gtest_main)
-target_compile_definitions(isocorr_security_tests PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>"
-                                                          ISOCORR_BINARY="$<TARGET_FILE:isocorr>")
-add_dependencies(isocorr_security_tests isocorrd isocorr)
-gtest_discover_tests(isocorr_security_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+# Service tests start the real daemon (and some the client) as child processes.
+function(isocorr_process_test name source)
+  add_executable(${name} ${source})
+  target_link_libraries(${name} PRIVATE isocorr::core isocorr_proto GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>"
+                                             ISOCORR_BINARY="$<TARGET_FILE:isocorr>"
+                                             ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
+  add_dependencies(${name} isocorrd isocorr)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+isocorr_process_test(isocorr_server_tests server/server_test.cpp)
+isocorr_process_test(isocorr_client_cli_tests server/client_cli_test.cpp)
+isocorr_process_test(isocorr_recovery_tests server/recovery_test.cpp)
+isocorr_process_test(isocorr_security_tests server/security_test.cpp)

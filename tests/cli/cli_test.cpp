@@ -12,21 +12,14 @@
 
 #include <nlohmann/json.hpp>
 
+#include "../command_run.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 
-struct CommandResult {
-  int code = -1;
-  std::string out, err;
-};
-
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using isocorr::testing::CommandResult;
+using isocorr::testing::slurp;
 
 class Cli : public ::testing::Test {
  protected:
@@ -42,16 +35,7 @@ class Cli : public ::testing::Test {
   static void TearDownTestSuite() { fs::remove_all(dir_); }
 
   static CommandResult run(const std::vector<std::string>& args) {
-    std::string cmd = ISOCORR_BINARY;
-    for (const auto& a : args) cmd += " '" + a + "'";
-    const fs::path out = dir_ / "stdout.txt", err = dir_ / "stderr.txt";
-    cmd += " >'" + out.string() + "' 2>'" + err.string() + "' </dev/null";
-    CommandResult r;
-    const int status = std::system(cmd.c_str());
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(out);
-    r.err = slurp(err);
-    return r;
+    return isocorr::testing::run_command(ISOCORR_BINARY, args, dir_);
   }
   static std::string path(const std::string& name) { return (dir_ / name).string(); }
   static fs::path dir_;

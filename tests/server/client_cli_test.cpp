@@ -12,22 +12,15 @@
 #include <sstream>
 #include <thread>
 
+#include "../command_run.h"
+
 namespace {
 
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
-
-struct Outcome {
-  int code = -1;
-  std::string out, err;
-};
+using Outcome = isocorr::testing::CommandResult;
+using isocorr::testing::slurp;
 
 class ClientCli : public ::testing::Test {
  protected:
@@ -55,15 +48,7 @@ class ClientCli : public ::testing::Test {
     fs::remove_all(dir_);
   }
   static Outcome run(const std::vector<std::string>& args) {
-    std::string cmd = ISOCORR_BINARY;
-    for (const auto& a : args) cmd += " '" + a + "'";
-    cmd += " >'" + path("out") + "' 2>'" + path("err") + "' </dev/null";
-    Outcome r;
-    const int status = std::system(cmd.c_str());
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = slurp(path("out"));
-    r.err = slurp(path("err"));
-    return r;
+    return isocorr::testing::run_command(ISOCORR_BINARY, args, dir_);
   }
   static std::string path(const std::string& name) { return (dir_ / name).string(); }
   static std::string data_lines(const std::string& file) {

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "../command_run.h"
 #include "daemon_process.h"
 #include "isocorr/procedural_shapes.h"
 
@@ -16,10 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 using testing::Daemon;
 
-struct Outcome {
-  int code = -1;
-  std::string out, err;
-};
+using Outcome = testing::CommandResult;
 
 class Security : public ::testing::Test {
  protected:
@@ -42,19 +40,7 @@ class Security : public ::testing::Test {
   static void TearDownTestSuite() { fs::remove_all(dir_); }
   static std::string path(const std::string& n) { return (dir_ / n).string(); }
   static Outcome run(const std::vector<std::string>& args) {
-    std::string cmd = ISOCORR_BINARY;
-    for (const auto& a : args) cmd += " '" + a + "'";
-    cmd += " >'" + path("out") + "' 2>'" + path("err") + "' </dev/null";
-    Outcome r;
-    const int status = std::system(cmd.c_str());
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    std::ifstream o(path("out")), e(path("err"));
-    std::stringstream so, se;
-    so << o.rdbuf();
-    se << e.rdbuf();
-    r.out = so.str();
-    r.err = se.str();
-    return r;
+    return testing::run_command(ISOCORR_BINARY, args, dir_);
   }
   static std::vector<std::string> tls(const std::string& server, bool client_cert = true) {
     std::vector<std::string> a = {"--server", server, "--tls-ca", path("ca.pem")};
