@@ -49,3 +49,8 @@ isocorr_process_test(isocorr_server_tests server/server_test.cpp)
 isocorr_process_test(isocorr_client_cli_tests server/client_cli_test.cpp)
 isocorr_process_test(isocorr_recovery_tests server/recovery_test.cpp)
 isocorr_process_test(isocorr_security_tests server/security_test.cpp)
+
+# The daemon's parts, used directly.
+add_executable(isocorr_server_unit_tests server/mesh_store_test.cpp)
+target_link_libraries(isocorr_server_unit_tests PRIVATE isocorr_server GTest::gtest_main isocorr_warnings)
+gtest_discover_tests(isocorr_server_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

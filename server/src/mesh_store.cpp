@@ -105,7 +105,9 @@ Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshF
   StoredMesh entry{id, format, bytes.size(), mesh->n_vertices(), mesh->n_faces()};
   if (!dir_.empty()) {
     const auto path = file_of(entry);
-    const auto temporary = path.string() + ".part";
+    // A name of this call's own: concurrent puts of the same bytes each write their own file and
+    // the renames (atomic, same contents) replace one another.
+    const auto temporary = path.string() + "." + std::to_string(next_temporary_.fetch_add(1)) + ".part";
     {
       std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
       out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
@@ -113,13 +115,18 @@ Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshF
     }
     std::error_code ec;
     std::filesystem::rename(temporary, path, ec);
-    if (ec) return Error{ErrorCode::kIo, "cannot store mesh " + id + ": " + ec.message()};
+    if (ec) {
+      std::filesystem::remove(temporary, ec);
+      return Error{ErrorCode::kIo, "cannot store mesh " + id + ": " + ec.message()};
+    }
   }
   const std::lock_guard<std::mutex> lock(mutex_);
   if (dir_.empty()) memory_.emplace(id, std::string(bytes));
   const auto [it, inserted] = index_.emplace(id, entry);
+  // Another call may have stored the same bytes meanwhile; "already stored" stays per owner.
+  const bool known = !inserted && (owner.empty() || owners_[id].count(owner) > 0);
   add_owner(it->second, owner);
-  return std::make_pair(it->second, !inserted);
+  return std::make_pair(it->second, known);
 }
 
 Result<StoredMesh> MeshStore::find(const std::string& id) const {

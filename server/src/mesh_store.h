@@ -3,6 +3,8 @@
 // from anything a client sent.
 #pragma once
 
+#include <atomic>
+#include <cstdint>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -59,6 +61,7 @@ class MeshStore {
   std::filesystem::path file_of(const StoredMesh& m) const;
   std::filesystem::path dir_, quarantine_;
   MeshLimits limits_;
+  std::atomic<std::uint64_t> next_temporary_{0};
   mutable std::mutex mutex_;
   mutable std::map<std::string, StoredMesh> index_;  // load() forgets quarantined entries
   std::map<std::string, std::string> memory_;  // bytes, when there is no data directory

@@ -120,7 +120,8 @@ TEST(Server, SixteenClientsAtOnceAreAllAnsweredAndSecondJobsSkipGeodesics) {
       auto reader = stub->SubmitAndWatch(&ctx, creature_job(2, 0.5, 20, 100 + c));
       v1::JobEvent e, last;
       while (reader->Read(&e)) last = e;
-      EXPECT_TRUE(reader->Finish().ok());
+      const grpc::Status status = reader->Finish();
+      EXPECT_TRUE(status.ok()) << "client " << c << ": " << status.error_code() << " " << status.error_message();
       return last.finished();
     }));
   }
