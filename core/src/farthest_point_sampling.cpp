@@ -45,6 +45,7 @@ Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std
   FarthestPointSamples out;
   out.rows = GeodesicRows(n);
   if (count == 0) return out;
+  out.rows.reserve(count);
   DijkstraWorkspace work;
 
   const std::uint32_t probe = extreme_probe(graph, positions);

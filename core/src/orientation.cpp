@@ -1,6 +1,8 @@
 #include "isocorr/orientation.h"
 
 #include <algorithm>
+#include <array>
+#include <cstdint>
 #include <cmath>
 #include <numeric>
 
@@ -12,32 +14,42 @@ VertexNormals compute_vertex_normals(const TriangleMesh& mesh) {
   VertexNormals out;
   const std::size_t nf = mesh.n_faces();
   std::vector<Triangle> faces = mesh.triangles;
-  // Face sides keyed by undirected edge; an edge with exactly two faces links them.
-  struct Side {
-    std::uint64_t key;
-    std::uint32_t face;
-  };
-  std::vector<Side> sides;
-  sides.reserve(3 * nf);
-  for (std::uint32_t f = 0; f < nf; ++f) {
-    for (int c = 0; c < 3; ++c) {
-      std::uint32_t a = faces[f][static_cast<std::size_t>(c)], b = faces[f][static_cast<std::size_t>((c + 1) % 3)];
-      if (a > b) std::swap(a, b);
-      sides.push_back({(std::uint64_t{a} << 32) | b, f});
+  // Faces around each vertex (CSR), then for every side (a, b) of a face the other faces
+  // around a that also hold b: an edge with exactly two faces links them. O(F * degree), no
+  // sort and no per-face allocation.
+  const std::size_t nv = mesh.n_vertices();
+  std::vector<std::uint32_t> first(nv + 1, 0), around(3 * nf);
+  for (const Triangle& t : faces) {
+    for (std::uint32_t v : t) ++first[v + 1];
+  }
+  std::partial_sum(first.begin(), first.end(), first.begin());
+  {
+    std::vector<std::uint32_t> fill(first.begin(), first.end() - 1);
+    for (std::uint32_t f = 0; f < nf; ++f) {
+      for (std::uint32_t v : faces[f]) around[fill[v]++] = f;
     }
   }
-  std::sort(sides.begin(), sides.end(), [](const Side& x, const Side& y) {
-    return x.key != y.key ? x.key < y.key : x.face < y.face;
-  });
-  std::vector<std::vector<std::pair<std::uint32_t, std::uint64_t>>> adjacent(nf);
-  for (std::size_t i = 0; i < sides.size();) {
-    std::size_t j = i;
-    while (j < sides.size() && sides[j].key == sides[i].key) ++j;
-    if (j - i == 2) {
-      adjacent[sides[i].face].emplace_back(sides[i + 1].face, sides[i].key);
-      adjacent[sides[i + 1].face].emplace_back(sides[i].face, sides[i].key);
+  struct Link {
+    std::uint32_t face, a, b;  // the neighbour across undirected edge (a, b)
+  };
+  std::vector<std::array<Link, 3>> links(nf);
+  std::vector<std::uint8_t> n_links(nf, 0);
+  for (std::uint32_t f = 0; f < nf; ++f) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::uint32_t a = faces[f][c], b = faces[f][(c + 1) % 3];
+      if (a == b) continue;
+      std::uint32_t other = 0, found = 0;
+      for (std::uint32_t k = first[a]; k < first[a + 1]; ++k) {
+        const std::uint32_t g = around[k];
+        if (g == f) continue;
+        const Triangle& t = faces[g];
+        if (t[0] == b || t[1] == b || t[2] == b) {
+          other = g;
+          ++found;
+        }
+      }
+      if (found == 1) links[f][n_links[f]++] = {other, a, b};
     }
-    i = j;
   }
   // Whether face f traverses edge (a, b) from a to b.
   auto forward = [&](const Triangle& t, std::uint32_t a, std::uint32_t b) {
@@ -60,8 +72,8 @@ VertexNormals compute_vertex_normals(const TriangleMesh& mesh) {
     patch[seed] = id;
     for (std::size_t q = 0; q < queue.size(); ++q) {
       const std::uint32_t f = queue[q];
-      for (const auto& [g, key] : adjacent[f]) {
-        const auto a = static_cast<std::uint32_t>(key >> 32), b = static_cast<std::uint32_t>(key & 0xffffffffu);
+      for (std::uint8_t l = 0; l < n_links[f]; ++l) {
+        const auto [g, a, b] = links[f][l];
         // Consistent neighbours traverse the shared edge in opposite directions.
         const bool consistent = forward(faces[f], a, b) != forward(faces[g], a, b);
         if (patch[g] < 0) {

@@ -48,6 +48,11 @@ class GeodesicRows {
   std::span<float> mutable_row(std::size_t r) {
     return {data_.data() + r * n_vertices_, n_vertices_};
   }
+  // Room for `rows` rows without reallocating (and copying) as rows are appended.
+  void reserve(std::size_t rows) {
+    sources_.reserve(rows);
+    data_.reserve(rows * n_vertices_);
+  }
   // Appends an uninitialised row for `source` and returns it for filling.
   std::span<float> append(std::uint32_t source);
   // Computes and appends the row of `source`.
