@@ -266,6 +266,17 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
   return result;
 }
 
+std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target_vertices,
+                                 const MatchOptions& options) {
+  const std::size_t n = options.samples;
+  const std::size_t rows = std::max(n, kReferenceSamples);
+  const std::size_t per_vertex = 800 + 4 * rows + 4 * n;  // structures, sampling rows, kept rows
+  const std::size_t population = options.ga.population != 0 ? options.ga.population : 10 * n;
+  const std::size_t ga = options.landmarks_only ? 0 : 8 * population * n;
+  const std::size_t matrices = 4 * 4 * n * n;  // two sample matrices and the GA's problem copies
+  return (source_vertices + target_vertices) * per_vertex + ga + matrices + (std::size_t{24} << 20);
+}
+
 Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source, TriangleMesh target,
                                                              std::size_t n_samples, unsigned threads,
                                                              ProgressSink* progress,

@@ -64,11 +64,20 @@ grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext* context,
   return grpc::Status::OK;
 }
 
+std::string CorrespondenceService::quota_key(const grpc::ServerContext& context, const std::string& owner) {
+  if (!owner.empty()) return "client:" + owner;
+  // Without tokens, clients are told apart by host: "ipv4:10.0.0.7:53122" -> "ipv4:10.0.0.7".
+  const std::string peer = context.peer();
+  const auto colon = peer.rfind(':');
+  const auto scheme = peer.find(':');
+  return "peer:" + (colon != std::string::npos && colon != scheme ? peer.substr(0, colon) : peer);
+}
+
 grpc::Status CorrespondenceService::SubmitJob(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
                                               v1::Job* response) {
   std::string owner;
   if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
-  auto job = jobs_.submit(*request, owner);
+  auto job = jobs_.submit(*request, owner, quota_key(*context, owner));
   if (!job) return to_grpc_status(job.error());
   *response = std::move(*job);
   return grpc::Status::OK;
@@ -122,7 +131,7 @@ grpc::Status CorrespondenceService::SubmitAndWatch(grpc::ServerContext* context,
                                                    grpc::ServerWriter<v1::JobEvent>* writer) {
   std::string owner;
   if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
-  auto job = jobs_.submit(*request, owner);
+  auto job = jobs_.submit(*request, owner, quota_key(*context, owner));
   if (!job) return to_grpc_status(job.error());
   return stream_events(context, job->job_id(), owner, writer);
 }

@@ -38,6 +38,9 @@ class CorrespondenceService final : public v1::Correspondence::Service {
                              grpc::ServerWriter<v1::JobEvent>* writer);
   // The calling client's name, or UNAUTHENTICATED.
   grpc::Status authenticate(const grpc::ServerContext* context, std::string* owner) const;
+  // Whom a submission counts against for the per-client job limit: the authenticated client,
+  // else the peer's host (its port differs per connection).
+  static std::string quota_key(const grpc::ServerContext& context, const std::string& owner);
   JobManager& jobs_;
   MeshStore& meshes_;
   std::size_t max_upload_bytes_;

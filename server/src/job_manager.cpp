@@ -151,6 +151,8 @@ void JobManager::recover(std::vector<std::string>* log) {
       finished_order_.push_back(record->job.job_id());
     } else {
       // Queued or interrupted while running: from scratch, in the old order and priority.
+      record->quota_key = record->job.owner();
+      ++active_per_client_[record->quota_key];
       record->job.set_state(v1::JOB_STATE_QUEUED);
       record->job.set_started_unix(0);
       record->job.clear_result();
@@ -172,7 +174,8 @@ void JobManager::recover(std::vector<std::string>* log) {
   forget_old_jobs();
 }
 
-Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request, const std::string& owner) {
+Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request, const std::string& owner,
+                                   const std::string& quota_key) {
   auto options = to_match_options(request.options(), options_.max_samples);
   if (!options) return options.error();
   v1::SubmitJobRequest stored = request;
@@ -180,6 +183,8 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request, const st
   bool matrices[2] = {false, false};
   v1::ShapeInput* sides[2] = {stored.mutable_source(), stored.mutable_target()};
   const char* names[2] = {"source", "target"};
+  std::size_t vertices[2] = {0, 0};
+  bool sizes_known = true;  // false for a stored mesh not parsed since the daemon started
   for (int k = 0; k < 2; ++k) {
     v1::ShapeInput& in = *sides[k];
     switch (in.kind_case()) {
@@ -187,6 +192,8 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request, const st
         auto m = meshes_.find_for(in.mesh_id(), owner);
         if (!m) return Error{ErrorCode::kNotFound, std::string(names[k]) + ": " + m.error().message};
         descriptions[k] = in.mesh_id();
+        vertices[k] = m->vertices;
+        sizes_known = sizes_known && m->vertices > 0;
         break;
       }
       case v1::ShapeInput::kInlineMesh: {
@@ -196,6 +203,8 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request, const st
         if (!put) return put.error();
         in.set_mesh_id(put->first.id);  // from here on the job refers to the stored mesh
         descriptions[k] = put->first.id;
+        vertices[k] = put->first.vertices;
+        sizes_known = sizes_known && put->first.vertices > 0;
         break;
       }
       case v1::ShapeInput::kGeodesics: {
@@ -218,6 +227,9 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request, const st
   if ((matrices[0] || matrices[1]) && options->landmarks_only) {
     return invalid_argument("landmarks need meshes (orientation), not geodesic matrices");
   }
+  if (sizes_known) {
+    if (Status s = check_memory(*options, vertices[0], vertices[1]); !s) return s.error();
+  }
 
   auto record = std::make_shared<JobRecord>();
   const std::lock_guard<std::mutex> lock(mutex_);
@@ -225,6 +237,12 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request, const st
   if (queue_.size() >= options_.queue_size) {
     return Error{ErrorCode::kResourceExhausted,
                  "the queue is full (" + std::to_string(options_.queue_size) + " jobs waiting); try again later"};
+  }
+  record->quota_key = quota_key.empty() ? owner : quota_key;
+  if (active_per_client_[record->quota_key] >= options_.max_jobs_per_client) {
+    return Error{ErrorCode::kResourceExhausted,
+                 "this client already has " + std::to_string(options_.max_jobs_per_client) +
+                     " jobs queued or running (the server's per-client limit); wait for one to finish"};
   }
   record->order = next_order_++;
   char id[64];
@@ -247,6 +265,7 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request, const st
   }
   queue_.emplace(std::make_pair(-static_cast<std::int64_t>(request.options().priority()), record->order), record);
   jobs_.emplace(record->job.job_id(), record);
+  ++active_per_client_[record->quota_key];
   const std::uint32_t position = position_of(*record);
   {
     const std::lock_guard<std::mutex> job_lock(record->mutex);
@@ -381,8 +400,22 @@ void JobManager::finish(JobRecord& record, v1::JobState state, const std::option
     record.changed.notify_all();
   }
   const std::lock_guard<std::mutex> lock(mutex_);
+  if (auto it = active_per_client_.find(record.quota_key); it != active_per_client_.end() && it->second > 0) {
+    if (--it->second == 0) active_per_client_.erase(it);
+  }
   finished_order_.push_back(record.job.job_id());
   forget_old_jobs();
+}
+
+Status JobManager::check_memory(const MatchOptions& options, std::size_t source_vertices,
+                                std::size_t target_vertices) const {
+  const std::size_t bytes = estimate_match_bytes(source_vertices, target_vertices, options);
+  if (bytes <= options_.max_job_bytes) return Ok{};
+  return Error{ErrorCode::kResourceExhausted,
+               "the job would need about " + std::to_string(bytes >> 20) + " MiB (" + std::to_string(source_vertices) +
+                   " and " + std::to_string(target_vertices) + " vertices, " + std::to_string(options.samples) +
+                   " samples), above the server's per-job limit of " + std::to_string(options_.max_job_bytes >> 20) +
+                   " MiB; use fewer samples or smaller meshes"};
 }
 
 void JobManager::forget_old_jobs() {
@@ -447,6 +480,10 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
   double loading = 0, geodesics = 0;
   bool all_cached = true;
   sink.phase_started(Phase::kGeodesics);
+  // First what is already known (matrices, cached shapes) and the meshes to prepare, so that
+  // the memory estimate is checked with the real sizes before anything big is built.
+  std::optional<TriangleMesh> loaded[2];
+  std::size_t vertices[2] = {0, 0};
   for (int k = 0; k < 2; ++k) {
     const v1::ShapeInput& in = *inputs[k];
     if (in.kind_case() == v1::ShapeInput::kGeodesics) {
@@ -464,8 +501,16 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
     auto mesh = meshes_.load(in.mesh_id());
     if (!mesh) return fail(mesh.error());
     loading += std::chrono::duration<double>(Clock::now() - tl).count();
+    vertices[k] = mesh->n_vertices();
+    loaded[k].emplace(std::move(*mesh));
+  }
+  if (Status s = check_memory(*options, vertices[0], vertices[1]); !s) return fail(s.error());
+  for (int k = 0; k < 2; ++k) {
+    if (!loaded[k]) continue;
+    const v1::ShapeInput& in = *inputs[k];
     const auto tg = Clock::now();
-    auto prepared = prepare_shape(std::move(*mesh), options->samples, &record->cancel);
+    auto prepared = prepare_shape(std::move(*loaded[k]), options->samples, &record->cancel);
+    loaded[k].reset();
     if (!prepared) {
       Error e = prepared.error();
       e.message = std::string(k == 0 ? "source: " : "target: ") + e.message;

@@ -18,6 +18,7 @@
 #include <thread>
 #include <vector>
 
+#include "isocorr/correspondence.h"
 #include "isocorr/progress.h"
 #include "isocorr/v1/correspondence.pb.h"
 #include "job_store.h"
@@ -33,6 +34,10 @@ struct JobManagerOptions {
   std::size_t queue_size = 256;   // queued jobs at most (running ones not counted)
   std::size_t max_samples = 1000;
   std::size_t max_jobs_kept = 10000;  // finished jobs beyond this are forgotten, oldest first
+  std::size_t max_jobs_per_client = 64;  // queued + running jobs of one client at most
+  // A job whose estimate_match_bytes is above this is refused (at submission when the mesh
+  // sizes are known, else before it prepares anything).
+  std::size_t max_job_bytes = std::size_t{4} << 30;
   std::string server_id = "local";    // prefix of job ids
 };
 
@@ -46,6 +51,7 @@ struct JobRecord {
   CancelToken cancel;
   std::atomic<bool> cancelled_by_client{false};
   std::uint64_t order = 0;           // submission order
+  std::string quota_key;             // whose max_jobs_per_client it counts against
   bool finished() const {
     return job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
            job.state() == v1::JOB_STATE_CANCELLED;
@@ -68,7 +74,11 @@ class JobManager {
   // shutdown began.
   // `owner` is the authenticated client ("" without authentication): jobs and meshes belong to
   // the client that created them, and every lookup by another client is kNotFound.
-  Result<v1::Job> submit(const v1::SubmitJobRequest& request, const std::string& owner = "");
+  // `quota_key` names the client for max_jobs_per_client (the owner, or without authentication
+  // the peer's host); "" uses the owner. kResourceExhausted past that limit or when the job's
+  // memory estimate is above max_job_bytes.
+  Result<v1::Job> submit(const v1::SubmitJobRequest& request, const std::string& owner = "",
+                         const std::string& quota_key = "");
 
   Result<std::shared_ptr<JobRecord>> find(const std::string& job_id, const std::string& owner = "") const;
   // The job's current state (with its position while queued).
@@ -98,6 +108,8 @@ class JobManager {
   void recover(std::vector<std::string>* log);
   std::uint32_t position_of(const JobRecord& record) const;  // caller holds mutex_
   void forget_old_jobs();                                     // caller holds mutex_
+  // kResourceExhausted naming the estimate and the limit when a job would need too much.
+  Status check_memory(const MatchOptions& options, std::size_t source_vertices, std::size_t target_vertices) const;
 
   MeshStore& meshes_;
   ShapeCache& cache_;
@@ -110,6 +122,7 @@ class JobManager {
   std::map<std::string, std::shared_ptr<JobRecord>> jobs_;
   std::deque<std::string> finished_order_;
   std::set<std::shared_ptr<JobRecord>> running_;
+  std::map<std::string, std::size_t> active_per_client_;  // queued + running, by quota_key
   std::uint64_t next_order_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;

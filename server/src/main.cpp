@@ -28,7 +28,7 @@ struct DaemonArgs {
   std::string port_file, data_dir = "isocorr-data", server_id = "local";
   unsigned workers = 0;
   std::size_t queue_size = 256, cache_mb = 1024, max_message_mb = 16, max_upload_mb = 512, max_samples = 1000;
-  std::size_t max_vertices = 2'000'000;
+  std::size_t max_vertices = 2'000'000, max_jobs_per_client = 64, max_job_memory_mb = 4096;
   double grace_seconds = 30;
   std::string tls_cert, tls_key, tls_client_ca, tokens_file;
   double retention_hours = 168;
@@ -67,6 +67,14 @@ int main(int argc, char** argv) {
   app.add_option("--max-upload-mb", a.max_upload_mb, "Largest mesh upload (MiB)")->capture_default_str();
   app.add_option("--max-samples", a.max_samples, "Largest N a job may ask for")->capture_default_str();
   app.add_option("--max-vertices", a.max_vertices, "Largest mesh accepted (vertices)")->capture_default_str();
+  app.add_option("--max-jobs-per-client", a.max_jobs_per_client,
+                 "Queued + running jobs of one client (token, else host) at most; more get RESOURCE_EXHAUSTED")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 20))
+      ->capture_default_str();
+  app.add_option("--max-job-memory-mb", a.max_job_memory_mb,
+                 "Jobs whose memory estimate is above this (MiB) get RESOURCE_EXHAUSTED before they run")
+      ->check(CLI::Range(std::size_t{16}, std::size_t{1} << 24))
+      ->capture_default_str();
   app.add_option("--grace-seconds", a.grace_seconds, "On SIGTERM/SIGINT: how long running jobs may finish")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
@@ -113,6 +121,7 @@ int main(int argc, char** argv) {
   ShapeCache cache(a.cache_mb << 20);
   JobManager jobs(meshes, cache, **store,
                   {.workers = a.workers, .queue_size = a.queue_size, .max_samples = a.max_samples,
+                   .max_jobs_per_client = a.max_jobs_per_client, .max_job_bytes = a.max_job_memory_mb << 20,
                    .server_id = a.server_id},
                   &recovery);
   for (const auto& line : recovery) spdlog::info("{}", line);

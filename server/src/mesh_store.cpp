@@ -93,7 +93,8 @@ Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshF
   const std::string id = mesh_id_of(bytes);
   {
     const std::lock_guard<std::mutex> lock(mutex_);
-    if (auto it = index_.find(id); it != index_.end()) {
+    // Stored meshes are not parsed again, except once after a restart to learn their size.
+    if (auto it = index_.find(id); it != index_.end() && it->second.vertices > 0) {
       const bool known = owners_[id].count(owner) > 0 || owner.empty();
       add_owner(it->second, owner);
       return std::make_pair(it->second, known);
@@ -123,6 +124,7 @@ Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshF
   const std::lock_guard<std::mutex> lock(mutex_);
   if (dir_.empty()) memory_.emplace(id, std::string(bytes));
   const auto [it, inserted] = index_.emplace(id, entry);
+  if (!inserted && it->second.vertices == 0) it->second = entry;  // indexed from disk: now sized
   // Another call may have stored the same bytes meanwhile; "already stored" stays per owner.
   const bool known = !inserted && (owner.empty() || owners_[id].count(owner) > 0);
   add_owner(it->second, owner);
@@ -160,7 +162,16 @@ Result<TriangleMesh> MeshStore::load(const std::string& id) const {
       return Error{ErrorCode::kNotFound, "stored mesh " + id + " was damaged on disk and is quarantined; upload it again"};
     }
   }
-  return read_mesh_from_memory(bytes, entry->format, id);
+  auto mesh = read_mesh_from_memory(bytes, entry->format, id);
+  if (mesh && entry->vertices == 0) {
+    // Indexed from disk at start-up: its size is known from now on (memory estimates).
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (auto it = index_.find(id); it != index_.end()) {
+      it->second.vertices = mesh->n_vertices();
+      it->second.faces = mesh->n_faces();
+    }
+  }
+  return mesh;
 }
 
 }  // namespace isocorr::server

@@ -251,3 +251,27 @@ TEST(Correspondence, LargestComponentIsUsedAndSaid) {
 
 }  // namespace
 }  // namespace isocorr
+
+namespace isocorr {
+namespace {
+
+TEST(Correspondence, MemoryEstimateCoversWhatPreparationHoldsAndGrowsWithTheJob) {
+  const TriangleMesh mesh = make_creature({.subdivisions = 4});
+  MatchOptions options;
+  options.samples = 150;
+  auto shape = prepare_shape(mesh, options.samples);
+  ASSERT_TRUE(shape) << shape.error().message;
+  const std::size_t estimate = estimate_match_bytes(mesh.n_vertices(), mesh.n_vertices(), options);
+  EXPECT_GE(estimate, 2 * shape->bytes()) << "both prepared shapes fit in the estimate";
+  EXPECT_LT(estimate, 20 * shape->bytes() + (std::size_t{64} << 20)) << "and it is not absurdly above them";
+  MatchOptions more = options;
+  more.samples = 300;
+  EXPECT_GT(estimate_match_bytes(mesh.n_vertices(), mesh.n_vertices(), more), estimate);
+  EXPECT_GT(estimate_match_bytes(2 * mesh.n_vertices(), mesh.n_vertices(), options), estimate);
+  MatchOptions landmarks = options;
+  landmarks.landmarks_only = true;
+  EXPECT_LT(estimate_match_bytes(mesh.n_vertices(), mesh.n_vertices(), landmarks), estimate);
+}
+
+}  // namespace
+}  // namespace isocorr

@@ -196,6 +196,108 @@ TEST(Server, QueueFullIsResourceExhausted) {
   }
 }
 
+// Submits as `token`'s client ("" without a token).
+grpc::Status submit_as(v1::Correspondence::Stub& stub, const std::string& token, const v1::SubmitJobRequest& r,
+                       v1::Job* job) {
+  grpc::ClientContext ctx;
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+  return stub.SubmitJob(&ctx, r, job);
+}
+
+grpc::Status cancel_as(v1::Correspondence::Stub& stub, const std::string& token, const std::string& id) {
+  grpc::ClientContext ctx;
+  if (!token.empty()) ctx.AddMetadata("authorization", "Bearer " + token);
+  v1::CancelJobRequest c;
+  c.set_job_id(id);
+  v1::Job j;
+  return stub.CancelJob(&ctx, c, &j);
+}
+
+TEST(Server, PerClientJobLimitStopsOneClientAndNotTheOthers) {
+  const fs::path tokens = fs::temp_directory_path() / ("isocorr_limit_tokens_" + std::to_string(::getpid()));
+  std::ofstream(tokens) << "alice alice-token-0123456789\nbob bob-token-abcdefghijkl\n";
+  Daemon d({"--workers", "1", "--max-jobs-per-client", "2", "--tokens", tokens.string()});
+  auto stub = d.stub();
+  const std::string alice = "alice-token-0123456789", bob = "bob-token-abcdefghijkl";
+  auto slow = creature_job(4, 0.8, 150);
+  slow.mutable_options()->set_max_generations(100000);
+  std::vector<std::string> ids;
+  for (int i = 0; i < 2; ++i) {
+    v1::Job job;
+    ASSERT_TRUE(submit_as(*stub, alice, slow, &job).ok());
+    ids.push_back(job.job_id());
+  }
+  v1::Job job;
+  const grpc::Status third = submit_as(*stub, alice, slow, &job);
+  EXPECT_EQ(third.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_NE(third.error_message().find("per-client limit"), std::string::npos) << third.error_message();
+  // Bob is not held up by Alice's jobs.
+  ASSERT_TRUE(submit_as(*stub, bob, creature_job(2, 0.3, 20), &job).ok());
+  EXPECT_TRUE(cancel_as(*stub, bob, job.job_id()).ok());
+  // A finished (here: cancelled) job frees its place.
+  EXPECT_TRUE(cancel_as(*stub, alice, ids[1]).ok());
+  ASSERT_TRUE(submit_as(*stub, alice, slow, &job).ok()) << "the cancelled job no longer counts";
+  ids[1] = job.job_id();
+  for (const auto& id : ids) EXPECT_TRUE(cancel_as(*stub, alice, id).ok());
+  fs::remove(tokens);
+}
+
+TEST(Server, JobsAboveTheMemoryLimitAreRefusedBeforeTheyRun) {
+  const fs::path data = fs::temp_directory_path() / ("isocorr_memory_limit_" + std::to_string(::getpid()));
+  fs::remove_all(data);
+  // N = 1000 on a 2562-vertex creature: about 130 MiB, mostly the GA's 10 N permutations.
+  auto big = creature_job(4, 0.5, 1000);
+  std::string source_id, target_id;
+  {
+    // The same meshes stored by a small job (cancelled: only the stored meshes matter).
+    Daemon d({"--workers", "1"}, data);
+    auto stub = d.stub();
+    auto small = big;
+    small.mutable_options()->set_samples(20);
+    v1::Job job;
+    ASSERT_TRUE(submit_as(*stub, "", small, &job).ok());
+    source_id = job.source_description();
+    target_id = job.target_description();
+    EXPECT_TRUE(cancel_as(*stub, "", job.job_id()).ok());
+  }
+  v1::SubmitJobRequest by_id;
+  by_id.mutable_source()->set_mesh_id(source_id);
+  by_id.mutable_target()->set_mesh_id(target_id);
+  *by_id.mutable_options() = big.options();
+  {
+    // Sizes known at submission (an inline mesh is parsed then): refused at once.
+    Daemon d({"--max-job-memory-mb", "64"}, data);
+    auto stub = d.stub();
+    v1::Job job;
+    const grpc::Status refused = submit_as(*stub, "", big, &job);
+    EXPECT_EQ(refused.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+    EXPECT_NE(refused.error_message().find("per-job limit of 64 MiB"), std::string::npos) << refused.error_message();
+  }
+  {
+    // Stored meshes not parsed since a restart: sizes unknown at submission, so the job is
+    // accepted, and fails before preparing anything.
+    Daemon d({"--max-job-memory-mb", "64"}, data);
+    auto stub = d.stub();
+    grpc::ClientContext ctx;
+    auto reader = stub->SubmitAndWatch(&ctx, by_id);
+    v1::JobEvent e, last;
+    while (reader->Read(&e)) last = e;
+    EXPECT_TRUE(reader->Finish().ok());
+    ASSERT_TRUE(last.has_finished());
+    EXPECT_EQ(last.finished().state(), v1::JOB_STATE_FAILED);
+    EXPECT_EQ(last.finished().error().code(), static_cast<int>(grpc::StatusCode::RESOURCE_EXHAUSTED));
+    EXPECT_NE(last.finished().error().message().find("per-job limit"), std::string::npos)
+        << last.finished().error().message();
+    // Small jobs still run.
+    grpc::ClientContext sctx;
+    auto small = stub->SubmitAndWatch(&sctx, creature_job(2, 0.3, 20));
+    while (small->Read(&e)) last = e;
+    EXPECT_TRUE(small->Finish().ok());
+    EXPECT_EQ(last.finished().state(), v1::JOB_STATE_SUCCEEDED) << last.finished().error().message();
+  }
+  fs::remove_all(data);
+}
+
 TEST(Server, DeadlinesEndJobsAsDeadlineExceededAndPrioritiesOrderTheQueue) {
   Daemon d({"--workers", "1"});
   auto stub = d.stub();
