@@ -7,6 +7,7 @@ add_executable(isocorr
   src/generate_command.cpp
   src/render_command.cpp
   src/remote_client.cpp
+  src/server_targets.cpp
   src/remote_commands.cpp
   src/result_json.cpp
   src/terminal_progress.cpp

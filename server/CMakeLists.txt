@@ -10,6 +10,7 @@ add_library(isocorr_server STATIC
   src/token_table.cpp
 )
 target_include_directories(isocorr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_compile_definitions(isocorr_server PRIVATE ISOCORR_VERSION="${PROJECT_VERSION}")
 target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr_proto OpenSSL::Crypto SQLite::SQLite3
                                       PRIVATE spdlog::spdlog isocorr_warnings)
 

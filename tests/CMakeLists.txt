@@ -49,8 +49,10 @@ isocorr_process_test(isocorr_server_tests server/server_test.cpp)
 isocorr_process_test(isocorr_client_cli_tests server/client_cli_test.cpp)
 isocorr_process_test(isocorr_recovery_tests server/recovery_test.cpp)
 isocorr_process_test(isocorr_security_tests server/security_test.cpp)
+isocorr_process_test(isocorr_several_servers_tests server/several_servers_test.cpp)
 
 # The daemon's parts, used directly.
-add_executable(isocorr_server_unit_tests server/mesh_store_test.cpp)
+add_executable(isocorr_server_unit_tests server/mesh_store_test.cpp server/request_corpus_test.cpp)
 target_link_libraries(isocorr_server_unit_tests PRIVATE isocorr_server GTest::gtest_main isocorr_warnings)
+target_compile_definitions(isocorr_server_unit_tests PRIVATE ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
 gtest_discover_tests(isocorr_server_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

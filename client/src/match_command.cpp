@@ -228,24 +228,25 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
   }
   const std::string& server = connection.address;
   RemoteClient client(connection);
-  auto source = client.upload(a.source);
-  if (!source) return report_error(source.error());
-  auto target = client.upload(a.target);
-  if (!target) return report_error(target.error());
+  v1::MeshRef source, target;  // sizes known when uploaded (one server)
   v1::SubmitJobRequest request;
-  request.mutable_source()->set_mesh_id(source->mesh_id());
-  request.mutable_target()->set_mesh_id(target->mesh_id());
+  auto source_input = client.mesh_input(a.source, &source);
+  if (!source_input) return report_error(source_input.error());
+  auto target_input = client.mesh_input(a.target, &target);
+  if (!target_input) return report_error(target_input.error());
+  *request.mutable_source() = std::move(*source_input);
+  *request.mutable_target() = std::move(*target_input);
   *request.mutable_options() = to_job_options(a);
-  auto job = client.submit(request);
-  if (!job) return report_error(job.error());
   TerminalProgress progress(!a.quiet && stderr_is_terminal());
-  auto done = client.watch(job->job_id(), [&](const v1::JobEvent& e) { show_job_event(progress, e); });
+  auto done = client.submit_and_watch(request, [&](const v1::JobEvent& e) { show_job_event(progress, e); });
   if (!done) return report_error(done.error());
   if (done->state() != v1::JOB_STATE_SUCCEEDED) return report_error(job_error(*done));
   MatchResult result = to_match_result(done->result());
-  std::printf("isocorr match: job %s on %s, %zu samples  %s (%u vertices) -> %s (%u vertices)\n",
-              done->job_id().c_str(), server.c_str(), result.samples, a.source.c_str(), source->vertices(),
-              a.target.c_str(), target->vertices());
+  const auto size = [](const v1::MeshRef& r) {
+    return r.vertices() > 0 ? " (" + std::to_string(r.vertices()) + " vertices)" : std::string();
+  };
+  std::printf("isocorr match: job %s on %s, %zu samples  %s%s -> %s%s\n", done->job_id().c_str(), server.c_str(),
+              result.samples, a.source.c_str(), size(source).c_str(), a.target.c_str(), size(target).c_str());
   std::printf("  D_iso %.4f  seed %llu  generations %u (%s)\n", result.d_iso,
               static_cast<unsigned long long>(result.seed), result.generations, result.ga_stop.c_str());
   for (const auto& w : result.warnings) std::printf("  warning: %s\n", w.c_str());
@@ -284,8 +285,11 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
     nlohmann::json j = to_json(result);
     j["job_id"] = done->job_id();
     j["server"] = server;
-    j["source"] = {{"path", a.source}, {"mesh_id", source->mesh_id()}, {"vertices", source->vertices()}};
-    j["target"] = {{"path", a.target}, {"mesh_id", target->mesh_id()}, {"vertices", target->vertices()}};
+    // The job names the stored meshes (also when they were sent with it).
+    j["source"] = {{"path", a.source}, {"mesh_id", done->source_description()}};
+    j["target"] = {{"path", a.target}, {"mesh_id", done->target_description()}};
+    if (source.vertices() > 0) j["source"]["vertices"] = source.vertices();
+    if (target.vertices() > 0) j["target"]["vertices"] = target.vertices();
     if (ev) j["evaluation"] = to_json(*ev, false);
     std::ofstream out(a.json_path);
     out << j.dump(2) << '\n';

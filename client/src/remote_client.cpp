@@ -2,6 +2,8 @@
 
 #include <grpcpp/generic/generic_stub.h>
 
+#include <algorithm>
+#include <chrono>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -76,10 +78,18 @@ Result<Connection> connection_from(CLI::App& app) {
     if (!f->empty() && !std::filesystem::exists(*f)) return Error{ErrorCode::kNotFound, *f + ": no such file"};
   }
   if (c.tls_cert.empty() != c.tls_key.empty()) return invalid_argument("--tls-cert and --tls-key go together");
+  if (auto t = parse_server_targets(c.address); !t) return t.error();
   return c;
 }
 
 RemoteClient::RemoteClient(const Connection& c) : address_(c.address), token_(c.token) {
+  auto targets = parse_server_targets(c.address);
+  if (targets) {
+    targets_ = std::move(*targets);
+  } else {
+    targets_status_ = targets.error();
+    targets_.balanced = c.address;
+  }
   std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
   if (!c.tls_ca.empty()) {
     grpc::SslCredentialsOptions ssl;
@@ -90,8 +100,74 @@ RemoteClient::RemoteClient(const Connection& c) : address_(c.address), token_(c.
     }
     credentials = grpc::SslCredentials(ssl);
   }
-  channel_ = grpc::CreateChannel(c.address, credentials);
+  credentials_ = std::move(credentials);
+  channel_ = make_channel(targets_.balanced);
   stub_ = v1::Correspondence::NewStub(channel_);
+}
+
+std::shared_ptr<grpc::Channel> RemoteClient::make_channel(const std::string& target) const {
+  grpc::ChannelArguments args;
+  // gRPC's own balancer: every address the target resolves to gets calls in turn.
+  args.SetLoadBalancingPolicyName("round_robin");
+  return grpc::CreateCustomChannel(target, credentials_, args);
+}
+
+Result<v1::ServerInfo> RemoteClient::info_of(v1::Correspondence::Stub& stub, const std::string& where) {
+  grpc::ClientContext ctx;
+  authorize(ctx);
+  ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+  v1::ServerInfo info;
+  const grpc::Status status = stub.GetServerInfo(&ctx, v1::GetServerInfoRequest{}, &info);
+  if (!status.ok()) return to_error(status, where);
+  return info;
+}
+
+Result<v1::ServerInfo> RemoteClient::server_info() {
+  if (!targets_status_) return targets_status_.error();
+  return info_of(*stub_, address_);
+}
+
+Result<v1::Correspondence::Stub*> RemoteClient::stub_for_job(const std::string& job_id) {
+  if (!targets_status_) return targets_status_.error();
+  if (!targets_.several()) return stub_.get();
+  const std::string id = server_id_of_job(job_id);
+  const Error unknown{ErrorCode::kNotFound, "unknown job '" + job_id.substr(0, 80) + "'"};
+  if (id.empty()) return unknown;
+  if (!targets_.dns_host.empty()) {
+    auto& stub = by_dns_[id];
+    const std::string target = "dns:///" + id + "." + targets_.dns_host + ":" + targets_.dns_port;
+    if (!stub) stub = v1::Correspondence::NewStub(make_channel(target));
+    auto info = info_of(*stub, target);
+    if (!info) {
+      return Error{info.error().code, "job " + job_id.substr(0, 80) + " belongs to server " + id +
+                                          ", expected at " + target + ": " + info.error().message};
+    }
+    if (info->server_id() != id) {
+      return Error{ErrorCode::kNotFound, target + " is server " + info->server_id() + ", not " + id +
+                                             " (give each server --server-id set to its pod name)"};
+    }
+    return stub.get();
+  }
+  if (each_.empty()) {
+    for (const auto& a : targets_.each) each_.push_back(v1::Correspondence::NewStub(make_channel(a)));
+  }
+  std::string unreachable;
+  for (std::size_t i = 0; i < each_.size(); ++i) {
+    auto info = info_of(*each_[i], targets_.each[i]);
+    if (!info) {
+      if (info.error().code == ErrorCode::kIo) {
+        unreachable += (unreachable.empty() ? "" : ", ") + targets_.each[i];
+        continue;
+      }
+      return info.error();
+    }
+    if (info->server_id() == id) return each_[i].get();
+  }
+  if (!unreachable.empty()) {
+    return Error{ErrorCode::kIo, "job " + job_id.substr(0, 80) + " is on none of the servers that answered; " +
+                                     unreachable + " did not answer"};
+  }
+  return unknown;
 }
 
 void RemoteClient::authorize(grpc::ClientContext& ctx) const {
@@ -121,6 +197,11 @@ Result<bool> RemoteClient::healthy(double timeout_seconds) {
 }
 
 Result<v1::MeshRef> RemoteClient::upload(const std::string& path) {
+  if (!targets_status_) return targets_status_.error();
+  if (targets_.several()) {
+    return invalid_argument("upload needs one server (a mesh is stored on the server it is sent to); with several, "
+                            "submit and match send the meshes with the job");
+  }
   auto format = mesh_format_from_name(std::filesystem::path(path).extension().string());
   if (!format) return invalid_argument(path + ": " + format.error().message);
   std::ifstream in(path, std::ios::binary);
@@ -152,7 +233,50 @@ Result<v1::MeshRef> RemoteClient::upload(const std::string& path) {
   return ref;
 }
 
+Result<v1::ShapeInput> RemoteClient::mesh_input(const std::string& path, v1::MeshRef* ref) {
+  v1::ShapeInput in;
+  if (!targets_.several()) {
+    auto uploaded = upload(path);
+    if (!uploaded) return uploaded.error();
+    in.set_mesh_id(uploaded->mesh_id());
+    if (ref) *ref = std::move(*uploaded);
+    return in;
+  }
+  auto format = mesh_format_from_name(std::filesystem::path(path).extension().string());
+  if (!format) return invalid_argument(path + ": " + format.error().message);
+  std::ifstream file(path, std::ios::binary);
+  if (!file) return Error{ErrorCode::kNotFound, path + ": no such file"};
+  std::ostringstream buffer;
+  buffer << file.rdbuf();
+  auto* m = in.mutable_inline_mesh();
+  m->set_format(*format == MeshFormat::kOff   ? v1::MESH_FORMAT_OFF
+                : *format == MeshFormat::kObj ? v1::MESH_FORMAT_OBJ
+                : *format == MeshFormat::kPly ? v1::MESH_FORMAT_PLY
+                                              : v1::MESH_FORMAT_STL);
+  m->set_data(buffer.str());
+  return in;
+}
+
+Result<v1::Job> RemoteClient::submit_and_watch(const v1::SubmitJobRequest& request,
+                                               const std::function<void(const v1::JobEvent&)>& on_event) {
+  if (!targets_status_) return targets_status_.error();
+  grpc::ClientContext ctx;
+  authorize(ctx);
+  auto reader = stub_->SubmitAndWatch(&ctx, request);
+  v1::JobEvent event;
+  std::optional<v1::Job> final_job;
+  while (reader->Read(&event)) {
+    on_event(event);
+    if (event.has_finished()) final_job = event.finished();
+  }
+  const grpc::Status status = reader->Finish();
+  if (!status.ok()) return to_error(status, address_);
+  if (!final_job) return Error{ErrorCode::kInternal, "the stream ended before the job did"};
+  return *final_job;
+}
+
 Result<v1::Job> RemoteClient::submit(const v1::SubmitJobRequest& request) {
+  if (!targets_status_) return targets_status_.error();
   grpc::ClientContext ctx;
   authorize(ctx);
   v1::Job job;
@@ -167,7 +291,9 @@ Result<v1::Job> RemoteClient::watch(const std::string& job_id,
   authorize(ctx);
   v1::WatchJobRequest request;
   request.set_job_id(job_id);
-  auto reader = stub_->WatchJob(&ctx, request);
+  auto stub = stub_for_job(job_id);
+  if (!stub) return stub.error();
+  auto reader = (*stub)->WatchJob(&ctx, request);
   v1::JobEvent event;
   std::optional<v1::Job> final_job;
   while (reader->Read(&event)) {
@@ -185,21 +311,37 @@ Result<v1::Job> RemoteClient::get(const std::string& job_id) {
   authorize(ctx);
   v1::GetJobRequest request;
   request.set_job_id(job_id);
+  auto stub = stub_for_job(job_id);
+  if (!stub) return stub.error();
   v1::Job job;
-  const grpc::Status status = stub_->GetJob(&ctx, request, &job);
+  const grpc::Status status = (*stub)->GetJob(&ctx, request, &job);
   if (!status.ok()) return to_error(status, address_);
   return job;
 }
 
 Result<std::vector<v1::Job>> RemoteClient::list(unsigned limit) {
-  grpc::ClientContext ctx;
-  authorize(ctx);
-  v1::ListJobsRequest request;
-  request.set_limit(limit);
-  v1::ListJobsResponse response;
-  const grpc::Status status = stub_->ListJobs(&ctx, request, &response);
-  if (!status.ok()) return to_error(status, address_);
-  return std::vector<v1::Job>(response.jobs().begin(), response.jobs().end());
+  if (!targets_status_) return targets_status_.error();
+  const bool fan_out = targets_.each.size() > 1;
+  if (fan_out && each_.empty()) {
+    for (const auto& a : targets_.each) each_.push_back(v1::Correspondence::NewStub(make_channel(a)));
+  }
+  std::vector<v1::Job> jobs;
+  for (std::size_t i = 0; i < (fan_out ? each_.size() : 1); ++i) {
+    grpc::ClientContext ctx;
+    authorize(ctx);
+    v1::ListJobsRequest request;
+    request.set_limit(limit);
+    v1::ListJobsResponse response;
+    const grpc::Status status = (fan_out ? *each_[i] : *stub_).ListJobs(&ctx, request, &response);
+    if (!status.ok()) return to_error(status, fan_out ? targets_.each[i] : address_);
+    jobs.insert(jobs.end(), response.jobs().begin(), response.jobs().end());
+  }
+  if (fan_out) {
+    std::stable_sort(jobs.begin(), jobs.end(),
+                     [](const v1::Job& a, const v1::Job& b) { return a.submitted_unix() > b.submitted_unix(); });
+    if (limit > 0 && jobs.size() > limit) jobs.resize(limit);
+  }
+  return jobs;
 }
 
 Result<v1::Job> RemoteClient::cancel(const std::string& job_id) {
@@ -207,8 +349,10 @@ Result<v1::Job> RemoteClient::cancel(const std::string& job_id) {
   authorize(ctx);
   v1::CancelJobRequest request;
   request.set_job_id(job_id);
+  auto stub = stub_for_job(job_id);
+  if (!stub) return stub.error();
   v1::Job job;
-  const grpc::Status status = stub_->CancelJob(&ctx, request, &job);
+  const grpc::Status status = (*stub)->CancelJob(&ctx, request, &job);
   if (!status.ok()) return to_error(status, address_);
   return job;
 }

@@ -30,7 +30,8 @@ const char* state_name(v1::JobState s) {
   }
 }
 
-// A shape for a job: a mesh file (uploaded) or a geodesics file written by `isocorr geodesics`.
+// A shape for a job: a mesh file (uploaded to one server, sent with the job to several) or a
+// geodesics file written by `isocorr geodesics`.
 Result<v1::ShapeInput> shape_input(RemoteClient& client, const std::string& path) {
   v1::ShapeInput in;
   if (path.size() > 15 && path.substr(path.size() - 15) == ".geodesics.json") {
@@ -52,10 +53,7 @@ Result<v1::ShapeInput> shape_input(RemoteClient& client, const std::string& path
     }
     return in;
   }
-  auto ref = client.upload(path);
-  if (!ref) return ref.error();
-  in.set_mesh_id(ref->mesh_id());
-  return in;
+  return client.mesh_input(path);
 }
 
 int write_job_outputs(const v1::Job& job, const std::string& pairs_path, const std::string& json_path) {

@@ -164,4 +164,16 @@ grpc::Status CorrespondenceService::CancelJob(grpc::ServerContext* context, cons
   return grpc::Status::OK;
 }
 
+grpc::Status CorrespondenceService::GetServerInfo(grpc::ServerContext* context, const v1::GetServerInfoRequest*,
+                                                  v1::ServerInfo* response) {
+  std::string owner;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  response->set_server_id(jobs_.server_id());
+  response->set_version(ISOCORR_VERSION);
+  response->set_workers(static_cast<std::uint32_t>(jobs_.workers()));
+  response->set_queued(static_cast<std::uint32_t>(jobs_.queued()));
+  response->set_running(static_cast<std::uint32_t>(jobs_.running()));
+  return grpc::Status::OK;
+}
+
 }  // namespace isocorr::server

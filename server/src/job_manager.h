@@ -97,6 +97,8 @@ class JobManager {
 
   std::size_t queued() const;
   std::size_t running() const;
+  const std::string& server_id() const { return options_.server_id; }
+  std::size_t workers() const { return workers_.size(); }
 
  private:
   void worker_loop();

@@ -78,7 +78,15 @@ int main(int argc, char** argv) {
   app.add_option("--grace-seconds", a.grace_seconds, "On SIGTERM/SIGINT: how long running jobs may finish")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();
-  app.add_option("--server-id", a.server_id, "Prefix of this server's job ids")->capture_default_str();
+  app.add_option("--server-id", a.server_id,
+                 "Prefix of this server's job ids: unique among the servers a client uses; a DNS label (with "
+                 "several servers behind dns:///NAME:PORT, the pod name: jobs are found at ID.NAME)")
+      ->check([](const std::string& id) -> std::string {
+        const bool label = !id.empty() && id.size() <= 63 && id.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789-") == std::string::npos &&
+                           id.front() != '-' && id.back() != '-';
+        return label ? "" : "a server id is 1-63 lower-case letters, digits and inner '-' (a DNS label)";
+      })
+      ->capture_default_str();
   app.add_option("--tls-cert", a.tls_cert, "Server certificate (PEM): serve TLS");
   app.add_option("--tls-key", a.tls_key, "Server private key (PEM)");
   app.add_option("--tls-client-ca", a.tls_client_ca, "CA (PEM) that client certificates must chain to: mutual TLS");

@@ -1,0 +1,103 @@
+#include "server_targets.h"
+
+#include <arpa/inet.h>
+
+#include <algorithm>
+#include <random>
+
+namespace isocorr::cli {
+namespace {
+
+// "HOST:PORT" or "[V6]:PORT" split; false without a numeric port.
+bool split_host_port(const std::string& s, std::string* host, std::string* port) {
+  const auto colon = s.rfind(':');
+  if (colon == std::string::npos || colon + 1 == s.size()) return false;
+  *port = s.substr(colon + 1);
+  if (port->find_first_not_of("0123456789") != std::string::npos || port->size() > 5) return false;
+  *host = s.substr(0, colon);
+  if (host->size() >= 2 && host->front() == '[' && host->back() == ']') *host = host->substr(1, host->size() - 2);
+  return !host->empty();
+}
+
+bool is_ipv4(const std::string& host) {
+  in_addr a{};
+  return inet_pton(AF_INET, host.c_str(), &a) == 1;
+}
+
+bool is_ipv6(const std::string& host) {
+  in6_addr a{};
+  return inet_pton(AF_INET6, host.c_str(), &a) == 1;
+}
+
+}  // namespace
+
+Result<ServerTargets> parse_server_targets(const std::string& spec) {
+  ServerTargets t;
+  if (spec.empty()) return invalid_argument("--server is empty");
+  if (spec.rfind("dns:", 0) == 0) {
+    // dns:///HOST:PORT or dns://AUTHORITY/HOST:PORT
+    std::string rest = spec.substr(4);
+    if (rest.rfind("//", 0) == 0) {
+      const auto slash = rest.find('/', 2);
+      if (slash == std::string::npos) return invalid_argument("--server " + spec + ": expected dns:///NAME:PORT");
+      rest = rest.substr(slash + 1);
+    }
+    std::string host, port;
+    if (!split_host_port(rest, &host, &port)) {
+      return invalid_argument("--server " + spec + ": expected dns:///NAME:PORT (the port is needed)");
+    }
+    t.balanced = spec;
+    t.dns_host = host;
+    t.dns_port = port;
+    return t;
+  }
+  if (spec.find("://") != std::string::npos || spec.rfind("unix:", 0) == 0 || spec.rfind("ipv4:", 0) == 0 ||
+      spec.rfind("ipv6:", 0) == 0) {
+    t.balanced = spec;  // another gRPC target URI: used as it is, as one server
+    t.each.push_back(spec);
+    return t;
+  }
+  std::vector<std::string> parts;
+  for (std::size_t at = 0;;) {
+    const auto comma = spec.find(',', at);
+    parts.push_back(spec.substr(at, comma == std::string::npos ? std::string::npos : comma - at));
+    if (comma == std::string::npos) break;
+    at = comma + 1;
+  }
+  if (parts.size() == 1) {
+    t.balanced = spec;
+    t.each.push_back(spec);
+    return t;
+  }
+  bool v4 = true, v6 = true;
+  std::string joined;
+  for (const auto& p : parts) {
+    std::string host, port;
+    if (p.empty()) return invalid_argument("--server " + spec + ": an empty address in the list");
+    if (!split_host_port(p, &host, &port)) return invalid_argument("--server: '" + p + "' is not HOST:PORT");
+    v4 = v4 && is_ipv4(host);
+    v6 = v6 && is_ipv6(host);
+    joined += (joined.empty() ? "" : ",") + p;
+    t.each.push_back(p);
+  }
+  if (!v4 && !v6) {
+    return invalid_argument("--server: a list of servers must be numeric IP addresses (all IPv4 or all IPv6); "
+                            "for names use dns:///NAME:PORT");
+  }
+  // round_robin sends the first calls to whichever server connects first, in practice the first
+  // listed: a one-shot client (one job per process) would always start there. The balanced
+  // channel gets the list in an order of its own per process; `each` keeps the given order.
+  std::vector<std::string> order = t.each;
+  std::shuffle(order.begin(), order.end(), std::mt19937(std::random_device{}()));
+  joined.clear();
+  for (const auto& p : order) joined += (joined.empty() ? "" : ",") + p;
+  t.balanced = (v4 ? "ipv4:" : "ipv6:") + joined;
+  return t;
+}
+
+std::string server_id_of_job(const std::string& job_id) {
+  const auto dash = job_id.rfind('-');
+  return dash == std::string::npos ? std::string() : job_id.substr(0, dash);
+}
+
+}  // namespace isocorr::cli

@@ -1,0 +1,55 @@
+// Every request in tests/regressions/requests/ goes through the daemon's validation, as the
+// request fuzzer sends them: hand-written hostile requests (*.textproto) must be refused with a
+// message; past fuzzer crashes (*.pb, binary) must simply not crash any more.
+#include <gtest/gtest.h>
+#include <google/protobuf/text_format.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "job_manager.h"
+#include "job_store.h"
+#include "mesh_store.h"
+#include "shape_cache.h"
+
+namespace isocorr::server {
+namespace {
+
+namespace fs = std::filesystem;
+
+TEST(RequestCorpus, EveryStoredRequestIsRefusedOrHandledWithoutCrashing) {
+  const fs::path dir = fs::path(ISOCORR_REGRESSIONS) / "requests";
+  ASSERT_TRUE(fs::is_directory(dir)) << dir;
+  MeshStore meshes({}, {.max_bytes = 1 << 20, .max_vertices = 20000, .max_faces = 40000});
+  ShapeCache cache(64 << 20);
+  auto store = JobStore::open({});
+  ASSERT_TRUE(store);
+  JobManager jobs(meshes, cache, **store, {.workers = 1, .queue_size = 4, .max_samples = 200});
+  std::size_t hostile = 0, crashes = 0;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    const fs::path& p = entry.path();
+    std::ifstream in(p, std::ios::binary);
+    std::stringstream bytes;
+    bytes << in.rdbuf();
+    v1::SubmitJobRequest request;
+    if (p.extension() == ".textproto") {
+      ASSERT_TRUE(google::protobuf::TextFormat::ParseFromString(bytes.str(), &request)) << p;
+      auto job = jobs.submit(request);
+      EXPECT_FALSE(job) << p.filename() << " was accepted";
+      if (!job) {
+        EXPECT_FALSE(job.error().message.empty()) << p.filename();
+      }
+      ++hostile;
+    } else if (p.extension() == ".pb") {
+      if (!request.ParseFromString(bytes.str())) continue;  // as the fuzzer: unparsable is fine
+      if (auto job = jobs.submit(request)) (void)jobs.cancel(job->job_id());
+      ++crashes;
+    }
+  }
+  EXPECT_GE(hostile, 5u);
+  std::printf("%zu hostile requests refused, %zu past fuzzer inputs replayed\n", hostile, crashes);
+}
+
+}  // namespace
+}  // namespace isocorr::server

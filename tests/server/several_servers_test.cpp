@@ -1,0 +1,86 @@
+// Three daemons on loopback and one client given all their addresses: new jobs are spread over
+// the servers by gRPC's round_robin, and every call about a job reaches the server whose id
+// the job id starts with.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "../command_run.h"
+#include "daemon_process.h"
+
+namespace isocorr {
+namespace {
+
+namespace fs = std::filesystem;
+namespace v1 = ::isocorr::v1;
+using testing::Daemon;
+
+TEST(SeveralServers, JobsAreSpreadOverAllAndAnsweredByIdFromTheServerThatRanThem) {
+  const fs::path dir = fs::temp_directory_path() / ("isocorr_several_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto run = [&dir](const std::vector<std::string>& args) {
+    return testing::run_command(ISOCORR_BINARY, args, dir);
+  };
+  ASSERT_EQ(run({"generate", "creature", (dir / "a.off").string(), "--level", "2"}).code, 0);
+  ASSERT_EQ(run({"generate", "creature", (dir / "b.off").string(), "--level", "2", "--pose", "0.5"}).code, 0);
+  std::vector<std::unique_ptr<Daemon>> daemons;
+  std::string list;
+  for (int k = 0; k < 3; ++k) {
+    daemons.push_back(std::make_unique<Daemon>(std::vector<std::string>{"--server-id", "isocorr-" + std::to_string(k),
+                                                                        "--workers", "1"}));
+    ASSERT_TRUE(daemons.back()->started()) << daemons.back()->log();
+    list += (k ? "," : "") + std::string("127.0.0.1:") + std::to_string(daemons.back()->port());
+  }
+
+  std::vector<std::string> ids;
+  std::map<std::string, int> per_server;
+  for (int j = 0; j < 30; ++j) {
+    auto r = run({"--server", list, "submit", (dir / "a.off").string(), (dir / "b.off").string(), "-n", "20",
+                  "--seed", std::to_string(j + 1), "--max-generations", "40"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string id = r.out.substr(0, r.out.find('\n'));
+    ids.push_back(id);
+    ++per_server[id.substr(0, id.rfind('-'))];
+  }
+  // Spread over all three (each process's balancer starts at a random server).
+  ASSERT_EQ(per_server.size(), 3u);
+  for (const auto& [server, count] : per_server) EXPECT_GE(count, 3) << server;
+
+  for (const auto& id : ids) {
+    auto watched = run({"--server", list, "watch", id, "-q"});
+    EXPECT_EQ(watched.code, 0) << id << ": " << watched.err;
+    auto got = run({"--server", list, "get", id});
+    EXPECT_EQ(got.code, 0) << id << ": " << got.err;
+    EXPECT_EQ(got.out.rfind(id + " succeeded", 0), 0u) << got.out;
+    // Held by the server its id names, and by no other.
+    const int owner = id[std::string("isocorr-").size()] - '0';
+    for (int k = 0; k < 3; ++k) {
+      grpc::ClientContext ctx;
+      v1::GetJobRequest request;
+      request.set_job_id(id);
+      v1::Job job;
+      const grpc::Status s = daemons[static_cast<std::size_t>(k)]->stub()->GetJob(&ctx, request, &job);
+      EXPECT_EQ(s.ok(), k == owner) << id << " on server " << k;
+    }
+  }
+  // The list shows every server's jobs; a job of a server not in the list is unknown.
+  auto listed = run({"--server", list, "list"});
+  ASSERT_EQ(listed.code, 0) << listed.err;
+  for (const auto& id : ids) EXPECT_NE(listed.out.find(id), std::string::npos) << id;
+  EXPECT_EQ(run({"--server", list, "get", "isocorr-7-00000001"}).code, 4);
+  // Uploads need one server; a list of names is refused with a hint.
+  auto upload = run({"--server", list, "upload", (dir / "a.off").string()});
+  EXPECT_EQ(upload.code, 3);
+  EXPECT_NE(upload.err.find("one server"), std::string::npos) << upload.err;
+  auto names = run({"--server", "localhost:1,localhost:2", "list"});
+  EXPECT_EQ(names.code, 3);
+  EXPECT_NE(names.err.find("dns:///"), std::string::npos) << names.err;
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace isocorr
