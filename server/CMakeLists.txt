@@ -4,6 +4,7 @@ add_library(isocorr_server STATIC
   src/job_conversion.cpp
   src/job_manager.cpp
   src/job_store.cpp
+  src/server_metrics.cpp
   src/mesh_store.cpp
   src/shape_cache.cpp
   src/status_mapping.cpp
@@ -12,6 +13,7 @@ add_library(isocorr_server STATIC
 target_include_directories(isocorr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(isocorr_server PRIVATE ISOCORR_VERSION="${PROJECT_VERSION}")
 target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr_proto OpenSSL::Crypto SQLite::SQLite3
+                                      prometheus-cpp::core prometheus-cpp::pull
                                       PRIVATE spdlog::spdlog isocorr_warnings)
 
 add_executable(isocorrd src/main.cpp)

@@ -50,6 +50,7 @@ isocorr_process_test(isocorr_client_cli_tests server/client_cli_test.cpp)
 isocorr_process_test(isocorr_recovery_tests server/recovery_test.cpp)
 isocorr_process_test(isocorr_security_tests server/security_test.cpp)
 isocorr_process_test(isocorr_several_servers_tests server/several_servers_test.cpp)
+isocorr_process_test(isocorr_metrics_tests server/metrics_test.cpp)
 
 # The daemon's parts, used directly.
 add_executable(isocorr_server_unit_tests server/mesh_store_test.cpp server/request_corpus_test.cpp)

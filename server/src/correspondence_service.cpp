@@ -22,46 +22,55 @@ grpc::Status CorrespondenceService::authenticate(const grpc::ServerContext* cont
   return grpc::Status::OK;
 }
 
+grpc::Status CorrespondenceService::observe(grpc::Status status) const {
+  // A watcher that goes away is not a refusal.
+  if (metrics_ && !status.ok() && status.error_code() != grpc::StatusCode::CANCELLED) {
+    metrics_->rejected(static_cast<int>(status.error_code()));
+  }
+  return status;
+}
+
 grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext* context,
                                                grpc::ServerReader<v1::UploadMeshRequest>* reader,
                                                v1::MeshRef* response) {
   std::string owner;
-  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
   v1::UploadMeshRequest part;
   if (!reader->Read(&part) || !part.has_header()) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, "an upload starts with a header (format and size)"};
+    return observe({grpc::StatusCode::INVALID_ARGUMENT, "an upload starts with a header (format and size)"});
   }
   const v1::MeshHeader header = part.header();
   auto format = to_mesh_format(header.format());
-  if (!format) return to_grpc_status(format.error());
+  if (!format) return observe(to_grpc_status(format.error()));
   if (header.size_bytes() > max_upload_bytes_) {
-    return {grpc::StatusCode::RESOURCE_EXHAUSTED, "upload of " + std::to_string(header.size_bytes()) +
-                                                      " bytes is above the server's limit of " +
-                                                      std::to_string(max_upload_bytes_)};
+    return observe({grpc::StatusCode::RESOURCE_EXHAUSTED, "upload of " + std::to_string(header.size_bytes()) +
+                                                              " bytes is above the server's limit of " +
+                                                              std::to_string(max_upload_bytes_)});
   }
   std::string bytes;
   bytes.reserve(static_cast<std::size_t>(header.size_bytes()));
   while (reader->Read(&part)) {
-    if (!part.has_chunk()) return {grpc::StatusCode::INVALID_ARGUMENT, "a second header in one upload"};
+    if (!part.has_chunk()) return observe({grpc::StatusCode::INVALID_ARGUMENT, "a second header in one upload"});
     if (bytes.size() + part.chunk().size() > header.size_bytes()) {
-      return {grpc::StatusCode::INVALID_ARGUMENT, "the upload sent more bytes than its header declared (" +
-                                                      std::to_string(header.size_bytes()) + ")"};
+      return observe({grpc::StatusCode::INVALID_ARGUMENT, "the upload sent more bytes than its header declared (" +
+                                                              std::to_string(header.size_bytes()) + ")"});
     }
     bytes += part.chunk();
   }
   if (bytes.size() != header.size_bytes()) {
-    return {grpc::StatusCode::INVALID_ARGUMENT, "the upload stopped after " + std::to_string(bytes.size()) + " of " +
-                                                    std::to_string(header.size_bytes()) + " bytes"};
+    return observe({grpc::StatusCode::INVALID_ARGUMENT, "the upload stopped after " + std::to_string(bytes.size()) +
+                                                            " of " + std::to_string(header.size_bytes()) + " bytes"});
   }
   const std::string name = header.name().empty() ? "uploaded mesh" : header.name().substr(0, 200);
   auto put = meshes_.put(bytes, *format, name, owner);
-  if (!put) return to_grpc_status(put.error());
+  if (!put) return observe(to_grpc_status(put.error()));
+  if (metrics_) metrics_->uploaded(bytes.size());
   response->set_mesh_id(put->first.id);
   response->set_size_bytes(put->first.size_bytes);
   response->set_vertices(static_cast<std::uint32_t>(put->first.vertices));
   response->set_faces(static_cast<std::uint32_t>(put->first.faces));
   response->set_already_stored(put->second);
-  return grpc::Status::OK;
+  return observe(grpc::Status::OK);
 }
 
 std::string CorrespondenceService::quota_key(const grpc::ServerContext& context, const std::string& owner) {
@@ -76,11 +85,11 @@ std::string CorrespondenceService::quota_key(const grpc::ServerContext& context,
 grpc::Status CorrespondenceService::SubmitJob(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
                                               v1::Job* response) {
   std::string owner;
-  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
   auto job = jobs_.submit(*request, owner, quota_key(*context, owner));
-  if (!job) return to_grpc_status(job.error());
+  if (!job) return observe(to_grpc_status(job.error()));
   *response = std::move(*job);
-  return grpc::Status::OK;
+  return observe(grpc::Status::OK);
 }
 
 grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, const std::string& job_id,
@@ -123,57 +132,57 @@ grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, 
 grpc::Status CorrespondenceService::WatchJob(grpc::ServerContext* context, const v1::WatchJobRequest* request,
                                              grpc::ServerWriter<v1::JobEvent>* writer) {
   std::string owner;
-  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
-  return stream_events(context, request->job_id(), owner, writer);
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
+  return observe(stream_events(context, request->job_id(), owner, writer));
 }
 
 grpc::Status CorrespondenceService::SubmitAndWatch(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
                                                    grpc::ServerWriter<v1::JobEvent>* writer) {
   std::string owner;
-  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
   auto job = jobs_.submit(*request, owner, quota_key(*context, owner));
-  if (!job) return to_grpc_status(job.error());
-  return stream_events(context, job->job_id(), owner, writer);
+  if (!job) return observe(to_grpc_status(job.error()));
+  return observe(stream_events(context, job->job_id(), owner, writer));
 }
 
 grpc::Status CorrespondenceService::GetJob(grpc::ServerContext* context, const v1::GetJobRequest* request,
                                            v1::Job* response) {
   std::string owner;
-  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
   auto job = jobs_.get(request->job_id(), owner);
-  if (!job) return to_grpc_status(job.error());
+  if (!job) return observe(to_grpc_status(job.error()));
   *response = std::move(*job);
-  return grpc::Status::OK;
+  return observe(grpc::Status::OK);
 }
 
 grpc::Status CorrespondenceService::ListJobs(grpc::ServerContext* context, const v1::ListJobsRequest* request,
                                              v1::ListJobsResponse* response) {
   std::string owner;
-  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
   for (auto& j : jobs_.list(request->limit(), owner)) *response->add_jobs() = std::move(j);
-  return grpc::Status::OK;
+  return observe(grpc::Status::OK);
 }
 
 grpc::Status CorrespondenceService::CancelJob(grpc::ServerContext* context, const v1::CancelJobRequest* request,
                                               v1::Job* response) {
   std::string owner;
-  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
   auto job = jobs_.cancel(request->job_id(), owner);
-  if (!job) return to_grpc_status(job.error());
+  if (!job) return observe(to_grpc_status(job.error()));
   *response = std::move(*job);
-  return grpc::Status::OK;
+  return observe(grpc::Status::OK);
 }
 
 grpc::Status CorrespondenceService::GetServerInfo(grpc::ServerContext* context, const v1::GetServerInfoRequest*,
                                                   v1::ServerInfo* response) {
   std::string owner;
-  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return s;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
   response->set_server_id(jobs_.server_id());
   response->set_version(ISOCORR_VERSION);
   response->set_workers(static_cast<std::uint32_t>(jobs_.workers()));
   response->set_queued(static_cast<std::uint32_t>(jobs_.queued()));
   response->set_running(static_cast<std::uint32_t>(jobs_.running()));
-  return grpc::Status::OK;
+  return observe(grpc::Status::OK);
 }
 
 }  // namespace isocorr::server

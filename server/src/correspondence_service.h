@@ -7,6 +7,7 @@
 #include "isocorr/v1/correspondence.grpc.pb.h"
 #include "job_manager.h"
 #include "mesh_store.h"
+#include "server_metrics.h"
 #include "token_table.h"
 
 namespace isocorr::server {
@@ -14,9 +15,10 @@ namespace isocorr::server {
 class CorrespondenceService final : public v1::Correspondence::Service {
  public:
   // `tokens` null: no authentication, one anonymous owner.
+  // `metrics` null: nothing counted.
   CorrespondenceService(JobManager& jobs, MeshStore& meshes, std::size_t max_upload_bytes,
-                        const TokenTable* tokens = nullptr)
-      : jobs_(jobs), meshes_(meshes), max_upload_bytes_(max_upload_bytes), tokens_(tokens) {}
+                        const TokenTable* tokens = nullptr, ServerMetrics* metrics = nullptr)
+      : jobs_(jobs), meshes_(meshes), max_upload_bytes_(max_upload_bytes), tokens_(tokens), metrics_(metrics) {}
 
   grpc::Status UploadMesh(grpc::ServerContext* context, grpc::ServerReader<v1::UploadMeshRequest>* reader,
                           v1::MeshRef* response) override;
@@ -43,10 +45,13 @@ class CorrespondenceService final : public v1::Correspondence::Service {
   // Whom a submission counts against for the per-client job limit: the authenticated client,
   // else the peer's host (its port differs per connection).
   static std::string quota_key(const grpc::ServerContext& context, const std::string& owner);
+  // Counts a refusal (any error but CANCELLED) and returns the status.
+  grpc::Status observe(grpc::Status status) const;
   JobManager& jobs_;
   MeshStore& meshes_;
   std::size_t max_upload_bytes_;
   const TokenTable* tokens_;
+  ServerMetrics* metrics_;
   std::atomic<bool> stopping_{false};
 };
 

@@ -21,7 +21,7 @@ double unix_now() {
 // Appends core's progress to a job's event log and wakes its watchers.
 class EventSink final : public ProgressSink {
  public:
-  explicit EventSink(JobRecord& record) : record_(record) {}
+  EventSink(JobRecord& record, ServerMetrics* metrics) : record_(record), metrics_(metrics) {}
   void phase_started(Phase phase) override {
     v1::JobEvent e;
     e.mutable_phase_started()->set_phase(to_proto(phase));
@@ -29,6 +29,7 @@ class EventSink final : public ProgressSink {
   }
   void phase_finished(Phase phase, double seconds) override { finished(phase, seconds, false); }
   void finished(Phase phase, double seconds, bool cached) {
+    if (metrics_ && !cached) metrics_->phase_finished(phase, seconds);
     v1::JobEvent e;
     auto* f = e.mutable_phase_finished();
     f->set_phase(to_proto(phase));
@@ -37,6 +38,7 @@ class EventSink final : public ProgressSink {
     push(std::move(e));
   }
   void generation(Phase phase, const GenerationStats& s) override {
+    if (metrics_ && phase == Phase::kGeneticAlgorithm) metrics_->generation();
     v1::JobEvent e;
     auto* g = e.mutable_generation();
     g->set_generation(s.generation);
@@ -80,6 +82,7 @@ class EventSink final : public ProgressSink {
     record_.changed.notify_all();
   }
   JobRecord& record_;
+  ServerMetrics* metrics_;
 };
 
 Error stopped_error(const CancelToken& cancel, const std::string& what) {
@@ -111,7 +114,7 @@ Result<SampleSet> sample_set_of(const v1::GeodesicMatrix& m, const char* side) {
 
 JobManager::JobManager(MeshStore& meshes, ShapeCache& cache, JobStore& store, JobManagerOptions options,
                        std::vector<std::string>* recovered_log)
-    : meshes_(meshes), cache_(cache), store_(store), options_(std::move(options)) {
+    : meshes_(meshes), cache_(cache), store_(store), options_(std::move(options)), metrics_(options_.metrics) {
   recover(recovered_log);
   const unsigned n = options_.workers == 0 ? default_thread_count() : options_.workers;
   for (unsigned i = 0; i < n; ++i) workers_.emplace_back([this] { worker_loop(); });
@@ -399,6 +402,11 @@ void JobManager::finish(JobRecord& record, v1::JobState state, const std::option
     }
     record.changed.notify_all();
   }
+  if (metrics_) {
+    metrics_->job_finished(state == v1::JOB_STATE_SUCCEEDED ? "succeeded"
+                           : state == v1::JOB_STATE_FAILED  ? "failed"
+                                                            : "cancelled");
+  }
   const std::lock_guard<std::mutex> lock(mutex_);
   if (auto it = active_per_client_.find(record.quota_key); it != active_per_client_.end() && it->second > 0) {
     if (--it->second == 0) active_per_client_.erase(it);
@@ -456,7 +464,7 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
     spdlog::info("job {} running", record->job.job_id());
     request = record->request;
   }
-  EventSink sink(*record);
+  EventSink sink(*record, metrics_);
   const auto fail = [&](const Error& e) {
     const bool stopped = e.code == ErrorCode::kCancelled || e.code == ErrorCode::kDeadlineExceeded;
     // A job stopped by a shutdown (not by its client or deadline) runs again after a restart.
@@ -566,6 +574,17 @@ void JobManager::shutdown(std::chrono::milliseconds grace) {
 std::size_t JobManager::queued() const {
   const std::lock_guard<std::mutex> lock(mutex_);
   return queue_.size();
+}
+
+LiveCounts JobManager::live_counts() const {
+  LiveCounts out;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    for (const auto& [key, record] : queue_) ++out.queued_by_priority[-key.first];
+    out.running = running_.size();
+  }
+  out.cache = cache_.stats();
+  return out;
 }
 
 std::size_t JobManager::running() const {

@@ -23,6 +23,7 @@
 #include "isocorr/v1/correspondence.pb.h"
 #include "job_store.h"
 #include "mesh_store.h"
+#include "server_metrics.h"
 #include "shape_cache.h"
 
 namespace isocorr::server {
@@ -39,6 +40,7 @@ struct JobManagerOptions {
   // sizes are known, else before it prepares anything).
   std::size_t max_job_bytes = std::size_t{4} << 30;
   std::string server_id = "local";    // prefix of job ids
+  ServerMetrics* metrics = nullptr;   // counts finished jobs, phase times, generations; null: none
 };
 
 // One job and everything watchers need; guarded by `mutex`.
@@ -98,6 +100,8 @@ class JobManager {
   std::size_t queued() const;
   std::size_t running() const;
   const std::string& server_id() const { return options_.server_id; }
+  // Queue depth by priority, running jobs, cache statistics: what a metrics scrape reads.
+  LiveCounts live_counts() const;
   std::size_t workers() const { return workers_.size(); }
 
  private:
@@ -128,6 +132,7 @@ class JobManager {
   std::uint64_t next_order_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;
+  ServerMetrics* metrics_ = nullptr;  // options_.metrics
 };
 
 }  // namespace isocorr::server

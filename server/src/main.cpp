@@ -17,6 +17,7 @@
 #include "correspondence_service.h"
 #include "job_manager.h"
 #include "job_store.h"
+#include "server_metrics.h"
 #include "mesh_store.h"
 #include "shape_cache.h"
 #include "token_table.h"
@@ -30,7 +31,7 @@ struct DaemonArgs {
   std::size_t queue_size = 256, cache_mb = 1024, max_message_mb = 16, max_upload_mb = 512, max_samples = 1000;
   std::size_t max_vertices = 2'000'000, max_jobs_per_client = 64, max_job_memory_mb = 4096;
   double grace_seconds = 30;
-  std::string tls_cert, tls_key, tls_client_ca, tokens_file;
+  std::string tls_cert, tls_key, tls_client_ca, tokens_file, metrics_listen, metrics_port_file;
   double retention_hours = 168;
   std::size_t retention_mb = 1024;
 };
@@ -91,6 +92,9 @@ int main(int argc, char** argv) {
   app.add_option("--tls-key", a.tls_key, "Server private key (PEM)");
   app.add_option("--tls-client-ca", a.tls_client_ca, "CA (PEM) that client certificates must chain to: mutual TLS");
   app.add_option("--tokens", a.tokens_file, "File of 'NAME TOKEN' lines: every call needs a token (health excepted)");
+  app.add_option("--metrics-listen", a.metrics_listen,
+                 "Serve Prometheus metrics over HTTP at HOST:PORT/metrics (port 0 picks a free one)");
+  app.add_option("--metrics-port-file", a.metrics_port_file, "Write the metrics port here, alone on a line");
   app.add_option("--retention-hours", a.retention_hours, "Finished jobs are kept this long")->capture_default_str();
   app.add_option("--retention-mb", a.retention_mb, "and, newest first, up to this much of stored results")
       ->capture_default_str();
@@ -127,11 +131,18 @@ int main(int argc, char** argv) {
                     .max_faces = 2 * a.max_vertices + 1024},
                    &recovery);
   ShapeCache cache(a.cache_mb << 20);
+  ServerMetrics metrics;
+  ServerMetrics* counted = a.metrics_listen.empty() ? nullptr : &metrics;
   JobManager jobs(meshes, cache, **store,
                   {.workers = a.workers, .queue_size = a.queue_size, .max_samples = a.max_samples,
                    .max_jobs_per_client = a.max_jobs_per_client, .max_job_bytes = a.max_job_memory_mb << 20,
-                   .server_id = a.server_id},
+                   .server_id = a.server_id, .metrics = counted},
                   &recovery);
+  // Scrapes read `jobs`: the HTTP server stops before `jobs` goes, whichever way main returns.
+  struct StopMetrics {
+    ServerMetrics& m;
+    ~StopMetrics() { m.stop(); }
+  } stop_metrics{metrics};
   for (const auto& line : recovery) spdlog::info("{}", line);
   std::optional<TokenTable> tokens;
   if (!a.tokens_file.empty()) {
@@ -143,7 +154,7 @@ int main(int argc, char** argv) {
     tokens = std::move(*loaded);
     spdlog::info("token authentication on: {} clients", tokens->size());
   }
-  CorrespondenceService service(jobs, meshes, a.max_upload_mb << 20, tokens ? &*tokens : nullptr);
+  CorrespondenceService service(jobs, meshes, a.max_upload_mb << 20, tokens ? &*tokens : nullptr, counted);
   std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
   if (!a.tls_cert.empty() || !a.tls_key.empty()) {
     const auto read = [](const std::string& path, std::string* out) {
@@ -183,6 +194,17 @@ int main(int argc, char** argv) {
   if (!server || port == 0) {
     spdlog::error("cannot listen on {}", a.listen);
     return 1;
+  }
+  if (counted) {
+    if (auto s = metrics.serve(a.metrics_listen, [&jobs] { return jobs.live_counts(); }); !s) {
+      spdlog::error("cannot start: {}", s.error().message);
+      return 1;
+    }
+    if (!a.metrics_port_file.empty() && !write_port_file(a.metrics_port_file, metrics.port())) {
+      spdlog::error("cannot write the metrics port file {}", a.metrics_port_file);
+      return 1;
+    }
+    spdlog::info("metrics on port {} at /metrics", metrics.port());
   }
   if (!a.port_file.empty() && !write_port_file(a.port_file, port)) {
     spdlog::error("cannot write the port file {}", a.port_file);
