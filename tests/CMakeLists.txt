@@ -57,3 +57,14 @@ add_executable(isocorr_server_unit_tests server/mesh_store_test.cpp server/reque
 target_link_libraries(isocorr_server_unit_tests PRIVATE isocorr_server GTest::gtest_main isocorr_warnings)
 target_compile_definitions(isocorr_server_unit_tests PRIVATE ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
 gtest_discover_tests(isocorr_server_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+
+# The container image, compose file and Kubernetes manifests against the built binaries (no
+# container engine needed). Debian's python3 (python3-yaml from scripts/setup.sh).
+find_program(ISOCORR_SYSTEM_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT ISOCORR_SYSTEM_PYTHON3)
+  find_program(ISOCORR_SYSTEM_PYTHON3 python3 REQUIRED)
+endif()
+add_test(NAME Deploy.ImageComposeAndKubernetesMatchTheBinaries
+         COMMAND ${ISOCORR_SYSTEM_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/deploy/check_deploy.py --root ${CMAKE_SOURCE_DIR}
+                 --isocorrd $<TARGET_FILE:isocorrd> --isocorr $<TARGET_FILE:isocorr>)
+set_tests_properties(Deploy.ImageComposeAndKubernetesMatchTheBinaries PROPERTIES TIMEOUT 120)

@@ -8,6 +8,7 @@
 #include <CLI/CLI.hpp>
 
 #include <csignal>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <optional>
@@ -34,6 +35,7 @@ struct DaemonArgs {
   std::string tls_cert, tls_key, tls_client_ca, tokens_file, metrics_listen, metrics_port_file;
   double retention_hours = 168;
   std::size_t retention_mb = 1024;
+  bool check_flags = false;
 };
 
 // Writes the port alone on a line, atomically (a reader never sees half a file).
@@ -98,7 +100,13 @@ int main(int argc, char** argv) {
   app.add_option("--retention-hours", a.retention_hours, "Finished jobs are kept this long")->capture_default_str();
   app.add_option("--retention-mb", a.retention_mb, "and, newest first, up to this much of stored results")
       ->capture_default_str();
+  app.add_flag("--check-flags", a.check_flags,
+               "Only parse and check the flags, print the configuration and exit (0: valid); for images and manifests");
   CLI11_PARSE(app, argc, argv);
+  if (a.check_flags) {
+    std::printf("%s", app.config_to_str(true, false).c_str());
+    return 0;
+  }
   // Logs go to stderr (containers and service managers collect it), one line per event.
   spdlog::set_default_logger(spdlog::stderr_color_mt("isocorrd"));
 
