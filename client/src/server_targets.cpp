@@ -1,6 +1,8 @@
 #include "server_targets.h"
 
 #include <arpa/inet.h>
+#include <netdb.h>
+#include <netinet/in.h>
 
 #include <algorithm>
 #include <random>
@@ -27,6 +29,30 @@ bool is_ipv4(const std::string& host) {
 bool is_ipv6(const std::string& host) {
   in6_addr a{};
   return inet_pton(AF_INET6, host.c_str(), &a) == 1;
+}
+
+// A host name's address (IPv4 preferred, as servers usually listen there), by the system's
+// resolver; "" when it has none.
+std::string resolve(const std::string& host, bool* v6) {
+  addrinfo hints{};
+  hints.ai_family = AF_UNSPEC;
+  hints.ai_socktype = SOCK_STREAM;
+  addrinfo* found = nullptr;
+  if (getaddrinfo(host.c_str(), nullptr, &hints, &found) != 0 || !found) return "";
+  std::string v4_text, v6_text;
+  for (const addrinfo* a = found; a; a = a->ai_next) {
+    char text[INET6_ADDRSTRLEN] = {};
+    if (a->ai_family == AF_INET && v4_text.empty()) {
+      inet_ntop(AF_INET, &reinterpret_cast<const sockaddr_in*>(a->ai_addr)->sin_addr, text, sizeof text);
+      v4_text = text;
+    } else if (a->ai_family == AF_INET6 && v6_text.empty()) {
+      inet_ntop(AF_INET6, &reinterpret_cast<const sockaddr_in6*>(a->ai_addr)->sin6_addr, text, sizeof text);
+      v6_text = text;
+    }
+  }
+  freeaddrinfo(found);
+  *v6 = v4_text.empty();
+  return v4_text.empty() ? v6_text : v4_text;
 }
 
 }  // namespace
@@ -69,25 +95,33 @@ Result<ServerTargets> parse_server_targets(const std::string& spec) {
     t.each.push_back(spec);
     return t;
   }
+  // gRPC's ipv4:/ipv6: targets take numeric addresses: names in the list are resolved once here.
   bool v4 = true, v6 = true;
-  std::string joined;
+  std::vector<std::string> numeric;
   for (const auto& p : parts) {
     std::string host, port;
     if (p.empty()) return invalid_argument("--server " + spec + ": an empty address in the list");
     if (!split_host_port(p, &host, &port)) return invalid_argument("--server: '" + p + "' is not HOST:PORT");
-    v4 = v4 && is_ipv4(host);
-    v6 = v6 && is_ipv6(host);
-    joined += (joined.empty() ? "" : ",") + p;
+    bool is6 = is_ipv6(host);
+    std::string address = host;
+    if (!is_ipv4(host) && !is6) {
+      address = resolve(host, &is6);
+      if (address.empty()) return Error{ErrorCode::kIo, "--server: cannot resolve the host name '" + host + "'"};
+    }
+    v4 = v4 && !is6;
+    v6 = v6 && is6;
+    numeric.push_back(is6 ? "[" + address + "]:" + port : address + ":" + port);
     t.each.push_back(p);
   }
   if (!v4 && !v6) {
-    return invalid_argument("--server: a list of servers must be numeric IP addresses (all IPv4 or all IPv6); "
-                            "for names use dns:///NAME:PORT");
+    return invalid_argument("--server: the servers of a list must all be IPv4 or all IPv6 (for a name that "
+                            "stands for several, use dns:///NAME:PORT)");
   }
+  std::string joined;
   // round_robin sends the first calls to whichever server connects first, in practice the first
   // listed: a one-shot client (one job per process) would always start there. The balanced
   // channel gets the list in an order of its own per process; `each` keeps the given order.
-  std::vector<std::string> order = t.each;
+  std::vector<std::string> order = numeric;
   std::shuffle(order.begin(), order.end(), std::mt19937(std::random_device{}()));
   joined.clear();
   for (const auto& p : order) joined += (joined.empty() ? "" : ",") + p;

@@ -1,6 +1,7 @@
 // Where the servers are: what --server says, as gRPC targets. One server (HOST:PORT), a list of
-// servers (HOST:PORT,HOST:PORT,...: numeric IPs, as gRPC's ipv4:/ipv6: targets need), or any
-// gRPC target URI, in particular dns:///NAME:PORT for a name that resolves to several servers.
+// servers (HOST:PORT,HOST:PORT,...; names are resolved once, as gRPC's ipv4:/ipv6: targets need
+// numbers), or any gRPC target URI, in particular dns:///NAME:PORT for a name that resolves to
+// several servers.
 #pragma once
 
 #include <string>
@@ -19,8 +20,8 @@ struct ServerTargets {
   bool several() const { return each.size() > 1 || !dns_host.empty(); }
 };
 
-// Parses --server. kInvalidArgument naming the problem (an empty entry, a missing port, host
-// names in a list). O(length).
+// Parses --server. kInvalidArgument naming the problem (an empty entry, a missing port, IPv4 and
+// IPv6 mixed), kIo for a name that does not resolve. O(length) plus one lookup per name.
 Result<ServerTargets> parse_server_targets(const std::string& spec);
 
 // The server id a job id starts with ("<server_id>-<hex>"), or "" when it has no '-'. O(length).

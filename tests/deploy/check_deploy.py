@@ -8,8 +8,9 @@
   libraries `ldd` reports for both binaries; it runs as a non-root user, the data directory is a
   volume and the ports are exposed; ENTRYPOINT + CMD parse (isocorrd --check-flags); the health
   check's command parses and asks a server.
-- compose.yaml: the build points at the Dockerfile; the daemon's command parses; the data
-  directory is a named volume; the one-shot client's command really runs, against a local daemon.
+- compose.yaml, compose.cluster.yaml: the build points at the Dockerfile; every daemon's command
+  parses, with a named volume and a server id of its own; the one-shot client's command really
+  runs, against a local daemon.
 - Kubernetes: the StatefulSet's args parse; probes are gRPC probes on the gRPC port; the grace
   period covers the daemon's drain; requests, limits and a volume claim are set, the memory limit
   covers workers x per-job limit + cache; the headless Service selects the pods; kustomization
@@ -207,23 +208,38 @@ def start_daemon(isocorrd, workdir):
     fail('the daemon for the compose client did not write its port')
 
 
-def check_compose(root, isocorrd, isocorr):
-    path = os.path.join(root, 'docker', 'compose.yaml')
-    doc = yaml.safe_load(open(path))
+def check_compose(root, isocorrd, isocorr, name):
+    path = os.path.join(root, 'docker', name)
+    doc = yaml.safe_load(open(path))  # (anchors and merge keys resolved)
     services = doc['services']
-    daemon = next(s for s in services.values() if 'build' in s)
-    build = daemon['build']
+    daemons = {n: s for n, s in services.items() if s.get('image') and 'command' in s and 'entrypoint' not in s}
+    if not daemons:
+        fail(f'{name}: no daemon service')
+    built = [s for s in daemons.values() if 'build' in s]
+    if not built:
+        fail(f'{name}: no service builds the image')
+    build = built[0]['build']
     dockerfile = os.path.normpath(os.path.join(os.path.dirname(path), build['context'], build['dockerfile']))
     if dockerfile != os.path.join(root, 'docker', 'Dockerfile'):
-        fail(f'compose builds {dockerfile}, not docker/Dockerfile')
-    run_ok([isocorrd] + daemon['command'] + ['--check-flags'], 'compose daemon command')
-    data_dir = flags_of(daemon['command'])['data-dir']
-    named = [v for v in daemon.get('volumes', []) if v.endswith(':' + data_dir) and v.split(':')[0] in doc['volumes']]
-    if not named:
-        fail(f'compose: {data_dir} is not on a named volume')
-    ok('compose: image built from docker/Dockerfile, daemon command parses, data on a named volume')
-    daemon_name = next(n for n, s in services.items() if 'build' in s)
-    client = next(s for s in services.values() if 'build' not in s)
+        fail(f'{name} builds {dockerfile}, not docker/Dockerfile')
+    ids, volumes = set(), set()
+    for n, d in daemons.items():
+        run_ok([isocorrd] + d['command'] + ['--check-flags'], f'{name}: {n} command')
+        flags = flags_of(d['command'])
+        named = [v.split(':')[0] for v in d.get('volumes', [])
+                 if v.endswith(':' + flags['data-dir']) and v.split(':')[0] in doc['volumes']]
+        if not named:
+            fail(f'{name}: {n} keeps {flags["data-dir"]} on no named volume')
+        if named[0] in volumes:
+            fail(f'{name}: two daemons share the volume {named[0]}')
+        volumes.add(named[0])
+        sid = flags.get('server-id', 'local')
+        if sid in ids:
+            fail(f'{name}: two daemons have the server id {sid}: their job ids would collide')
+        ids.add(sid)
+    ok(f'{name}: image built from docker/Dockerfile, {len(daemons)} daemon command(s) parse, '
+       'own volumes and server ids')
+    client = next(s for s in services.values() if 'entrypoint' in s)
     script = client['command'][0] if isinstance(client['command'], list) else client['command']
     with tempfile.TemporaryDirectory() as work:
         p, port = start_daemon(isocorrd, work)
@@ -231,15 +247,17 @@ def check_compose(root, isocorrd, isocorr):
             bindir = os.path.join(work, 'bin')
             os.makedirs(bindir)
             os.symlink(os.path.abspath(isocorr), os.path.join(bindir, 'isocorr'))
-            local = script.replace(f'{daemon_name}:50051', f'127.0.0.1:{port}').replace('/tmp/', work + '/')
+            local = script.replace('/tmp/', work + '/')
+            for n in daemons:
+                local = local.replace(f'{n}:50051', f'127.0.0.1:{port}')
             env = dict(os.environ, PATH=bindir + os.pathsep + os.environ['PATH'])
             r = subprocess.run(client['entrypoint'] + [local], capture_output=True, text=True, env=env)
             if r.returncode != 0:
-                fail(f'compose client command failed ({r.returncode}): {r.stderr.strip()[-400:]}')
+                fail(f'{name}: client command failed ({r.returncode}): {r.stderr.strip()[-400:]}')
         finally:
             p.terminate()
             p.wait()
-    ok('compose: the one-shot client command matches two shapes on a real daemon')
+    ok(f'{name}: the one-shot client command matches two shapes on a real daemon')
 
 
 def memory_bytes(q):
@@ -304,7 +322,8 @@ def main():
     a = ap.parse_args()
     root = os.path.abspath(a.root)
     check_dockerfile(root, a.isocorrd, a.isocorr)
-    check_compose(root, a.isocorrd, a.isocorr)
+    check_compose(root, a.isocorrd, a.isocorr, 'compose.yaml')
+    check_compose(root, a.isocorrd, a.isocorr, 'compose.cluster.yaml')
     check_kubernetes(root, a.isocorrd)
     print('check_deploy: all checks passed')
 

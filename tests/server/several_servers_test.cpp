@@ -72,13 +72,18 @@ TEST(SeveralServers, JobsAreSpreadOverAllAndAnsweredByIdFromTheServerThatRanThem
   ASSERT_EQ(listed.code, 0) << listed.err;
   for (const auto& id : ids) EXPECT_NE(listed.out.find(id), std::string::npos) << id;
   EXPECT_EQ(run({"--server", list, "get", "isocorr-7-00000001"}).code, 4);
-  // Uploads need one server; a list of names is refused with a hint.
+  // Uploads need one server.
   auto upload = run({"--server", list, "upload", (dir / "a.off").string()});
   EXPECT_EQ(upload.code, 3);
   EXPECT_NE(upload.err.find("one server"), std::string::npos) << upload.err;
-  auto names = run({"--server", "localhost:1,localhost:2", "list"});
-  EXPECT_EQ(names.code, 3);
-  EXPECT_NE(names.err.find("dns:///"), std::string::npos) << names.err;
+  // Names in a list are resolved: the same servers as "localhost".
+  std::string by_name = list;
+  for (std::size_t at; (at = by_name.find("127.0.0.1")) != std::string::npos;) by_name.replace(at, 9, "localhost");
+  auto named = run({"--server", by_name, "get", ids.front()});
+  EXPECT_EQ(named.code, 0) << by_name << ": " << named.err;
+  auto unknown = run({"--server", "no-such-host.invalid:1,localhost:2", "list"});
+  EXPECT_EQ(unknown.code, 5);
+  EXPECT_NE(unknown.err.find("cannot resolve"), std::string::npos) << unknown.err;
   fs::remove_all(dir);
 }
 
