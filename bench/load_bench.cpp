@@ -73,7 +73,10 @@ int main(int argc, char** argv) {
   const fs::path dir = fs::temp_directory_path() / ("isocorr_load_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   std::vector<std::string> args = {daemon, "--listen", "127.0.0.1:0", "--port-file", (dir / "port").string(),
-                                   "--data-dir", (dir / "data").string(), "--queue-size", "512"};
+                                   "--data-dir", (dir / "data").string(), "--queue-size", "512",
+                                   // Every client here is one host (loopback): the per-client limit
+                                   // would count them as one.
+                                   "--max-jobs-per-client", "512"};
   std::vector<char*> argv_c;
   for (auto& s : args) argv_c.push_back(s.data());
   argv_c.push_back(nullptr);
