@@ -57,6 +57,40 @@ Result<std::string> read_pem(const std::string& path, const char* what) {
   return s.str();
 }
 
+v1::MeshFormat to_proto(MeshFormat f) {
+  return f == MeshFormat::kOff   ? v1::MESH_FORMAT_OFF
+         : f == MeshFormat::kObj ? v1::MESH_FORMAT_OBJ
+         : f == MeshFormat::kPly ? v1::MESH_FORMAT_PLY
+                                 : v1::MESH_FORMAT_STL;
+}
+
+// A mesh file's format (from its extension) and bytes.
+Result<std::pair<v1::MeshFormat, std::string>> read_mesh_file(const std::string& path) {
+  auto format = mesh_format_from_name(std::filesystem::path(path).extension().string());
+  if (!format) return invalid_argument(path + ": " + format.error().message);
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Error{ErrorCode::kNotFound, path + ": no such file"};
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  return std::make_pair(to_proto(*format), buffer.str());
+}
+
+// Reads a job's event stream to its end: on_event for each, the final job from the last
+// `finished` event.
+Result<v1::Job> follow(grpc::ClientReader<v1::JobEvent>& reader, const std::function<void(const v1::JobEvent&)>& on_event,
+                       const std::string& server, const std::string& what) {
+  v1::JobEvent event;
+  std::optional<v1::Job> final_job;
+  while (reader.Read(&event)) {
+    on_event(event);
+    if (event.has_finished()) final_job = event.finished();
+  }
+  const grpc::Status status = reader.Finish();
+  if (!status.ok()) return to_error(status, server);
+  if (!final_job) return Error{ErrorCode::kInternal, "the stream ended before " + what + " did"};
+  return *final_job;
+}
+
 }  // namespace
 
 Result<Connection> connection_from(CLI::App& app) {
@@ -202,23 +236,16 @@ Result<v1::MeshRef> RemoteClient::upload(const std::string& path) {
     return invalid_argument("upload needs one server (a mesh is stored on the server it is sent to); with several, "
                             "submit and match send the meshes with the job");
   }
-  auto format = mesh_format_from_name(std::filesystem::path(path).extension().string());
-  if (!format) return invalid_argument(path + ": " + format.error().message);
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Error{ErrorCode::kNotFound, path + ": no such file"};
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  const std::string bytes = buffer.str();
+  auto file = read_mesh_file(path);
+  if (!file) return file.error();
+  const std::string& bytes = file->second;
   grpc::ClientContext ctx;
   authorize(ctx);
   v1::MeshRef ref;
   auto writer = stub_->UploadMesh(&ctx, &ref);
   v1::UploadMeshRequest part;
   auto* header = part.mutable_header();
-  header->set_format(*format == MeshFormat::kOff   ? v1::MESH_FORMAT_OFF
-                     : *format == MeshFormat::kObj ? v1::MESH_FORMAT_OBJ
-                     : *format == MeshFormat::kPly ? v1::MESH_FORMAT_PLY
-                                                   : v1::MESH_FORMAT_STL);
+  header->set_format(file->first);
   header->set_size_bytes(bytes.size());
   header->set_name(std::filesystem::path(path).filename().string());
   bool ok = writer->Write(part);
@@ -242,18 +269,10 @@ Result<v1::ShapeInput> RemoteClient::mesh_input(const std::string& path, v1::Mes
     if (ref) *ref = std::move(*uploaded);
     return in;
   }
-  auto format = mesh_format_from_name(std::filesystem::path(path).extension().string());
-  if (!format) return invalid_argument(path + ": " + format.error().message);
-  std::ifstream file(path, std::ios::binary);
-  if (!file) return Error{ErrorCode::kNotFound, path + ": no such file"};
-  std::ostringstream buffer;
-  buffer << file.rdbuf();
-  auto* m = in.mutable_inline_mesh();
-  m->set_format(*format == MeshFormat::kOff   ? v1::MESH_FORMAT_OFF
-                : *format == MeshFormat::kObj ? v1::MESH_FORMAT_OBJ
-                : *format == MeshFormat::kPly ? v1::MESH_FORMAT_PLY
-                                              : v1::MESH_FORMAT_STL);
-  m->set_data(buffer.str());
+  auto file = read_mesh_file(path);
+  if (!file) return file.error();
+  in.mutable_inline_mesh()->set_format(file->first);
+  in.mutable_inline_mesh()->set_data(std::move(file->second));
   return in;
 }
 
@@ -263,16 +282,7 @@ Result<v1::Job> RemoteClient::submit_and_watch(const v1::SubmitJobRequest& reque
   grpc::ClientContext ctx;
   authorize(ctx);
   auto reader = stub_->SubmitAndWatch(&ctx, request);
-  v1::JobEvent event;
-  std::optional<v1::Job> final_job;
-  while (reader->Read(&event)) {
-    on_event(event);
-    if (event.has_finished()) final_job = event.finished();
-  }
-  const grpc::Status status = reader->Finish();
-  if (!status.ok()) return to_error(status, address_);
-  if (!final_job) return Error{ErrorCode::kInternal, "the stream ended before the job did"};
-  return *final_job;
+  return follow(*reader, on_event, address_, "the job");
 }
 
 Result<v1::Job> RemoteClient::submit(const v1::SubmitJobRequest& request) {
@@ -294,16 +304,7 @@ Result<v1::Job> RemoteClient::watch(const std::string& job_id,
   auto stub = stub_for_job(job_id);
   if (!stub) return stub.error();
   auto reader = (*stub)->WatchJob(&ctx, request);
-  v1::JobEvent event;
-  std::optional<v1::Job> final_job;
-  while (reader->Read(&event)) {
-    on_event(event);
-    if (event.has_finished()) final_job = event.finished();
-  }
-  const grpc::Status status = reader->Finish();
-  if (!status.ok()) return to_error(status, address_);
-  if (!final_job) return Error{ErrorCode::kInternal, "the watch ended before job " + job_id + " did"};
-  return *final_job;
+  return follow(*reader, on_event, address_, "job " + job_id);
 }
 
 Result<v1::Job> RemoteClient::get(const std::string& job_id) {

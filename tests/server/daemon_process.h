@@ -20,6 +20,7 @@
 
 #include "isocorr/mesh.h"
 #include "isocorr/mesh_io.h"
+#include "isocorr/procedural_shapes.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
 
 extern char** environ;
@@ -28,6 +29,18 @@ namespace isocorr::testing {
 
 // The mesh as OFF bytes, to send inline.
 inline std::string off_bytes(const TriangleMesh& m) { return mesh_to_off_text(m); }
+
+// A job matching the procedural creature at rest to its pose `pose_b`, both sent inline.
+inline v1::SubmitJobRequest creature_job(unsigned level, double pose_b, unsigned samples, std::uint64_t seed = 7) {
+  v1::SubmitJobRequest r;
+  r.mutable_source()->mutable_inline_mesh()->set_format(v1::MESH_FORMAT_OFF);
+  r.mutable_source()->mutable_inline_mesh()->set_data(off_bytes(make_creature({.subdivisions = level})));
+  r.mutable_target()->mutable_inline_mesh()->set_format(v1::MESH_FORMAT_OFF);
+  r.mutable_target()->mutable_inline_mesh()->set_data(off_bytes(make_creature({.subdivisions = level, .pose = pose_b})));
+  r.mutable_options()->set_samples(samples);
+  r.mutable_options()->set_seed(seed);
+  return r;
+}
 
 // The daemon as a child process on port 0, with its own data directory (or `data_dir`, which
 // is then kept). Stopped with SIGTERM when the object goes, unless it was killed.

@@ -41,13 +41,7 @@ double value_of(const std::string& text, const std::string& series) {
 }
 
 v1::SubmitJobRequest job(unsigned level, unsigned samples, std::uint32_t generations, int priority = 0) {
-  v1::SubmitJobRequest r;
-  r.mutable_source()->mutable_inline_mesh()->set_format(v1::MESH_FORMAT_OFF);
-  r.mutable_source()->mutable_inline_mesh()->set_data(testing::off_bytes(make_creature({.subdivisions = level})));
-  r.mutable_target()->mutable_inline_mesh()->set_format(v1::MESH_FORMAT_OFF);
-  r.mutable_target()->mutable_inline_mesh()->set_data(
-      testing::off_bytes(make_creature({.subdivisions = level, .pose = 0.6})));
-  r.mutable_options()->set_samples(samples);
+  v1::SubmitJobRequest r = testing::creature_job(level, 0.6, samples);
   r.mutable_options()->set_max_generations(generations);
   r.mutable_options()->set_priority(priority);
   return r;

@@ -23,18 +23,8 @@ namespace fs = std::filesystem;
 namespace v1 = ::isocorr::v1;
 using namespace std::chrono_literals;
 using testing::Daemon;
+using testing::creature_job;
 using testing::off_bytes;
-
-v1::SubmitJobRequest creature_job(unsigned level, double pose_b, unsigned samples, std::uint64_t seed = 7) {
-  v1::SubmitJobRequest r;
-  r.mutable_source()->mutable_inline_mesh()->set_format(v1::MESH_FORMAT_OFF);
-  r.mutable_source()->mutable_inline_mesh()->set_data(off_bytes(make_creature({.subdivisions = level})));
-  r.mutable_target()->mutable_inline_mesh()->set_format(v1::MESH_FORMAT_OFF);
-  r.mutable_target()->mutable_inline_mesh()->set_data(off_bytes(make_creature({.subdivisions = level, .pose = pose_b})));
-  r.mutable_options()->set_samples(samples);
-  r.mutable_options()->set_seed(seed);
-  return r;
-}
 
 std::vector<v1::JobEvent> watch_all(v1::Correspondence::Stub& stub, const std::string& id, grpc::Status* status) {
   grpc::ClientContext ctx;

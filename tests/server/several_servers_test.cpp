@@ -72,6 +72,20 @@ TEST(SeveralServers, JobsAreSpreadOverAllAndAnsweredByIdFromTheServerThatRanThem
   ASSERT_EQ(listed.code, 0) << listed.err;
   for (const auto& id : ids) EXPECT_NE(listed.out.find(id), std::string::npos) << id;
   EXPECT_EQ(run({"--server", list, "get", "isocorr-7-00000001"}).code, 4);
+  // dns:///NAME:PORT: new jobs over the balanced channel; a job's calls go to ID.NAME, the
+  // StatefulSet pod convention (here isocorr-0.localhost: answered if the resolver knows it,
+  // else a clear error naming where it looked).
+  const std::string dns = "dns:///localhost:" + std::to_string(daemons[0]->port());
+  auto via_dns = run({"--server", dns, "submit", (dir / "a.off").string(), (dir / "b.off").string(), "-n", "20",
+                      "--max-generations", "10"});
+  ASSERT_EQ(via_dns.code, 0) << via_dns.err;
+  const std::string dns_id = via_dns.out.substr(0, via_dns.out.find('\n'));
+  EXPECT_EQ(dns_id.rfind("isocorr-0-", 0), 0u) << dns_id;
+  auto routed = run({"--server", dns, "get", dns_id});
+  if (routed.code != 0) {
+    EXPECT_EQ(routed.code, 5) << routed.err;
+    EXPECT_NE(routed.err.find("dns:///isocorr-0.localhost:"), std::string::npos) << routed.err;
+  }
   // Uploads need one server.
   auto upload = run({"--server", list, "upload", (dir / "a.off").string()});
   EXPECT_EQ(upload.code, 3);
