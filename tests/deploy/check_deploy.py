@@ -156,7 +156,8 @@ def check_dockerfile(root, isocorrd, isocorr):
         if stage == runtime and word == 'RUN' and 'apt-get install' in rest:
             after = rest.split('apt-get install', 1)[1].split('&&')[0]
             installed |= {w for w in after.split() if not w.startswith('-')}
-    needed = packages_of_libraries([isocorrd, isocorr])
+    # A sanitizer build (scripts/sanitize.sh) links the sanitizer runtimes; the image is a Release build.
+    needed = {p for p in packages_of_libraries([isocorrd, isocorr]) if not re.fullmatch(r'lib(a|ub|t|l)san\d*', p)}
     if installed != needed:
         fail(f'runtime packages differ from what ldd reports: missing {sorted(needed - installed)}, '
              f'not needed {sorted(installed - needed)}')
