@@ -74,7 +74,7 @@ grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext* context,
 }
 
 std::string CorrespondenceService::quota_key(const grpc::ServerContext& context, const std::string& owner) {
-  if (!owner.empty()) return "client:" + owner;
+  if (!owner.empty()) return client_quota_key(owner);
   // Without tokens, clients are told apart by host: "ipv4:10.0.0.7:53122" -> "ipv4:10.0.0.7".
   const std::string peer = context.peer();
   const auto colon = peer.rfind(':');

@@ -154,7 +154,7 @@ void JobManager::recover(std::vector<std::string>* log) {
       finished_order_.push_back(record->job.job_id());
     } else {
       // Queued or interrupted while running: from scratch, in the old order and priority.
-      record->quota_key = record->job.owner();
+      record->quota_key = client_quota_key(record->job.owner());
       ++active_per_client_[record->quota_key];
       record->job.set_state(v1::JOB_STATE_QUEUED);
       record->job.set_started_unix(0);
@@ -241,8 +241,9 @@ Result<v1::Job> JobManager::submit(const v1::SubmitJobRequest& request, const st
     return Error{ErrorCode::kResourceExhausted,
                  "the queue is full (" + std::to_string(options_.queue_size) + " jobs waiting); try again later"};
   }
-  record->quota_key = quota_key.empty() ? owner : quota_key;
-  if (active_per_client_[record->quota_key] >= options_.max_jobs_per_client) {
+  record->quota_key = quota_key.empty() ? client_quota_key(owner) : quota_key;
+  if (auto it = active_per_client_.find(record->quota_key);
+      it != active_per_client_.end() && it->second >= options_.max_jobs_per_client) {
     return Error{ErrorCode::kResourceExhausted,
                  "this client already has " + std::to_string(options_.max_jobs_per_client) +
                      " jobs queued or running (the server's per-client limit); wait for one to finish"};

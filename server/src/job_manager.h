@@ -60,6 +60,9 @@ struct JobRecord {
   }
 };
 
+// The per-client limit's key of an authenticated client ("" for no owner).
+inline std::string client_quota_key(const std::string& owner) { return owner.empty() ? "" : "client:" + owner; }
+
 class JobManager {
  public:
   // Jobs found in `store` are taken up again first: finished ones stay retrievable, queued and
@@ -76,8 +79,8 @@ class JobManager {
   // shutdown began.
   // `owner` is the authenticated client ("" without authentication): jobs and meshes belong to
   // the client that created them, and every lookup by another client is kNotFound.
-  // `quota_key` names the client for max_jobs_per_client (the owner, or without authentication
-  // the peer's host); "" uses the owner. kResourceExhausted past that limit or when the job's
+  // `quota_key` names the client for max_jobs_per_client (client_quota_key(owner), or without
+  // authentication the peer's host); "" means client_quota_key(owner). kResourceExhausted past that limit or when the job's
   // memory estimate is above max_job_bytes.
   Result<v1::Job> submit(const v1::SubmitJobRequest& request, const std::string& owner = "",
                          const std::string& quota_key = "");

@@ -1,7 +1,6 @@
 #include "server_metrics.h"
 
 #include <grpcpp/support/status_code_enum.h>
-#include <prometheus/text_serializer.h>
 
 #include <exception>
 
@@ -145,9 +144,5 @@ void ServerMetrics::generation() { generations_.Increment(); }
 void ServerMetrics::rejected(int grpc_code) { rejected_.Add({{"code", code_name(grpc_code)}}).Increment(); }
 
 void ServerMetrics::uploaded(std::size_t bytes) { upload_bytes_.Increment(static_cast<double>(bytes)); }
-
-std::string ServerMetrics::text() {
-  return prometheus::TextSerializer().Serialize(scrape_->Collect());
-}
 
 }  // namespace isocorr::server

@@ -51,9 +51,6 @@ class ServerMetrics {
   void rejected(int grpc_code);  // a call answered with this non-OK status code
   void uploaded(std::size_t bytes);
 
-  // The text exposition of every metric, as a scrape returns it (for tests and logs).
-  std::string text();
-
  private:
   class Scrape;
   void refresh();
