@@ -23,7 +23,7 @@ spec:
         prometheus.io/port: "9100"
         prometheus.io/path: /metrics
     spec:
-      # The daemon's drain (--grace-seconds 30) plus its 2 s call shutdown, with room to spare.
+      # The daemon's drain (--grace-seconds 30) plus its 0.5 s call shutdown, with room to spare.
       terminationGracePeriodSeconds: 40
       securityContext:
         runAsNonRoot: true

@@ -228,7 +228,10 @@ int main(int argc, char** argv) {
   jobs.shutdown(std::chrono::milliseconds(static_cast<long long>(a.grace_seconds * 1000)));
   spdlog::info("jobs drained");
   service.stop_watches();
-  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  // By now jobs are drained and watch streams end within their 200 ms wait; what is left are
+  // unary calls of a few milliseconds. gRPC waits until the deadline for every open client
+  // connection (even an idle one), so a short deadline keeps the stop quick.
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(500));
   spdlog::info("isocorrd stopped");
   return 0;
 }
