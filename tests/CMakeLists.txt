@@ -17,6 +17,7 @@ add_executable(isocorr_core_tests
   core/mesh_layout_test.cpp
   core/orientation_test.cpp
   core/outliers_test.cpp
+  core/locality_weights_test.cpp
   core/real_data_test.cpp
   core/regression_corpus_test.cpp
   core/render_test.cpp

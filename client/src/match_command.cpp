@@ -326,8 +326,17 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_option("--as-radius", args->options.adaptive_sampling.search_radius,
                   "Adaptive sampling search radius (normalised; 0 = one-ring as in the paper)")
       ->capture_default_str();
+  cmd->add_option("--as-alpha", args->options.adaptive_sampling.alpha,
+                  "Adaptive sampling: weight of the even-spacing (radius) term of Eq. 5")
+      ->capture_default_str();
   cmd->add_option("--as-min-gain", args->options.adaptive_sampling.min_gain,
                   "Adaptive sampling: smallest energy gain worth a move (each costs a Dijkstra run)")
+      ->capture_default_str();
+  cmd->add_option("--locality", args->options.locality,
+                  "sigma of the weights that trust near sample pairs more (normalised; 0: all alike, the paper)")
+      ->capture_default_str();
+  cmd->add_option("--alternatives", args->options.initial.max_alternatives,
+                  "Initial bijections (near the small GA's best) whose maps are scored before one is chosen")
       ->capture_default_str();
   cmd->add_option("--screening-sweeps", args->options.selection.screening_sweeps,
                   "Adaptive-sampling sweeps that screen each finalist initial bijection (0: off)")

@@ -30,6 +30,7 @@ json to_json(const MatchResult& r) {
   for (const ScreenedAlternative& a : r.alternatives) {
     alternatives.push_back({{"alternative", a.alternative},
                             {"refined_D_iso", a.refined_d_iso},
+                            {"weighted_D_iso", a.weighted_d_iso},
                             {"screened_D_iso", number(a.screened_d_iso)},
                             {"orientation", number(a.orientation)},
                             {"area_mismatch", number(a.area_mismatch)},

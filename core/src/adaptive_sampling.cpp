@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "isocorr/locality_weights.h"
 #include "isocorr/parallel.h"
 
 namespace isocorr {
@@ -71,15 +72,19 @@ double source_radius(const SampleSet& s) {
   return total / static_cast<double>(s.size());
 }
 
-double map_d_iso(const SampleSet& s, const TargetState& t) {
+// Weighted mean of |D_s - D_t| over ordered pairs (uniform weights: Eq. 1-2).
+double map_d_iso(const SampleSet& s, const TargetState& t, std::span<const float> weights = {}) {
   const std::size_t n = s.size();
-  double total = 0;
+  double total = 0, weight = 0;
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t l = 0; l < n; ++l) {
-      if (l != i) total += std::abs(s.distance(i, l) - t.d(i, l));
+      if (l == i) continue;
+      const double w = pair_weight(weights, n, i, l);
+      total += w * std::abs(s.distance(i, l) - t.d(i, l));
+      weight += w;
     }
   }
-  return total / static_cast<double>(n * (n - 1));
+  return weight > 0 ? total / weight : 0.0;
 }
 
 }  // namespace
@@ -88,13 +93,19 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
                                                  double diameter, GeodesicRows rows,
                                                  const AdaptiveSamplingOptions& options,
                                                  ProgressSink* progress, const CancelToken* cancel,
-                                                 const DistanceSolver* solver) {
+                                                 const DistanceSolver* solver, std::span<const float> weights) {
   const std::size_t n = source.size();
   if (rows.n_rows() != n) return invalid_argument("adaptive sampling needs one target row per match");
   if (n < 3) return invalid_argument("adaptive sampling needs at least 3 matches");
+  if (!weights.empty() && weights.size() != n * n) return invalid_argument("adaptive sampling weights must be N x N");
   const auto t0 = std::chrono::steady_clock::now();
   const double inv = 1.0 / diameter;
-  const double pair_norm = 1.0 / static_cast<double>(n * (n - 1));
+  double total_weight = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t l = 0; l < n; ++l) total_weight += pair_weight(weights, n, i, l);
+  }
+  if (!(total_weight > 0)) return invalid_argument("adaptive sampling weights are all zero");
+  const double pair_norm = 1.0 / total_weight;
   const double r_s = source_radius(source);
 
   AdaptiveSamplingResult out;
@@ -102,7 +113,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
   std::vector<std::uint32_t> vertex(rows.sources());
   std::vector<std::uint8_t> occupied(graph.n_vertices(), 0);
   for (std::uint32_t v : vertex) occupied[v] = 1;
-  auto energy = [&] { return map_d_iso(source, state) + options.alpha * std::abs(state.radius() - r_s); };
+  auto energy = [&] { return map_d_iso(source, state, weights) + options.alpha * std::abs(state.radius() - r_s); };
   out.d_iso_before = map_d_iso(source, state);
   out.energy_before = energy();
   double current_energy = out.energy_before;
@@ -127,7 +138,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
     double pair_now = 0, radius_sum_others = 0;
     for (std::size_t l = 0; l < n; ++l) {
       if (l == i) continue;
-      pair_now += std::abs(source.distance(i, l) - state.d(i, l));
+      pair_now += pair_weight(weights, n, i, l) * std::abs(source.distance(i, l) - state.d(i, l));
       radius_sum_others += state.nearest(l).d1;
     }
     const double radius_now = (radius_sum_others + state.nearest(i).d1) / static_cast<double>(n);
@@ -140,7 +151,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
       for (std::size_t l = 0; l < n; ++l) {
         if (l == i) continue;
         const double dv = rows.row(l)[v] * inv;
-        pair_new += std::abs(source.distance(i, l) - dv);
+        pair_new += pair_weight(weights, n, i, l) * std::abs(source.distance(i, l) - dv);
         nearest_i = std::min(nearest_i, dv);
         const NearestTwo& t = state.nearest(l);
         const double without_i = t.i1 == i ? t.d2 : t.d1;
@@ -220,6 +231,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
   }
   out.energy_after = current_energy;
   out.d_iso_after = map_d_iso(source, state);
+  out.weighted_d_iso_after = map_d_iso(source, state, weights);
   out.target_vertices = std::move(vertex);
   out.target_rows = std::move(rows);
   return out;

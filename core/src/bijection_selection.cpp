@@ -6,6 +6,7 @@
 
 #include "isocorr/correspondence_problem.h"
 #include "isocorr/linear_assignment.h"
+#include "isocorr/locality_weights.h"
 #include "isocorr/orientation.h"
 #include "isocorr/orientation_signature.h"
 #include "isocorr/parallel.h"
@@ -39,10 +40,20 @@ std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const
 
 std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
                                              std::vector<std::uint32_t> pi,
-                                             std::span<const double> extra, std::uint32_t rounds) {
+                                             std::span<const double> extra, std::uint32_t rounds,
+                                             std::span<const float> weights) {
   const std::size_t n = source.size();
   std::vector<double> cost(n * n);
   std::vector<float> mapped(n);
+  // Normaliser of each source sample's weighted sum (n - 1 when uniform).
+  std::vector<double> weight_sum(n, static_cast<double>(n - 1));
+  if (!weights.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      double s = 0;
+      for (std::size_t l = 0; l < n; ++l) s += weights[i * n + l];
+      weight_sum[i] = s > 0 ? s : 1.0;
+    }
+  }
   for (std::uint32_t r = 0; r < rounds; ++r) {
     for (std::size_t j = 0; j < n; ++j) {
       // Row j of the target matrix, reordered by the map: mapped[l] = D_t(j, pi[l]).
@@ -51,10 +62,15 @@ std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const Samp
       for (std::size_t i = 0; i < n; ++i) {
         const auto rs = source.row(i);
         double sum = 0;
-        for (std::size_t l = 0; l < n; ++l) sum += std::abs(rs[l] - mapped[l]);
-        // l = i contributes |0 - D_t(j, pi[i])|: excluded, as Eq. 2 excludes the match itself.
-        sum -= std::abs(rs[i] - mapped[i]);
-        cost[i * n + j] = sum / static_cast<double>(n - 1) + (extra.empty() ? 0.0 : extra[i * n + j]);
+        if (weights.empty()) {
+          for (std::size_t l = 0; l < n; ++l) sum += std::abs(rs[l] - mapped[l]);
+          // l = i contributes |0 - D_t(j, pi[i])|: excluded, as Eq. 2 excludes the match itself.
+          sum -= std::abs(rs[i] - mapped[i]);
+        } else {
+          const float* w = weights.data() + i * n;  // w[i] = 0 excludes the match itself
+          for (std::size_t l = 0; l < n; ++l) sum += w[l] * std::abs(rs[l] - mapped[l]);
+        }
+        cost[i * n + j] = sum / weight_sum[i] + (extra.empty() ? 0.0 : extra[i * n + j]);
       }
     }
     auto next = linear_assignment(cost, n);
@@ -95,7 +111,9 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   choice.orientation_used = shapes && source_shape->normals.trusted && target_shape->normals.trusted;
   const std::size_t n = source.size(), m = candidates.size();
   choice.scores.resize(m);
-  std::vector<std::vector<std::uint32_t>> maps(m);
+  const auto weights = locality_weights(source, options.locality);
+  std::vector<std::vector<std::uint32_t>>& maps = choice.maps;
+  maps.resize(m);
   parallel_for(m, options.threads, [&](std::size_t b, std::size_t e) {
     std::vector<double> cost(n * n);
     for (std::size_t k = b; k < e; ++k) {
@@ -107,12 +125,21 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
       for (std::uint32_t i = 0; i < n; ++i) {
         for (std::uint32_t j = 0; j < n; ++j) cost[i * n + j] = problem.cost(i, j);
       }
-      auto pi = refine_assignment(source, target, linear_assignment(cost, n), extra, options.refinement_rounds);
+      const auto start = linear_assignment(cost, n);
+      auto pi = refine_assignment(source, target, start, extra, options.refinement_rounds);
       CandidateScore& score = choice.scores[k];
       score.pairs_d_iso = candidates[k].d_iso;
       const auto d = per_match_d_iso(source, target, pi);
       score.map_d_iso = std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(n);
-      score.score = score.map_d_iso;
+      // The locality-weighted distortion is scored on a map refined with the same weights; the
+      // uniformly refined map stays the one whose orientation and disk areas are compared.
+      score.weighted_d_iso =
+          weights.empty() ? score.map_d_iso
+                          : weighted_map_d_iso(source, target,
+                                               refine_assignment(source, target, start, extra,
+                                                                 options.refinement_rounds, weights),
+                                               weights);
+      score.score = score.weighted_d_iso;
       if (!extra.empty()) {
         double o = 0;
         for (std::size_t i = 0; i < n; ++i) o += extra[i * n + pi[i]];
@@ -171,7 +198,7 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   if (options.screening_sweeps == 0) {
     // No screening: the refined maps themselves, with the area term, decide.
     choose_lowest(choice, finalists, [&](std::size_t k) {
-      return choice.scores[k].map_d_iso + options.area_weight * choice.scores[k].area_mismatch;
+      return choice.scores[k].weighted_d_iso + options.area_weight * choice.scores[k].area_mismatch;
     });
     return choice;
   }
@@ -191,9 +218,9 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
         std::copy(src.begin(), src.end(), dst.begin());
       }
       auto run = adaptive_sampling(source, target_shape->graph, target_shape->diameter, std::move(rows), as,
-                                   nullptr, cancel, &target_shape->solver);
+                                   nullptr, cancel, &target_shape->solver, weights);
       if (run) {
-        choice.scores[k].screened_d_iso = run->d_iso_after;
+        choice.scores[k].screened_d_iso = run->weighted_d_iso_after;
         choice.scores[k].screened_area_mismatch = disk_profile_mismatch(
             source_shape->sample_profiles,
             disk_area_profiles(target_shape->vertex_areas, run->target_rows, target_shape->diameter));

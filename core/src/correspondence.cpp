@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "isocorr/correspondence_problem.h"
+#include "isocorr/locality_weights.h"
 #include "isocorr/outliers.h"
 #include "isocorr/parallel.h"
 
@@ -38,6 +39,7 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   selection.tau = options.tau;
   selection.threads = options.threads;
   selection.adaptive_sampling = options.adaptive_sampling;
+  selection.locality = options.locality;
   const BijectionChoice choice = choose_bijection(source, target, phi->alternatives, selection, source_shape,
                                                   target_shape, cancel);
   if (cancel && cancel->stop_requested()) {
@@ -62,6 +64,7 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
     ScreenedAlternative a;
     a.alternative = k;
     a.refined_d_iso = sc.map_d_iso;
+    a.weighted_d_iso = sc.weighted_d_iso;
     a.screened_d_iso = sc.screened_d_iso;
     a.orientation = std::isnan(sc.screened_orientation) ? sc.orientation : sc.screened_orientation;
     a.area_mismatch = std::isnan(sc.screened_area_mismatch) ? sc.area_mismatch : sc.screened_area_mismatch;
@@ -133,8 +136,9 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   // The GA's fitness sees distances to phi only; a few assignment rounds against the whole
   // map (Eq. 2 with phi' = all matches) polish its elite (docs/algorithm.md).
   if (options.refinement_rounds > 0) {
-    auto refined = refine_assignment(source, target, pi, orientation_cost, options.refinement_rounds);
-    if (problem.map_d_iso(refined) < result.paper_ga_d_iso) pi = std::move(refined);
+    const auto weights = locality_weights(source, options.locality);
+    auto refined = refine_assignment(source, target, pi, orientation_cost, options.refinement_rounds, weights);
+    if (!weights.empty() || problem.map_d_iso(refined) < result.paper_ga_d_iso) pi = std::move(refined);
   }
 
   const auto d = per_match_d_iso(source, target, pi);
@@ -169,6 +173,9 @@ Status validate_options(const MatchOptions& o) {
   }
   if (!(o.adaptive_sampling.min_gain >= 0) || !std::isfinite(o.adaptive_sampling.min_gain)) {
     return invalid_argument("adaptive sampling minimum gain must be a non-negative number");
+  }
+  if (!(o.locality >= 0) || !std::isfinite(o.locality)) {
+    return invalid_argument("locality must be a non-negative number (0: all sample pairs weigh alike)");
   }
   if (!(o.outlier_factor >= 0) || !std::isfinite(o.outlier_factor)) {
     return invalid_argument("outlier factor must be a non-negative number (0: keep every match)");
@@ -224,8 +231,9 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     const auto t = Clock::now();
     AdaptiveSamplingOptions as_options = options.adaptive_sampling;
     as_options.threads = options.threads;
+    const auto weights = locality_weights(source.samples, options.locality);
     auto as = adaptive_sampling(source.samples, target.graph, target.diameter, std::move(rows),
-                                as_options, progress, cancel, &target.solver);
+                                as_options, progress, cancel, &target.solver, weights);
     if (!as) return as.error();
     result->times.adaptive_sampling = since(t);
     if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result->times.adaptive_sampling);

@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "isocorr/correspondence.h"
+#include "isocorr/evaluation.h"
 #include "isocorr/mesh_io.h"
 #include "isocorr/procedural_shapes.h"
 #include "daemon_process.h"
@@ -358,8 +359,25 @@ TEST(Server, GeodesicMatricesGiveTheSameMatchesAsTheMeshes) {
   for (int i = 0; i < results[0].result().matches_size(); ++i) {
     same += results[0].result().matches(i).target_vertex() == results[1].result().matches(i).target_vertex();
   }
-  // Matrices lose the orientation and area cues (no meshes), so a few matches may differ.
-  EXPECT_GE(same, 27u);
+  // Matrices lose the orientation and area cues (no meshes), so a few matches may differ;
+  // both maps must still be right (the creatures share vertex ids: identity ground truth).
+  EXPECT_GE(same, 24u);
+  const TriangleMesh ma = make_creature({.subdivisions = 3}), mb = make_creature({.subdivisions = 3, .pose = 0.6});
+  const GroundTruth gt = identity_ground_truth(ma.n_vertices());
+  double d_grd[2];
+  for (int k = 0; k < 2; ++k) {
+    VertexPairs pairs;
+    for (const auto& m : results[k].result().matches()) {
+      pairs.source.push_back(m.source_vertex());
+      pairs.target.push_back(m.target_vertex());
+    }
+    auto ev = evaluate_map_on_meshes(ma, mb, pairs, &gt, 2);
+    ASSERT_TRUE(ev) << ev.error().message;
+    d_grd[k] = ev->D_grd;
+  }
+  // 30 samples on 642 vertices: the best map onto the target samples has D_grd 0.054.
+  EXPECT_LT(d_grd[0], 0.06);
+  EXPECT_LT(d_grd[1], d_grd[0] + 0.02);
 }
 
 TEST(Server, BadRequestsAreInvalidArgumentAndTheDaemonKeepsServing) {

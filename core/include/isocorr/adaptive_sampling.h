@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <vector>
 
 #include "isocorr/distance_solver.h"
@@ -30,8 +31,9 @@ struct AdaptiveSamplingOptions {
 struct AdaptiveSamplingResult {
   std::vector<std::uint32_t> target_vertices;  // new target vertex of each match
   GeodesicRows target_rows;                    // their rows (raw), in match order
-  double energy_before = 0, energy_after = 0;  // Eq. 5, normalised
+  double energy_before = 0, energy_after = 0;  // Eq. 5, normalised (weighted D_iso term)
   double d_iso_before = 0, d_iso_after = 0;
+  double weighted_d_iso_after = 0;             // the D_iso term of the energy at the end
   std::uint32_t sweeps = 0;
   std::uint32_t moves = 0;
 };
@@ -42,11 +44,14 @@ struct AdaptiveSamplingResult {
 // the moved sample's geodesic row is recomputed (one distance run of `solver`; Dijkstra when
 // null). `target_rows` holds the current target vertex rows in match order (row i: match i).
 // Cost per sweep: O(N (C N + N^2)) for C candidates, plus one distance run per move.
-// Fails with kCancelled/kDeadlineExceeded.
+// `weights` (N x N, locality_weights.h; empty: uniform, the paper) weigh the pairs of the
+// D_iso term of the energy; d_iso_before/after are always the unweighted Eq. 1.
+// Fails with kCancelled/kDeadlineExceeded, kInvalidArgument for weights of the wrong size.
 Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const EdgeGraph& target_graph,
                                                  double target_diameter, GeodesicRows target_rows,
                                                  const AdaptiveSamplingOptions& options,
                                                  ProgressSink* progress, const CancelToken* cancel,
-                                                 const DistanceSolver* solver = nullptr);
+                                                 const DistanceSolver* solver = nullptr,
+                                                 std::span<const float> weights = {});
 
 }  // namespace isocorr

@@ -36,7 +36,10 @@ struct SelectionOptions {
   // Finalists are ranked by screened D_iso + area_weight x disk-area profile mismatch: the
   // distances alone cannot tell a human's front from its back, the disk areas can.
   double area_weight = 1.0;
-  double ambiguity_threshold = 0.02;  // runner_up_gap below this is reported as ambiguous
+  double ambiguity_threshold = 0.02;
+  // sigma of the locality weights of the maps' scores (locality_weights.h; 0: uniform). Set
+  // from MatchOptions::locality by the pipeline.
+  double locality = 0.2;  // runner_up_gap below this is reported as ambiguous
   AdaptiveSamplingOptions adaptive_sampling;
   unsigned threads = 0;
 };
@@ -44,9 +47,10 @@ struct SelectionOptions {
 struct CandidateScore {
   double pairs_d_iso = 0;   // D_iso of phi itself
   double map_d_iso = 0;     // Eq. 1-2 over the refined map
-  double score = 0;         // refined assignment cost (D_iso + orientation term)
+  double weighted_d_iso = 0;  // the same with locality weights (= map_d_iso when uniform)
+  double score = 0;         // refined assignment cost (weighted D_iso + orientation term)
   double orientation = std::numeric_limits<double>::quiet_NaN();  // NaN: unknown
-  double screened_d_iso = std::numeric_limits<double>::quiet_NaN();  // after screening AS
+  double screened_d_iso = std::numeric_limits<double>::quiet_NaN();  // (weighted) after screening AS
   double screened_orientation = std::numeric_limits<double>::quiet_NaN();
   // disk_profile_mismatch of the refined map, and of the screened map (NaN: not screened).
   double area_mismatch = std::numeric_limits<double>::quiet_NaN();
@@ -62,6 +66,7 @@ struct BijectionChoice {
   // flipped (see ambiguity_threshold).
   double runner_up_gap = std::numeric_limits<double>::infinity();
   std::vector<CandidateScore> scores;  // one per candidate, in the candidates' order
+  std::vector<std::vector<std::uint32_t>> maps;  // refined map of each candidate (target sample per source sample)
   std::vector<std::size_t> finalists;  // candidates screened (distinct maps), best score first
   // Target vertex of every source sample in each finalist's screened map (finalists' order).
   std::vector<std::vector<std::uint32_t>> finalist_targets;
@@ -75,9 +80,11 @@ std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const
 
 // Rounds of: cost(i, j) = mean_l |D_s(i, l) - D_t(j, pi[l])| + extra(i, j), pi = optimal
 // assignment of that cost. Stops early when pi no longer changes. O(rounds N^3).
+// `weights` (locality_weights.h; empty: uniform) makes the mean a weighted one.
 std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
                                              std::vector<std::uint32_t> pi,
-                                             std::span<const double> extra_cost, std::uint32_t rounds);
+                                             std::span<const double> extra_cost, std::uint32_t rounds,
+                                             std::span<const float> weights = {});
 
 // Chooses among `candidates` (non-empty). With only sample sets (source_shape or target_shape
 // null) there is no orientation and no screening: the lowest refined score wins.

@@ -32,6 +32,9 @@ struct MatchOptions {
   SelectionOptions selection;      // choosing phi among its alternatives (tau, threads and
                                    // adaptive sampling are taken from the fields above)
   std::uint32_t refinement_rounds = 5;  // assignment rounds polishing the GA's elite (0: off)
+  // sigma of the locality weights (locality_weights.h) used by the polishing rounds and adaptive
+  // sampling, normalised geodesic units; 0 weighs all sample pairs alike (the paper's Eq. 2).
+  double locality = 0.2;
   double outlier_factor = 0;       // > 0: mark matches with d_iso above this x the mean (3 in the
                                    // author's code); 0 keeps every match unmarked
   unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
@@ -69,6 +72,7 @@ struct PhaseTimes {
 struct ScreenedAlternative {
   std::size_t alternative = 0;       // index among the scored alternatives (0: the small GA's best)
   double refined_d_iso = 0;          // D_iso of the map it leads to, before screening
+  double weighted_d_iso = 0;         // locality-weighted D_iso of its map (the ranking score)
   double screened_d_iso = std::numeric_limits<double>::quiet_NaN();  // after the short AS run
   double orientation = std::numeric_limits<double>::quiet_NaN();     // of the screened map
   double area_mismatch = std::numeric_limits<double>::quiet_NaN();   // disk-area profiles, screened map

@@ -25,7 +25,7 @@ struct InitialBijectionOptions {
   std::size_t max_extremities = 12;  // bounds the search on spiky shapes
   GaOptions ga{.population = 200};   // 200 random chromosomes (paper)
   std::size_t alternative_swaps = 3; // neighbourhood of the best map searched for alternatives
-  std::size_t max_alternatives = 16;
+  std::size_t max_alternatives = 32;
 };
 
 // Indices (into `samples`) of the extremities: farthest point sampling over the sample set

@@ -1,0 +1,34 @@
+// Weights that make distortion measures trust nearby samples more than distant ones.
+//
+// Real shape pairs are isometric only approximately, and the error of a distance grows with
+// the distance (a limb that bends stretches the paths across it). Measured on the benchmark
+// pairs with the ground-truth images of all other samples as anchors: placing a sample where
+// its distances to all anchors fit best (uniform weights, the paper's Eq. 2) misplaces it by
+// 0.041 of the diameter on TOSCA cat0->cat4 (6% by more than 0.1), by its ten nearest anchors
+// only 0.013 (none); SCAPE 002->007 0.051 against 0.013. docs/algorithm.md has the table.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "isocorr/sample_set.h"
+
+namespace isocorr {
+
+// w(i, l) = exp(-(D_s(i, l) / sigma)^2) for l != i, w(i, i) = 0; symmetric. `sigma` in
+// normalised geodesic units (> 0). Returns N x N row-major; empty when sigma <= 0 (callers
+// then weigh all pairs alike, as the paper does). O(N^2).
+std::vector<float> locality_weights(const SampleSet& source, double sigma);
+
+// Weight of pair (i, l): 1 when `weights` is empty (uniform), else weights[i * n + l].
+inline double pair_weight(std::span<const float> weights, std::size_t n, std::size_t i, std::size_t l) {
+  return weights.empty() ? (i == l ? 0.0 : 1.0) : static_cast<double>(weights[i * n + l]);
+}
+
+// Weighted mean over ordered pairs of |D_s(i, l) - D_t(pi[i], pi[l])| (empty weights: Eq. 1).
+// O(N^2).
+double weighted_map_d_iso(const SampleSet& source, const SampleSet& target,
+                          std::span<const std::uint32_t> pi, std::span<const float> weights);
+
+}  // namespace isocorr
