@@ -28,7 +28,7 @@ struct MatchOptions {
   double tau = 0.125;              // descriptor compatibility threshold (paper)
   InitialBijectionOptions initial;
   GaOptions ga;                    // population 0 = 10 N
-  AdaptiveSamplingOptions adaptive_sampling{.search_radius = 0.02};
+  AdaptiveSamplingOptions adaptive_sampling{.alpha = 0.25, .search_radius = 0.05};
   SelectionOptions selection;      // choosing phi among its alternatives (tau, threads and
                                    // adaptive sampling are taken from the fields above)
   std::uint32_t refinement_rounds = 5;  // assignment rounds polishing the GA's elite (0: off)
