@@ -2,6 +2,7 @@ add_library(isocorr_core
   src/adaptive_sampling.cpp
   src/bijection_selection.cpp
   src/locality_weights.cpp
+  src/vertex_clustering.cpp
   src/correspondence.cpp
   src/correspondence_problem.cpp
   src/crossover.cpp

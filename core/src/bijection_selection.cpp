@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <numeric>
+#include <optional>
 
 #include "isocorr/correspondence_problem.h"
 #include "isocorr/linear_assignment.h"
@@ -13,30 +15,90 @@
 
 namespace isocorr {
 
-std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const PreparedShape& target,
-                                              const std::vector<SamplePair>& phi, double weight) {
-  if (!source.normals.trusted || !target.normals.trusted || phi.size() < 2 || weight <= 0) return {};
-  std::vector<std::span<const float>> ls, lt;
-  for (const SamplePair& p : phi) {
-    ls.push_back(source.rows.row(p.source));
-    lt.push_back(target.rows.row(p.target));
+namespace {
+
+// Distance gradients of sample rows at every sample vertex of one shape, computed once per
+// sample index and shared by all alternatives of phi (they permute the same extremities).
+class SampleGradients {
+ public:
+  SampleGradients(const PreparedShape& shape, const std::vector<std::uint32_t>& sample_indices) {
+    for (std::uint32_t s : sample_indices) {
+      if (table_.count(s)) continue;
+      table_[s] = distance_gradients(shape.mesh, shape.graph, shape.normals, shape.rows.row(s),
+                                     shape.samples.vertices());
+    }
   }
-  const auto ss = orientation_signatures(source.mesh, source.graph, source.normals, ls, source.samples.vertices());
-  const auto st = orientation_signatures(target.mesh, target.graph, target.normals, lt, target.samples.vertices());
+  std::span<const Vec3> at(std::uint32_t sample) const { return table_.at(sample); }
+
+ private:
+  std::map<std::uint32_t, std::vector<Vec3>> table_;
+};
+
+std::vector<double> mismatch_cost(const PreparedShape& source, const PreparedShape& target,
+                                  const std::vector<SamplePair>& phi, double weight,
+                                  const SampleGradients& gs, const SampleGradients& gt) {
+  std::vector<std::span<const Vec3>> ls, lt;
+  for (const SamplePair& p : phi) {
+    ls.push_back(gs.at(p.source));
+    lt.push_back(gt.at(p.target));
+  }
+  const auto ss = orientation_signatures_from_gradients(source.normals, ls, source.samples.vertices());
+  const auto st = orientation_signatures_from_gradients(target.normals, lt, target.samples.vertices());
   const std::size_t n = source.samples.size(), pairs = phi.size() * (phi.size() - 1) / 2;
   std::vector<double> cost(n * n, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
+    const float* a = ss.data() + i * pairs;
     for (std::size_t j = 0; j < n; ++j) {
-      double m = 0;
+      const float* b = st.data() + j * pairs;
+      // Signs differ exactly when a b <= 0 with one of them positive; branch-free so that
+      // the loop vectorises (the signatures are never NaN).
+      float m = 0;
       for (std::size_t p = 0; p < pairs; ++p) {
-        const float a = ss[i * pairs + p], b = st[j * pairs + p];
-        if ((a > 0) != (b > 0)) m += std::min(std::abs(a), std::abs(b));
+        const bool differ = (a[p] > 0) != (b[p] > 0);
+        m += differ ? std::min(std::abs(a[p]), std::abs(b[p])) : 0.0f;
       }
       cost[i * n + j] = weight * m / static_cast<double>(pairs);
     }
   }
   return cost;
 }
+
+std::vector<std::uint32_t> sources_of(const std::vector<SamplePair>& phi, bool target) {
+  std::vector<std::uint32_t> out;
+  for (const SamplePair& p : phi) out.push_back(target ? p.target : p.source);
+  return out;
+}
+
+}  // namespace
+
+std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const PreparedShape& target,
+                                              const std::vector<SamplePair>& phi, double weight) {
+  if (!source.normals.trusted || !target.normals.trusted || phi.size() < 2 || weight <= 0) return {};
+  const SampleGradients gs(source, sources_of(phi, false)), gt(target, sources_of(phi, true));
+  return mismatch_cost(source, target, phi, weight, gs, gt);
+}
+
+namespace {
+
+// sum_l w[l] |a[l] - b[l]| (w null: all 1), in eight float partial sums the compiler can keep
+// in one vector register: this inner loop is most of the choice of phi.
+double abs_difference_sum(const float* a, const float* b, const float* w, std::size_t n) {
+  constexpr std::size_t kLanes = 8;
+  float lanes[kLanes] = {};
+  std::size_t l = 0;
+  for (; l + kLanes <= n; l += kLanes) {
+    for (std::size_t q = 0; q < kLanes; ++q) {
+      const float d = std::abs(a[l + q] - b[l + q]);
+      lanes[q] += w ? w[l + q] * d : d;
+    }
+  }
+  double sum = 0;
+  for (; l < n; ++l) sum += (w ? w[l] : 1.0f) * std::abs(a[l] - b[l]);
+  for (float x : lanes) sum += x;
+  return sum;
+}
+
+}  // namespace
 
 std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
                                              std::vector<std::uint32_t> pi,
@@ -63,12 +125,12 @@ std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const Samp
         const auto rs = source.row(i);
         double sum = 0;
         if (weights.empty()) {
-          for (std::size_t l = 0; l < n; ++l) sum += std::abs(rs[l] - mapped[l]);
+          sum = abs_difference_sum(rs.data(), mapped.data(), nullptr, n);
           // l = i contributes |0 - D_t(j, pi[i])|: excluded, as Eq. 2 excludes the match itself.
           sum -= std::abs(rs[i] - mapped[i]);
         } else {
-          const float* w = weights.data() + i * n;  // w[i] = 0 excludes the match itself
-          for (std::size_t l = 0; l < n; ++l) sum += w[l] * std::abs(rs[l] - mapped[l]);
+          // w[i] = 0 excludes the match itself.
+          sum = abs_difference_sum(rs.data(), mapped.data(), weights.data() + i * n, n);
         }
         cost[i * n + j] = sum / weight_sum[i] + (extra.empty() ? 0.0 : extra[i * n + j]);
       }
@@ -112,15 +174,29 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   const std::size_t n = source.size(), m = candidates.size();
   choice.scores.resize(m);
   const auto weights = locality_weights(source, options.locality);
+  // Every alternative matches the same extremities: their gradients are computed once.
+  const bool orient = choice.orientation_used && options.orientation_weight > 0;
+  std::optional<SampleGradients> gradients[2];
+  if (orient) {
+    std::vector<std::uint32_t> ext[2];
+    for (const BijectionCandidate& c : candidates) {
+      if (c.pairs.size() < 2) continue;
+      for (const SamplePair& p : c.pairs) {
+        ext[0].push_back(p.source);
+        ext[1].push_back(p.target);
+      }
+    }
+    gradients[0].emplace(*source_shape, ext[0]);
+    gradients[1].emplace(*target_shape, ext[1]);
+  }
   std::vector<std::vector<std::uint32_t>>& maps = choice.maps;
   maps.resize(m);
   parallel_for(m, options.threads, [&](std::size_t b, std::size_t e) {
     std::vector<double> cost(n * n);
     for (std::size_t k = b; k < e; ++k) {
-      const auto extra = choice.orientation_used
-                             ? orientation_mismatch_cost(*source_shape, *target_shape, candidates[k].pairs,
-                                                         options.orientation_weight)
-                             : std::vector<double>{};
+      const auto extra = orient && candidates[k].pairs.size() >= 2 ? mismatch_cost(*source_shape, *target_shape, candidates[k].pairs,
+                                                options.orientation_weight, *gradients[0], *gradients[1])
+                                : std::vector<double>{};
       CorrespondenceProblem problem(source, target, candidates[k].pairs, options.tau, extra);
       for (std::uint32_t i = 0; i < n; ++i) {
         for (std::uint32_t j = 0; j < n; ++j) cost[i * n + j] = problem.cost(i, j);

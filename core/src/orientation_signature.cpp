@@ -42,27 +42,45 @@ Vec3 distance_gradient(const TriangleMesh& mesh, const EdgeGraph& graph, const V
   return {g1 * e1[0] + g2 * e2[0], g1 * e1[1] + g2 * e2[1], g1 * e1[2] + g2 * e2[2]};
 }
 
-std::vector<float> orientation_signatures(const TriangleMesh& mesh, const EdgeGraph& graph,
-                                          const VertexNormals& normals,
-                                          const std::vector<std::span<const float>>& landmark_rows,
-                                          std::span<const std::uint32_t> at) {
-  const std::size_t k = landmark_rows.size();
+std::vector<Vec3> distance_gradients(const TriangleMesh& mesh, const EdgeGraph& graph, const VertexNormals& normals,
+                                     std::span<const float> row, std::span<const std::uint32_t> at) {
+  std::vector<Vec3> g(at.size());
+  for (std::size_t i = 0; i < at.size(); ++i) g[i] = distance_gradient(mesh, graph, normals, row, at[i]);
+  return g;
+}
+
+std::vector<float> orientation_signatures_from_gradients(const VertexNormals& normals,
+                                                         const std::vector<std::span<const Vec3>>& gradients,
+                                                         std::span<const std::uint32_t> at) {
+  const std::size_t k = gradients.size();
   const std::size_t pairs = k * (k - 1) / 2;
   std::vector<float> out(at.size() * pairs, 0.0f);
-  std::vector<Vec3> g(k);
   for (std::size_t i = 0; i < at.size(); ++i) {
-    for (std::size_t a = 0; a < k; ++a) g[a] = distance_gradient(mesh, graph, normals, landmark_rows[a], at[i]);
     const Vec3& n = normals.normals[at[i]];
     std::size_t p = 0;
     for (std::size_t a = 0; a < k; ++a) {
+      const Vec3& ga = gradients[a][i];
+      const double la = std::sqrt(dot(ga, ga));
       for (std::size_t b = a + 1; b < k; ++b, ++p) {
-        const double la = std::sqrt(dot(g[a], g[a])), lb = std::sqrt(dot(g[b], g[b]));
+        const Vec3& gb = gradients[b][i];
+        const double lb = std::sqrt(dot(gb, gb));
         if (la == 0 || lb == 0) continue;
-        out[i * pairs + p] = static_cast<float>(dot(n, cross(g[a], g[b])) / (la * lb));
+        out[i * pairs + p] = static_cast<float>(dot(n, cross(ga, gb)) / (la * lb));
       }
     }
   }
   return out;
+}
+
+std::vector<float> orientation_signatures(const TriangleMesh& mesh, const EdgeGraph& graph,
+                                          const VertexNormals& normals,
+                                          const std::vector<std::span<const float>>& landmark_rows,
+                                          std::span<const std::uint32_t> at) {
+  std::vector<std::vector<Vec3>> g;
+  std::vector<std::span<const Vec3>> views;
+  for (const auto& row : landmark_rows) g.push_back(distance_gradients(mesh, graph, normals, row, at));
+  for (const auto& v : g) views.emplace_back(v);
+  return orientation_signatures_from_gradients(normals, views, at);
 }
 
 }  // namespace isocorr

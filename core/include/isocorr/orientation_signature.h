@@ -30,4 +30,14 @@ std::vector<float> orientation_signatures(const TriangleMesh& mesh, const EdgeGr
                                           const std::vector<std::span<const float>>& landmark_rows,
                                           std::span<const std::uint32_t> at);
 
+// distance_gradient of one row at every vertex of `at`. O(|at| ring size).
+std::vector<Vec3> distance_gradients(const TriangleMesh& mesh, const EdgeGraph& graph, const VertexNormals& normals,
+                                     std::span<const float> row, std::span<const std::uint32_t> at);
+
+// orientation_signatures from gradients computed before: gradients[a][i] is landmark a's
+// distance gradient at vertex at[i]. O(|at| K^2).
+std::vector<float> orientation_signatures_from_gradients(const VertexNormals& normals,
+                                                         const std::vector<std::span<const Vec3>>& gradients,
+                                                         std::span<const std::uint32_t> at);
+
 }  // namespace isocorr
