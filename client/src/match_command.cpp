@@ -85,6 +85,9 @@ Result<std::optional<GroundTruth>> ground_truth_for(const MatchArgs& a, std::siz
 int run_match(MatchArgs& a) {
   a.options.adaptive = !a.no_adaptive && !a.landmarks;
   a.options.landmarks_only = a.landmarks;
+  if (a.landmarks && !a.dense_path.empty()) {
+    return report_error(invalid_argument("--dense needs the whole map; --landmarks gives only a few matches"));
+  }
   auto method = geodesic_method_from_name(a.geodesics);
   if (!method) return report_error(method.error());
   a.options.geodesics = *method;
@@ -99,7 +102,7 @@ int run_match(MatchArgs& a) {
 
   TerminalProgress progress(!a.quiet && stderr_is_terminal());
   auto prepared = prepare_pair(meshes->source, meshes->target, a.options.samples, a.options.threads,
-                               &progress, nullptr, a.options.geodesics);
+                               &progress, nullptr, a.options.geodesics, a.landmarks);
   if (!prepared) return report_error(prepared.error());
   GeodesicRows final_rows;
   auto result = match_prepared(prepared->first, prepared->second, a.options, &progress, nullptr, &final_rows);
@@ -108,14 +111,17 @@ int run_match(MatchArgs& a) {
   result->times.geodesics = std::max(prepared->first.seconds, prepared->second.seconds);
   result->times.total += result->times.loading + result->times.geodesics;
 
+  // Landmarks of large meshes come from coarse copies, whose rows index other vertices.
+  const bool coarse = !prepared->first.original_vertex.empty() || !prepared->second.original_vertex.empty();
   VertexPairs pairs;
-  // Rows of the kept matches, in the same order as `pairs`.
+  // Rows of the kept matches, in the same order as `pairs` (none for coarse copies).
   GeodesicRows source_rows(prepared->first.rows.n_vertices()), target_rows(final_rows.n_vertices());
   for (std::size_t i = 0; i < result->matches.size(); ++i) {
     const Match& m = result->matches[i];
     if (a.drop_outliers && m.outlier) continue;
     pairs.source.push_back(m.source_vertex);
     pairs.target.push_back(m.target_vertex);
+    if (coarse) continue;
     const auto sr = prepared->first.rows.row(m.sample);
     std::copy(sr.begin(), sr.end(), source_rows.append(prepared->first.rows.source(m.sample)).begin());
     const auto tr = final_rows.row(i);
@@ -123,8 +129,9 @@ int run_match(MatchArgs& a) {
   }
   std::optional<MapEvaluation> ev, ga_ev;
   std::optional<OracleMap> oracle;
-  if (gt && a.options.geodesics != GeodesicMethod::kDijkstra) {
-    // The yardstick is edge-path distances (as ../shared/evaluator): evaluate from scratch.
+  if (gt && (a.options.geodesics != GeodesicMethod::kDijkstra || coarse)) {
+    // The yardstick is edge-path distances on the meshes themselves (as ../shared/evaluator):
+    // evaluate from scratch.
     auto e = evaluate_map_on_meshes(meshes->source, meshes->target, pairs, &*gt, a.options.threads);
     if (!e) return report_error(e.error());
     ev = std::move(*e);

@@ -191,6 +191,7 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   }
   std::vector<std::vector<std::uint32_t>>& maps = choice.maps;
   maps.resize(m);
+  choice.weighted_maps.resize(m);
   parallel_for(m, options.threads, [&](std::size_t b, std::size_t e) {
     std::vector<double> cost(n * n);
     for (std::size_t k = b; k < e; ++k) {
@@ -209,12 +210,13 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
       score.map_d_iso = std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(n);
       // The locality-weighted distortion is scored on a map refined with the same weights; the
       // uniformly refined map stays the one whose orientation and disk areas are compared.
-      score.weighted_d_iso =
-          weights.empty() ? score.map_d_iso
-                          : weighted_map_d_iso(source, target,
-                                               refine_assignment(source, target, start, extra,
-                                                                 options.refinement_rounds, weights),
-                                               weights);
+      if (weights.empty()) {
+        score.weighted_d_iso = score.map_d_iso;
+        choice.weighted_maps[k] = pi;
+      } else {
+        choice.weighted_maps[k] = refine_assignment(source, target, start, extra, options.refinement_rounds, weights);
+        score.weighted_d_iso = weighted_map_d_iso(source, target, choice.weighted_maps[k], weights);
+      }
       score.score = score.weighted_d_iso;
       if (!extra.empty()) {
         double o = 0;

@@ -92,21 +92,25 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
     progress->bijection_chosen(stats);
   }
   if (options.landmarks_only) {
-    // The extremity matches themselves, each with its distortion among them (Eq. 2 over phi).
+    // The extremity samples, each with its image in the map phi leads to (refined with the
+    // locality weights: pairs with a wrong landmark on the benchmark: 9 of 21 with phi itself, 3 with this,
+    // docs/algorithm.md), and its distortion among the landmarks (Eq. 2 over them).
+    const std::vector<std::uint32_t>& map = choice.weighted_maps[choice.chosen];
     const std::size_t k = chosen.pairs.size();
+    std::vector<SamplePair> marks(k);
+    for (std::size_t i = 0; i < k; ++i) marks[i] = {chosen.pairs[i].source, map[chosen.pairs[i].source]};
     for (std::size_t i = 0; i < k; ++i) {
       double sum = 0;
       for (std::size_t l = 0; l < k; ++l) {
         if (l == i) continue;
-        sum += std::abs(static_cast<double>(source.distance(chosen.pairs[i].source, chosen.pairs[l].source)) -
-                        target.distance(chosen.pairs[i].target, chosen.pairs[l].target));
+        sum += std::abs(static_cast<double>(source.distance(marks[i].source, marks[l].source)) -
+                        target.distance(marks[i].target, marks[l].target));
       }
-      const SamplePair& p = chosen.pairs[i];
-      result.matches.push_back({p.source, source.vertex(p.source), target.vertex(p.target),
+      result.matches.push_back({marks[i].source, source.vertex(marks[i].source), target.vertex(marks[i].target),
                                 k > 1 ? sum / static_cast<double>(k - 1) : 0.0});
-      pi.push_back(p.target);
+      pi.push_back(marks[i].target);
     }
-    result.d_iso = result.ga_d_iso = result.paper_ga_d_iso = chosen.d_iso;
+    result.d_iso = result.ga_d_iso = result.paper_ga_d_iso = pairs_d_iso(source, target, marks);
     result.orientation_score = choice.scores[choice.chosen].orientation;  // of the map phi leads to
     if (!choice.orientation_used) {
       result.warnings.push_back("orientation unknown: a left-right mirrored map cannot be ruled out");
@@ -214,10 +218,31 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     return invalid_argument("source has " + std::to_string(source.samples.size()) + " samples, target " +
                             std::to_string(target.samples.size()));
   }
+  const bool coarse = !source.original_vertex.empty() || !target.original_vertex.empty();
+  if (coarse && !options.landmarks_only) {
+    return invalid_argument("a shape prepared on a coarse copy serves landmarks only");
+  }
   const auto t0 = Clock::now();
   std::vector<std::uint32_t> pi;
   auto result = run_ga(source.samples, target.samples, options, &source, &target, progress, cancel, pi);
   if (!result) return result.error();
+  if (coarse) {
+    // Vertex ids of the coarse copies -> the meshes' own.
+    const auto original = [](const PreparedShape& s, std::uint32_t v) {
+      return s.original_vertex.empty() ? v : s.original_vertex[v];
+    };
+    for (Match& m : result->matches) {
+      m.source_vertex = original(source, m.source_vertex);
+      m.target_vertex = original(target, m.target_vertex);
+    }
+    for (auto& [s, t] : result->initial_bijection) {
+      s = original(source, s);
+      t = original(target, t);
+    }
+    for (ScreenedAlternative& a : result->alternatives) {
+      for (std::uint32_t& v : a.target_vertices) v = original(target, v);
+    }
+  }
 
   // Target rows in match order: row i belongs to the target vertex of match i.
   GeodesicRows rows(target.rows.n_vertices());
@@ -289,13 +314,16 @@ Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source
                                                              std::size_t n_samples, unsigned threads,
                                                              ProgressSink* progress,
                                                              const CancelToken* cancel,
-                                                             GeodesicMethod method) {
+                                                             GeodesicMethod method, bool landmarks) {
   if (progress) progress->phase_started(Phase::kGeodesics);
   const auto t = Clock::now();
   std::optional<Result<PreparedShape>> prepared[2];
   TriangleMesh* meshes[2] = {&source, &target};
   parallel_for(2, threads == 0 ? 2 : std::min(threads, 2u), [&](std::size_t b, std::size_t e) {
-    for (std::size_t k = b; k < e; ++k) prepared[k].emplace(prepare_shape(std::move(*meshes[k]), n_samples, cancel, method));
+    for (std::size_t k = b; k < e; ++k) {
+      prepared[k].emplace(landmarks ? prepare_landmark_shape(std::move(*meshes[k]), n_samples, cancel, method)
+                                    : prepare_shape(std::move(*meshes[k]), n_samples, cancel, method));
+    }
   });
   for (int k = 0; k < 2; ++k) {
     if (!*prepared[k]) {
@@ -313,7 +341,7 @@ Result<MatchResult> match_meshes(TriangleMesh source, TriangleMesh target, const
   if (Status s = validate_options(options); !s) return s.error();
   const auto t = Clock::now();
   auto pair = prepare_pair(std::move(source), std::move(target), options.samples, options.threads,
-                           progress, cancel, options.geodesics);
+                           progress, cancel, options.geodesics, options.landmarks_only);
   if (!pair) return pair.error();
   const double geodesics = since(t);
   auto result = match_prepared(pair->first, pair->second, options, progress, cancel);

@@ -8,6 +8,7 @@
 #include "isocorr/disk_area_profile.h"
 #include "isocorr/farthest_point_sampling.h"
 #include "isocorr/vec3.h"
+#include "isocorr/vertex_clustering.h"
 
 namespace isocorr {
 
@@ -78,6 +79,29 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
   out.mesh = std::move(mesh);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;
+}
+
+Result<PreparedShape> prepare_landmark_shape(TriangleMesh mesh, std::size_t n_samples,
+                                             const CancelToken* cancel, GeodesicMethod method) {
+  if (mesh.n_vertices() <= kLandmarkCoarseAbove) return prepare_shape(std::move(mesh), n_samples, cancel, method);
+  const auto t0 = std::chrono::steady_clock::now();
+  MeshReport report = analyze_mesh(mesh, EdgeGraph::build(mesh));
+  auto coarse = cluster_vertices(mesh, kLandmarkMeshVertices);
+  if (!coarse) return coarse.error();
+  mesh = TriangleMesh{};  // the original is not needed any more
+  auto prepared = prepare_shape(std::move(coarse->mesh), n_samples, cancel, method);
+  if (!prepared) return prepared;
+  // The coarse copy's own notes (its orientation) matter too; its counts do not.
+  for (const std::string& w : prepared->report.warnings) {
+    if (std::find(report.warnings.begin(), report.warnings.end(), w) == report.warnings.end() &&
+        w == prepared->normals.note) {
+      report.warnings.push_back("coarse copy: " + w);
+    }
+  }
+  prepared->report = std::move(report);
+  prepared->original_vertex = std::move(coarse->original_vertex);
+  prepared->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return prepared;
 }
 
 }  // namespace isocorr

@@ -493,6 +493,10 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
   // the memory estimate is checked with the real sizes before anything big is built.
   std::optional<TriangleMesh> loaded[2];
   std::size_t vertices[2] = {0, 0};
+  // Landmarks of large meshes come from coarse copies: cached apart from the full shapes.
+  const auto cache_key = [&](const v1::ShapeInput& in) {
+    return options->landmarks_only ? in.mesh_id() + "#landmarks" : in.mesh_id();
+  };
   for (int k = 0; k < 2; ++k) {
     const v1::ShapeInput& in = *inputs[k];
     if (in.kind_case() == v1::ShapeInput::kGeodesics) {
@@ -501,7 +505,7 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
       shapes[k].samples = std::move(*s);
       continue;
     }
-    if (auto hit = cache_.find(in.mesh_id(), options->samples)) {
+    if (auto hit = cache_.find(cache_key(in), options->samples)) {
       shapes[k].prepared = std::move(hit);
       continue;
     }
@@ -518,7 +522,9 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
     if (!loaded[k]) continue;
     const v1::ShapeInput& in = *inputs[k];
     const auto tg = Clock::now();
-    auto prepared = prepare_shape(std::move(*loaded[k]), options->samples, &record->cancel);
+    auto prepared = options->landmarks_only
+                        ? prepare_landmark_shape(std::move(*loaded[k]), options->samples, &record->cancel)
+                        : prepare_shape(std::move(*loaded[k]), options->samples, &record->cancel);
     loaded[k].reset();
     if (!prepared) {
       Error e = prepared.error();
@@ -527,7 +533,7 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
     }
     geodesics += std::chrono::duration<double>(Clock::now() - tg).count();
     auto shared = std::make_shared<const PreparedShape>(std::move(*prepared));
-    cache_.insert(in.mesh_id(), options->samples, shared);
+    cache_.insert(cache_key(in), options->samples, shared);
     shapes[k].prepared = std::move(shared);
   }
   sink.finished(Phase::kGeodesics, geodesics, all_cached);

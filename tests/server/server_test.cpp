@@ -523,5 +523,44 @@ TEST(Server, UploadsAreContentAddressed) {
   EXPECT_EQ(ids[0].rfind("sha256:", 0), 0u);
 }
 
+TEST(Server, LandmarksOfLargeMeshesUseCoarseCopiesCachedApartFromFullShapes) {
+  Daemon d({"--workers", "1"});
+  auto stub = d.stub();
+  auto run = [&](bool landmarks) {
+    v1::SubmitJobRequest r = creature_job(6, 0.8, landmarks ? 100 : 30);  // 40962 vertices
+    r.mutable_options()->set_landmarks_only(landmarks);
+    r.mutable_options()->set_adaptive_sampling(false);
+    grpc::ClientContext ctx;
+    auto reader = stub->SubmitAndWatch(&ctx, r);
+    v1::JobEvent e, last;
+    while (reader->Read(&e)) last = e;
+    EXPECT_TRUE(reader->Finish().ok());
+    return last.finished();
+  };
+  const v1::Job first = run(true);
+  ASSERT_EQ(first.state(), v1::JOB_STATE_SUCCEEDED) << first.error().message();
+  EXPECT_FALSE(first.result().times().geodesics_cached());
+  // Ids are the meshes' own, and each landmark lies on the right limb (identity truth).
+  const TriangleMesh a = make_creature({.subdivisions = 6}), b = make_creature({.subdivisions = 6, .pose = 0.8});
+  VertexPairs pairs;
+  for (const auto& m : first.result().matches()) {
+    ASSERT_LT(m.source_vertex(), a.n_vertices());
+    ASSERT_LT(m.target_vertex(), b.n_vertices());
+    pairs.source.push_back(m.source_vertex());
+    pairs.target.push_back(m.target_vertex());
+  }
+  EXPECT_GE(pairs.source.size(), 5u);
+  const GroundTruth gt = identity_ground_truth(a.n_vertices());
+  auto ev = evaluate_map_on_meshes(a, b, pairs, &gt, 2);
+  ASSERT_TRUE(ev) << ev.error().message;
+  for (double e : ev->errors) EXPECT_LT(e, 0.15);
+  // A full job on the same meshes prepares them in full; then both kinds hit the cache.
+  const v1::Job full = run(false);
+  ASSERT_EQ(full.state(), v1::JOB_STATE_SUCCEEDED) << full.error().message();
+  EXPECT_FALSE(full.result().times().geodesics_cached());
+  EXPECT_EQ(full.result().matches_size(), 30);
+  EXPECT_TRUE(run(true).result().times().geodesics_cached());
+}
+
 }  // namespace
 }  // namespace isocorr

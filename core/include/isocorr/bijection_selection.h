@@ -67,6 +67,7 @@ struct BijectionChoice {
   double runner_up_gap = std::numeric_limits<double>::infinity();
   std::vector<CandidateScore> scores;  // one per candidate, in the candidates' order
   std::vector<std::vector<std::uint32_t>> maps;  // refined map of each candidate (target sample per source sample)
+  std::vector<std::vector<std::uint32_t>> weighted_maps;  // the same refined with locality weights
   std::vector<std::size_t> finalists;  // candidates screened (distinct maps), best score first
   // Target vertex of every source sample in each finalist's screened map (finalists' order).
   std::vector<std::vector<std::uint32_t>> finalist_targets;

@@ -40,7 +40,9 @@ struct MatchOptions {
   unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
   GeodesicMethod geodesics = GeodesicMethod::kDijkstra;  // used by match_meshes / prepare_pair callers
   // Landmarks only: stop after the initial bijection (its alternatives resolved as usual) and
-  // return its handful of extremity matches; no GA, no adaptive sampling.
+  // return its extremity samples, each matched as in the chosen alternative's refined map
+  // (usually phi itself); no GA, no adaptive sampling. Large meshes: on coarse copies
+  // (prepare_landmark_shape), ids still the meshes' own.
   bool landmarks_only = false;
 };
 
@@ -117,7 +119,8 @@ struct MatchResult {
 // GA (and, when options.adaptive, adaptive sampling) on two prepared shapes. `final_target_rows`
 // (optional) receives the geodesic rows of the final target vertices, in match order, for an
 // evaluation without further Dijkstra runs. Fails with kInvalidArgument (bad options, sample
-// counts differ), kCancelled or kDeadlineExceeded.
+// counts differ, a coarse landmarks shape without landmarks_only), kCancelled or
+// kDeadlineExceeded. Vertex ids in the result are always the original meshes'.
 Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedShape& target,
                                    const MatchOptions& options, ProgressSink* progress = nullptr,
                                    const CancelToken* cancel = nullptr,
@@ -132,11 +135,13 @@ Result<MatchResult> match_sample_sets(const SampleSet& source, const SampleSet& 
 Result<MatchResult> match_meshes(TriangleMesh source, TriangleMesh target, const MatchOptions& options,
                                  ProgressSink* progress = nullptr, const CancelToken* cancel = nullptr);
 
-// Prepares two meshes on up to two threads, reporting the geodesics phase to `progress`.
+// Prepares two meshes on up to two threads, reporting the geodesics phase to `progress`;
+// with `landmarks`, by prepare_landmark_shape (coarse copies of large meshes).
 Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source, TriangleMesh target,
                                                              std::size_t n_samples, unsigned threads,
                                                              ProgressSink* progress,
                                                              const CancelToken* cancel,
-                                                             GeodesicMethod method = GeodesicMethod::kDijkstra);
+                                                             GeodesicMethod method = GeodesicMethod::kDijkstra,
+                                                             bool landmarks = false);
 
 }  // namespace isocorr

@@ -3,6 +3,7 @@
 // This is what the service caches per mesh hash and sampling options.
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "isocorr/distance_solver.h"
@@ -28,6 +29,9 @@ struct PreparedShape {
   std::vector<double> vertex_areas;    // barycentric, mesh units squared
   std::vector<float> sample_profiles;  // disk_area_profiles of the samples (disk_area_profile.h)
   double seconds = 0;  // wall time of the preparation
+  // Empty: vertex ids are the mesh's own. Else `mesh` is a coarse copy (landmarks only) and
+  // its vertex v stands for vertex original_vertex[v] of the mesh that was given.
+  std::vector<std::uint32_t> original_vertex;
 
   // Approximate memory held, for cache accounting.
   std::size_t bytes() const;
@@ -43,5 +47,20 @@ struct PreparedShape {
 Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
                                     const CancelToken* cancel = nullptr,
                                     GeodesicMethod method = GeodesicMethod::kDijkstra);
+
+// Landmarks of meshes above kLandmarkCoarseAbove vertices are computed on a coarse copy of
+// about kLandmarkMeshVertices (vertex_clustering.h): extremities and their orientation survive
+// the coarsening, and the landmarks of a 50K-vertex pair take half the time. Smaller meshes
+// are used as they are (their landmarks take well under half a second anyway; a copy of a
+// mesh only somewhat larger than the target changes choices more than it saves).
+inline constexpr std::size_t kLandmarkCoarseAbove = 30000;
+inline constexpr std::size_t kLandmarkMeshVertices = 16000;
+
+// prepare_shape for the landmarks mode: on a coarse copy (original_vertex set) when the mesh
+// has more than kLandmarkCoarseAbove vertices, else on the mesh itself. The report is the
+// original mesh's. Same errors as prepare_shape. O(V + F) plus prepare_shape on the copy.
+Result<PreparedShape> prepare_landmark_shape(TriangleMesh mesh, std::size_t n_samples,
+                                             const CancelToken* cancel = nullptr,
+                                             GeodesicMethod method = GeodesicMethod::kDijkstra);
 
 }  // namespace isocorr
