@@ -18,7 +18,7 @@ namespace isocorr::cli {
 namespace {
 
 struct MatchArgs {
-  std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "dijkstra";
+  std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "hybrid";
   bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false, landmarks = false;
   MatchOptions options;
 };
@@ -113,6 +113,11 @@ int run_match(MatchArgs& a) {
 
   // Landmarks of large meshes come from coarse copies, whose rows index other vertices.
   const bool coarse = !prepared->first.original_vertex.empty() || !prepared->second.original_vertex.empty();
+  // Under --geodesics hybrid the final rows are the heat method's: so must the source's be.
+  const bool refined = prepared->first.refinement && prepared->second.refinement && !a.landmarks;
+  const GeodesicRows& sample_rows = refined ? prepared->first.refinement->rows : prepared->first.rows;
+  const double source_diameter = refined ? prepared->first.refinement->diameter : prepared->first.diameter;
+  const double target_diameter = refined ? prepared->second.refinement->diameter : prepared->second.diameter;
   VertexPairs pairs;
   // Rows of the kept matches, in the same order as `pairs` (none for coarse copies).
   GeodesicRows source_rows(prepared->first.rows.n_vertices()), target_rows(final_rows.n_vertices());
@@ -122,8 +127,8 @@ int run_match(MatchArgs& a) {
     pairs.source.push_back(m.source_vertex);
     pairs.target.push_back(m.target_vertex);
     if (coarse) continue;
-    const auto sr = prepared->first.rows.row(m.sample);
-    std::copy(sr.begin(), sr.end(), source_rows.append(prepared->first.rows.source(m.sample)).begin());
+    const auto sr = sample_rows.row(m.sample);
+    std::copy(sr.begin(), sr.end(), source_rows.append(sample_rows.source(m.sample)).begin());
     const auto tr = final_rows.row(i);
     std::copy(tr.begin(), tr.end(), target_rows.append(final_rows.source(i)).begin());
   }
@@ -137,7 +142,10 @@ int run_match(MatchArgs& a) {
     ev = std::move(*e);
   } else if (gt) {
     ev = evaluate_map(pairs, source_rows, prepared->first.diameter, target_rows, prepared->second.diameter, &*gt);
-    if (!a.landmarks && result->ga_target_samples.size() == result->matches.size()) {
+  }
+  if (gt && a.options.geodesics != GeodesicMethod::kHeat && !a.landmarks) {
+    // The samples' own rows are edge paths (also under hybrid).
+    if (result->ga_target_samples.size() == result->matches.size()) {
       // The GA's own map (before adaptive sampling) and the best any map onto the same target
       // samples could do: how far the GA is from its optimum.
       VertexPairs ga_pairs;
@@ -172,8 +180,8 @@ int run_match(MatchArgs& a) {
   }
   if (!a.dense_path.empty()) {
     const auto t = std::chrono::steady_clock::now();
-    auto image = dense_map(source_rows, prepared->first.diameter, prepared->second.graph, target_rows,
-                           prepared->second.diameter, {.threads = a.options.threads});
+    auto image = dense_map(source_rows, source_diameter, prepared->second.graph, target_rows, target_diameter,
+                           {.threads = a.options.threads});
     if (!image) return report_error(image.error());
     VertexPairs dense;
     for (std::size_t v = 0; v < image->size(); ++v) {
@@ -230,8 +238,8 @@ v1::JobOptions to_job_options(const MatchArgs& a) {
 }
 
 int run_remote_match(MatchArgs& a, const Connection& connection) {
-  if (!a.dense_path.empty() || a.geodesics != "dijkstra") {
-    return report_error(invalid_argument("--dense and --geodesics are not available with --server"));
+  if (!a.dense_path.empty() || a.geodesics != "hybrid") {
+    return report_error(invalid_argument("--dense and --geodesics are not available with --server (it uses hybrid)"));
   }
   const std::string& server = connection.address;
   RemoteClient client(connection);
@@ -326,9 +334,10 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_option("--max-generations", args->options.ga.max_generations, "Upper bound on GA generations")
       ->capture_default_str();
   cmd->add_option("--geodesics", args->geodesics,
-                  "Distances for sampling, fitness and adaptive sampling: dijkstra (edge paths, the paper) or "
-                  "heat (heat method); evaluation always uses edge paths")
-      ->check(CLI::IsMember({"dijkstra", "heat"}))
+                  "Distances for sampling, fitness and adaptive sampling: dijkstra (edge paths, the paper), "
+                  "heat (heat method), or hybrid (edge paths choose samples and phi, the heat method drives GA and "
+                  "adaptive sampling on sliver-free meshes); evaluation always uses edge paths")
+      ->check(CLI::IsMember({"dijkstra", "heat", "hybrid"}))
       ->capture_default_str();
   cmd->add_option("--as-radius", args->options.adaptive_sampling.search_radius,
                   "Adaptive sampling search radius (normalised; 0 = one-ring as in the paper)")

@@ -23,7 +23,10 @@ constexpr std::uint64_t kGeneticStream = 2;
 
 // source_shape/target_shape: null when only sample sets are known (no orientation, no
 // screening).
-Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, const MatchOptions& options,
+// ga_source/ga_target: the sample matrices of the GA and its polishing (the heat method's
+// under GeodesicMethod::kHybrid, else the same as source/target, which choose phi).
+Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, const SampleSet& ga_source,
+                           const SampleSet& ga_target, const MatchOptions& options,
                            const PreparedShape* source_shape, const PreparedShape* target_shape,
                            ProgressSink* progress, const CancelToken* cancel, std::vector<std::uint32_t>& pi) {
   MatchResult result;
@@ -124,7 +127,7 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
       choice.orientation_used
           ? orientation_mismatch_cost(*source_shape, *target_shape, chosen.pairs, selection.orientation_weight)
           : std::vector<double>{};
-  CorrespondenceProblem problem(source, target, chosen.pairs, options.tau, orientation_cost);
+  CorrespondenceProblem problem(ga_source, ga_target, chosen.pairs, options.tau, orientation_cost);
   GaOptions ga = options.ga;
   ga.threads = options.threads;
   auto run = run_genetic_algorithm(problem, ga, derive_seed(options.seed, kGeneticStream),
@@ -140,12 +143,12 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   // The GA's fitness sees distances to phi only; a few assignment rounds against the whole
   // map (Eq. 2 with phi' = all matches) polish its elite (docs/algorithm.md).
   if (options.refinement_rounds > 0) {
-    const auto weights = locality_weights(source, options.locality);
-    auto refined = refine_assignment(source, target, pi, orientation_cost, options.refinement_rounds, weights);
+    const auto weights = locality_weights(ga_source, options.locality);
+    auto refined = refine_assignment(ga_source, ga_target, pi, orientation_cost, options.refinement_rounds, weights);
     if (!weights.empty() || problem.map_d_iso(refined) < result.paper_ga_d_iso) pi = std::move(refined);
   }
 
-  const auto d = per_match_d_iso(source, target, pi);
+  const auto d = per_match_d_iso(ga_source, ga_target, pi);
   result.ga_target_samples = pi;
   result.matches.resize(pi.size());
   for (std::size_t i = 0; i < pi.size(); ++i) {
@@ -202,7 +205,7 @@ Result<MatchResult> match_sample_sets(const SampleSet& source, const SampleSet& 
   }
   const auto t = Clock::now();
   std::vector<std::uint32_t> pi;
-  auto result = run_ga(source, target, options, nullptr, nullptr, progress, cancel, pi);
+  auto result = run_ga(source, target, source, target, options, nullptr, nullptr, progress, cancel, pi);
   if (!result) return result;
   result->outlier_factor = options.outlier_factor;
   result->outliers = mark_outliers(result->matches, options.outlier_factor);
@@ -224,7 +227,16 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
   }
   const auto t0 = Clock::now();
   std::vector<std::uint32_t> pi;
-  auto result = run_ga(source.samples, target.samples, options, &source, &target, progress, cancel, pi);
+  // Under kHybrid both shapes carry heat-method distances for the GA and adaptive sampling;
+  // one without (slivers) makes both use edge paths, so that the two metrics agree.
+  const bool refine = source.refinement && target.refinement;
+  const SampleSet& ga_source = refine ? source.refinement->samples : source.samples;
+  const SampleSet& ga_target = refine ? target.refinement->samples : target.samples;
+  const GeodesicRows& target_rows = refine ? target.refinement->rows : target.rows;
+  const double target_diameter = refine ? target.refinement->diameter : target.diameter;
+  const DistanceSolver& target_solver = refine ? target.refinement->solver : target.solver;
+  auto result = run_ga(source.samples, target.samples, ga_source, ga_target, options, &source, &target, progress,
+                       cancel, pi);
   if (!result) return result.error();
   if (coarse) {
     // Vertex ids of the coarse copies -> the meshes' own.
@@ -245,10 +257,10 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
   }
 
   // Target rows in match order: row i belongs to the target vertex of match i.
-  GeodesicRows rows(target.rows.n_vertices());
+  GeodesicRows rows(target_rows.n_vertices());
   for (std::size_t i = 0; i < pi.size(); ++i) {
-    const auto src = target.rows.row(pi[i]);
-    auto dst = rows.append(target.rows.source(pi[i]));
+    const auto src = target_rows.row(pi[i]);
+    auto dst = rows.append(target_rows.source(pi[i]));
     std::copy(src.begin(), src.end(), dst.begin());
   }
   if (options.adaptive && !options.landmarks_only) {
@@ -256,9 +268,9 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     const auto t = Clock::now();
     AdaptiveSamplingOptions as_options = options.adaptive_sampling;
     as_options.threads = options.threads;
-    const auto weights = locality_weights(source.samples, options.locality);
-    auto as = adaptive_sampling(source.samples, target.graph, target.diameter, std::move(rows),
-                                as_options, progress, cancel, &target.solver, weights);
+    const auto weights = locality_weights(ga_source, options.locality);
+    auto as = adaptive_sampling(ga_source, target.graph, target_diameter, std::move(rows),
+                                as_options, progress, cancel, &target_solver, weights);
     if (!as) return as.error();
     result->times.adaptive_sampling = since(t);
     if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result->times.adaptive_sampling);
@@ -268,13 +280,13 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     rows = std::move(as->target_rows);
     // Per-match d_iso over the final map, from the source sample matrix and the new rows.
     const std::size_t n = pi.size();
-    const double inv = 1.0 / target.diameter;
+    const double inv = 1.0 / target_diameter;
     double total = 0;
     for (std::size_t i = 0; i < n; ++i) {
       double sum = 0;
       for (std::size_t l = 0; l < n; ++l) {
         if (l == i) continue;
-        sum += std::abs(source.samples.distance(i, l) - rows.row(i)[rows.source(l)] * inv);
+        sum += std::abs(ga_source.distance(i, l) - rows.row(i)[rows.source(l)] * inv);
       }
       result->matches[i].target_vertex = rows.source(i);
       result->matches[i].d_iso = sum / static_cast<double>(n - 1);
@@ -303,7 +315,11 @@ std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target
                                  const MatchOptions& options) {
   const std::size_t n = options.samples;
   const std::size_t rows = std::max(n, kReferenceSamples);
-  const std::size_t per_vertex = 800 + 4 * rows + 4 * n;  // structures, sampling rows, kept rows
+  std::size_t per_vertex = 800 + 4 * rows + 4 * n;  // structures, sampling rows, kept rows
+  if (options.geodesics != GeodesicMethod::kDijkstra && !options.landmarks_only) {
+    per_vertex += 1000;  // the heat method's two Cholesky factors
+    if (options.geodesics == GeodesicMethod::kHybrid) per_vertex += 4 * n;  // its rows at the samples
+  }
   const std::size_t population = options.ga.population != 0 ? options.ga.population : 10 * n;
   const std::size_t ga = options.landmarks_only ? 0 : 8 * population * n;
   const std::size_t matrices = 4 * 4 * n * n;  // two sample matrices and the GA's problem copies
@@ -321,8 +337,10 @@ Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source
   TriangleMesh* meshes[2] = {&source, &target};
   parallel_for(2, threads == 0 ? 2 : std::min(threads, 2u), [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
-      prepared[k].emplace(landmarks ? prepare_landmark_shape(std::move(*meshes[k]), n_samples, cancel, method)
-                                    : prepare_shape(std::move(*meshes[k]), n_samples, cancel, method));
+      // Landmarks use only the distances that choose phi: hybrid's heat part would go unused.
+      const GeodesicMethod m = landmarks && method == GeodesicMethod::kHybrid ? GeodesicMethod::kDijkstra : method;
+      prepared[k].emplace(landmarks ? prepare_landmark_shape(std::move(*meshes[k]), n_samples, cancel, m)
+                                    : prepare_shape(std::move(*meshes[k]), n_samples, cancel, m));
     }
   });
   for (int k = 0; k < 2; ++k) {

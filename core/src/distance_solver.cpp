@@ -7,13 +7,19 @@
 namespace isocorr {
 
 const char* geodesic_method_name(GeodesicMethod method) {
-  return method == GeodesicMethod::kHeat ? "heat" : "dijkstra";
+  switch (method) {
+    case GeodesicMethod::kHeat: return "heat";
+    case GeodesicMethod::kHybrid: return "hybrid";
+    case GeodesicMethod::kDijkstra: break;
+  }
+  return "dijkstra";
 }
 
 Result<GeodesicMethod> geodesic_method_from_name(std::string_view name) {
   if (name == "dijkstra") return GeodesicMethod::kDijkstra;
   if (name == "heat") return GeodesicMethod::kHeat;
-  return invalid_argument("unknown geodesic method '" + std::string(name) + "' (expected dijkstra or heat)");
+  if (name == "hybrid") return GeodesicMethod::kHybrid;
+  return invalid_argument("unknown geodesic method '" + std::string(name) + "' (expected dijkstra, heat or hybrid)");
 }
 
 Result<DistanceSolver> DistanceSolver::create(const TriangleMesh& mesh, GeodesicMethod method) {

@@ -11,12 +11,69 @@
 #include "isocorr/vertex_clustering.h"
 
 namespace isocorr {
+namespace {
+
+// Above this share of obtuse slivers the heat method is not trusted.
+constexpr double kSliverShareLimit = 0.005;
+// Nor when its normalised distance between two samples differs from the edge paths' by more
+// than this: 0.03-0.08 on the benchmark meshes, 0.81-0.87 on the procedural creatures, whose
+// long thin limb triangles the cotangent Laplacian handles badly.
+constexpr double kHeatDisagreementLimit = 0.15;
+
+// Share of faces with an angle above 150 degrees. O(F).
+double sliver_share(const TriangleMesh& mesh) {
+  std::size_t slivers = 0;
+  for (const Triangle& t : mesh.triangles) {
+    for (int c = 0; c < 3; ++c) {
+      const Vec3& p = mesh.positions[t[static_cast<std::size_t>(c)]];
+      const Vec3 u = sub(mesh.positions[t[static_cast<std::size_t>((c + 1) % 3)]], p);
+      const Vec3 v = sub(mesh.positions[t[static_cast<std::size_t>((c + 2) % 3)]], p);
+      const double nu = norm(u), nv = norm(v);
+      if (nu > 0 && nv > 0 && dot(u, v) / (nu * nv) < -0.8660254) {  // angle above 150 degrees
+        ++slivers;
+        break;
+      }
+    }
+  }
+  return mesh.triangles.empty() ? 0.0 : static_cast<double>(slivers) / static_cast<double>(mesh.triangles.size());
+}
+
+// Heat-method rows at `samples`, normalised by their largest finite entry.
+Result<std::shared_ptr<const RefinementDistances>> heat_refinement(const TriangleMesh& mesh, const EdgeGraph& graph,
+                                                                   const std::vector<std::uint32_t>& samples,
+                                                                   const CancelToken* cancel) {
+  auto solver = DistanceSolver::create(mesh, GeodesicMethod::kHeat);
+  if (!solver) return solver.error();
+  auto out = std::make_shared<RefinementDistances>();
+  out->solver = std::move(*solver);
+  out->rows = GeodesicRows(graph.n_vertices());
+  out->rows.reserve(samples.size());
+  double largest = 0;
+  for (std::uint32_t s : samples) {
+    if (cancel && cancel->stop_requested()) {
+      return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded, "preparation stopped"};
+    }
+    auto row = out->rows.append(s);
+    out->solver.distances(graph, s, row);
+    for (float d : row) {
+      if (std::isfinite(d) && d != kUnreachable) largest = std::max(largest, static_cast<double>(d));
+    }
+  }
+  if (!(largest > 0)) return invalid_argument("heat-method distances are all zero");
+  out->diameter = largest;
+  out->samples = SampleSet::from_rows(out->rows, samples.size(), largest);
+  return std::shared_ptr<const RefinementDistances>(std::move(out));
+}
+
+}  // namespace
 
 std::size_t PreparedShape::bytes() const {
   return rows.bytes() + mesh.positions.size() * sizeof(Vec3) +
          mesh.triangles.size() * sizeof(Triangle) + graph.n_edges() * 2 * sizeof(EdgeGraph::Neighbor) +
          samples.size() * samples.size() * sizeof(float) + vertex_areas.size() * sizeof(double) +
-         sample_profiles.size() * sizeof(float);
+         sample_profiles.size() * sizeof(float) +
+         (refinement ? refinement->rows.bytes() + refinement->samples.size() * refinement->samples.size() * sizeof(float)
+                     : 0);
 }
 
 Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
@@ -31,27 +88,16 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
   out.normals = compute_vertex_normals(mesh);
   if (!out.normals.note.empty()) out.report.warnings.push_back(out.normals.note);
   const std::size_t count = std::max(n_samples, std::min(kReferenceSamples, out.graph.component_size(0)));
-  if (method == GeodesicMethod::kHeat) {
-    // The cotangent Laplacian misbehaves around obtuse slivers (negative weights); say so.
-    std::size_t slivers = 0;
-    for (const Triangle& t : mesh.triangles) {
-      for (int c = 0; c < 3; ++c) {
-        const Vec3& p = mesh.positions[t[static_cast<std::size_t>(c)]];
-        const Vec3 u = sub(mesh.positions[t[static_cast<std::size_t>((c + 1) % 3)]], p);
-        const Vec3 v = sub(mesh.positions[t[static_cast<std::size_t>((c + 2) % 3)]], p);
-        const double nu = norm(u), nv = norm(v);
-        if (nu > 0 && nv > 0 && dot(u, v) / (nu * nv) < -0.8660254) {  // angle above 150 degrees
-          ++slivers;
-          break;
-        }
-      }
-    }
-    const double share = mesh.triangles.empty() ? 0.0 : static_cast<double>(slivers) / static_cast<double>(mesh.triangles.size());
-    if (share > 0.005) {
-      out.report.warnings.push_back(std::to_string(static_cast<int>(share * 1000 + 0.5) / 10.0).substr(0, 4) +
-                                    "% of faces have an angle above 150 degrees: heat-method distances are unreliable "
-                                    "on such meshes (--geodesics dijkstra)");
-    }
+  // The cotangent Laplacian misbehaves around obtuse slivers (negative weights).
+  const double slivers = method == GeodesicMethod::kDijkstra ? 0.0 : sliver_share(mesh);
+  const bool heat_unreliable = slivers > kSliverShareLimit;
+  const std::string sliver_note = std::to_string(static_cast<int>(slivers * 1000 + 0.5) / 10.0).substr(0, 4) +
+                                  "% of faces have an angle above 150 degrees: heat-method distances are unreliable";
+  if (method == GeodesicMethod::kHeat && heat_unreliable) {
+    out.report.warnings.push_back(sliver_note + " on such meshes (--geodesics dijkstra)");
+  }
+  if (method == GeodesicMethod::kHybrid && heat_unreliable) {
+    out.report.warnings.push_back(sliver_note + ", so this mesh uses edge paths throughout");
   }
   auto solver = DistanceSolver::create(mesh, method);
   if (!solver) return solver.error();
@@ -76,6 +122,24 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
   }
   out.vertex_areas = barycentric_vertex_areas(mesh);
   out.sample_profiles = disk_area_profiles(out.vertex_areas, out.rows, out.diameter);
+  if (method == GeodesicMethod::kHybrid && !heat_unreliable) {
+    auto refinement = heat_refinement(mesh, out.graph, out.rows.sources(), cancel);
+    if (!refinement) return refinement.error();
+    double disagreement = 0;
+    for (std::size_t i = 0; i < n_samples; ++i) {
+      for (std::size_t j = 0; j < n_samples; ++j) {
+        disagreement = std::max(disagreement, std::abs(static_cast<double>(out.samples.distance(i, j)) -
+                                                       (*refinement)->samples.distance(i, j)));
+      }
+    }
+    if (disagreement > kHeatDisagreementLimit) {
+      out.report.warnings.push_back("heat-method and edge-path distances disagree by up to " +
+                                    std::to_string(static_cast<int>(disagreement * 100 + 0.5)) +
+                                    "% of the diameter, so this mesh uses edge paths throughout");
+    } else {
+      out.refinement = std::move(*refinement);
+    }
+  }
   out.mesh = std::move(mesh);
   out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return out;

@@ -494,8 +494,12 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
   std::optional<TriangleMesh> loaded[2];
   std::size_t vertices[2] = {0, 0};
   // Landmarks of large meshes come from coarse copies: cached apart from the full shapes.
+  // Landmarks use edge paths only (hybrid's heat part would go unused).
+  const GeodesicMethod method = options->landmarks_only && options->geodesics == GeodesicMethod::kHybrid
+                                    ? GeodesicMethod::kDijkstra
+                                    : options->geodesics;
   const auto cache_key = [&](const v1::ShapeInput& in) {
-    return options->landmarks_only ? in.mesh_id() + "#landmarks" : in.mesh_id();
+    return in.mesh_id() + "#" + geodesic_method_name(method) + (options->landmarks_only ? "#landmarks" : "");
   };
   for (int k = 0; k < 2; ++k) {
     const v1::ShapeInput& in = *inputs[k];
@@ -523,8 +527,8 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
     const v1::ShapeInput& in = *inputs[k];
     const auto tg = Clock::now();
     auto prepared = options->landmarks_only
-                        ? prepare_landmark_shape(std::move(*loaded[k]), options->samples, &record->cancel)
-                        : prepare_shape(std::move(*loaded[k]), options->samples, &record->cancel);
+                        ? prepare_landmark_shape(std::move(*loaded[k]), options->samples, &record->cancel, method)
+                        : prepare_shape(std::move(*loaded[k]), options->samples, &record->cancel, method);
     loaded[k].reset();
     if (!prepared) {
       Error e = prepared.error();

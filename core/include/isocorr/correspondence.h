@@ -38,7 +38,9 @@ struct MatchOptions {
   double outlier_factor = 0;       // > 0: mark matches with d_iso above this x the mean (3 in the
                                    // author's code); 0 keeps every match unmarked
   unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
-  GeodesicMethod geodesics = GeodesicMethod::kDijkstra;  // used by match_meshes / prepare_pair callers
+  // Used by match_meshes / prepare_pair callers. Hybrid: no flipped benchmark pair on three
+  // seeds, against one or two with edge paths alone (docs/algorithm.md).
+  GeodesicMethod geodesics = GeodesicMethod::kHybrid;
   // Landmarks only: stop after the initial bijection (its alternatives resolved as usual) and
   // return its extremity samples, each matched as in the chosen alternative's refined map
   // (usually phi itself); no GA, no adaptive sampling. Large meshes: on coarse copies
@@ -51,7 +53,8 @@ Status validate_options(const MatchOptions& options);
 
 // Peak memory (bytes) of match_meshes on meshes of these vertex counts, estimated from the
 // data structures it builds: per mesh the parse and the mesh, edge graph, normals and areas
-// (~800 bytes a vertex) and 4 (max(N, 100) + N) bytes a vertex of distance rows; the GA's two
+// (~800 bytes a vertex) and 4 (max(N, 100) + N) bytes a vertex of distance rows (with the heat
+// method's factors another ~1000, under hybrid also its N rows); the GA's two
 // generations of P = 10 N permutations (8 P N bytes); the sample matrices; 24 MiB of process.
 // Measured peak RSS of `isocorr match` is 0.81-1.02x of it (TOSCA, SCAPE, FAUST, N 100-300). O(1).
 std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target_vertices,

@@ -16,9 +16,12 @@
 
 namespace isocorr {
 
-enum class GeodesicMethod { kDijkstra, kHeat };
+// kHybrid: edge paths (Dijkstra) choose the samples and the initial bijection; the heat
+// method's distances at the same samples drive the GA and adaptive sampling, on meshes
+// without obtuse slivers (shape_preparation.h).
+enum class GeodesicMethod { kDijkstra, kHeat, kHybrid };
 
-// "dijkstra" or "heat".
+// "dijkstra", "heat" or "hybrid".
 const char* geodesic_method_name(GeodesicMethod method);
 // Parses a name; kInvalidArgument for anything else.
 Result<GeodesicMethod> geodesic_method_from_name(std::string_view name);
@@ -28,6 +31,7 @@ class DistanceSolver {
   DistanceSolver() = default;  // Dijkstra
 
   // Dijkstra needs nothing; the heat method factors its two systems here (heat_geodesics.h).
+  // kHybrid gives Dijkstra (the heat part is the shape's refinement distances).
   static Result<DistanceSolver> create(const TriangleMesh& mesh, GeodesicMethod method);
 
   GeodesicMethod method() const { return heat_ ? GeodesicMethod::kHeat : GeodesicMethod::kDijkstra; }

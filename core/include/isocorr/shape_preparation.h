@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "isocorr/distance_solver.h"
@@ -16,6 +17,15 @@
 #include "isocorr/status.h"
 
 namespace isocorr {
+
+// Distances the GA and adaptive sampling use instead of the shape's own (GeodesicMethod::
+// kHybrid): heat-method rows at the same samples, their matrix, normaliser and solver.
+struct RefinementDistances {
+  GeodesicRows rows;     // one row per sample, sample order (raw)
+  SampleSet samples;     // normalised by `diameter`
+  double diameter = 0;   // the largest finite entry of the rows
+  DistanceSolver solver;
+};
 
 struct PreparedShape {
   TriangleMesh mesh;
@@ -32,6 +42,8 @@ struct PreparedShape {
   // Empty: vertex ids are the mesh's own. Else `mesh` is a coarse copy (landmarks only) and
   // its vertex v stands for vertex original_vertex[v] of the mesh that was given.
   std::vector<std::uint32_t> original_vertex;
+  // Set by GeodesicMethod::kHybrid on a mesh without obtuse slivers; null otherwise.
+  std::shared_ptr<const RefinementDistances> refinement;
 
   // Approximate memory held, for cache accounting.
   std::size_t bytes() const;
@@ -43,7 +55,8 @@ struct PreparedShape {
 // largest component has fewer than max(n_samples, 3) vertices, or kCancelled/kDeadlineExceeded.
 // O(max(N, 100) (V + E) log V) time, 4 max(N, 100) V bytes transiently, 4 N V kept.
 // `method` chooses the distances (distance_solver.h); with kHeat the diameter is the heat
-// method's too.
+// method's too; kHybrid prepares as kDijkstra and adds `refinement` (N heat rows) when at most
+// 0.5% of the faces have an angle above 150 degrees, else says in the report that it fell back.
 Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
                                     const CancelToken* cancel = nullptr,
                                     GeodesicMethod method = GeodesicMethod::kDijkstra);
