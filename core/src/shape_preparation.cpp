@@ -67,12 +67,17 @@ Result<std::shared_ptr<const RefinementDistances>> heat_refinement(const Triangl
 
 }  // namespace
 
+// The heat method's two sparse Cholesky factors, per vertex: measured from peak RSS (TOSCA
+// david, 52K vertices: ~1000 bytes a vertex with the solves' work vectors).
+constexpr std::size_t kHeatFactorBytesPerVertex = 1000;
+
 std::size_t PreparedShape::bytes() const {
   return rows.bytes() + mesh.positions.size() * sizeof(Vec3) +
          mesh.triangles.size() * sizeof(Triangle) + graph.n_edges() * 2 * sizeof(EdgeGraph::Neighbor) +
          samples.size() * samples.size() * sizeof(float) + vertex_areas.size() * sizeof(double) +
          sample_profiles.size() * sizeof(float) +
-         (refinement ? refinement->rows.bytes() + refinement->samples.size() * refinement->samples.size() * sizeof(float)
+         (refinement ? refinement->rows.bytes() + refinement->samples.size() * refinement->samples.size() * sizeof(float) +
+                           kHeatFactorBytesPerVertex * mesh.n_vertices()
                      : 0);
 }
 
