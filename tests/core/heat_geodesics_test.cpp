@@ -7,6 +7,7 @@
 
 #include "isocorr/geodesics.h"
 #include "isocorr/procedural_shapes.h"
+#include "isocorr/shape_preparation.h"
 
 namespace isocorr {
 namespace {
@@ -63,6 +64,33 @@ TEST(HeatGeodesics, IsSymmetricEnoughAndKeepsComponentsApart) {
   EXPECT_NEAR(a[200], b[3], 0.03 * a[200]);
   EXPECT_EQ(a[n + 1], kUnreachable);
   for (std::size_t v = 0; v < n; ++v) EXPECT_GE(a[v], 0.0f);
+}
+
+TEST(HybridGeodesics, HeatRowsAtTheEdgePathSamplesWhereTheTwoAgree) {
+  // A round sphere: the heat method is trusted; rows at the very samples edge paths chose.
+  auto sphere = prepare_shape(icosphere(4), 40, nullptr, GeodesicMethod::kHybrid);
+  ASSERT_TRUE(sphere) << sphere.error().message;
+  ASSERT_TRUE(sphere->refinement);
+  EXPECT_EQ(sphere->solver.method(), GeodesicMethod::kDijkstra);
+  EXPECT_EQ(sphere->refinement->solver.method(), GeodesicMethod::kHeat);
+  EXPECT_EQ(sphere->refinement->rows.sources(), sphere->rows.sources());
+  EXPECT_EQ(sphere->refinement->samples.vertices(), sphere->samples.vertices());
+  // The heat method's distances are shorter than edge paths (closer to pi on the unit
+  // sphere) and normalised by their own largest entry.
+  EXPECT_LT(sphere->refinement->diameter, sphere->diameter);
+  EXPECT_NEAR(sphere->refinement->diameter, M_PI, 0.05);
+  for (std::size_t i = 0; i < 40; ++i) EXPECT_LE(sphere->refinement->samples.distance(0, i), 1.0f + 1e-6f);
+  // The creature's thin limb triangles: the two disagree, so edge paths stay, and it is said.
+  auto creature = prepare_shape(make_creature({.subdivisions = 4}), 40, nullptr, GeodesicMethod::kHybrid);
+  ASSERT_TRUE(creature) << creature.error().message;
+  EXPECT_FALSE(creature->refinement);
+  bool said = false;
+  for (const auto& w : creature->report.warnings) said = said || w.find("disagree") != std::string::npos;
+  EXPECT_TRUE(said);
+  // Plain edge paths never carry heat rows.
+  auto plain = prepare_shape(icosphere(3), 20, nullptr, GeodesicMethod::kDijkstra);
+  ASSERT_TRUE(plain);
+  EXPECT_FALSE(plain->refinement);
 }
 
 }  // namespace
