@@ -96,8 +96,8 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   }
   if (options.landmarks_only) {
     // The extremity samples, each with its image in the map phi leads to (refined with the
-    // locality weights: pairs with a wrong landmark on the benchmark: 9 of 21 with phi itself, 3 with this,
-    // docs/algorithm.md), and its distortion among the landmarks (Eq. 2 over them).
+    // locality weights; benchmark pairs with a wrong landmark: 9 of 21 with phi's own targets,
+    // 3 with these, docs/algorithm.md), and its distortion among the landmarks (Eq. 2).
     const std::vector<std::uint32_t>& map = choice.weighted_maps[choice.chosen];
     const std::size_t k = chosen.pairs.size();
     std::vector<SamplePair> marks(k);
