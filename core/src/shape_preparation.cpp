@@ -16,7 +16,7 @@ namespace {
 // Above this share of obtuse slivers the heat method is not trusted.
 constexpr double kSliverShareLimit = 0.005;
 // Nor when its normalised distance between two samples differs from the edge paths' by more
-// than this: 0.03-0.08 on the benchmark meshes, 0.81-0.87 on the procedural creatures, whose
+// than this: 0.02-0.08 on the benchmark meshes, 0.81-0.87 on the procedural creatures, whose
 // long thin limb triangles the cotangent Laplacian handles badly.
 constexpr double kHeatDisagreementLimit = 0.15;
 
