@@ -234,12 +234,13 @@ v1::JobOptions to_job_options(const MatchArgs& a) {
   o.set_max_generations(a.options.ga.max_generations);
   o.set_landmarks_only(a.landmarks);
   o.set_outlier_factor(a.drop_outliers && a.options.outlier_factor == 0 ? 3.0 : a.options.outlier_factor);
+  o.set_geodesics(to_proto_geodesics(a.geodesics));
   return o;
 }
 
 int run_remote_match(MatchArgs& a, const Connection& connection) {
-  if (!a.dense_path.empty() || a.geodesics != "hybrid") {
-    return report_error(invalid_argument("--dense and --geodesics are not available with --server (it uses hybrid)"));
+  if (!a.dense_path.empty()) {
+    return report_error(invalid_argument("--dense is not available with --server"));
   }
   const std::string& server = connection.address;
   RemoteClient client(connection);

@@ -358,6 +358,12 @@ Result<v1::Job> RemoteClient::cancel(const std::string& job_id) {
   return job;
 }
 
+v1::Geodesics to_proto_geodesics(const std::string& name) {
+  if (name == "dijkstra") return v1::GEODESICS_DIJKSTRA;
+  if (name == "heat") return v1::GEODESICS_HEAT;
+  return v1::GEODESICS_HYBRID;
+}
+
 MatchResult to_match_result(const v1::JobResult& r) {
   MatchResult out;
   for (int i = 0; i < r.matches_size(); ++i) {

@@ -91,6 +91,9 @@ class RemoteClient {
 // A job's result in core's form, for the writers `isocorr match` uses.
 MatchResult to_match_result(const v1::JobResult& result);
 
+// The job option for a --geodesics name ("hybrid", "dijkstra" or "heat"; CLI11 checks it).
+v1::Geodesics to_proto_geodesics(const std::string& name);
+
 // Replays a job event on a progress sink (the terminal line of in-process runs).
 void show_job_event(ProgressSink& sink, const v1::JobEvent& event);
 

@@ -111,6 +111,7 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       int priority = 0;
       double deadline = 0;
       bool no_adaptive = false, landmarks = false;
+      std::string geodesics = "hybrid";
     };
     auto a = std::make_shared<SubmitArgs>();
     CLI::App* cmd = app.add_subcommand("submit", "Queue a job on the server; prints only its id");
@@ -122,6 +123,9 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     cmd->add_flag("--landmarks", a->landmarks, "Only the flip-resolved extremity matches");
     cmd->add_option("--max-generations", a->max_generations, "Upper bound on GA generations")->capture_default_str();
     cmd->add_option("--priority", a->priority, "Higher runs first")->capture_default_str();
+    cmd->add_option("--geodesics", a->geodesics, "hybrid, dijkstra (edge paths: faster) or heat (see match --help)")
+        ->check(CLI::IsMember({"dijkstra", "heat", "hybrid"}))
+        ->capture_default_str();
     cmd->add_option("--deadline", a->deadline, "Seconds the job may take from now (0: none)");
     out.emplace_back(cmd, [a, &app] {
       auto connection = connection_from(app);
@@ -142,6 +146,7 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       o->set_max_generations(a->max_generations);
       o->set_priority(a->priority);
       o->set_deadline_seconds(a->deadline);
+      o->set_geodesics(to_proto_geodesics(a->geodesics));
       auto job = client.submit(request);
       if (!job) return report_error(job.error());
       std::printf("%s\n", job->job_id().c_str());

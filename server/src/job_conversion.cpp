@@ -17,6 +17,13 @@ Result<MatchOptions> to_match_options(const v1::JobOptions& o, std::size_t max_s
   m.landmarks_only = o.landmarks_only();
   if (m.landmarks_only) m.adaptive = false;
   m.outlier_factor = o.outlier_factor();
+  switch (o.geodesics()) {
+    case v1::GEODESICS_UNSPECIFIED:
+    case v1::GEODESICS_HYBRID: m.geodesics = GeodesicMethod::kHybrid; break;
+    case v1::GEODESICS_DIJKSTRA: m.geodesics = GeodesicMethod::kDijkstra; break;
+    case v1::GEODESICS_HEAT: m.geodesics = GeodesicMethod::kHeat; break;
+    default: return invalid_argument("geodesics " + std::to_string(static_cast<int>(o.geodesics())) + " is unknown");
+  }
   if (!(o.deadline_seconds() >= 0) || !std::isfinite(o.deadline_seconds())) {
     return invalid_argument("deadline_seconds must be a non-negative number");
   }

@@ -562,5 +562,37 @@ TEST(Server, LandmarksOfLargeMeshesUseCoarseCopiesCachedApartFromFullShapes) {
   EXPECT_TRUE(run(true).result().times().geodesics_cached());
 }
 
+TEST(Server, GeodesicsAreAJobOptionWithShapesCachedPerMethod) {
+  Daemon d({"--workers", "1"});
+  auto stub = d.stub();
+  auto run = [&](v1::Geodesics method) {
+    v1::SubmitJobRequest r = creature_job(3, 0.6, 30);
+    r.mutable_options()->set_geodesics(method);
+    r.mutable_options()->set_adaptive_sampling(false);
+    grpc::ClientContext ctx;
+    auto reader = stub->SubmitAndWatch(&ctx, r);
+    v1::JobEvent e, last;
+    while (reader->Read(&e)) last = e;
+    EXPECT_TRUE(reader->Finish().ok());
+    return last.finished();
+  };
+  const v1::Job dijkstra = run(v1::GEODESICS_DIJKSTRA);
+  ASSERT_EQ(dijkstra.state(), v1::JOB_STATE_SUCCEEDED) << dijkstra.error().message();
+  EXPECT_FALSE(dijkstra.result().times().geodesics_cached());
+  // Hybrid (the default) prepares its own shapes; edge paths again hit the cache.
+  const v1::Job hybrid = run(v1::GEODESICS_UNSPECIFIED);
+  ASSERT_EQ(hybrid.state(), v1::JOB_STATE_SUCCEEDED) << hybrid.error().message();
+  EXPECT_FALSE(hybrid.result().times().geodesics_cached());
+  EXPECT_TRUE(run(v1::GEODESICS_DIJKSTRA).result().times().geodesics_cached());
+  // An unknown method is refused at submission, naming the option.
+  v1::SubmitJobRequest bad = creature_job(2, 0.6, 20);
+  bad.mutable_options()->set_geodesics(static_cast<v1::Geodesics>(42));
+  grpc::ClientContext ctx;
+  v1::Job job;
+  const grpc::Status st = stub->SubmitJob(&ctx, bad, &job);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("geodesics"), std::string::npos) << st.error_message();
+}
+
 }  // namespace
 }  // namespace isocorr
