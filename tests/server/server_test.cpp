@@ -187,6 +187,16 @@ TEST(Server, QueueFullIsResourceExhausted) {
   }
 }
 
+// Submits `r` and follows its events to the end; the job as it finished.
+v1::Job run_to_end(v1::Correspondence::Stub& stub, const v1::SubmitJobRequest& r) {
+  grpc::ClientContext ctx;
+  auto reader = stub.SubmitAndWatch(&ctx, r);
+  v1::JobEvent e, last;
+  while (reader->Read(&e)) last = e;
+  EXPECT_TRUE(reader->Finish().ok());
+  return last.finished();
+}
+
 // Submits as `token`'s client ("" without a token).
 grpc::Status submit_as(v1::Correspondence::Stub& stub, const std::string& token, const v1::SubmitJobRequest& r,
                        v1::Job* job) {
@@ -530,12 +540,7 @@ TEST(Server, LandmarksOfLargeMeshesUseCoarseCopiesCachedApartFromFullShapes) {
     v1::SubmitJobRequest r = creature_job(6, 0.8, landmarks ? 100 : 30);  // 40962 vertices
     r.mutable_options()->set_landmarks_only(landmarks);
     r.mutable_options()->set_adaptive_sampling(false);
-    grpc::ClientContext ctx;
-    auto reader = stub->SubmitAndWatch(&ctx, r);
-    v1::JobEvent e, last;
-    while (reader->Read(&e)) last = e;
-    EXPECT_TRUE(reader->Finish().ok());
-    return last.finished();
+    return run_to_end(*stub, r);
   };
   const v1::Job first = run(true);
   ASSERT_EQ(first.state(), v1::JOB_STATE_SUCCEEDED) << first.error().message();
@@ -569,12 +574,7 @@ TEST(Server, GeodesicsAreAJobOptionWithShapesCachedPerMethod) {
     v1::SubmitJobRequest r = creature_job(3, 0.6, 30);
     r.mutable_options()->set_geodesics(method);
     r.mutable_options()->set_adaptive_sampling(false);
-    grpc::ClientContext ctx;
-    auto reader = stub->SubmitAndWatch(&ctx, r);
-    v1::JobEvent e, last;
-    while (reader->Read(&e)) last = e;
-    EXPECT_TRUE(reader->Finish().ok());
-    return last.finished();
+    return run_to_end(*stub, r);
   };
   const v1::Job dijkstra = run(v1::GEODESICS_DIJKSTRA);
   ASSERT_EQ(dijkstra.state(), v1::JOB_STATE_SUCCEEDED) << dijkstra.error().message();
