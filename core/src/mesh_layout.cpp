@@ -138,16 +138,15 @@ Status check_off_layout(std::string_view text, std::string_view name) {
     if (!lines.next(&words)) return bad("OFF header lacks the vertex, face and edge counts");
     counts_words = words;
   }
-  if (counts_words.size() < 2) return bad("OFF header lacks the vertex, face and edge counts");
-  // OpenMesh reads three counts whatever the line holds: with two it would take the edge count
-  // from the first vertex and misread every line after it (a fuzzed file asked for 2 GiB).
+  // OpenMesh reads three counts whatever the line holds: with fewer it would take the rest from
+  // the first vertex and misread every line after it (a fuzzed file asked for 2 GiB).
   if (counts_words.size() < 3) {
     return bad("OFF header has only " + std::to_string(counts_words.size()) +
                " counts; it needs the vertex, face and edge counts (the edge count may be 0)");
   }
   long long counts[3] = {0, 0, 0};
   const char* names[3] = {"vertex", "face", "edge"};
-  for (std::size_t c = 0; c < std::min<std::size_t>(3, counts_words.size()); ++c) {
+  for (std::size_t c = 0; c < 3; ++c) {
     if (!parse_non_negative(counts_words[c], &counts[c]) || counts[c] > 0x7fffffffLL) {
       return bad(std::string("OFF header has an invalid ") + names[c] + " count '" +
                  std::string(counts_words[c].substr(0, 32)) + "'");

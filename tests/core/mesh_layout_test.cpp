@@ -60,6 +60,7 @@ TEST(MeshLayout, OffHeadersThatLieAreRefused) {
   expect_refused(check_off_layout("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1\n", "x"), "fewer than its 3 vertex ids");
   expect_refused(check_off_layout("OFF\n2 1\n0 0 0\n1 0 0\n0 1 0\n9999999993 0 1 2\n", "x"), "only 2 counts");
   expect_refused(check_off_layout("OFF\n3 1\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "x"), "vertex, face and edge counts");
+  expect_refused(check_off_layout("OFF 3\n0 0 0\n", "x"), "only 1 counts");
   expect_refused(check_off_layout("OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n", "x"), "invalid vertex id '-1'");
   expect_refused(check_off_layout("OFF\n", "x"), "lacks the vertex, face and edge counts");
   expect_refused(check_off_layout("OFF\n3 1 0\n0 0 0\n1 0 zero\n0 1 0\n3 0 1 2\n", "x"), "'zero' that is not a number");
