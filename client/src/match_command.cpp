@@ -1,3 +1,4 @@
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -18,7 +19,7 @@ namespace isocorr::cli {
 namespace {
 
 struct MatchArgs {
-  std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "hybrid";
+  std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "hybrid", as_stages = "0";
   bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false, landmarks = false;
   MatchOptions options;
 };
@@ -82,6 +83,26 @@ Result<std::optional<GroundTruth>> ground_truth_for(const MatchArgs& a, std::siz
   return std::optional<GroundTruth>();
 }
 
+// "none" or comma-separated numbers (sigma of each adaptive-sampling stage); range checks are
+// validate_options'.
+Result<std::vector<double>> parse_stage_list(const std::string& text) {
+  std::vector<double> out;
+  if (text == "none") return out;
+  std::size_t begin = 0;
+  while (begin <= text.size()) {
+    const std::size_t end = std::min(text.find(',', begin), text.size());
+    const std::string item = text.substr(begin, end - begin);
+    double value = 0;
+    const auto [ptr, ec] = std::from_chars(item.data(), item.data() + item.size(), value);
+    if (item.empty() || ec != std::errc() || ptr != item.data() + item.size()) {
+      return invalid_argument("--as-stages: '" + item + "' is not a number (give sigmas like 0,0.3 or 'none')");
+    }
+    out.push_back(value);
+    begin = end + 1;
+  }
+  return out;
+}
+
 int run_match(MatchArgs& a) {
   a.options.adaptive = !a.no_adaptive && !a.landmarks;
   a.options.landmarks_only = a.landmarks;
@@ -91,6 +112,9 @@ int run_match(MatchArgs& a) {
   auto method = geodesic_method_from_name(a.geodesics);
   if (!method) return report_error(method.error());
   a.options.geodesics = *method;
+  auto stages = parse_stage_list(a.as_stages);
+  if (!stages) return report_error(stages.error());
+  a.options.adaptive_stages = std::move(*stages);
   if (a.drop_outliers && a.options.outlier_factor == 0) a.options.outlier_factor = 3.0;
   if (Status s = validate_options(a.options); !s) return report_error(s.error());
   auto meshes = load_pair(a.source, a.target);
@@ -351,6 +375,10 @@ Runner add_match_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--locality", args->options.locality,
                   "sigma of the weights that trust near sample pairs more (normalised; 0: all alike, the paper)")
+      ->capture_default_str();
+  cmd->add_option("--as-stages", args->as_stages,
+                  "Adaptive sampling stages before the final one (--locality): a comma-separated sigma each "
+                  "(0: all pairs alike), or 'none'")
       ->capture_default_str();
   cmd->add_option("--alternatives", args->options.initial.max_alternatives,
                   "Initial bijections (near the small GA's best) whose maps are scored before one is chosen")

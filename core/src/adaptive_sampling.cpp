@@ -220,7 +220,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
     current_energy = energy();
     if (progress) {
       AdaptiveSamplingStats stats;
-      stats.iteration = sweep;
+      stats.iteration = options.first_sweep + sweep;
       stats.moved = moved;
       stats.energy = current_energy;
       stats.d_iso = map_d_iso(source, state);

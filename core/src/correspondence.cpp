@@ -184,6 +184,12 @@ Status validate_options(const MatchOptions& o) {
   if (!(o.locality >= 0) || !std::isfinite(o.locality)) {
     return invalid_argument("locality must be a non-negative number (0: all sample pairs weigh alike)");
   }
+  for (const double sigma : o.adaptive_stages) {
+    if (!(sigma >= 0) || !std::isfinite(sigma)) {
+      return invalid_argument("adaptive sampling stages must be non-negative numbers (0: all sample pairs alike)");
+    }
+  }
+  if (o.adaptive_stages.size() > 8) return invalid_argument("adaptive sampling takes at most 8 stages before the last");
   if (!(o.outlier_factor >= 0) || !std::isfinite(o.outlier_factor)) {
     return invalid_argument("outlier factor must be a non-negative number (0: keep every match)");
   }
@@ -268,16 +274,21 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     const auto t = Clock::now();
     AdaptiveSamplingOptions as_options = options.adaptive_sampling;
     as_options.threads = options.threads;
-    const auto weights = locality_weights(ga_source, options.locality);
-    auto as = adaptive_sampling(ga_source, target.graph, target_diameter, std::move(rows),
-                                as_options, progress, cancel, &target_solver, weights);
-    if (!as) return as.error();
+    std::vector<double> stages = options.adaptive_stages;
+    stages.push_back(options.locality);
+    for (const double sigma : stages) {
+      as_options.first_sweep = result->adaptive_sweeps;
+      const auto weights = locality_weights(ga_source, sigma);
+      auto as = adaptive_sampling(ga_source, target.graph, target_diameter, std::move(rows),
+                                  as_options, progress, cancel, &target_solver, weights);
+      if (!as) return as.error();
+      result->adaptive_sweeps += as->sweeps;
+      result->adaptive_moves += as->moves;
+      rows = std::move(as->target_rows);
+    }
     result->times.adaptive_sampling = since(t);
     if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result->times.adaptive_sampling);
     result->adaptive = true;
-    result->adaptive_sweeps = as->sweeps;
-    result->adaptive_moves = as->moves;
-    rows = std::move(as->target_rows);
     // Per-match d_iso over the final map, from the source sample matrix and the new rows.
     const std::size_t n = pi.size();
     const double inv = 1.0 / target_diameter;

@@ -57,6 +57,29 @@ TEST(Correspondence, BentPoseIsMatchedWithoutFlips) {
   EXPECT_LE(r->d_iso, r->ga_d_iso + 1e-12);  // adaptive sampling never makes D_iso worse here
 }
 
+TEST(Correspondence, AdaptiveSamplingRunsInStages) {
+  const auto pair = testing::posed_creatures(5, 0.0, 1.0);
+  MatchOptions options;
+  options.samples = 60;
+  for (const std::vector<double>& stages : {std::vector<double>{}, std::vector<double>{0.0},
+                                            std::vector<double>{0.0, 0.4}}) {
+    options.adaptive_stages = stages;
+    auto r = match_meshes(pair.source, pair.target, options);
+    ASSERT_TRUE(r) << r.error().message;
+    const MapEvaluation ev = evaluate(pair, *r);
+    EXPECT_LT(ev.D_grd, 0.05) << stages.size() << " stages";
+    EXPECT_LT(ev.frac_err_above_0_1, 0.1);
+    EXPECT_GE(r->adaptive_sweeps, stages.size() + 1);  // every stage sweeps at least once
+  }
+  options.adaptive_stages = {0.0, -0.1};
+  auto bad = match_meshes(pair.source, pair.target, options);
+  ASSERT_FALSE(bad);
+  EXPECT_EQ(bad.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(bad.error().message.find("stages"), std::string::npos) << bad.error().message;
+  options.adaptive_stages = std::vector<double>(9, 0.0);
+  EXPECT_FALSE(match_meshes(pair.source, pair.target, options));
+}
+
 TEST(Correspondence, RemeshedCopyIsMatched) {
   // Level 4 and level 5 share their first 2562 vertices; the finer mesh has a different
   // triangulation.
@@ -143,7 +166,10 @@ TEST(Correspondence, ProgressReportsPhasesInOrderAndTheChosenAlternative) {
         ++generations;
       }
     }
-    void adaptive_iteration(const AdaptiveSamplingStats& a) override { sweeps = a.iteration; }
+    void adaptive_iteration(const AdaptiveSamplingStats& a) override {
+      EXPECT_EQ(a.iteration, sweeps + 1);  // one count across the adaptive-sampling stages
+      sweeps = a.iteration;
+    }
     void bijection_chosen(const BijectionChoiceStats& c) override {
       events.push_back("chosen");
       choices.push_back(c);

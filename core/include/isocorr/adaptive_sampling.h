@@ -26,6 +26,9 @@ struct AdaptiveSamplingOptions {
   // Dijkstra run, and late sweeps make many moves that gain almost nothing.
   double min_gain = 0.0;
   unsigned threads = 0;  // Dijkstra runs in parallel (0: one per core); results do not depend on it
+  // Sweeps made by earlier stages on the same map: progress events number this run's sweeps
+  // from first_sweep + 1, so that a staged run reports one increasing count.
+  std::uint32_t first_sweep = 0;
 };
 
 struct AdaptiveSamplingResult {
