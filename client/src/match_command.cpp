@@ -19,7 +19,7 @@ namespace isocorr::cli {
 namespace {
 
 struct MatchArgs {
-  std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "hybrid", as_stages = "0";
+  std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "hybrid", as_stages = "none";
   bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false, landmarks = false;
   MatchOptions options;
 };

@@ -38,9 +38,10 @@ struct MatchOptions {
   // Adaptive sampling in stages: one run per sigma listed here (0: all pairs alike, Eq. 5 as in
   // the paper), each from where the last stopped, then the final run with `locality`. A uniform
   // stage first pulls back regions the GA placed coherently off (locality weights barely resist a
-  // shift of a whole region); the local one then fits the non-isometric detail: benchmark mean
-  // D_grd 0.0234 -> 0.0224 (docs/algorithm.md). Empty: the final run only.
-  std::vector<double> adaptive_stages = {0.0};
+  // shift of a whole region): benchmark mean D_grd 0.0234 -> 0.0224 with {0}, but one TOSCA pair
+  // then has 5% of matches off by more than 0.1 on every seed (3% without), so it is not the
+  // default (docs/algorithm.md). Empty: the final run only.
+  std::vector<double> adaptive_stages;
   double outlier_factor = 0;       // > 0: mark matches with d_iso above this x the mean (3 in the
                                    // author's code); 0 keeps every match unmarked
   unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
