@@ -1,6 +1,7 @@
 add_library(isocorr_core
   src/adaptive_sampling.cpp
   src/bijection_selection.cpp
+  src/candidate_refinement.cpp
   src/locality_weights.cpp
   src/vertex_clustering.cpp
   src/correspondence.cpp

@@ -3,6 +3,7 @@ include(GoogleTest)
 
 add_executable(isocorr_core_tests
   core/adaptive_sampling_test.cpp
+  core/candidate_refinement_test.cpp
   core/correspondence_test.cpp
   core/crossover_test.cpp
   core/dense_map_test.cpp

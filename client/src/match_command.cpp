@@ -36,8 +36,11 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
                 r.matches.size(), r.d_iso);
   }
   std::printf("  D_iso %.4f", r.d_iso);
-  if (r.adaptive) std::printf(" (GA alone %.4f; adaptive sampling moved %u samples in %u sweeps)",
-                              r.ga_d_iso, r.adaptive_moves, r.adaptive_sweeps);
+  if (r.adaptive) {
+    std::printf(" (GA alone %.4f; re-assignment onto candidates moved %u in %u rounds; adaptive sampling moved %u "
+                "samples in %u sweeps)",
+                r.ga_d_iso, r.candidate_moves, r.candidate_rounds, r.adaptive_moves, r.adaptive_sweeps);
+  }
   std::printf("\n  seed %llu  generations %u (%s)  initial bijection: %zu extremity matches, D_iso %.4f\n",
               static_cast<unsigned long long>(r.seed), r.generations, r.ga_stop.c_str(),
               r.initial_bijection.size(), r.initial_bijection_d_iso);
@@ -379,6 +382,13 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_option("--as-stages", args->as_stages,
                   "Adaptive sampling stages before the final one (--locality): a comma-separated sigma each "
                   "(0: all pairs alike), or 'none'")
+      ->capture_default_str();
+  cmd->add_option("--candidates", args->options.candidate_factor,
+                  "Before adaptive sampling, re-assign all matches at once onto about this many x N evenly spread "
+                  "target vertices (0: off)")
+      ->capture_default_str();
+  cmd->add_option("--candidate-rounds", args->options.candidate_rounds,
+                  "Assignment rounds of that re-assignment at most")
       ->capture_default_str();
   cmd->add_option("--alternatives", args->options.initial.max_alternatives,
                   "Initial bijections (near the small GA's best) whose maps are scored before one is chosen")

@@ -5,10 +5,12 @@
 #include <numeric>
 #include <optional>
 
+#include "isocorr/candidate_refinement.h"
 #include "isocorr/correspondence_problem.h"
 #include "isocorr/locality_weights.h"
 #include "isocorr/outliers.h"
 #include "isocorr/parallel.h"
+#include "isocorr/vertex_clustering.h"
 
 namespace isocorr {
 namespace {
@@ -190,6 +192,8 @@ Status validate_options(const MatchOptions& o) {
     }
   }
   if (o.adaptive_stages.size() > 8) return invalid_argument("adaptive sampling takes at most 8 stages before the last");
+  if (o.candidate_factor > 16) return invalid_argument("candidate factor must be at most 16 (candidates per match)");
+  if (o.candidate_rounds > 100) return invalid_argument("candidate rounds must be at most 100");
   if (!(o.outlier_factor >= 0) || !std::isfinite(o.outlier_factor)) {
     return invalid_argument("outlier factor must be a non-negative number (0: keep every match)");
   }
@@ -274,6 +278,18 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     const auto t = Clock::now();
     AdaptiveSamplingOptions as_options = options.adaptive_sampling;
     as_options.threads = options.threads;
+    // The GA's map lives on the N target samples; first re-assign it at once onto about
+    // candidate_factor x N evenly spread vertices (candidate_refinement.h).
+    if (options.candidate_factor > 0) {
+      auto clusters = cluster_vertices(target.mesh, std::size_t{options.candidate_factor} * pi.size());
+      if (!clusters) return clusters.error();
+      const auto weights = locality_weights(ga_source, options.locality);
+      auto refined = refine_on_candidates(ga_source, target.graph, target_diameter, rows, clusters->original_vertex,
+                                          weights, options.candidate_rounds, &target_solver, options.threads, cancel);
+      if (!refined) return refined.error();
+      result->candidate_rounds = refined->rounds;
+      result->candidate_moves = refined->moves;
+    }
     std::vector<double> stages = options.adaptive_stages;
     stages.push_back(options.locality);
     for (const double sigma : stages) {

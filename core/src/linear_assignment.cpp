@@ -5,11 +5,15 @@
 namespace isocorr {
 
 std::vector<std::uint32_t> linear_assignment(std::span<const double> cost, std::size_t n) {
+  return linear_assignment(cost, n, n);
+}
+
+std::vector<std::uint32_t> linear_assignment(std::span<const double> cost, std::size_t n, std::size_t m) {
   // 1-based potentials u (rows), v (columns); match[j] = row matched to column j (0: none).
   const double inf = std::numeric_limits<double>::infinity();
-  std::vector<double> u(n + 1, 0.0), v(n + 1, 0.0), min_to(n + 1);
-  std::vector<std::size_t> match(n + 1, 0), way(n + 1, 0);
-  std::vector<char> used(n + 1);
+  std::vector<double> u(n + 1, 0.0), v(m + 1, 0.0), min_to(m + 1);
+  std::vector<std::size_t> match(m + 1, 0), way(m + 1, 0);
+  std::vector<char> used(m + 1);
   for (std::size_t i = 1; i <= n; ++i) {
     match[0] = i;
     std::size_t j0 = 0;
@@ -20,9 +24,9 @@ std::vector<std::uint32_t> linear_assignment(std::span<const double> cost, std::
       const std::size_t i0 = match[j0];
       double delta = inf;
       std::size_t j1 = 0;
-      for (std::size_t j = 1; j <= n; ++j) {
+      for (std::size_t j = 1; j <= m; ++j) {
         if (used[j]) continue;
-        const double reduced = cost[(i0 - 1) * n + (j - 1)] - u[i0] - v[j];
+        const double reduced = cost[(i0 - 1) * m + (j - 1)] - u[i0] - v[j];
         if (reduced < min_to[j]) {
           min_to[j] = reduced;
           way[j] = j0;
@@ -32,7 +36,7 @@ std::vector<std::uint32_t> linear_assignment(std::span<const double> cost, std::
           j1 = j;
         }
       }
-      for (std::size_t j = 0; j <= n; ++j) {
+      for (std::size_t j = 0; j <= m; ++j) {
         if (used[j]) {
           u[match[j]] += delta;
           v[j] -= delta;
@@ -49,7 +53,9 @@ std::vector<std::uint32_t> linear_assignment(std::span<const double> cost, std::
     } while (j0 != 0);
   }
   std::vector<std::uint32_t> assignment(n);
-  for (std::size_t j = 1; j <= n; ++j) assignment[match[j] - 1] = static_cast<std::uint32_t>(j - 1);
+  for (std::size_t j = 1; j <= m; ++j) {
+    if (match[j] != 0) assignment[match[j] - 1] = static_cast<std::uint32_t>(j - 1);
+  }
   return assignment;
 }
 

@@ -42,6 +42,14 @@ struct MatchOptions {
   // then has 5% of matches off by more than 0.1 on every seed (3% without), so it is not the
   // default (docs/algorithm.md). Empty: the final run only.
   std::vector<double> adaptive_stages;
+  // Before adaptive sampling, re-assign all matches at once onto about candidate_factor x N
+  // evenly spread target vertices (candidate_refinement.h; vertex clustering picks them), at
+  // most candidate_rounds times. 0: off (the GA's target samples go to adaptive sampling).
+  // Benchmark mean D_grd 0.0234 -> 0.0217 (seeds 2, 3: 0.0233 -> 0.0216, 0.0240 -> 0.0218), no
+  // match off by more than 0.2 on any pair (three pairs before); factors 3 and 4 gave 0.0226
+  // and 0.0220 (docs/algorithm.md).
+  std::uint32_t candidate_factor = 2;
+  std::uint32_t candidate_rounds = 5;
   double outlier_factor = 0;       // > 0: mark matches with d_iso above this x the mean (3 in the
                                    // author's code); 0 keeps every match unmarked
   unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
@@ -119,6 +127,7 @@ struct MatchResult {
   double ga_fitness = 0;             // elite fitness (1 - D_iso with phi' = phi)
   bool adaptive = false;
   std::uint32_t adaptive_sweeps = 0, adaptive_moves = 0;
+  std::uint32_t candidate_rounds = 0, candidate_moves = 0;  // candidate_refinement.h, before it
   std::uint64_t seed = 0;
   std::size_t samples = 0;
   double outlier_factor = 0;         // as asked; 0 = no outlier marking

@@ -63,6 +63,8 @@ class GeodesicRows {
   // The same with the distances of `solver` (distance_solver.h).
   void compute(const EdgeGraph& graph, const DistanceSolver& solver, std::uint32_t source);
   void recompute(std::size_t r, const EdgeGraph& graph, const DistanceSolver& solver, std::uint32_t source);
+  // Puts back row r as it was for `source` (a copy kept from before a recompute). O(#V).
+  void restore(std::size_t r, std::uint32_t source, std::span<const float> distances);
   // Keeps only the first k rows.
   void truncate(std::size_t k);
   std::size_t bytes() const { return data_.size() * sizeof(float); }
