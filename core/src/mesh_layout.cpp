@@ -30,11 +30,34 @@ std::optional<std::size_t> line_with_non_finite_number(std::string_view text) {
         while (i < l.size() && (l[i] == ' ' || l[i] == '\t' || l[i] == '\r')) ++i;
         std::size_t j = i;
         while (j < l.size() && l[j] != ' ' && l[j] != '\t' && l[j] != '\r') ++j;
+        // Under 32 characters, digits, signs, points and an exponent cannot spell a non-finite
+        // value except by overflow (1e999), so tokens without a letter other than e/E are
+        // skipped and plain numbers go through from_chars; only the rest meets strtod.
         if (j > i && j - i < 32) {
-          const std::string token(l.substr(i, j - i));
-          char* stop = nullptr;
-          const double v = std::strtod(token.c_str(), &stop);
-          if (stop == token.c_str() + token.size() && !std::isfinite(v)) return line;
+          const char* first = l.data() + i;
+          const char* last = l.data() + j;
+          bool letters = false, exponent = false;
+          for (const char* c = first; c != last; ++c) {
+            if (*c == 'e' || *c == 'E') {
+              exponent = true;
+            } else if (std::isalpha(static_cast<unsigned char>(*c))) {
+              letters = true;
+            }
+          }
+          if (letters || exponent) {
+            double v = 0;
+            const auto r = std::from_chars(first, last, v);
+            if (r.ec == std::errc() && r.ptr == last) {
+              if (!std::isfinite(v)) return line;
+            } else if (letters || r.ec == std::errc::result_out_of_range || *first == '+') {
+              char token[32];
+              std::memcpy(token, first, static_cast<std::size_t>(last - first));
+              token[last - first] = '\0';
+              char* stop = nullptr;
+              const double w = std::strtod(token, &stop);
+              if (stop == token + (last - first) && !std::isfinite(w)) return line;
+            }
+          }
         }
         i = j;
       }
@@ -47,9 +70,9 @@ std::optional<std::size_t> line_with_non_finite_number(std::string_view text) {
 
 namespace {
 
-// Whitespace-separated words of one line.
-std::vector<std::string_view> split_words(std::string_view line) {
-  std::vector<std::string_view> words;
+// Whitespace-separated words of one line, into `words` (cleared first; its capacity is reused).
+void split_words(std::string_view line, std::vector<std::string_view>& words) {
+  words.clear();
   std::size_t i = 0;
   while (i < line.size()) {
     while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i]))) ++i;
@@ -58,6 +81,11 @@ std::vector<std::string_view> split_words(std::string_view line) {
     if (j > i) words.push_back(line.substr(i, j - i));
     i = j;
   }
+}
+
+std::vector<std::string_view> split_words(std::string_view line) {
+  std::vector<std::string_view> words;
+  split_words(line, words);
   return words;
 }
 
@@ -74,7 +102,7 @@ class LineCursor {
       pos_ = end + 1;
       ++line_number_;
       if (const auto hash = line.find('#'); hash != std::string_view::npos) line = line.substr(0, hash);
-      *words = split_words(line);
+      split_words(line, *words);
       if (!words->empty()) return true;
     }
     return false;

@@ -107,6 +107,15 @@ TEST(MeshLayout, NonFiniteTokensAreFoundByLine) {
   EXPECT_EQ(line_with_non_finite_number("1 2 3\n4 nan 6\n"), 2u);
   EXPECT_EQ(line_with_non_finite_number("# nan here is a comment\n1 2 3\n"), std::nullopt);
   EXPECT_EQ(line_with_non_finite_number("1 -inf 3\n"), 1u);
+  // Every spelling strtod turns into a non-finite value, and only those.
+  EXPECT_EQ(line_with_non_finite_number("0 0 0\n1 +INF 2\n"), 2u);
+  EXPECT_EQ(line_with_non_finite_number("0 0 0\n1 Infinity 2\n"), 2u);
+  EXPECT_EQ(line_with_non_finite_number("0 0 0\n1 NaN(7) 2\n"), 2u);
+  EXPECT_EQ(line_with_non_finite_number("1 2 3\n0 0 0\n4 1e999 6\n"), 3u);    // overflow
+  EXPECT_EQ(line_with_non_finite_number("1 2 3\n0 0 0\n4 -1E+400 6\n"), 3u);  // overflow
+  EXPECT_EQ(line_with_non_finite_number("1 2 3\n0 0 0\n4 0x1p99999 6\n"), 3u);
+  EXPECT_EQ(line_with_non_finite_number("1e-999 2.5e3 -3E-2 +4e1 0x1p3 12345678901234567890\n"), std::nullopt);
+  EXPECT_EQ(line_with_non_finite_number("information 1 2\n"), std::nullopt);  // a word, not a number
 }
 
 TEST(MeshLayout, BinaryStlIsRecognisedByItsExactSize) {
