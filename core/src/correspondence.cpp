@@ -347,10 +347,14 @@ std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target
     per_vertex += 1000;  // the heat method's two Cholesky factors
     if (options.geodesics == GeodesicMethod::kHybrid) per_vertex += 4 * n;  // its rows at the samples
   }
+  // The re-assignment onto candidates keeps the moved matches' previous target rows (up to N).
+  const std::size_t candidates = options.adaptive && options.candidate_factor > 0 && !options.landmarks_only
+                                     ? target_vertices * 4 * n
+                                     : 0;
   const std::size_t population = options.ga.population != 0 ? options.ga.population : 10 * n;
   const std::size_t ga = options.landmarks_only ? 0 : 8 * population * n;
   const std::size_t matrices = 4 * 4 * n * n;  // two sample matrices and the GA's problem copies
-  return (source_vertices + target_vertices) * per_vertex + ga + matrices + (std::size_t{24} << 20);
+  return (source_vertices + target_vertices) * per_vertex + candidates + ga + matrices + (std::size_t{24} << 20);
 }
 
 Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source, TriangleMesh target,

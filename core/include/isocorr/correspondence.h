@@ -69,7 +69,8 @@ Status validate_options(const MatchOptions& options);
 // Peak memory (bytes) of match_meshes on meshes of these vertex counts, estimated from the
 // data structures it builds: per mesh the parse and the mesh, edge graph, normals and areas
 // (~800 bytes a vertex) and 4 (max(N, 100) + N) bytes a vertex of distance rows (with the heat
-// method's factors another ~1000, under hybrid also its N rows); the GA's two
+// method's factors another ~1000, under hybrid also its N rows; 4 N bytes a target vertex for the
+// rows the re-assignment onto candidates keeps while it tries a round); the GA's two
 // generations of P = 10 N permutations (8 P N bytes); the sample matrices; 24 MiB of process.
 // Measured peak RSS of `isocorr match` is 0.81-1.02x of it (TOSCA, SCAPE, FAUST, N 100-300). O(1).
 std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target_vertices,
