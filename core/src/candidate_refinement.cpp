@@ -40,20 +40,8 @@ Result<CandidateRefinementStats> refine_on_candidates(const SampleSet& source, c
   const unsigned n_threads = threads == 0 ? default_thread_count() : threads;
   const double inv = 1.0 / diameter;
 
-  // Locality-weighted D_iso of the current map (rows symmetrised), the energy a round must lower.
-  const auto energy = [&] {
-    double total = 0, weight = 0;
-    for (std::size_t i = 0; i < n; ++i) {
-      for (std::size_t l = 0; l < n; ++l) {
-        if (l == i) continue;
-        const double w = pair_weight(weights, n, i, l);
-        const double dt = 0.5 * (rows.row(i)[rows.source(l)] + rows.row(l)[rows.source(i)]) * inv;
-        total += w * std::abs(source.distance(i, l) - dt);
-        weight += w;
-      }
-    }
-    return weight > 0 ? total / weight : 0.0;
-  };
+  // The energy a round must lower: the map's locality-weighted D_iso.
+  const auto energy = [&] { return weighted_map_d_iso(source, rows, diameter, weights); };
 
   CandidateRefinementStats stats;
   double current = energy();

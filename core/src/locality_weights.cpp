@@ -35,4 +35,21 @@ double weighted_map_d_iso(const SampleSet& source, const SampleSet& target,
   return weight > 0 ? total / weight : 0.0;
 }
 
+double weighted_map_d_iso(const SampleSet& source, const GeodesicRows& rows, double diameter,
+                          std::span<const float> weights) {
+  const std::size_t n = rows.n_rows();
+  const double half_inv = 0.5 / diameter;
+  double total = 0, weight = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t l = 0; l < n; ++l) {
+      if (l == i) continue;
+      const double w = pair_weight(weights, n, i, l);
+      const double dt = (rows.row(i)[rows.source(l)] + rows.row(l)[rows.source(i)]) * half_inv;
+      total += w * std::abs(source.distance(i, l) - dt);
+      weight += w;
+    }
+  }
+  return weight > 0 ? total / weight : 0.0;
+}
+
 }  // namespace isocorr

@@ -12,6 +12,7 @@
 #include <span>
 #include <vector>
 
+#include "isocorr/geodesics.h"
 #include "isocorr/sample_set.h"
 
 namespace isocorr {
@@ -30,5 +31,10 @@ inline double pair_weight(std::span<const float> weights, std::size_t n, std::si
 // O(N^2).
 double weighted_map_d_iso(const SampleSet& source, const SampleSet& target,
                           std::span<const std::uint32_t> pi, std::span<const float> weights);
+
+// The same for a map given by target rows in match order (row i from match i's target vertex,
+// raw mesh units): D_t(i, l) = (row_i[x_l] + row_l[x_i]) / (2 diameter). O(N^2).
+double weighted_map_d_iso(const SampleSet& source, const GeodesicRows& target_rows, double target_diameter,
+                          std::span<const float> weights);
 
 }  // namespace isocorr

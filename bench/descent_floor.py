@@ -1,0 +1,151 @@
+#!/usr/bin/env python3
+"""Where does sample-by-sample descent on the matching energy end, from where it starts?
+
+For each pair of ../shared/data/pairs.tsv with a result in PAIRS_DIR (`bench/accuracy.py --out
+DIR` pairs files), the target samples are moved one at a time, each to the vertex within a
+normalised radius of 0.05 that minimises its locality-weighted distortion against all other
+samples (the energy of adaptive sampling without its radius term, on the evaluator's edge-path
+geodesics), sweep after sweep until nothing moves. It starts from
+  - the map in PAIRS_DIR ("map"),
+  - the ground-truth images of the source samples ("truth"),
+  - the ground-truth images moved --offset (0.035) in random directions ("random").
+Mean D_grd after each tells what the energy allows (truth), what errors of the GA's size but
+without its coherence cost (random), and what the given map reaches. This is the measurement
+behind core/include/isocorr/candidate_refinement.h (docs/algorithm.md).
+
+With --oracle, it also compares the energy of the given map with that of the best bijection onto
+the same target samples (by ground truth), under several objectives: > 1 means the best map has
+the higher distortion, so no search over those samples with that objective can reach it. Run it on
+GA-alone results (`bench/accuracy.py --no-adaptive --out DIR`).
+
+    bench/descent_floor.py PAIRS_DIR [--only SUBSTRING ...] [--objective l1|log|rel] [--sigma 0.2]
+                           [--oracle] [--data ../shared/data]
+
+Needs Debian's python3-numpy and python3-scipy (/usr/bin/python3) and ../shared/evaluator.
+"""
+
+import argparse
+import csv
+import os
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def pair_cost(objective, ds, dt):
+    if objective == 'l1':
+        return np.abs(ds - dt)
+    if objective == 'l2':
+        return (ds - dt) ** 2
+    if objective == 'rel':
+        return np.abs(ds - dt) / (ds + dt + 0.02)
+    if objective == 'log':
+        return np.abs(np.log((dt + 0.01) / (ds + 0.01)))
+    raise ValueError(objective)
+
+
+def weights_of(dss, sigma):
+    w = np.ones_like(dss) if sigma <= 0 else np.exp(-(dss / sigma) ** 2)
+    np.fill_diagonal(w, 0)
+    return w
+
+
+def energy(objective, dss, w, dtt):
+    c = pair_cost(objective, dss, dtt)
+    np.fill_diagonal(c, 0)
+    return (w * c).sum() / w.sum()
+
+
+def descend(objective, dss, w, geo, x, rows, radius=0.05, max_sweeps=15):
+    """Coordinate descent; rows[i] is the normalised row of x[i]. Returns the new vertices."""
+    x, rows = x.copy(), rows.copy()
+    for _ in range(max_sweeps):
+        moved = 0
+        for i in range(len(x)):
+            cand = np.where(rows[i] <= radius)[0]
+            c = w[i, :, None] * pair_cost(objective, dss[i, :, None], rows[:, cand])
+            c[i] = 0
+            v = int(cand[np.argmin(c.sum(0))])
+            if v != x[i]:
+                x[i] = v
+                rows[i] = geo.normalized(geo.rows([v]))[0]
+                moved += 1
+        if moved == 0:
+            break
+    return x
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('pairs_dir')
+    ap.add_argument('--data', default=os.path.join(HERE, '..', '..', 'shared', 'data'))
+    ap.add_argument('--only', nargs='*', default=[])
+    ap.add_argument('--objective', default='l1', choices=['l1', 'l2', 'rel', 'log'])
+    ap.add_argument('--sigma', type=float, default=0.2)
+    ap.add_argument('--offset', type=float, default=0.035)
+    ap.add_argument('--oracle', action='store_true')
+    a = ap.parse_args()
+    sys.path.insert(0, os.path.join(a.data, '..', 'evaluator'))
+    import metrics as M  # the independent evaluator's geodesics and normaliser
+    from scipy.optimize import linear_sum_assignment
+
+    rng = np.random.default_rng(5)
+    totals = {}
+    for r in csv.DictReader(open(os.path.join(a.data, 'pairs.tsv')), delimiter='\t'):
+        stem = (r['source'] + '__' + r['target']).replace('/', '-').replace('.off', '')
+        if a.only and not any(o in stem for o in a.only):
+            continue
+        path = os.path.join(a.pairs_dir, stem + '.pairs')
+        if not os.path.exists(path):
+            continue
+        ms, mt = M.load_off(os.path.join(a.data, r['source'])), M.load_off(os.path.join(a.data, r['target']))
+        gs, gt = M.MeshGeodesics(ms), M.MeshGeodesics(mt)
+        s, t = [np.array(v) for v in M.read_corr(path)[:2]]
+        if r['gt_kind'] == 'identity':
+            gamma = np.arange(ms.n_vertices)
+        else:
+            gamma = np.array([int(v) for v in open(os.path.join(a.data, r['gt_file'])).read().split()])
+        g = gamma[s]
+        known = g >= 0
+        s, t, g = s[known], t[known], g[known]
+        dss = gs.normalized(gs.rows(s))[:, s]
+        truth_rows = gt.normalized(gt.rows(g))
+        error = lambda x: float(np.mean([truth_rows[i, x[i]] for i in range(len(x))]))
+        w = weights_of(dss, a.sigma)
+        cells = {'map': error(t)}
+        map_rows = gt.normalized(gt.rows(t))
+        cells['map->'] = error(descend(a.objective, dss, w, gt, t, map_rows))
+        cells['truth->'] = error(descend(a.objective, dss, w, gt, g, truth_rows))
+        moved = g.copy()
+        for i in range(len(g)):
+            ring = np.where(np.abs(truth_rows[i] - a.offset) < 0.003)[0]
+            if len(ring):
+                moved[i] = rng.choice(ring)
+        cells['random->'] = error(descend(a.objective, dss, w, gt, moved, gt.normalized(gt.rows(moved))))
+        line = f'{stem[:50]:50s} ' + ' '.join(f'{k} {v:.4f}' for k, v in cells.items())
+        if a.oracle:
+            cost = truth_rows[:, t]
+            _, perm = linear_sum_assignment(cost)
+            dtt = map_rows[:, t]
+            dtt = 0.5 * (dtt + dtt.T)
+            for objective in ('l1', 'l2', 'rel', 'log'):
+                for sigma in (0.0, 0.2, 0.1):
+                    ww = weights_of(dss, sigma)
+                    ratio = energy(objective, dss, ww, dtt[np.ix_(perm, perm)]) / energy(objective, dss, ww, dtt)
+                    cells[f'{objective}/{sigma}'] = ratio
+                    line += f' {objective}/{sigma} {ratio:.3f}'
+        for k, v in cells.items():
+            totals.setdefault(k, []).append(v)
+        print(line, flush=True)
+    if totals:
+        print('mean ' + ' '.join(f'{k} {np.mean(v):.4f}' for k, v in totals.items()))
+        if a.oracle:
+            lower = {k: int(sum(x < 1 for x in v)) for k, v in totals.items() if '/' in k}
+            print(f'pairs where the best map onto the same samples has the lower energy (of {len(totals["map"])}): {lower}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
