@@ -390,6 +390,9 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_option("--candidate-rounds", args->options.candidate_rounds,
                   "Assignment rounds of that re-assignment at most")
       ->capture_default_str();
+  cmd->add_option("--cycles", args->options.adaptive_cycles,
+                  "Re-assignment onto candidates then adaptive sampling, this many times (1-10)")
+      ->capture_default_str();
   cmd->add_option("--alternatives", args->options.initial.max_alternatives,
                   "Initial bijections (near the small GA's best) whose maps are scored before one is chosen")
       ->capture_default_str();

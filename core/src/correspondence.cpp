@@ -194,6 +194,9 @@ Status validate_options(const MatchOptions& o) {
   if (o.adaptive_stages.size() > 8) return invalid_argument("adaptive sampling takes at most 8 stages before the last");
   if (o.candidate_factor > 16) return invalid_argument("candidate factor must be at most 16 (candidates per match)");
   if (o.candidate_rounds > 100) return invalid_argument("candidate rounds must be at most 100");
+  if (o.adaptive_cycles < 1 || o.adaptive_cycles > 10) {
+    return invalid_argument("adaptive cycles must be between 1 and 10, got " + std::to_string(o.adaptive_cycles));
+  }
   if (!(o.outlier_factor >= 0) || !std::isfinite(o.outlier_factor)) {
     return invalid_argument("outlier factor must be a non-negative number (0: keep every match)");
   }
@@ -278,29 +281,36 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     const auto t = Clock::now();
     AdaptiveSamplingOptions as_options = options.adaptive_sampling;
     as_options.threads = options.threads;
-    // The GA's map lives on the N target samples; first re-assign it at once onto about
-    // candidate_factor x N evenly spread vertices (candidate_refinement.h).
+    // The GA's map lives on the N target samples: re-assign it at once onto about
+    // candidate_factor x N evenly spread vertices (candidate_refinement.h), then run adaptive
+    // sampling (its stages, then the final run); `adaptive_cycles` times.
+    std::vector<std::uint32_t> candidates;
     if (options.candidate_factor > 0) {
       auto clusters = cluster_vertices(target.mesh, std::size_t{options.candidate_factor} * pi.size());
       if (!clusters) return clusters.error();
-      const auto weights = locality_weights(ga_source, options.locality);
-      auto refined = refine_on_candidates(ga_source, target.graph, target_diameter, rows, clusters->original_vertex,
-                                          weights, options.candidate_rounds, &target_solver, options.threads, cancel);
-      if (!refined) return refined.error();
-      result->candidate_rounds = refined->rounds;
-      result->candidate_moves = refined->moves;
+      candidates = std::move(clusters->original_vertex);
     }
+    const auto local_weights = locality_weights(ga_source, options.locality);
     std::vector<double> stages = options.adaptive_stages;
     stages.push_back(options.locality);
-    for (const double sigma : stages) {
-      as_options.first_sweep = result->adaptive_sweeps;
-      const auto weights = locality_weights(ga_source, sigma);
-      auto as = adaptive_sampling(ga_source, target.graph, target_diameter, std::move(rows),
-                                  as_options, progress, cancel, &target_solver, weights);
-      if (!as) return as.error();
-      result->adaptive_sweeps += as->sweeps;
-      result->adaptive_moves += as->moves;
-      rows = std::move(as->target_rows);
+    for (std::uint32_t cycle = 0; cycle < options.adaptive_cycles; ++cycle) {
+      if (options.candidate_factor > 0) {
+        auto refined = refine_on_candidates(ga_source, target.graph, target_diameter, rows, candidates, local_weights,
+                                            options.candidate_rounds, &target_solver, options.threads, cancel);
+        if (!refined) return refined.error();
+        result->candidate_rounds += refined->rounds;
+        result->candidate_moves += refined->moves;
+      }
+      for (const double sigma : stages) {
+        as_options.first_sweep = result->adaptive_sweeps;
+        const auto weights = sigma == options.locality ? local_weights : locality_weights(ga_source, sigma);
+        auto as = adaptive_sampling(ga_source, target.graph, target_diameter, std::move(rows),
+                                    as_options, progress, cancel, &target_solver, weights);
+        if (!as) return as.error();
+        result->adaptive_sweeps += as->sweeps;
+        result->adaptive_moves += as->moves;
+        rows = std::move(as->target_rows);
+      }
     }
     result->times.adaptive_sampling = since(t);
     if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result->times.adaptive_sampling);

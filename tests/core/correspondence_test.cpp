@@ -69,7 +69,9 @@ TEST(Correspondence, AdaptiveSamplingRunsInStages) {
     const MapEvaluation ev = evaluate(pair, *r);
     EXPECT_LT(ev.D_grd, 0.05) << stages.size() << " stages";
     EXPECT_LT(ev.frac_err_above_0_1, 0.1);
-    EXPECT_GE(r->adaptive_sweeps, stages.size() + 1);  // every stage sweeps at least once
+    // Every stage of every cycle sweeps at least once.
+    EXPECT_GE(r->adaptive_sweeps, options.adaptive_cycles * (stages.size() + 1));
+    EXPECT_GE(r->candidate_rounds, options.adaptive_cycles);  // one re-assignment per cycle
   }
   options.adaptive_stages = {0.0, -0.1};
   auto bad = match_meshes(pair.source, pair.target, options);
@@ -78,6 +80,11 @@ TEST(Correspondence, AdaptiveSamplingRunsInStages) {
   EXPECT_NE(bad.error().message.find("stages"), std::string::npos) << bad.error().message;
   options.adaptive_stages = std::vector<double>(9, 0.0);
   EXPECT_FALSE(match_meshes(pair.source, pair.target, options));
+  options.adaptive_stages = {};
+  options.adaptive_cycles = 0;
+  auto no_cycle = match_meshes(pair.source, pair.target, options);
+  ASSERT_FALSE(no_cycle);
+  EXPECT_NE(no_cycle.error().message.find("adaptive cycles"), std::string::npos) << no_cycle.error().message;
 }
 
 TEST(Correspondence, RemeshedCopyIsMatched) {

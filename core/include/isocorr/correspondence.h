@@ -50,6 +50,10 @@ struct MatchOptions {
   // and 0.0220 (docs/algorithm.md).
   std::uint32_t candidate_factor = 2;
   std::uint32_t candidate_rounds = 5;
+  // Re-assignment then adaptive sampling, this many times (the second pass moves regions the
+  // first left coherently off): benchmark mean D_grd 0.0217 -> 0.0210 with 2 (seeds 2, 3:
+  // 0.0216 -> 0.0209, 0.0218 -> 0.0213; 3 cycles: 0.0209), +0.3 s a pair (docs/algorithm.md).
+  std::uint32_t adaptive_cycles = 2;
   double outlier_factor = 0;       // > 0: mark matches with d_iso above this x the mean (3 in the
                                    // author's code); 0 keeps every match unmarked
   unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
