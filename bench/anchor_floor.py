@@ -16,7 +16,6 @@ python3-scipy (/usr/bin/python3) and ../shared/evaluator.
 """
 
 import argparse
-import csv
 import os
 import sys
 
@@ -33,27 +32,15 @@ def main():
     a = ap.parse_args()
     sys.path.insert(0, os.path.join(a.data, '..', 'evaluator'))
     import metrics as M  # the independent evaluator's geodesics and normaliser
+    from bench_pairs import result_pairs
 
     modes = [('all', None), ('k10', 10), ('k20', 20), ('gauss0.2', 0.2)]
     print(f"{'pair':60s} " + ' '.join(f'{m:>16s}' for m, _ in modes))
-    for r in csv.DictReader(open(os.path.join(a.data, 'pairs.tsv')), delimiter='\t'):
-        if a.only and a.only not in r['source'] + ' ' + r['target']:
-            continue
-        stem = (r['source'] + '__' + r['target']).replace('/', '-').replace('.off', '')
-        pairs = os.path.join(a.pairs_dir, stem + '.pairs')
-        if not os.path.exists(pairs):
-            continue
-        ms, mt = M.load_off(os.path.join(a.data, r['source'])), M.load_off(os.path.join(a.data, r['target']))
-        gs, gt = M.MeshGeodesics(ms), M.MeshGeodesics(mt)
-        S = np.array(M.read_corr(pairs)[0])
-        if r['gt_kind'] == 'identity':
-            gamma = np.arange(ms.n_vertices)
-        else:
-            gamma = np.array([int(x) for x in open(os.path.join(a.data, r['gt_file'])).read().split()])
-        G = gamma[S]
+    keep = lambda row, stem: not a.only or a.only in row['source'] + ' ' + row['target']
+    for stem, gs, gt, S, _, G in result_pairs(M, a.data, a.pairs_dir, keep):
         known = G >= 0
         dss = gs.normalized(gs.rows(S))[:, S]
-        truth = np.full((len(S), mt.n_vertices), np.nan)
+        truth = np.full((len(S), gt.n), np.nan)
         truth[known] = gt.normalized(gt.rows(G[known]))
         cells = []
         for _, par in modes:

@@ -25,7 +25,6 @@ Needs Debian's python3-numpy and python3-scipy (/usr/bin/python3) and ../shared/
 """
 
 import argparse
-import csv
 import os
 import sys
 
@@ -90,24 +89,12 @@ def main():
     sys.path.insert(0, os.path.join(a.data, '..', 'evaluator'))
     import metrics as M  # the independent evaluator's geodesics and normaliser
     from scipy.optimize import linear_sum_assignment
+    from bench_pairs import result_pairs
 
     rng = np.random.default_rng(5)
     totals = {}
-    for r in csv.DictReader(open(os.path.join(a.data, 'pairs.tsv')), delimiter='\t'):
-        stem = (r['source'] + '__' + r['target']).replace('/', '-').replace('.off', '')
-        if a.only and not any(o in stem for o in a.only):
-            continue
-        path = os.path.join(a.pairs_dir, stem + '.pairs')
-        if not os.path.exists(path):
-            continue
-        ms, mt = M.load_off(os.path.join(a.data, r['source'])), M.load_off(os.path.join(a.data, r['target']))
-        gs, gt = M.MeshGeodesics(ms), M.MeshGeodesics(mt)
-        s, t = [np.array(v) for v in M.read_corr(path)[:2]]
-        if r['gt_kind'] == 'identity':
-            gamma = np.arange(ms.n_vertices)
-        else:
-            gamma = np.array([int(v) for v in open(os.path.join(a.data, r['gt_file'])).read().split()])
-        g = gamma[s]
+    keep = lambda row, stem: not a.only or any(o in stem for o in a.only)
+    for stem, gs, gt, s, t, g in result_pairs(M, a.data, a.pairs_dir, keep):
         known = g >= 0
         s, t, g = s[known], t[known], g[known]
         dss = gs.normalized(gs.rows(s))[:, s]
