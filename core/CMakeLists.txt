@@ -23,6 +23,7 @@ add_library(isocorr_core
   src/mesh_layout.cpp
   src/orientation.cpp
   src/outliers.cpp
+  src/distance_scale.cpp
   src/orientation_signature.cpp
   src/parallel.cpp
   src/procedural_shapes.cpp

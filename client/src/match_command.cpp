@@ -19,7 +19,8 @@ namespace isocorr::cli {
 namespace {
 
 struct MatchArgs {
-  std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "hybrid", as_stages = "none";
+  std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "hybrid", as_stages = "none",
+              scale = "area";
   bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false, landmarks = false;
   MatchOptions options;
 };
@@ -41,6 +42,8 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
                 "samples in %u sweeps)",
                 r.ga_d_iso, r.candidate_moves, r.candidate_rounds, r.adaptive_moves, r.adaptive_sweeps);
   }
+  std::printf("\n  distances compared by %s", r.distance_scale.c_str());
+  if (r.distance_scale == "area") std::printf(" (target's divided by %.4f)", r.distance_scale_ratio);
   std::printf("\n  seed %llu  generations %u (%s)  initial bijection: %zu extremity matches, D_iso %.4f\n",
               static_cast<unsigned long long>(r.seed), r.generations, r.ga_stop.c_str(),
               r.initial_bijection.size(), r.initial_bijection_d_iso);
@@ -115,6 +118,9 @@ int run_match(MatchArgs& a) {
   auto method = geodesic_method_from_name(a.geodesics);
   if (!method) return report_error(method.error());
   a.options.geodesics = *method;
+  if (!parse_distance_scale(a.scale, a.options.distance_scale)) {
+    return report_error(invalid_argument("--scale must be area or diameter, got '" + a.scale + "'"));
+  }
   auto stages = parse_stage_list(a.as_stages);
   if (!stages) return report_error(stages.error());
   a.options.adaptive_stages = std::move(*stages);
@@ -366,6 +372,12 @@ Runner add_match_command(CLI::App& app) {
                   "heat (heat method), or hybrid (edge paths choose samples and phi, the heat method drives GA and "
                   "adaptive sampling on sliver-free meshes); evaluation always uses edge paths")
       ->check(CLI::IsMember({"dijkstra", "heat", "hybrid"}))
+      ->capture_default_str();
+  cmd->add_option("--scale", args->scale,
+                  "How the shapes' distances are compared: area (the target's rescaled to the same surface area; "
+                  "falls back to diameter when the areas differ by more than 1.25x) or diameter (each shape by its "
+                  "own maximum geodesic distance, the paper)")
+      ->check(CLI::IsMember({"area", "diameter"}))
       ->capture_default_str();
   cmd->add_option("--as-radius", args->options.adaptive_sampling.search_radius,
                   "Adaptive sampling search radius (normalised; 0 = one-ring as in the paper)")

@@ -52,6 +52,7 @@ json to_json(const MatchResult& r) {
                                  {"alternatives_scored", r.initial_alternatives},
                                  {"chosen_alternative", r.chosen_alternative},
                                  {"finalists", alternatives}}},
+          {"distance_scale", {{"method", r.distance_scale}, {"ratio", r.distance_scale_ratio}}},
           {"ambiguous_symmetry", r.ambiguous_symmetry},
           {"runner_up_gap", std::isinf(r.runner_up_gap) ? json(nullptr) : json(r.runner_up_gap)},
           {"orientation", {{"used", r.orientation_used},

@@ -295,8 +295,8 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
         auto dst = rows.append(target_shape->rows.source(maps[k][i]));
         std::copy(src.begin(), src.end(), dst.begin());
       }
-      auto run = adaptive_sampling(source, target_shape->graph, target_shape->diameter, std::move(rows), as,
-                                   nullptr, cancel, &target_shape->solver, weights);
+      auto run = adaptive_sampling(source, target_shape->graph, target_shape->diameter * options.target_scale,
+                                   std::move(rows), as, nullptr, cancel, &target_shape->solver, weights);
       if (run) {
         choice.scores[k].screened_d_iso = run->weighted_d_iso_after;
         choice.scores[k].screened_area_mismatch = disk_profile_mismatch(

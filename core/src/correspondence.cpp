@@ -7,6 +7,7 @@
 
 #include "isocorr/candidate_refinement.h"
 #include "isocorr/correspondence_problem.h"
+#include "isocorr/distance_scale.h"
 #include "isocorr/locality_weights.h"
 #include "isocorr/outliers.h"
 #include "isocorr/parallel.h"
@@ -27,8 +28,13 @@ constexpr std::uint64_t kGeneticStream = 2;
 // screening).
 // ga_source/ga_target: the sample matrices of the GA and its polishing (the heat method's
 // under GeodesicMethod::kHybrid, else the same as source/target, which choose phi).
+// target/ga_target are at the matching's distance scale (distance_scale.h); plain_target and
+// plain_ga_target are the same samples normalised by the target's own diameter, for the
+// D_iso the result reports. target_scale: the factor between target and plain_target (for
+// the screening runs, which use the target shape's own rows).
 Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, const SampleSet& ga_source,
-                           const SampleSet& ga_target, const MatchOptions& options,
+                           const SampleSet& ga_target, const SampleSet& plain_target,
+                           const SampleSet& plain_ga_target, double target_scale, const MatchOptions& options,
                            const PreparedShape* source_shape, const PreparedShape* target_shape,
                            ProgressSink* progress, const CancelToken* cancel, std::vector<std::uint32_t>& pi) {
   MatchResult result;
@@ -45,6 +51,7 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   selection.threads = options.threads;
   selection.adaptive_sampling = options.adaptive_sampling;
   selection.locality = options.locality;
+  selection.target_scale = target_scale;
   const BijectionChoice choice = choose_bijection(source, target, phi->alternatives, selection, source_shape,
                                                   target_shape, cancel);
   if (cancel && cancel->stop_requested()) {
@@ -109,13 +116,13 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
       for (std::size_t l = 0; l < k; ++l) {
         if (l == i) continue;
         sum += std::abs(static_cast<double>(source.distance(marks[i].source, marks[l].source)) -
-                        target.distance(marks[i].target, marks[l].target));
+                        plain_target.distance(marks[i].target, marks[l].target));
       }
       result.matches.push_back({marks[i].source, source.vertex(marks[i].source), target.vertex(marks[i].target),
                                 k > 1 ? sum / static_cast<double>(k - 1) : 0.0});
       pi.push_back(marks[i].target);
     }
-    result.d_iso = result.ga_d_iso = result.paper_ga_d_iso = pairs_d_iso(source, target, marks);
+    result.d_iso = result.ga_d_iso = result.paper_ga_d_iso = pairs_d_iso(source, plain_target, marks);
     result.orientation_score = choice.scores[choice.chosen].orientation;  // of the map phi leads to
     if (!choice.orientation_used) {
       result.warnings.push_back("orientation unknown: a left-right mirrored map cannot be ruled out");
@@ -141,16 +148,16 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   result.ga_stop = ga_stop_name(run->stop);
   result.ga_fitness = run->best_fitness;
   pi = run->best;
-  result.paper_ga_d_iso = problem.map_d_iso(pi);
+  result.paper_ga_d_iso = weighted_map_d_iso(ga_source, plain_ga_target, pi, {});
   // The GA's fitness sees distances to phi only; a few assignment rounds against the whole
   // map (Eq. 2 with phi' = all matches) polish its elite (docs/algorithm.md).
   if (options.refinement_rounds > 0) {
     const auto weights = locality_weights(ga_source, options.locality);
     auto refined = refine_assignment(ga_source, ga_target, pi, orientation_cost, options.refinement_rounds, weights);
-    if (!weights.empty() || problem.map_d_iso(refined) < result.paper_ga_d_iso) pi = std::move(refined);
+    if (!weights.empty() || problem.map_d_iso(refined) < problem.map_d_iso(pi)) pi = std::move(refined);
   }
 
-  const auto d = per_match_d_iso(ga_source, ga_target, pi);
+  const auto d = per_match_d_iso(ga_source, plain_ga_target, pi);
   result.ga_target_samples = pi;
   result.matches.resize(pi.size());
   for (std::size_t i = 0; i < pi.size(); ++i) {
@@ -218,7 +225,8 @@ Result<MatchResult> match_sample_sets(const SampleSet& source, const SampleSet& 
   }
   const auto t = Clock::now();
   std::vector<std::uint32_t> pi;
-  auto result = run_ga(source, target, source, target, options, nullptr, nullptr, progress, cancel, pi);
+  auto result = run_ga(source, target, source, target, target, target, 1.0, options, nullptr, nullptr, progress,
+                       cancel, pi);
   if (!result) return result;
   result->outlier_factor = options.outlier_factor;
   result->outliers = mark_outliers(result->matches, options.outlier_factor);
@@ -248,9 +256,37 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
   const GeodesicRows& target_rows = refine ? target.refinement->rows : target.rows;
   const double target_diameter = refine ? target.refinement->diameter : target.diameter;
   const DistanceSolver& target_solver = refine ? target.refinement->solver : target.solver;
-  auto result = run_ga(source.samples, target.samples, ga_source, ga_target, options, &source, &target, progress,
-                       cancel, pi);
+  // The distance scale (distance_scale.h), decided on the shapes' own diameters and applied to
+  // the refinement's as well (both diameters change with the pose alike).
+  // (Areas of the part that is matched: other components, scan debris say, do not count.)
+  const auto area = [](const PreparedShape& s) {
+    double sum = 0;
+    for (std::size_t v = 0; v < s.vertex_areas.size(); ++v) {
+      if (s.graph.in_largest_component(static_cast<std::uint32_t>(v))) sum += s.vertex_areas[v];
+    }
+    return sum;
+  };
+  const double source_area = area(source), target_area = area(target);
+  const ScaleChoice scale =
+      choose_distance_scale(options.distance_scale, source_area, source.diameter, target_area, target.diameter);
+  double ga_scale = 1.0;
+  if (scale.ratio != 1.0) {
+    const double source_diameter = refine ? source.refinement->diameter : source.diameter;
+    ga_scale = std::sqrt(target_area / source_area) * source_diameter / target_diameter;
+  }
+  const double match_diameter = target_diameter * ga_scale;  // the target's normaliser when matching
+  std::optional<SampleSet> scaled_target, scaled_ga_target;
+  if (scale.ratio != 1.0) {
+    scaled_target = SampleSet::from_rows(target.rows, target.samples.size(), target.diameter * scale.ratio);
+    scaled_ga_target = refine ? SampleSet::from_rows(target_rows, ga_target.size(), match_diameter) : *scaled_target;
+  }
+  auto result = run_ga(source.samples, scaled_target ? *scaled_target : target.samples, ga_source,
+                       scaled_ga_target ? *scaled_ga_target : ga_target, target.samples, ga_target, scale.ratio, options,
+                       &source, &target, progress, cancel, pi);
   if (!result) return result.error();
+  result->distance_scale = scale.ratio != 1.0 ? "area" : "diameter";
+  result->distance_scale_ratio = scale.ratio;
+  if (scale.fell_back) result->warnings.push_back(scale.warning);
   if (coarse) {
     // Vertex ids of the coarse copies -> the meshes' own.
     const auto original = [](const PreparedShape& s, std::uint32_t v) {
@@ -295,7 +331,7 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
     stages.push_back(options.locality);
     for (std::uint32_t cycle = 0; cycle < options.adaptive_cycles; ++cycle) {
       if (options.candidate_factor > 0) {
-        auto refined = refine_on_candidates(ga_source, target.graph, target_diameter, rows, candidates, local_weights,
+        auto refined = refine_on_candidates(ga_source, target.graph, match_diameter, rows, candidates, local_weights,
                                             options.candidate_rounds, &target_solver, options.threads, cancel);
         if (!refined) return refined.error();
         result->candidate_rounds += refined->rounds;
@@ -304,7 +340,7 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
       for (const double sigma : stages) {
         as_options.first_sweep = result->adaptive_sweeps;
         const auto weights = sigma == options.locality ? local_weights : locality_weights(ga_source, sigma);
-        auto as = adaptive_sampling(ga_source, target.graph, target_diameter, std::move(rows),
+        auto as = adaptive_sampling(ga_source, target.graph, match_diameter, std::move(rows),
                                     as_options, progress, cancel, &target_solver, weights);
         if (!as) return as.error();
         result->adaptive_sweeps += as->sweeps;

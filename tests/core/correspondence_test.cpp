@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include <array>
 #include <set>
 
 #include "isocorr/evaluation.h"
@@ -261,6 +262,8 @@ TEST(Correspondence, SampleSetsGiveTheSameMatchesAsMeshes) {
   MatchOptions options;
   options.samples = 40;
   options.adaptive = false;
+  // Matrices carry no surface areas: they are compared by diameter, as the mesh run must be.
+  options.distance_scale = DistanceScale::kDiameter;
   // Without meshes there is no orientation, so compare against a mesh run that cannot use it.
   PreparedShape s2 = *s, t2 = *t;
   s2.normals.trusted = false;
@@ -271,6 +274,10 @@ TEST(Correspondence, SampleSetsGiveTheSameMatchesAsMeshes) {
     EXPECT_EQ(from_meshes->matches[i].target_vertex, from_matrices->matches[i].target_vertex);
   }
   EXPECT_FALSE(from_matrices->warnings.empty());  // orientation unknown is said
+  options.distance_scale = DistanceScale::kArea;
+  auto area = match_sample_sets(s->samples, t->samples, options);
+  ASSERT_TRUE(area);
+  EXPECT_EQ(area->distance_scale, "diameter");
 }
 
 TEST(Correspondence, BadOptionsAndInputsAreErrors) {
@@ -339,6 +346,85 @@ TEST(Correspondence, MemoryEstimateCoversWhatPreparationHoldsAndGrowsWithTheJob)
   MatchOptions landmarks = options;
   landmarks.landmarks_only = true;
   EXPECT_LT(estimate_match_bytes(mesh.n_vertices(), mesh.n_vertices(), landmarks), estimate);
+}
+
+}  // namespace
+}  // namespace isocorr
+
+namespace isocorr {
+namespace {
+
+TriangleMesh scaled(TriangleMesh mesh, double factor) {
+  for (auto& p : mesh.positions) p = {p[0] * factor, p[1] * factor, p[2] * factor};
+  return mesh;
+}
+
+TEST(Correspondence, DistancesAreComparedBySurfaceAreaAndTheScaleIsReported) {
+  const auto pair = testing::posed_creatures(3, 0.0, 0.5);
+  auto area = match_meshes(pair.source, pair.target, with_samples(40));
+  ASSERT_TRUE(area) << area.error().message;
+  EXPECT_EQ(area->distance_scale, "area");
+  EXPECT_GT(area->distance_scale_ratio, 0.9);
+  EXPECT_LT(area->distance_scale_ratio, 1.1);
+  EXPECT_LT(evaluate(pair, *area).D_grd, 0.05);
+
+  MatchOptions paper = with_samples(40);
+  paper.distance_scale = DistanceScale::kDiameter;
+  auto diameter = match_meshes(pair.source, pair.target, paper);
+  ASSERT_TRUE(diameter) << diameter.error().message;
+  EXPECT_EQ(diameter->distance_scale, "diameter");
+  EXPECT_EQ(diameter->distance_scale_ratio, 1.0);
+  EXPECT_LT(evaluate(pair, *diameter).D_grd, 0.05);
+
+  // A uniformly scaled copy has the same shape at any scale: ratio 1, the map exact.
+  auto copy = testing::permuted_creature(3, 0.4);
+  copy.target = scaled(copy.target, 3.0);
+  auto r = match_meshes(copy.source, copy.target, with_samples(40));
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->distance_scale, "area");
+  EXPECT_NEAR(r->distance_scale_ratio, 1.0, 1e-3);
+  EXPECT_LT(evaluate(copy, *r).D_grd, 0.01);
+  // Reported D_iso is the paper's (each shape by its own diameter), whatever the scale.
+  EXPECT_LT(r->d_iso, 0.01);
+}
+
+TEST(Correspondence, AreaScaleFallsBackToDiametersWhenTheAreasDisagree) {
+  auto pair = testing::posed_creatures(3, 0.0, 0.5);
+  // A partial target: every face with a vertex on one side of the centre is cut away.
+  double cx = 0;
+  for (const auto& p : pair.target.positions) cx += p[0];
+  cx /= static_cast<double>(pair.target.n_vertices());
+  std::vector<std::array<std::uint32_t, 3>> kept;
+  for (const auto& t : pair.target.triangles) {
+    bool keep = true;
+    for (std::uint32_t v : t) keep = keep && pair.target.positions[v][0] < cx;
+    if (keep) kept.push_back(t);
+  }
+  ASSERT_LT(kept.size(), pair.target.triangles.size() * 3 / 4);
+  pair.target.triangles = kept;
+  auto r = match_meshes(pair.source, pair.target, with_samples(30));
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->distance_scale, "diameter");
+  EXPECT_EQ(r->distance_scale_ratio, 1.0);
+  bool said = false;
+  for (const auto& w : r->warnings) said = said || w.find("partial") != std::string::npos;
+  EXPECT_TRUE(said);
+}
+
+TEST(Correspondence, AreaScaleCountsOnlyTheMatchedComponent) {
+  const auto pair = testing::posed_creatures(3, 0.0, 0.5);
+  auto plain = match_meshes(pair.source, pair.target, with_samples(30));
+  ASSERT_TRUE(plain) << plain.error().message;
+  // A large floating shell beside the target (fewer vertices, so not the matched component).
+  auto target = pair.target;
+  const TriangleMesh shell = icosphere(1);
+  const auto offset = static_cast<std::uint32_t>(target.n_vertices());
+  for (auto p : shell.positions) target.positions.push_back({p[0] * 50 + 200, p[1] * 50, p[2] * 50});
+  for (auto t : shell.triangles) target.triangles.push_back({t[0] + offset, t[1] + offset, t[2] + offset});
+  auto r = match_meshes(pair.source, target, with_samples(30));
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_EQ(r->distance_scale, "area");
+  EXPECT_DOUBLE_EQ(r->distance_scale_ratio, plain->distance_scale_ratio);
 }
 
 }  // namespace

@@ -41,6 +41,9 @@ struct SelectionOptions {
   // from MatchOptions::locality by the pipeline.
   double locality = 0.2;  // runner_up_gap below this is reported as ambiguous
   AdaptiveSamplingOptions adaptive_sampling;
+  // Factor the target's diameter is multiplied by for the screening runs (distance_scale.h;
+  // the target sample set passed in is already at that scale). Set by the pipeline.
+  double target_scale = 1.0;
   unsigned threads = 0;
 };
 

@@ -11,6 +11,7 @@
 
 #include "isocorr/adaptive_sampling.h"
 #include "isocorr/bijection_selection.h"
+#include "isocorr/distance_scale.h"
 #include "isocorr/genetic_algorithm.h"
 #include "isocorr/initial_bijection.h"
 #include "isocorr/mesh.h"
@@ -50,6 +51,11 @@ struct MatchOptions {
   // and 0.0220 (docs/algorithm.md).
   std::uint32_t candidate_factor = 2;
   std::uint32_t candidate_rounds = 5;
+  // How the two shapes' distances are compared (distance_scale.h): kArea rescales the target's
+  // so that both surfaces have the same area, for φ, the GA and adaptive sampling (reported
+  // D_iso stays the paper's, each shape by its own diameter). Benchmark mean D_grd 0.0210 ->
+  // 0.0195 (docs/algorithm.md); kDiameter is the paper's normalisation.
+  DistanceScale distance_scale = DistanceScale::kArea;
   // Re-assignment then adaptive sampling, this many times (the second pass moves regions the
   // first left coherently off): benchmark mean D_grd 0.0217 -> 0.0210 with 2 (seeds 2, 3:
   // 0.0216 -> 0.0209, 0.0218 -> 0.0213; 3 cycles: 0.0209), +0.3 s a pair (docs/algorithm.md).
@@ -133,6 +139,10 @@ struct MatchResult {
   bool adaptive = false;
   std::uint32_t adaptive_sweeps = 0, adaptive_moves = 0;
   std::uint32_t candidate_rounds = 0, candidate_moves = 0;  // candidate_refinement.h, before it
+  // The distance scale used (distance_scale.h): "area" or "diameter" (asked, or fallen back to
+  // with a warning), and the factor target distances were divided by (1 under "diameter").
+  std::string distance_scale = "diameter";
+  double distance_scale_ratio = 1.0;
   std::uint64_t seed = 0;
   std::size_t samples = 0;
   double outlier_factor = 0;         // as asked; 0 = no outlier marking

@@ -1,0 +1,46 @@
+// The scale at which two shapes' geodesic distances are compared.
+//
+// The paper normalises each shape by its own maximum geodesic distance. On real pairs that
+// maximum changes with the pose more than distances do elsewhere (a limb stretched at its tip,
+// a tail that bends): with the ground-truth map, the typical ratio of normalised target to
+// source distances (locality-weighted median over the 21 benchmark pairs) lies between 0.955
+// and 1.049, and the matching then shifts whole regions to make up for a few percent of scale.
+// Surface area is far less pose-dependent: with distances compared in units of sqrt(area) the
+// truth's ratio lies between 0.973 and 1.013 on the same pairs (bench/distance_scale.py;
+// docs/algorithm.md has what it does to the benchmark).
+#pragma once
+
+#include <string>
+
+namespace isocorr {
+
+enum class DistanceScale {
+  kDiameter,  // each shape by its own reference diameter (the paper)
+  kArea,      // the target's distances rescaled so that both surfaces have the same area
+};
+
+// Parses "area" / "diameter"; false for anything else.
+bool parse_distance_scale(const std::string& name, DistanceScale& out);
+const char* distance_scale_name(DistanceScale scale);
+
+// Beyond this factor between the two shapes' scales (either way) the areas are not trusted:
+// one surface is likely partial, or a scan has large extra parts.
+inline constexpr double kAreaScaleLimit = 1.25;
+
+struct ScaleChoice {
+  // Target distances normalised by the target's own diameter are divided by `ratio` before
+  // they are compared with the source's (1: the paper's normalisation).
+  double ratio = 1.0;
+  bool fell_back = false;  // kArea asked, but the ratio was beyond kAreaScaleLimit
+  std::string warning;     // one sentence when fell_back
+};
+
+// kArea: ratio = sqrt(target_area / source_area) x source_diameter / target_diameter, i.e. the
+// target's normaliser becomes source_diameter x sqrt(target_area / source_area). Areas in
+// squared mesh units and diameters in mesh units, all > 0 (else ratio 1, fell_back). When
+// the ratio lies beyond kAreaScaleLimit the paper's normalisation is kept and `warning` says so.
+// kDiameter: ratio 1. O(1).
+ScaleChoice choose_distance_scale(DistanceScale scale, double source_area, double source_diameter,
+                                  double target_area, double target_diameter);
+
+}  // namespace isocorr
