@@ -1,0 +1,90 @@
+#!/usr/bin/env python3
+"""How far apart are two shapes' distance scales, with each shape normalised by its diameter?
+
+For each pair of ../shared/data/pairs.tsv with a result in PAIRS_DIR (`bench/accuracy.py --out
+DIR` pairs files), the source samples of that result and their ground-truth images give the
+ratio of normalised target to source distances the true map has: the locality-weighted median
+(sigma 0.2, pairs above 0.02) of D_t / D_s on the evaluator's edge-path geodesics. Under the
+paper's normalisation (each shape by its own maximum geodesic distance) the ratio should be 1;
+the columns say what it is
+  - "diameter": with each shape normalised by its own diameter,
+  - "area":     with the target's distances rescaled so that both surfaces have the same area
+                (core/include/isocorr/distance_scale.h, isocorr's default),
+  - "map":      the same ratio over the result's own map (diameter normalisation): a map whose
+                ratio is nearer 1 than the truth's has made up for the scale by shifting regions.
+This is the measurement behind distance_scale.h (docs/algorithm.md).
+
+    bench/distance_scale.py PAIRS_DIR [--only SUBSTRING ...] [--data ../shared/data]
+
+Needs Debian's python3-numpy and python3-scipy (/usr/bin/python3) and ../shared/evaluator.
+"""
+
+import argparse
+import csv
+import os
+import sys
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def weighted_median(x, w):
+    order = np.argsort(x)
+    c = np.cumsum(w[order])
+    return float(x[order][np.searchsorted(c, c[-1] / 2)])
+
+
+def surface_area(mesh):
+    """Area of the mesh's faces (all components; the benchmark meshes have one)."""
+    v = mesh.vertices
+    f = np.asarray(mesh.faces)
+    return 0.5 * float(np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1).sum())
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('pairs_dir')
+    ap.add_argument('--data', default=os.path.join(HERE, '..', '..', 'shared', 'data'))
+    ap.add_argument('--only', nargs='*', default=[])
+    a = ap.parse_args()
+    sys.path.insert(0, os.path.join(a.data, '..', 'evaluator'))
+    import metrics as M  # the independent evaluator's geodesics and normaliser
+    from bench_pairs import pair_stem, result_pairs
+
+    files = {pair_stem(row): (row['source'], row['target'])
+             for row in csv.DictReader(open(os.path.join(a.data, 'pairs.tsv')), delimiter='\t')}
+    keep = lambda row, stem: not a.only or any(o in stem for o in a.only)
+    cols = {'diameter': [], 'area': [], 'map': []}
+    print(f'{"pair":55s} diameter   area    map')
+    for stem, gs, gt, s, t, g in result_pairs(M, a.data, a.pairs_dir, keep):
+        known = g >= 0
+        s, t, g = s[known], t[known], g[known]
+        ds = gs.normalized(gs.rows(s))[:, s]
+        w = np.exp(-(ds / 0.2) ** 2)
+        np.fill_diagonal(w, 0)
+        use = ds > 0.02
+
+        def ratio(x):
+            dt = gt.normalized(gt.rows(x))[:, x]
+            dt = 0.5 * (dt + dt.T)
+            return weighted_median(dt[use] / ds[use], w[use])
+
+        src, tgt = files[stem]
+        area_s = surface_area(M.load_off(os.path.join(a.data, src)))
+        area_t = surface_area(M.load_off(os.path.join(a.data, tgt)))
+        by_area = np.sqrt(area_t / area_s) * gs.diameter() / gt.diameter()
+        truth = ratio(g)
+        row = {'diameter': truth, 'area': truth / by_area, 'map': ratio(t)}
+        for k, v in row.items():
+            cols[k].append(v)
+        print(f'{stem[:55]:55s} ' + '  '.join(f'{v:.4f}' for v in row.values()), flush=True)
+    if cols['diameter']:
+        for k, v in cols.items():
+            v = np.array(v)
+            print(f'{k}: {v.min():.4f} to {v.max():.4f}, mean |1 - ratio| {np.mean(np.abs(1 - v)):.4f}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
