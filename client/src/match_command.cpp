@@ -268,6 +268,7 @@ v1::JobOptions to_job_options(const MatchArgs& a) {
   o.set_landmarks_only(a.landmarks);
   o.set_outlier_factor(a.drop_outliers && a.options.outlier_factor == 0 ? 3.0 : a.options.outlier_factor);
   o.set_geodesics(to_proto_geodesics(a.geodesics));
+  o.set_distance_scale(to_proto_distance_scale(a.scale));
   return o;
 }
 

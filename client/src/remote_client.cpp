@@ -364,6 +364,10 @@ v1::Geodesics to_proto_geodesics(const std::string& name) {
   return v1::GEODESICS_HYBRID;
 }
 
+v1::DistanceScale to_proto_distance_scale(const std::string& name) {
+  return name == "diameter" ? v1::DISTANCE_SCALE_DIAMETER : v1::DISTANCE_SCALE_AREA;
+}
+
 MatchResult to_match_result(const v1::JobResult& r) {
   MatchResult out;
   for (int i = 0; i < r.matches_size(); ++i) {
@@ -381,6 +385,8 @@ MatchResult to_match_result(const v1::JobResult& r) {
   out.orientation_used = r.orientation_score() >= 0;
   out.orientation_score = r.orientation_score() >= 0 ? r.orientation_score() : std::numeric_limits<double>::quiet_NaN();
   out.ambiguous_symmetry = r.ambiguous_symmetry();
+  if (!r.distance_scale().empty()) out.distance_scale = r.distance_scale();
+  out.distance_scale_ratio = r.distance_scale_ratio() > 0 ? r.distance_scale_ratio() : 1.0;
   out.warnings.assign(r.warnings().begin(), r.warnings().end());
   out.times.loading = r.times().loading();
   out.times.geodesics = r.times().geodesics();

@@ -93,6 +93,8 @@ MatchResult to_match_result(const v1::JobResult& result);
 
 // The job option for a --geodesics name ("hybrid", "dijkstra" or "heat"; CLI11 checks it).
 v1::Geodesics to_proto_geodesics(const std::string& name);
+// "diameter" -> DISTANCE_SCALE_DIAMETER, anything else (the CLI checks it) -> AREA.
+v1::DistanceScale to_proto_distance_scale(const std::string& name);
 
 // Replays a job event on a progress sink (the terminal line of in-process runs).
 void show_job_event(ProgressSink& sink, const v1::JobEvent& event);

@@ -111,7 +111,7 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       int priority = 0;
       double deadline = 0;
       bool no_adaptive = false, landmarks = false;
-      std::string geodesics = "hybrid";
+      std::string geodesics = "hybrid", scale = "area";
     };
     auto a = std::make_shared<SubmitArgs>();
     CLI::App* cmd = app.add_subcommand("submit", "Queue a job on the server; prints only its id");
@@ -125,6 +125,9 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     cmd->add_option("--priority", a->priority, "Higher runs first")->capture_default_str();
     cmd->add_option("--geodesics", a->geodesics, "hybrid, dijkstra (edge paths: faster) or heat (see match --help)")
         ->check(CLI::IsMember({"dijkstra", "heat", "hybrid"}))
+        ->capture_default_str();
+    cmd->add_option("--scale", a->scale, "area or diameter (see match --help)")
+        ->check(CLI::IsMember({"area", "diameter"}))
         ->capture_default_str();
     cmd->add_option("--deadline", a->deadline, "Seconds the job may take from now (0: none)");
     out.emplace_back(cmd, [a, &app] {
@@ -147,6 +150,7 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       o->set_priority(a->priority);
       o->set_deadline_seconds(a->deadline);
       o->set_geodesics(to_proto_geodesics(a->geodesics));
+      o->set_distance_scale(to_proto_distance_scale(a->scale));
       auto job = client.submit(request);
       if (!job) return report_error(job.error());
       std::printf("%s\n", job->job_id().c_str());

@@ -24,6 +24,14 @@ Result<MatchOptions> to_match_options(const v1::JobOptions& o, std::size_t max_s
     case v1::GEODESICS_HEAT: m.geodesics = GeodesicMethod::kHeat; break;
     default: return invalid_argument("geodesics " + std::to_string(static_cast<int>(o.geodesics())) + " is unknown");
   }
+  switch (o.distance_scale()) {
+    case v1::DISTANCE_SCALE_UNSPECIFIED:
+    case v1::DISTANCE_SCALE_AREA: m.distance_scale = DistanceScale::kArea; break;
+    case v1::DISTANCE_SCALE_DIAMETER: m.distance_scale = DistanceScale::kDiameter; break;
+    default:
+      return invalid_argument("distance_scale " + std::to_string(static_cast<int>(o.distance_scale())) +
+                              " is unknown");
+  }
   if (!(o.deadline_seconds() >= 0) || !std::isfinite(o.deadline_seconds())) {
     return invalid_argument("deadline_seconds must be a non-negative number");
   }
@@ -76,6 +84,8 @@ v1::JobResult to_proto(const MatchResult& r) {
   out.set_chosen_alternative(static_cast<std::uint32_t>(r.chosen_alternative));
   out.set_orientation_score(std::isnan(r.orientation_score) ? -1.0 : r.orientation_score);
   out.set_ambiguous_symmetry(r.ambiguous_symmetry);
+  out.set_distance_scale(r.distance_scale);
+  out.set_distance_scale_ratio(r.distance_scale_ratio);
   for (const auto& w : r.warnings) out.add_warnings(w);
   auto* t = out.mutable_times();
   t->set_loading(r.times.loading);

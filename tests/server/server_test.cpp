@@ -594,5 +594,32 @@ TEST(Server, GeodesicsAreAJobOptionWithShapesCachedPerMethod) {
   EXPECT_NE(st.error_message().find("geodesics"), std::string::npos) << st.error_message();
 }
 
+TEST(Server, DistanceScaleIsAJobOptionAndReported) {
+  Daemon d({"--workers", "1"});
+  auto stub = d.stub();
+  auto run = [&](v1::DistanceScale scale) {
+    v1::SubmitJobRequest r = creature_job(3, 0.6, 30);
+    r.mutable_options()->set_distance_scale(scale);
+    r.mutable_options()->set_adaptive_sampling(false);
+    return run_to_end(*stub, r);
+  };
+  const v1::Job area = run(v1::DISTANCE_SCALE_UNSPECIFIED);
+  ASSERT_EQ(area.state(), v1::JOB_STATE_SUCCEEDED) << area.error().message();
+  EXPECT_EQ(area.result().distance_scale(), "area");
+  EXPECT_GT(area.result().distance_scale_ratio(), 0.8);
+  EXPECT_LT(area.result().distance_scale_ratio(), 1.25);
+  const v1::Job paper = run(v1::DISTANCE_SCALE_DIAMETER);
+  ASSERT_EQ(paper.state(), v1::JOB_STATE_SUCCEEDED) << paper.error().message();
+  EXPECT_EQ(paper.result().distance_scale(), "diameter");
+  EXPECT_EQ(paper.result().distance_scale_ratio(), 1.0);
+  v1::SubmitJobRequest bad = creature_job(2, 0.6, 20);
+  bad.mutable_options()->set_distance_scale(static_cast<v1::DistanceScale>(7));
+  grpc::ClientContext ctx;
+  v1::Job job;
+  const grpc::Status st = stub->SubmitJob(&ctx, bad, &job);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(st.error_message().find("distance_scale"), std::string::npos) << st.error_message();
+}
+
 }  // namespace
 }  // namespace isocorr
