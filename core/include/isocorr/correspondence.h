@@ -29,7 +29,10 @@ struct MatchOptions {
   double tau = 0.125;              // descriptor compatibility threshold (paper)
   InitialBijectionOptions initial;
   GaOptions ga;                    // population 0 = 10 N
-  AdaptiveSamplingOptions adaptive_sampling{.alpha = 0.25, .search_radius = 0.05};
+  // alpha 0.1: with distances at the area scale (distance_scale below) the even-spacing term
+  // has less to correct; benchmark seeds 1-5 mean D_grd 0.0199 (alpha 0.25) -> 0.0192, largest
+  // share of a pair's matches off by more than 0.1 5% on every seed -> 3-6% (docs/algorithm.md).
+  AdaptiveSamplingOptions adaptive_sampling{.alpha = 0.1, .search_radius = 0.05};
   SelectionOptions selection;      // choosing phi among its alternatives (tau, threads and
                                    // adaptive sampling are taken from the fields above)
   std::uint32_t refinement_rounds = 5;  // assignment rounds polishing the GA's elite (0: off)
