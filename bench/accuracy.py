@@ -8,6 +8,10 @@ independent evaluator (../shared/evaluator/evaluate.py) and the two D_grd must a
 
     bench/accuracy.py [--binary build/client/isocorr] [--data ../shared/data] [--samples 100]
                       [--seed 1] [--no-adaptive] [--only SUBSTRING] [--check] [--out DIR]
+                      [--pairs bench/heldout_pairs.tsv]
+
+--pairs takes another list in pairs.tsv's form (paths relative to --data): bench/heldout_pairs.tsv
+holds pairs of the same meshes' other poses that no default was tuned on.
 """
 
 import argparse
@@ -34,9 +38,10 @@ def main():
     ap.add_argument('--check', action='store_true', help='cross-check D_grd with the Python evaluator')
     ap.add_argument('--extra', default='', help='extra arguments for isocorr match (one string)')
     ap.add_argument('--out', default='', help='keep JSON and pairs files here')
+    ap.add_argument('--pairs', default='', help='pair list (default: DATA/pairs.tsv)')
     a = ap.parse_args()
 
-    pairs_tsv = os.path.join(a.data, 'pairs.tsv')
+    pairs_tsv = a.pairs or os.path.join(a.data, 'pairs.tsv')
     if not os.path.exists(pairs_tsv):
         print(f'accuracy.py: {pairs_tsv} not found (the benchmark data lives in ../shared/data)', file=sys.stderr)
         return 2

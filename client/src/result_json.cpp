@@ -51,6 +51,7 @@ json to_json(const MatchResult& r) {
                                  {"generations", r.initial_generations},
                                  {"alternatives_scored", r.initial_alternatives},
                                  {"chosen_alternative", r.chosen_alternative},
+                                 {"screened_because_ambiguous", r.screened_because_ambiguous},
                                  {"finalists", alternatives}}},
           {"distance_scale", {{"method", r.distance_scale}, {"ratio", r.distance_scale_ratio}}},
           {"ambiguous_symmetry", r.ambiguous_symmetry},

@@ -273,18 +273,25 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   choice.chosen = finalists.front();
   choice.finalists = finalists;
   if (!shapes || finalists.size() == 1) return choice;
-  if (options.screening_sweeps == 0) {
-    // No screening: the refined maps themselves, with the area term, decide.
+  std::uint32_t sweeps = options.screening_sweeps;
+  if (sweeps == 0) {
+    // No screening: the refined maps themselves, with the area term, decide — unless that
+    // choice is ambiguous and ambiguous pairs are to be screened.
     choose_lowest(choice, finalists, [&](std::size_t k) {
       return choice.scores[k].weighted_d_iso + options.area_weight * choice.scores[k].area_mismatch;
     });
-    return choice;
+    if (options.ambiguous_screening_sweeps == 0 || !(choice.runner_up_gap < options.ambiguity_threshold)) {
+      return choice;
+    }
+    sweeps = options.ambiguous_screening_sweeps;
+    choice.screened_because_ambiguous = true;
+    choice.runner_up_gap = std::numeric_limits<double>::infinity();
   }
   choice.finalist_targets.resize(finalists.size());
 
   // Screening: a short adaptive-sampling run per finalist; the lowest D_iso wins.
   AdaptiveSamplingOptions as = options.adaptive_sampling;
-  as.max_sweeps = options.screening_sweeps;
+  as.max_sweeps = sweeps;
   as.threads = 1;  // the finalists are screened in parallel already
   parallel_for(finalists.size(), options.threads, [&](std::size_t b, std::size_t e) {
     for (std::size_t f = b; f < e; ++f) {

@@ -70,6 +70,7 @@ Result<MatchResult> run_ga(const SampleSet& source, const SampleSet& target, con
   result.chosen_alternative = choice.chosen;
   result.orientation_used = choice.orientation_used;
   result.runner_up_gap = choice.runner_up_gap;
+  result.screened_because_ambiguous = choice.screened_because_ambiguous;
   for (std::size_t f = 0; f < choice.finalists.size(); ++f) {
     const std::size_t k = choice.finalists[f];
     const CandidateScore& sc = choice.scores[k];

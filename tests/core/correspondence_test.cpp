@@ -6,6 +6,7 @@
 #include <vector>
 
 #include <array>
+#include <cmath>
 #include <set>
 
 #include "isocorr/evaluation.h"
@@ -425,6 +426,57 @@ TEST(Correspondence, AreaScaleCountsOnlyTheMatchedComponent) {
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->distance_scale, "area");
   EXPECT_DOUBLE_EQ(r->distance_scale_ratio, plain->distance_scale_ratio);
+}
+
+}  // namespace
+}  // namespace isocorr
+
+namespace isocorr {
+namespace {
+
+// An ambiguous unscreened choice is screened after all (short adaptive-sampling runs per
+// finalist), and the result says so; a clear one is not.
+TEST(Correspondence, AmbiguousChoicesOfPhiAreScreened) {
+  // A torus and a vertex-shuffled copy: its symmetries give several distinct, equally good maps.
+  testing::ShapePair pair;
+  pair.source = torus(1.0, 0.4, 48, 24);
+  const PermutedMesh shuffled = permute_vertices(pair.source, 5);
+  pair.target = shuffled.mesh;
+  pair.gt.target_of_source.assign(shuffled.new_id.begin(), shuffled.new_id.end());
+  MatchOptions options = with_samples(40);
+  options.adaptive = false;
+  options.selection.finalist_ratio = 100;     // several finalists
+  options.selection.ambiguity_threshold = 100;  // every choice counts as ambiguous
+  auto screened = match_meshes(pair.source, pair.target, options);
+  ASSERT_TRUE(screened) << screened.error().message;
+  ASSERT_GE(screened->alternatives.size(), 2u);
+  EXPECT_TRUE(screened->screened_because_ambiguous);
+  for (const auto& a : screened->alternatives) {
+    EXPECT_TRUE(std::isfinite(a.screened_d_iso));
+    EXPECT_EQ(a.target_vertices.size(), 40u);
+  }
+  // The lowest screened score (D_iso + area term) wins.
+  const auto score = [&](const ScreenedAlternative& a) {
+    return a.screened_d_iso + options.selection.area_weight * a.area_mismatch;
+  };
+  double best = 1e9, chosen = -1;
+  for (const auto& a : screened->alternatives) {
+    best = std::min(best, score(a));
+    if (a.chosen) chosen = score(a);
+  }
+  EXPECT_EQ(chosen, best);
+
+  options.selection.ambiguous_screening_sweeps = 0;
+  auto unscreened = match_meshes(pair.source, pair.target, options);
+  ASSERT_TRUE(unscreened) << unscreened.error().message;
+  EXPECT_FALSE(unscreened->screened_because_ambiguous);
+  for (const auto& a : unscreened->alternatives) EXPECT_TRUE(std::isnan(a.screened_d_iso));
+
+  options.selection.ambiguous_screening_sweeps = 3;
+  options.selection.ambiguity_threshold = 0;  // nothing is ambiguous
+  auto clear = match_meshes(pair.source, pair.target, options);
+  ASSERT_TRUE(clear) << clear.error().message;
+  EXPECT_FALSE(clear->screened_because_ambiguous);
 }
 
 }  // namespace

@@ -76,6 +76,17 @@ TEST(RealData, FaustPairIsNotTurnedFrontToBack) {
   EXPECT_GE(o->result.alternatives.size(), 2u);  // the turned map was a finalist, and lost
 }
 
+// Held out (bench/heldout_pairs.tsv): unscreened, this pair's choice of phi was ambiguous and
+// turned the body front to back (D_grd 0.296, 92% of matches off by more than 0.1); screening
+// ambiguous choices (SelectionOptions::ambiguous_screening_sweeps) gets it right.
+TEST(RealData, ScapeHeldOutPairIsNotTurnedFrontToBack) {
+  const auto o = match_identity_pair("scape/mesh000.off", "scape/mesh004.off");
+  if (!o) GTEST_SKIP() << "benchmark data not found at " << data_dir();
+  EXPECT_LT(o->evaluation.D_grd, 0.04);
+  EXPECT_LT(o->evaluation.frac_err_above_0_1, 0.05);
+  EXPECT_TRUE(o->result.screened_because_ambiguous);
+}
+
 // Screening the finalists with short adaptive-sampling runs (off by default) must reach the
 // same choice, and reports each finalist's screened D_iso and map.
 TEST(RealData, ScreeningTheFinalistsAgreesWithTheDefaultChoice) {

@@ -33,6 +33,12 @@ struct SelectionOptions {
   // decide). With the area term the choice was the same on every benchmark pair either way,
   // and screening costs ~100 Dijkstra runs per finalist and sweep, so it is off by default.
   std::uint32_t screening_sweeps = 0;
+  // When screening is off and the finalists' unscreened scores are within ambiguity_threshold
+  // of each other (the choice would be reported ambiguous), screen them after all with this
+  // many sweeps (0: never). Only ambiguous pairs pay for it: on the held-out SCAPE 000->004 the
+  // unscreened choice turned the body front to back (D_grd 0.296), the screened one did not
+  // (0.024; docs/algorithm.md).
+  std::uint32_t ambiguous_screening_sweeps = 3;
   // Finalists are ranked by screened D_iso + area_weight x disk-area profile mismatch: the
   // distances alone cannot tell a human's front from its back, the disk areas can.
   double area_weight = 1.0;
@@ -74,6 +80,9 @@ struct BijectionChoice {
   std::vector<std::size_t> finalists;  // candidates screened (distinct maps), best score first
   // Target vertex of every source sample in each finalist's screened map (finalists' order).
   std::vector<std::vector<std::uint32_t>> finalist_targets;
+  // The finalists were screened because their unscreened scores were ambiguous
+  // (SelectionOptions::ambiguous_screening_sweeps).
+  bool screened_because_ambiguous = false;
 };
 
 // Orientation mismatch between every source and target sample for landmarks phi:

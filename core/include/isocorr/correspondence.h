@@ -131,6 +131,9 @@ struct MatchResult {
   // be mirrored and deserves a check. runner_up_gap is the relative D_iso gap (inf: none).
   bool ambiguous_symmetry = false;
   double runner_up_gap = std::numeric_limits<double>::infinity();
+  // The finalists were screened by short adaptive-sampling runs because their unscreened
+  // scores were ambiguous (SelectionOptions::ambiguous_screening_sweeps).
+  bool screened_because_ambiguous = false;
   std::vector<ScreenedAlternative> alternatives;  // the finalists, best pre-screening score first
   // Share of local neighbour triples whose turning sense the final map keeps (~1 correct,
   // ~0 mirrored); NaN when orientation is unknown.
