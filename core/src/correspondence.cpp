@@ -270,14 +270,15 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
   const double source_area = area(source), target_area = area(target);
   const ScaleChoice scale =
       choose_distance_scale(options.distance_scale, source_area, source.diameter, target_area, target.diameter);
+  const bool by_area = scale.used == DistanceScale::kArea;
   double ga_scale = 1.0;
-  if (scale.ratio != 1.0) {
+  if (by_area) {
     const double source_diameter = refine ? source.refinement->diameter : source.diameter;
     ga_scale = std::sqrt(target_area / source_area) * source_diameter / target_diameter;
   }
   const double match_diameter = target_diameter * ga_scale;  // the target's normaliser when matching
   std::optional<SampleSet> scaled_target, scaled_ga_target;
-  if (scale.ratio != 1.0) {
+  if (by_area) {
     scaled_target = SampleSet::from_rows(target.rows, target.samples.size(), target.diameter * scale.ratio);
     scaled_ga_target = refine ? SampleSet::from_rows(target_rows, ga_target.size(), match_diameter) : *scaled_target;
   }
@@ -285,7 +286,7 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
                        scaled_ga_target ? *scaled_ga_target : ga_target, target.samples, ga_target, scale.ratio, options,
                        &source, &target, progress, cancel, pi);
   if (!result) return result.error();
-  result->distance_scale = scale.ratio != 1.0 ? "area" : "diameter";
+  result->distance_scale = distance_scale_name(scale.used);
   result->distance_scale_ratio = scale.ratio;
   if (scale.fell_back) result->warnings.push_back(scale.warning);
   if (coarse) {

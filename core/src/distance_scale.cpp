@@ -44,6 +44,7 @@ ScaleChoice choose_distance_scale(DistanceScale scale, double source_area, doubl
     return choice;
   }
   choice.ratio = ratio;
+  choice.used = DistanceScale::kArea;
   return choice;
 }
 

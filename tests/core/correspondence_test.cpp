@@ -387,6 +387,11 @@ TEST(Correspondence, DistancesAreComparedBySurfaceAreaAndTheScaleIsReported) {
   EXPECT_LT(evaluate(copy, *r).D_grd, 0.01);
   // Reported D_iso is the paper's (each shape by its own diameter), whatever the scale.
   EXPECT_LT(r->d_iso, 0.01);
+  // The very same mesh: ratio exactly 1, and still said to be the area scale.
+  auto same = match_meshes(copy.source, copy.source, with_samples(30));
+  ASSERT_TRUE(same) << same.error().message;
+  EXPECT_EQ(same->distance_scale, "area");
+  EXPECT_EQ(same->distance_scale_ratio, 1.0);
 }
 
 TEST(Correspondence, AreaScaleFallsBackToDiametersWhenTheAreasDisagree) {

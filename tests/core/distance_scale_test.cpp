@@ -16,11 +16,15 @@ TEST(DistanceScale, AreaRatioMatchesTheSurfacesAreas) {
   EXPECT_FALSE(c.fell_back);
   EXPECT_TRUE(c.warning.empty());
   EXPECT_NEAR(c.ratio, 2.0 / 1.8, 1e-12);
+  EXPECT_EQ(c.used, DistanceScale::kArea);
+  // The same shape: ratio exactly 1, still at the area scale.
+  EXPECT_EQ(choose_distance_scale(DistanceScale::kArea, 3.0, 7.0, 3.0, 7.0).used, DistanceScale::kArea);
 }
 
 TEST(DistanceScale, DiameterIsThePapersNormalisation) {
   const ScaleChoice c = choose_distance_scale(DistanceScale::kDiameter, 1.0, 10.0, 4.0, 18.0);
   EXPECT_EQ(c.ratio, 1.0);
+  EXPECT_EQ(c.used, DistanceScale::kDiameter);
   EXPECT_FALSE(c.fell_back);
 }
 
@@ -28,6 +32,7 @@ TEST(DistanceScale, FallsBackBeyondTheLimitOrOnBadInput) {
   // Half the area at the same diameter: a factor of 0.71, beyond 1 / 1.25.
   ScaleChoice c = choose_distance_scale(DistanceScale::kArea, 2.0, 10.0, 1.0, 10.0);
   EXPECT_TRUE(c.fell_back);
+  EXPECT_EQ(c.used, DistanceScale::kDiameter);
   EXPECT_EQ(c.ratio, 1.0);
   EXPECT_NE(c.warning.find("0.71"), std::string::npos) << c.warning;
   // Just inside the limit either way.

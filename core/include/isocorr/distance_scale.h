@@ -31,6 +31,7 @@ struct ScaleChoice {
   // Target distances normalised by the target's own diameter are divided by `ratio` before
   // they are compared with the source's (1: the paper's normalisation).
   double ratio = 1.0;
+  DistanceScale used = DistanceScale::kDiameter;  // kArea only when asked and not fallen back
   bool fell_back = false;  // kArea asked, but the ratio was beyond kAreaScaleLimit
   std::string warning;     // one sentence when fell_back
 };
