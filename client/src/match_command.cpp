@@ -412,6 +412,10 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_option("--screening-sweeps", args->options.selection.screening_sweeps,
                   "Adaptive-sampling sweeps that screen each finalist initial bijection (0: off)")
       ->capture_default_str();
+  cmd->add_option("--ambiguous-screening-sweeps", args->options.selection.ambiguous_screening_sweeps,
+                  "When screening is off and the finalists' scores are within 2%, screen them with this many "
+                  "sweeps after all (0: never)")
+      ->capture_default_str();
   cmd->add_option("--area-weight", args->options.selection.area_weight,
                   "Weight of the disk-area profile mismatch when choosing among finalists")
       ->capture_default_str();

@@ -212,6 +212,9 @@ Status validate_options(const MatchOptions& o) {
     return invalid_argument("area weight must be a non-negative number");
   }
   if (o.selection.screening_sweeps > 100) return invalid_argument("screening sweeps must be at most 100");
+  if (o.selection.ambiguous_screening_sweeps > 100) {
+    return invalid_argument("ambiguous screening sweeps must be at most 100");
+  }
   return Ok{};
 }
 

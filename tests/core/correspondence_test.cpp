@@ -299,6 +299,11 @@ TEST(Correspondence, BadOptionsAndInputsAreErrors) {
   auto m = match_sample_sets(s->samples, t->samples, options);
   ASSERT_FALSE(m);
   EXPECT_NE(m.error().message.find("adaptive sampling needs meshes"), std::string::npos);
+  MatchOptions sweeps;
+  sweeps.selection.ambiguous_screening_sweeps = 101;
+  const Status bad = validate_options(sweeps);
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().message.find("ambiguous screening sweeps"), std::string::npos);
 }
 
 TEST(Correspondence, CancelStopsTheJob) {
