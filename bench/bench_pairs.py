@@ -4,10 +4,36 @@ Shared by anchor_floor.py and descent_floor.py; needs ../shared/evaluator on sys
 `metrics` module is passed in) and Debian's python3-numpy.
 """
 
+import argparse
 import csv
 import os
+import sys
 
 import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def pairs_dir_parser(doc):
+    """The arguments every measurement over a results directory takes: PAIRS_DIR, --data (the
+    benchmark data, ../shared/data by default) and --only SUBSTRING ...; add more, then parse."""
+    ap = argparse.ArgumentParser(description=doc, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('pairs_dir')
+    ap.add_argument('--data', default=os.path.join(HERE, '..', '..', 'shared', 'data'))
+    ap.add_argument('--only', nargs='*', default=[])
+    return ap
+
+
+def evaluator(data):
+    """The independent evaluator's `metrics` module (geodesics and normaliser), beside DATA."""
+    sys.path.insert(0, os.path.join(data, '..', 'evaluator'))
+    import metrics
+    return metrics
+
+
+def keep_only(only):
+    """`keep` for result_pairs: pairs whose stem contains one of the substrings (all when none)."""
+    return lambda row, stem: not only or any(o in stem for o in only)
 
 
 def pair_stem(row):

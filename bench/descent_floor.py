@@ -24,13 +24,11 @@ GA-alone results (`bench/accuracy.py --no-adaptive --out DIR`).
 Needs Debian's python3-numpy and python3-scipy (/usr/bin/python3) and ../shared/evaluator.
 """
 
-import argparse
-import os
 import sys
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+from bench_pairs import evaluator, keep_only, pairs_dir_parser, result_pairs
 
 
 def pair_cost(objective, ds, dt):
@@ -77,23 +75,18 @@ def descend(objective, dss, w, geo, x, rows, radius=0.05, max_sweeps=15):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('pairs_dir')
-    ap.add_argument('--data', default=os.path.join(HERE, '..', '..', 'shared', 'data'))
-    ap.add_argument('--only', nargs='*', default=[])
+    ap = pairs_dir_parser(__doc__)
     ap.add_argument('--objective', default='l1', choices=['l1', 'l2', 'rel', 'log'])
     ap.add_argument('--sigma', type=float, default=0.2)
     ap.add_argument('--offset', type=float, default=0.035)
     ap.add_argument('--oracle', action='store_true')
     a = ap.parse_args()
-    sys.path.insert(0, os.path.join(a.data, '..', 'evaluator'))
-    import metrics as M  # the independent evaluator's geodesics and normaliser
+    M = evaluator(a.data)
     from scipy.optimize import linear_sum_assignment
-    from bench_pairs import result_pairs
 
     rng = np.random.default_rng(5)
     totals = {}
-    keep = lambda row, stem: not a.only or any(o in stem for o in a.only)
+    keep = keep_only(a.only)
     for stem, gs, gt, s, t, g in result_pairs(M, a.data, a.pairs_dir, keep):
         known = g >= 0
         s, t, g = s[known], t[known], g[known]

@@ -19,14 +19,13 @@ This is the measurement behind distance_scale.h (docs/algorithm.md).
 Needs Debian's python3-numpy and python3-scipy (/usr/bin/python3) and ../shared/evaluator.
 """
 
-import argparse
 import csv
 import os
 import sys
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+from bench_pairs import evaluator, keep_only, pair_stem, pairs_dir_parser, result_pairs
 
 
 def weighted_median(x, w):
@@ -43,18 +42,12 @@ def surface_area(mesh):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('pairs_dir')
-    ap.add_argument('--data', default=os.path.join(HERE, '..', '..', 'shared', 'data'))
-    ap.add_argument('--only', nargs='*', default=[])
-    a = ap.parse_args()
-    sys.path.insert(0, os.path.join(a.data, '..', 'evaluator'))
-    import metrics as M  # the independent evaluator's geodesics and normaliser
-    from bench_pairs import pair_stem, result_pairs
+    a = pairs_dir_parser(__doc__).parse_args()
+    M = evaluator(a.data)
 
     files = {pair_stem(row): (row['source'], row['target'])
              for row in csv.DictReader(open(os.path.join(a.data, 'pairs.tsv')), delimiter='\t')}
-    keep = lambda row, stem: not a.only or any(o in stem for o in a.only)
+    keep = keep_only(a.only)
     cols = {'diameter': [], 'area': [], 'map': []}
     print(f'{"pair":55s} diameter   area    map')
     for stem, gs, gt, s, t, g in result_pairs(M, a.data, a.pairs_dir, keep):

@@ -15,13 +15,12 @@ and of its local optimum — what a better optimiser of the same objective would
 Needs Debian's python3-numpy and python3-scipy (/usr/bin/python3) and ../shared/evaluator.
 """
 
-import argparse
-import os
 import sys
 
 import numpy as np
 
-HERE = os.path.dirname(os.path.abspath(__file__))
+from bench_pairs import evaluator, keep_only, pairs_dir_parser, result_pairs
+from descent_floor import weights_of
 
 
 def energy(ds, dt, w, p):
@@ -53,20 +52,13 @@ def swap_descent(ds, dt, w, p):
 
 
 def main():
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('pairs_dir')
-    ap.add_argument('--data', default=os.path.join(HERE, '..', '..', 'shared', 'data'))
-    ap.add_argument('--only', nargs='*', default=[])
-    a = ap.parse_args()
-    sys.path.insert(0, os.path.join(a.data, '..', 'evaluator'))
-    import metrics as M  # the independent evaluator's geodesics and normaliser
+    a = pairs_dir_parser(__doc__).parse_args()
+    M = evaluator(a.data)
     from scipy.optimize import linear_sum_assignment
-    from bench_pairs import result_pairs
-    from descent_floor import weights_of
 
     rng = np.random.default_rng(3)
     ratios = {0.0: [], 0.2: []}
-    keep = lambda row, stem: not a.only or any(o in stem for o in a.only)
+    keep = keep_only(a.only)
     for stem, gs, gt, s, t, g in result_pairs(M, a.data, a.pairs_dir, keep):
         known = g >= 0
         s, t, g = s[known], t[known], g[known]
