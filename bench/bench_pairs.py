@@ -41,6 +41,12 @@ def pair_stem(row):
     return (row['source'] + '__' + row['target']).replace('/', '-').replace('.off', '')
 
 
+def pair_files(data):
+    """{stem: (source file, target file)} for DATA/pairs.tsv, paths relative to DATA."""
+    with open(os.path.join(data, 'pairs.tsv')) as f:
+        return {pair_stem(row): (row['source'], row['target']) for row in csv.DictReader(f, delimiter='\t')}
+
+
 def result_pairs(metrics, data, pairs_dir, keep=lambda row, stem: True):
     """For each pair of DATA/pairs.tsv with a pairs file in PAIRS_DIR that `keep` accepts, yields
     (stem, source geodesics, target geodesics, source samples S, their targets T, ground-truth

@@ -13,22 +13,28 @@ Mean D_grd after each tells what the energy allows (truth), what errors of the G
 without its coherence cost (random), and what the given map reaches. This is the measurement
 behind core/include/isocorr/candidate_refinement.h (docs/algorithm.md).
 
+With --energies, the energy each descent ends at is printed too ("E map->", "E truth->"): where
+the descent from the given map ends lower than the one from the truth, the energy itself prefers
+the map's errors. --scale area compares the target's distances at the surface-area scale, as
+isocorr does by default (core/include/isocorr/distance_scale.h; D_grd stays the evaluator's).
+
 With --oracle, it also compares the energy of the given map with that of the best bijection onto
 the same target samples (by ground truth), under several objectives: > 1 means the best map has
 the higher distortion, so no search over those samples with that objective can reach it. Run it on
 GA-alone results (`bench/accuracy.py --no-adaptive --out DIR`).
 
     bench/descent_floor.py PAIRS_DIR [--only SUBSTRING ...] [--objective l1|log|rel] [--sigma 0.2]
-                           [--oracle] [--data ../shared/data]
+                           [--scale diameter|area] [--energies] [--oracle] [--data ../shared/data]
 
 Needs Debian's python3-numpy and python3-scipy (/usr/bin/python3) and ../shared/evaluator.
 """
 
+import os
 import sys
 
 import numpy as np
 
-from bench_pairs import evaluator, keep_only, pairs_dir_parser, result_pairs
+from bench_pairs import evaluator, keep_only, pair_files, pairs_dir_parser, result_pairs
 
 
 def pair_cost(objective, ds, dt):
@@ -74,14 +80,31 @@ def descend(objective, dss, w, geo, x, rows, radius=0.05, max_sweeps=15):
     return x
 
 
+class ScaledGeodesics:
+    """A mesh's geodesics with normalised distances divided by `ratio` (the matching's scale)."""
+
+    def __init__(self, geo, ratio):
+        self.geo, self.ratio = geo, ratio
+
+    def rows(self, ids):
+        return self.geo.rows(ids)
+
+    def normalized(self, raw):
+        return self.geo.normalized(raw) / self.ratio
+
+
 def main():
     ap = pairs_dir_parser(__doc__)
     ap.add_argument('--objective', default='l1', choices=['l1', 'l2', 'rel', 'log'])
     ap.add_argument('--sigma', type=float, default=0.2)
     ap.add_argument('--offset', type=float, default=0.035)
     ap.add_argument('--oracle', action='store_true')
+    ap.add_argument('--scale', default='diameter', choices=['diameter', 'area'])
+    ap.add_argument('--energies', action='store_true')
     a = ap.parse_args()
     M = evaluator(a.data)
+    from distance_scale import surface_area
+    files = pair_files(a.data)
     from scipy.optimize import linear_sum_assignment
 
     rng = np.random.default_rng(5)
@@ -94,21 +117,39 @@ def main():
         truth_rows = gt.normalized(gt.rows(g))
         error = lambda x: float(np.mean([truth_rows[i, x[i]] for i in range(len(x))]))
         w = weights_of(dss, a.sigma)
+        ratio = 1.0
+        if a.scale == 'area':
+            src, tgt = files[stem]
+            area_s = surface_area(M.load_off(os.path.join(a.data, src)))
+            area_t = surface_area(M.load_off(os.path.join(a.data, tgt)))
+            ratio = np.sqrt(area_t / area_s) * gs.diameter() / gt.diameter()
+        tg = ScaledGeodesics(gt, ratio)  # the target at the matching's scale
+
+        def end_energy(x):
+            dt = tg.normalized(tg.rows(x))[:, x]
+            return energy(a.objective, dss, w, 0.5 * (dt + dt.T))
+
         cells = {'map': error(t)}
         map_rows = gt.normalized(gt.rows(t))
-        cells['map->'] = error(descend(a.objective, dss, w, gt, t, map_rows))
-        cells['truth->'] = error(descend(a.objective, dss, w, gt, g, truth_rows))
+        from_map = descend(a.objective, dss, w, tg, t, map_rows / ratio)
+        from_truth = descend(a.objective, dss, w, tg, g, truth_rows / ratio)
+        cells['map->'] = error(from_map)
+        cells['truth->'] = error(from_truth)
+        if a.energies:
+            cells['E map->'] = end_energy(from_map)
+            cells['E truth->'] = end_energy(from_truth)
         moved = g.copy()
         for i in range(len(g)):
             ring = np.where(np.abs(truth_rows[i] - a.offset) < 0.003)[0]
             if len(ring):
                 moved[i] = rng.choice(ring)
-        cells['random->'] = error(descend(a.objective, dss, w, gt, moved, gt.normalized(gt.rows(moved))))
-        line = f'{stem[:50]:50s} ' + ' '.join(f'{k} {v:.4f}' for k, v in cells.items())
+        cells['random->'] = error(descend(a.objective, dss, w, tg, moved, tg.normalized(tg.rows(moved))))
+        line = f'{stem[:50]:50s} ' + ' '.join(f'{k} {v:.5f}' if k.startswith('E ') else f'{k} {v:.4f}'
+                                               for k, v in cells.items())
         if a.oracle:
             cost = truth_rows[:, t]
             _, perm = linear_sum_assignment(cost)
-            dtt = map_rows[:, t]
+            dtt = map_rows[:, t] / ratio
             dtt = 0.5 * (dtt + dtt.T)
             for objective in ('l1', 'l2', 'rel', 'log'):
                 for sigma in (0.0, 0.2, 0.1):

@@ -19,13 +19,12 @@ This is the measurement behind distance_scale.h (docs/algorithm.md).
 Needs Debian's python3-numpy and python3-scipy (/usr/bin/python3) and ../shared/evaluator.
 """
 
-import csv
 import os
 import sys
 
 import numpy as np
 
-from bench_pairs import evaluator, keep_only, pair_stem, pairs_dir_parser, result_pairs
+from bench_pairs import evaluator, keep_only, pair_files, pairs_dir_parser, result_pairs
 
 
 def weighted_median(x, w):
@@ -45,8 +44,7 @@ def main():
     a = pairs_dir_parser(__doc__).parse_args()
     M = evaluator(a.data)
 
-    files = {pair_stem(row): (row['source'], row['target'])
-             for row in csv.DictReader(open(os.path.join(a.data, 'pairs.tsv')), delimiter='\t')}
+    files = pair_files(a.data)
     keep = keep_only(a.only)
     cols = {'diameter': [], 'area': [], 'map': []}
     print(f'{"pair":55s} diameter   area    map')
