@@ -426,9 +426,18 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_flag("--drop-outliers", args->drop_outliers,
                 "Leave outliers (default factor 3, as the author's code) out of --pairs and the evaluation");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
-  return [args, &app] {
+  return [args, &app, cmd] {
     const auto* server = app.get_option_no_throw("--server");
     if (server && server->count() > 0) {
+      // Tuning the service does not take per job: refused rather than silently ignored.
+      for (const char* name : {"--locality", "--alternatives", "--as-radius", "--as-alpha", "--as-min-gain",
+                               "--as-stages", "--candidates", "--candidate-rounds", "--cycles", "--screening-sweeps",
+                               "--ambiguous-screening-sweeps", "--area-weight"}) {
+        if (cmd->count(name) > 0) {
+          return report_error(invalid_argument(std::string(name) +
+                                               " is not available with --server (the service uses its defaults)"));
+        }
+      }
       auto connection = connection_from(app);
       if (!connection) return report_error(connection.error());
       return run_remote_match(*args, *connection);

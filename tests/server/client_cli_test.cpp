@@ -115,6 +115,10 @@ TEST_F(ClientCli, ErrorsMapToExitCodes) {
   r = run({"list"});
   EXPECT_EQ(r.code, 3);
   EXPECT_NE(r.err.find("--server"), std::string::npos);
+  // Tuning the service does not take is refused, not silently ignored.
+  r = run({"--server", server_, "match", path("a.off"), path("b.off"), "--candidates", "3"});
+  EXPECT_EQ(r.code, 3) << r.err;
+  EXPECT_NE(r.err.find("--candidates is not available with --server"), std::string::npos) << r.err;
 }
 
 TEST_F(ClientCli, GeodesicMatricesCanBeSubmittedInsteadOfMeshes) {
