@@ -277,7 +277,7 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
   double ga_scale = 1.0;
   if (by_area) {
     const double source_diameter = refine ? source.refinement->diameter : source.diameter;
-    ga_scale = std::sqrt(target_area / source_area) * source_diameter / target_diameter;
+    ga_scale = area_scale_ratio(source_area, source_diameter, target_area, target_diameter);
   }
   const double match_diameter = target_diameter * ga_scale;  // the target's normaliser when matching
   std::optional<SampleSet> scaled_target, scaled_ga_target;

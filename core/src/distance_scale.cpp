@@ -20,6 +20,10 @@ const char* distance_scale_name(DistanceScale scale) {
   return scale == DistanceScale::kArea ? "area" : "diameter";
 }
 
+double area_scale_ratio(double source_area, double source_diameter, double target_area, double target_diameter) {
+  return std::sqrt(target_area / source_area) * source_diameter / target_diameter;
+}
+
 ScaleChoice choose_distance_scale(DistanceScale scale, double source_area, double source_diameter,
                                   double target_area, double target_diameter) {
   ScaleChoice choice;
@@ -32,7 +36,7 @@ ScaleChoice choose_distance_scale(DistanceScale scale, double source_area, doubl
     choice.warning = "distances compared by each shape's diameter: a surface area or diameter is not positive";
     return choice;
   }
-  const double ratio = std::sqrt(target_area / source_area) * source_diameter / target_diameter;
+  const double ratio = area_scale_ratio(source_area, source_diameter, target_area, target_diameter);
   if (ratio > kAreaScaleLimit || ratio < 1.0 / kAreaScaleLimit) {
     char text[200];
     std::snprintf(text, sizeof text,

@@ -36,11 +36,14 @@ struct ScaleChoice {
   std::string warning;     // one sentence when fell_back
 };
 
-// kArea: ratio = sqrt(target_area / source_area) x source_diameter / target_diameter, i.e. the
-// target's normaliser becomes source_diameter x sqrt(target_area / source_area). Areas in
-// squared mesh units and diameters in mesh units, all > 0 (else ratio 1, fell_back). When
-// the ratio lies beyond kAreaScaleLimit the paper's normalisation is kept and `warning` says so.
-// kDiameter: ratio 1. O(1).
+// sqrt(target_area / source_area) x source_diameter / target_diameter: the factor that makes
+// the target's normaliser source_diameter x sqrt(target_area / source_area). Areas in squared
+// mesh units, diameters in mesh units, all > 0 (not checked). O(1).
+double area_scale_ratio(double source_area, double source_diameter, double target_area, double target_diameter);
+
+// kArea: ratio = area_scale_ratio(...); all four must be finite and > 0 (else ratio 1,
+// fell_back). When the ratio lies beyond kAreaScaleLimit the paper's normalisation is kept and
+// `warning` says so. kDiameter: ratio 1. O(1).
 ScaleChoice choose_distance_scale(DistanceScale scale, double source_area, double source_diameter,
                                   double target_area, double target_diameter);
 
