@@ -8,6 +8,7 @@
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
 #include <algorithm>
+#include <array>
 #include <cctype>
 #include <cerrno>
 #include <cmath>
@@ -45,7 +46,10 @@ class SoupImporter final : public OpenMesh::IO::BaseImporter {
   // bytes / 4 elements cannot be real.
   explicit SoupImporter(std::size_t bytes) : max_elements_(bytes / 4 + 16) {}
   std::vector<Vec3> positions;
-  std::vector<std::vector<int>> faces;
+  // Faces flat, three ids each (one allocation for the file, not one per face): only the first
+  // face that is not a triangle is remembered, since it makes the file an error anyway.
+  std::vector<std::array<int, 3>> faces;
+  std::optional<std::pair<std::size_t, std::size_t>> first_non_triangle;  // (face, its size)
 
   VertexHandle add_vertex(const Vec3f& p) override { return push({p[0], p[1], p[2]}); }
   VertexHandle add_vertex(const Vec3d& p) override { return push({p[0], p[1], p[2]}); }
@@ -53,10 +57,13 @@ class SoupImporter final : public OpenMesh::IO::BaseImporter {
   OpenMesh::HalfedgeHandle add_edge(VertexHandle, VertexHandle) override { return OpenMesh::HalfedgeHandle(); }
   OpenMesh::FaceHandle add_face(const VHandles& indices) override {
     if (faces.size() >= max_elements_) throw TooManyElements{"more faces than the file can hold"};
-    std::vector<int> face;
-    face.reserve(indices.size());
-    for (const auto& vh : indices) face.push_back(vh.idx());
-    faces.push_back(std::move(face));
+    std::array<int, 3> face{-1, -1, -1};
+    if (indices.size() == 3) {
+      for (std::size_t c = 0; c < 3; ++c) face[c] = indices[c].idx();
+    } else if (!first_non_triangle) {
+      first_non_triangle.emplace(faces.size(), indices.size());
+    }
+    faces.push_back(face);
     return OpenMesh::FaceHandle(static_cast<int>(faces.size() - 1));
   }
   OpenMesh::FaceHandle add_face(OpenMesh::HalfedgeHandle) override { return OpenMesh::FaceHandle(); }
@@ -147,13 +154,13 @@ Result<TriangleMesh> soup_to_mesh(SoupImporter& soup, std::string_view name) {
   mesh.positions = std::move(soup.positions);
   mesh.triangles.reserve(soup.faces.size());
   const auto n = static_cast<long long>(mesh.positions.size());
+  if (soup.first_non_triangle) {
+    const auto [f, size] = *soup.first_non_triangle;
+    return invalid_argument(where + ": face " + std::to_string(f) + " has " + std::to_string(size) +
+                            " vertices; only triangle meshes are supported");
+  }
   for (std::size_t f = 0; f < soup.faces.size(); ++f) {
     const auto& face = soup.faces[f];
-    if (face.size() != 3) {
-      return invalid_argument(where + ": face " + std::to_string(f) + " has " +
-                              std::to_string(face.size()) +
-                              " vertices; only triangle meshes are supported");
-    }
     Triangle t{};
     for (int c = 0; c < 3; ++c) {
       const long long id = face[static_cast<std::size_t>(c)];

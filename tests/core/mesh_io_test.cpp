@@ -68,6 +68,10 @@ void expect_invalid(const Result<TriangleMesh>& r, const std::string& fragment) 
 TEST_F(MeshIo, BadFilesGiveClearErrors) {
   expect_invalid(read_mesh(write("quad.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n")),
                  "face 0 has 4 vertices");
+  // The first face that is not a triangle is the one named, wherever it is.
+  expect_invalid(read_mesh(write("late_quad.off",
+                                 "OFF\n5 3 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 2 0\n3 0 1 2\n4 0 1 2 3\n5 0 1 2 3 4\n")),
+                 "face 1 has 4 vertices");
   expect_invalid(read_mesh(write("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n")),
                  "non-finite");
   expect_invalid(read_mesh(write("inf.obj", "v 0 0 0\nv inf 0 0\nv 0 1 0\nf 1 2 3\n")), "non-finite");
