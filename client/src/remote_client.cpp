@@ -387,6 +387,11 @@ MatchResult to_match_result(const v1::JobResult& r) {
   out.ambiguous_symmetry = r.ambiguous_symmetry();
   if (!r.distance_scale().empty()) out.distance_scale = r.distance_scale();
   out.distance_scale_ratio = r.distance_scale_ratio() > 0 ? r.distance_scale_ratio() : 1.0;
+  out.runner_up_gap = r.runner_up_gap() >= 0 ? r.runner_up_gap() : std::numeric_limits<double>::infinity();
+  out.screened_because_ambiguous = r.screened_because_ambiguous();
+  out.initial_alternatives = r.alternatives_scored();
+  out.initial_bijection_d_iso = r.initial_bijection_d_iso();
+  out.outlier_factor = r.outlier_factor();
   out.warnings.assign(r.warnings().begin(), r.warnings().end());
   out.times.loading = r.times().loading();
   out.times.geodesics = r.times().geodesics();

@@ -86,6 +86,11 @@ v1::JobResult to_proto(const MatchResult& r) {
   out.set_ambiguous_symmetry(r.ambiguous_symmetry);
   out.set_distance_scale(r.distance_scale);
   out.set_distance_scale_ratio(r.distance_scale_ratio);
+  out.set_runner_up_gap(std::isfinite(r.runner_up_gap) ? r.runner_up_gap : -1.0);
+  out.set_screened_because_ambiguous(r.screened_because_ambiguous);
+  out.set_alternatives_scored(static_cast<std::uint32_t>(r.initial_alternatives));
+  out.set_initial_bijection_d_iso(r.initial_bijection_d_iso);
+  out.set_outlier_factor(r.outlier_factor);
   for (const auto& w : r.warnings) out.add_warnings(w);
   auto* t = out.mutable_times();
   t->set_loading(r.times.loading);

@@ -86,6 +86,14 @@ TEST(Server, JobStreamsProgressInOrderAndMatchesTheInProcessResult) {
   }
   EXPECT_DOUBLE_EQ(job.result().d_iso(), local->d_iso);
   EXPECT_EQ(job.result().seed(), 7u);
+  // How sure the choice of phi was travels too.
+  EXPECT_EQ(job.result().chosen_alternative(), local->chosen_alternative);
+  EXPECT_EQ(job.result().alternatives_scored(), local->initial_alternatives);
+  EXPECT_GT(job.result().alternatives_scored(), 0u);
+  EXPECT_DOUBLE_EQ(job.result().initial_bijection_d_iso(), local->initial_bijection_d_iso);
+  EXPECT_DOUBLE_EQ(job.result().runner_up_gap(), std::isinf(local->runner_up_gap) ? -1.0 : local->runner_up_gap);
+  EXPECT_EQ(job.result().screened_because_ambiguous(), local->screened_because_ambiguous);
+  EXPECT_EQ(job.result().outlier_factor(), 0.0);
 
   // Get returns the result; a late watcher gets the snapshot and the whole log.
   grpc::ClientContext gctx;
