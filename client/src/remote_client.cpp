@@ -387,7 +387,9 @@ MatchResult to_match_result(const v1::JobResult& r) {
   out.ambiguous_symmetry = r.ambiguous_symmetry();
   if (!r.distance_scale().empty()) out.distance_scale = r.distance_scale();
   out.distance_scale_ratio = r.distance_scale_ratio() > 0 ? r.distance_scale_ratio() : 1.0;
-  out.runner_up_gap = r.runner_up_gap() >= 0 ? r.runner_up_gap() : std::numeric_limits<double>::infinity();
+  // Unknown (an older daemon) is reported like "nothing came close": the JSON shows null.
+  out.runner_up_gap = r.has_runner_up_gap() && r.runner_up_gap() >= 0 ? r.runner_up_gap()
+                                                                      : std::numeric_limits<double>::infinity();
   out.screened_because_ambiguous = r.screened_because_ambiguous();
   out.initial_alternatives = r.alternatives_scored();
   out.initial_bijection_d_iso = r.initial_bijection_d_iso();

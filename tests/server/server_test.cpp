@@ -91,6 +91,7 @@ TEST(Server, JobStreamsProgressInOrderAndMatchesTheInProcessResult) {
   EXPECT_EQ(job.result().alternatives_scored(), local->initial_alternatives);
   EXPECT_GT(job.result().alternatives_scored(), 0u);
   EXPECT_DOUBLE_EQ(job.result().initial_bijection_d_iso(), local->initial_bijection_d_iso);
+  ASSERT_TRUE(job.result().has_runner_up_gap());
   EXPECT_DOUBLE_EQ(job.result().runner_up_gap(), std::isinf(local->runner_up_gap) ? -1.0 : local->runner_up_gap);
   EXPECT_EQ(job.result().screened_because_ambiguous(), local->screened_because_ambiguous);
   EXPECT_EQ(job.result().outlier_factor(), 0.0);
