@@ -41,10 +41,15 @@ def main():
     from scipy.optimize import linear_sum_assignment
 
     keep = keep_only(a.only)
-    final = {stem: t for stem, _, _, _, t, _ in result_pairs(M, a.data, a.full_dir, keep)}
     rows = []
     for stem, gs, gt, s, t, g in result_pairs(M, a.data, a.pairs_dir, keep):
-        if stem not in final:
+        path = os.path.join(a.full_dir, stem + '.pairs')
+        if not os.path.exists(path):
+            continue
+        fs, ft = [np.array(v) for v in M.read_corr(path)[:2]]
+        if not np.array_equal(fs, s):
+            print(f'projection_floor.py: {stem}: the two results have different source samples '
+                  '(not the same seed?)', file=sys.stderr)
             continue
         known = g >= 0
         n = int(known.sum())
@@ -54,9 +59,9 @@ def main():
         truth = gt.normalized(gt.rows(g[known]))             # n x V: distances from each true image
         sample_rows = gt.normalized(gt.rows(t))              # N x V: distances from each target sample
         _, oracle = linear_sum_assignment(truth[:, t])
-        _, projected = linear_sum_assignment(sample_rows[:, final[stem][known]].T)
+        _, projected = linear_sum_assignment(sample_rows[:, ft[known]].T)
         grd = lambda targets: float(np.mean(truth[ident, targets]))
-        r = dict(final=grd(final[stem][known]), ga=grd(t[known]), projected=grd(t[projected]), oracle=grd(t[oracle]))
+        r = dict(final=grd(ft[known]), ga=grd(t[known]), projected=grd(t[projected]), oracle=grd(t[oracle]))
         line = (f"{stem[:52]:52s} final {r['final']:.4f} GA {r['ga']:.4f} projected {r['projected']:.4f} "
                 f"oracle {r['oracle']:.4f}  GA {r['ga'] / r['oracle'] - 1:+6.1%}  projected "
                 f"{r['projected'] / r['oracle'] - 1:+6.1%}")
