@@ -42,7 +42,7 @@ gtest_discover_tests(isocorr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3
 # Service tests start the real daemon (and some the client) as child processes.
 function(isocorr_process_test name source)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE isocorr::core isocorr_proto GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE isocorr::core isocorr_proto GTest::gtest_main nlohmann_json::nlohmann_json)
   target_compile_definitions(${name} PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>"
                                              ISOCORR_BINARY="$<TARGET_FILE:isocorr>"
                                              ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
@@ -57,7 +57,8 @@ isocorr_process_test(isocorr_several_servers_tests server/several_servers_test.c
 isocorr_process_test(isocorr_metrics_tests server/metrics_test.cpp)
 
 # The daemon's parts, used directly.
-add_executable(isocorr_server_unit_tests server/mesh_store_test.cpp server/request_corpus_test.cpp)
+add_executable(isocorr_server_unit_tests server/job_store_test.cpp server/mesh_store_test.cpp
+                                         server/request_corpus_test.cpp)
 target_link_libraries(isocorr_server_unit_tests PRIVATE isocorr_server GTest::gtest_main isocorr_warnings)
 target_compile_definitions(isocorr_server_unit_tests PRIVATE ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
 gtest_discover_tests(isocorr_server_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)

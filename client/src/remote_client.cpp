@@ -185,7 +185,10 @@ Result<v1::Correspondence::Stub*> RemoteClient::stub_for_job(const std::string& 
   if (each_.empty()) {
     for (const auto& a : targets_.each) each_.push_back(v1::Correspondence::NewStub(make_channel(a)));
   }
+  // Every server is asked, not only until one claims the id: two servers with the same id would
+  // each answer for the other's jobs, so a job is accepted only from the one server that owns it.
   std::string unreachable;
+  std::vector<std::size_t> owners;
   for (std::size_t i = 0; i < each_.size(); ++i) {
     auto info = info_of(*each_[i], targets_.each[i]);
     if (!info) {
@@ -195,8 +198,15 @@ Result<v1::Correspondence::Stub*> RemoteClient::stub_for_job(const std::string& 
       }
       return info.error();
     }
-    if (info->server_id() == id) return each_[i].get();
+    if (info->server_id() == id) owners.push_back(i);
   }
+  if (owners.size() > 1) {
+    return invalid_argument("servers " + targets_.each[owners[0]] + " and " + targets_.each[owners[1]] +
+                            " both have the server id '" + id + "', so job " + job_id.substr(0, 80) +
+                            " could be either's: give each server its own --server-id (or none: each then "
+                            "draws its own)");
+  }
+  if (owners.size() == 1) return each_[owners.front()].get();
   if (!unreachable.empty()) {
     return Error{ErrorCode::kIo, "job " + job_id.substr(0, 80) + " is on none of the servers that answered; " +
                                      unreachable + " did not answer"};

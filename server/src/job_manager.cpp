@@ -115,6 +115,11 @@ Result<SampleSet> sample_set_of(const v1::GeodesicMatrix& m, const char* side) {
 JobManager::JobManager(MeshStore& meshes, ShapeCache& cache, JobStore& store, JobManagerOptions options,
                        std::vector<std::string>* recovered_log)
     : meshes_(meshes), cache_(cache), store_(store), options_(std::move(options)), metrics_(options_.metrics) {
+  if (options_.server_id.empty()) {
+    auto stored = store_.server_id();
+    options_.server_id = stored ? *stored : random_server_id();
+  }
+  if (auto next = store_.next_order()) next_order_ = *next;
   recover(recovered_log);
   const unsigned n = options_.workers == 0 ? default_thread_count() : options_.workers;
   for (unsigned i = 0; i < n; ++i) workers_.emplace_back([this] { worker_loop(); });

@@ -39,7 +39,9 @@ struct JobManagerOptions {
   // A job whose estimate_match_bytes is above this is refused (at submission when the mesh
   // sizes are known, else before it prepares anything).
   std::size_t max_job_bytes = std::size_t{4} << 30;
-  std::string server_id = "local";    // prefix of job ids
+  // Prefix of job ids, unique among the servers a client uses; "": the store's own id
+  // (JobStore::server_id: random at first start, then kept with the jobs).
+  std::string server_id;
   ServerMetrics* metrics = nullptr;   // counts finished jobs, phase times, generations; null: none
 };
 

@@ -1,8 +1,12 @@
 #include "job_store.h"
 
+#include <openssl/rand.h>
 #include <sqlite3.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
+#include <random>
 
 namespace isocorr::server {
 namespace {
@@ -50,7 +54,8 @@ Result<std::unique_ptr<JobStore>> JobStore::open(const std::filesystem::path& da
   for (const char* sql : {"PRAGMA journal_mode=WAL", "PRAGMA synchronous=NORMAL",
                           "CREATE TABLE IF NOT EXISTS jobs (id TEXT PRIMARY KEY, ord INTEGER NOT NULL, "
                           "state INTEGER NOT NULL, finished REAL NOT NULL DEFAULT 0, job BLOB NOT NULL, "
-                          "request BLOB NOT NULL)"}) {
+                          "request BLOB NOT NULL)",
+                          "CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)"}) {
     if (Status s = store->exec(sql); !s) return invalid_argument(name + ": " + s.error().message);
   }
   return store;
@@ -128,6 +133,8 @@ Result<std::vector<StoredJob>> JobStore::load_all(std::vector<std::string>* skip
 Result<std::size_t> JobStore::apply_retention(double max_age_seconds, std::uint64_t max_bytes) {
   if (!db_) return std::size_t{0};
   const std::lock_guard<std::mutex> lock(mutex_);
+  // The orders of the jobs about to be forgotten stay used: their ids are not given out again.
+  if (Status s = remember_next_order(); !s) return s.error();
   const double now = std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   std::size_t dropped = 0;
   {
@@ -152,6 +159,82 @@ Result<std::size_t> JobStore::apply_retention(double max_age_seconds, std::uint6
     if (sqlite3_step(del.get()) == SQLITE_DONE) ++dropped;
   }
   return dropped;
+}
+
+Result<std::string> JobStore::meta(const char* key) {
+  Statement st(db_, "SELECT value FROM meta WHERE key = ?");
+  if (!st.ok()) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
+  sqlite3_bind_text(st.get(), 1, key, -1, SQLITE_TRANSIENT);
+  const int rc = sqlite3_step(st.get());
+  if (rc == SQLITE_DONE) return std::string();
+  if (rc != SQLITE_ROW) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
+  const auto* text = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 0));
+  return std::string(text ? text : "");
+}
+
+Status JobStore::set_meta(const char* key, const std::string& value) {
+  Statement st(db_, "INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)");
+  if (!st.ok()) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
+  sqlite3_bind_text(st.get(), 1, key, -1, SQLITE_TRANSIENT);
+  sqlite3_bind_text(st.get(), 2, value.c_str(), -1, SQLITE_TRANSIENT);
+  if (sqlite3_step(st.get()) != SQLITE_DONE) {
+    return Error{ErrorCode::kIo, path_.string() + ": cannot store " + key + ": " + sqlite3_errmsg(db_)};
+  }
+  return Ok{};
+}
+
+Result<std::string> JobStore::server_id() {
+  const std::lock_guard<std::mutex> lock(mutex_);
+  if (!db_) {
+    if (memory_server_id_.empty()) memory_server_id_ = random_server_id();
+    return memory_server_id_;
+  }
+  auto stored = meta("server_id");
+  if (!stored) return stored.error();
+  if (!stored->empty()) return *stored;
+  const std::string id = random_server_id();
+  if (Status s = set_meta("server_id", id); !s) return s.error();
+  return id;
+}
+
+Result<std::uint64_t> JobStore::next_order() {
+  if (!db_) return std::uint64_t{1};
+  const std::lock_guard<std::mutex> lock(mutex_);
+  return next_order_locked();
+}
+
+Status JobStore::remember_next_order() {
+  auto next = next_order_locked();
+  if (!next) return next.error();
+  return set_meta("next_order", std::to_string(*next));
+}
+
+Result<std::uint64_t> JobStore::next_order_locked() {
+  std::uint64_t next = 1;
+  auto stored = meta("next_order");
+  if (!stored) return stored.error();
+  if (!stored->empty()) next = std::max<std::uint64_t>(next, std::strtoull(stored->c_str(), nullptr, 10));
+  Statement st(db_, "SELECT MAX(ord) FROM jobs");
+  if (st.ok() && sqlite3_step(st.get()) == SQLITE_ROW && sqlite3_column_type(st.get(), 0) != SQLITE_NULL) {
+    next = std::max(next, static_cast<std::uint64_t>(sqlite3_column_int64(st.get(), 0)) + 1);
+  }
+  return next;
+}
+
+std::string random_server_id() {
+  unsigned char bytes[6];
+  if (RAND_bytes(bytes, sizeof bytes) != 1) {
+    // OpenSSL's generator not seeded (it practically always is): the OS's device instead.
+    std::random_device device;
+    for (auto& b : bytes) b = static_cast<unsigned char>(device());
+  }
+  static const char* digits = "0123456789abcdef";
+  std::string id = "isocorr-";
+  for (const unsigned char b : bytes) {
+    id += digits[b >> 4];
+    id += digits[b & 15];
+  }
+  return id;
 }
 
 }  // namespace isocorr::server

@@ -47,12 +47,31 @@ class JobStore {
   Result<std::size_t> apply_retention(double max_age_seconds, std::uint64_t max_bytes);
   bool persistent() const { return db_ != nullptr; }
 
+  // This server's identity, the prefix of its job ids: the id stored in the database, or on the
+  // first call for a new database a random one (`random_server_id`), stored before it is
+  // returned, so the same data directory keeps its id across restarts and two data directories
+  // never share one. A store that keeps nothing makes one per process. kIo when the disk refuses.
+  Result<std::string> server_id();
+  // The lowest submission order no job of this database has had, counting jobs since forgotten
+  // by retention (their ids are never given out again). 1 for a new database.
+  Result<std::uint64_t> next_order();
+
  private:
   JobStore() = default;
   Status exec(const char* sql);
+  // The value stored under `key` in the meta table ("" when none); caller holds mutex_.
+  Result<std::string> meta(const char* key);
+  Status set_meta(const char* key, const std::string& value);  // caller holds mutex_
+  Result<std::uint64_t> next_order_locked();                   // caller holds mutex_
+  Status remember_next_order();                                // caller holds mutex_
   std::filesystem::path path_;
   sqlite3* db_ = nullptr;
   std::mutex mutex_;
+  std::string memory_server_id_;  // the id of a store that keeps nothing; guarded by mutex_
 };
+
+// A fresh server id: "isocorr-" and 12 random hexadecimal digits (48 bits from OpenSSL's
+// generator), a DNS label. Two servers drawing ids collide with probability ~2^-48.
+std::string random_server_id();
 
 }  // namespace isocorr::server

@@ -27,7 +27,7 @@ namespace {
 
 struct DaemonArgs {
   std::string listen = "127.0.0.1:50051";
-  std::string port_file, data_dir = "isocorr-data", server_id = "local";
+  std::string port_file, data_dir = "isocorr-data", server_id;  // "": the data directory's own
   unsigned workers = 0;
   std::size_t queue_size = 256, cache_mb = 1024, max_message_mb = 16, max_upload_mb = 512, max_samples = 1000;
   std::size_t max_vertices = 2'000'000, max_jobs_per_client = 64, max_job_memory_mb = 4096;
@@ -83,7 +83,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--server-id", a.server_id,
                  "Prefix of this server's job ids: unique among the servers a client uses; a DNS label (with "
-                 "several servers behind dns:///NAME:PORT, the pod name: jobs are found at ID.NAME)")
+                 "several servers behind dns:///NAME:PORT, the pod name: jobs are found at ID.NAME). Default: "
+                 "an id drawn at random when the data directory is new and kept in it")
       ->check([](const std::string& id) -> std::string {
         const bool label = !id.empty() && id.size() <= 63 && id.find_first_not_of("abcdefghijklmnopqrstuvwxyz0123456789-") == std::string::npos &&
                            id.front() != '-' && id.back() != '-';
@@ -132,6 +133,14 @@ int main(int argc, char** argv) {
   if (auto dropped = (*store)->apply_retention(a.retention_hours * 3600, std::uint64_t{a.retention_mb} << 20);
       dropped && *dropped > 0) {
     spdlog::info("retention: {} finished jobs forgotten", *dropped);
+  }
+  if (a.server_id.empty()) {
+    auto id = (*store)->server_id();
+    if (!id) {
+      spdlog::error("cannot start: {}", id.error().message);
+      return 1;
+    }
+    a.server_id = *id;
   }
   std::vector<std::string> recovery;
   MeshStore meshes(a.data_dir,
@@ -218,7 +227,7 @@ int main(int argc, char** argv) {
     spdlog::error("cannot write the port file {}", a.port_file);
     return 1;
   }
-  spdlog::info("isocorrd listening on port {} (workers {}, queue {}, cache {} MiB, data {})", port,
+  spdlog::info("isocorrd {} listening on port {} (workers {}, queue {}, cache {} MiB, data {})", a.server_id, port,
                a.workers == 0 ? std::thread::hardware_concurrency() : a.workers, a.queue_size, a.cache_mb, a.data_dir);
 
   int received = 0;

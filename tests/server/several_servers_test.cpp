@@ -2,6 +2,7 @@
 // the servers by gRPC's round_robin, and every call about a job reaches the server whose id
 // the job id starts with.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <filesystem>
 #include <map>
@@ -98,6 +99,97 @@ TEST(SeveralServers, JobsAreSpreadOverAllAndAnsweredByIdFromTheServerThatRanThem
   auto unknown = run({"--server", "no-such-host.invalid:1,localhost:2", "list"});
   EXPECT_EQ(unknown.code, 5);
   EXPECT_NE(unknown.err.find("cannot resolve"), std::string::npos) << unknown.err;
+  fs::remove_all(dir);
+}
+
+
+// Daemons started without --server-id each draw an id of their own, so job ids never collide,
+// and every job's result comes back from the daemon that ran it (its seed and id in the result).
+TEST(SeveralServers, DefaultServerIdsAreUniqueAndEveryJobComesBackFromItsOwnServer) {
+  const fs::path dir = fs::temp_directory_path() / ("isocorr_default_ids_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto run = [&dir](const std::vector<std::string>& args) {
+    return testing::run_command(ISOCORR_BINARY, args, dir);
+  };
+  ASSERT_EQ(run({"generate", "creature", (dir / "a.off").string(), "--level", "2"}).code, 0);
+  ASSERT_EQ(run({"generate", "creature", (dir / "b.off").string(), "--level", "2", "--pose", "0.5"}).code, 0);
+  std::vector<std::unique_ptr<Daemon>> daemons;
+  std::string list;
+  std::set<std::string> server_ids;
+  for (int k = 0; k < 3; ++k) {
+    daemons.push_back(std::make_unique<Daemon>(std::vector<std::string>{"--workers", "1"}));
+    ASSERT_TRUE(daemons.back()->started()) << daemons.back()->log();
+    list += (k ? "," : "") + std::string("127.0.0.1:") + std::to_string(daemons.back()->port());
+    grpc::ClientContext ctx;
+    v1::ServerInfo info;
+    ASSERT_TRUE(daemons.back()->stub()->GetServerInfo(&ctx, v1::GetServerInfoRequest{}, &info).ok());
+    server_ids.insert(info.server_id());
+  }
+  EXPECT_EQ(server_ids.size(), 3u) << "each daemon draws its own id";
+
+  std::map<std::string, std::uint64_t> seed_of;
+  for (std::uint64_t seed = 101; seed <= 109; ++seed) {
+    auto r = run({"--server", list, "submit", (dir / "a.off").string(), (dir / "b.off").string(), "-n", "20",
+                  "--seed", std::to_string(seed), "--max-generations", "20"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const std::string id = r.out.substr(0, r.out.find('\n'));
+    EXPECT_EQ(seed_of.count(id), 0u) << "job id " << id << " given out twice";
+    seed_of[id] = seed;
+  }
+  ASSERT_EQ(seed_of.size(), 9u);
+  for (const auto& [id, seed] : seed_of) {
+    ASSERT_EQ(run({"--server", list, "watch", id, "-q"}).code, 0) << id;
+    const fs::path json = dir / "result.json";
+    auto got = run({"--server", list, "get", id, "--json", json.string()});
+    ASSERT_EQ(got.code, 0) << id << ": " << got.err;
+    const auto j = nlohmann::json::parse(testing::slurp(json));
+    EXPECT_EQ(j.at("job_id").get<std::string>(), id);
+    EXPECT_EQ(j.at("seed").get<std::uint64_t>(), seed) << id << " came back with another job's result";
+  }
+  // A daemon restarted on its data directory keeps its id and numbers on from where it was.
+  const fs::path data = dir / "kept";
+  std::string server_id, first_job;
+  const auto submit_one = [&run](const Daemon& d, const fs::path& mesh) {
+    auto r = run({"--server", "127.0.0.1:" + std::to_string(d.port()), "submit", mesh.string(), mesh.string(), "-n",
+                  "10", "--max-generations", "5"});
+    EXPECT_EQ(r.code, 0) << r.err;
+    return r.out.substr(0, r.out.find('\n'));
+  };
+  {
+    Daemon d({"--workers", "1"}, data);
+    ASSERT_TRUE(d.started()) << d.log();
+    first_job = submit_one(d, dir / "a.off");
+    server_id = first_job.substr(0, first_job.rfind('-'));
+  }
+  {
+    Daemon again({"--workers", "1"}, data);
+    ASSERT_TRUE(again.started()) << again.log();
+    const std::string next = submit_one(again, dir / "a.off");
+    EXPECT_EQ(next.substr(0, next.rfind('-')), server_id);
+    EXPECT_NE(next, first_job);
+  }
+  fs::remove_all(dir);
+}
+
+// Two daemons given the same --server-id: the client refuses to pick one for a job of that id
+// (either could answer with its own job of the same number) and says why.
+TEST(SeveralServers, TwoServersWithOneIdAreRefusedNotGuessed) {
+  const fs::path dir = fs::temp_directory_path() / ("isocorr_same_ids_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto run = [&dir](const std::vector<std::string>& args) {
+    return testing::run_command(ISOCORR_BINARY, args, dir);
+  };
+  ASSERT_EQ(run({"generate", "creature", (dir / "a.off").string(), "--level", "1"}).code, 0);
+  Daemon first({"--server-id", "twin", "--workers", "1"}), second({"--server-id", "twin", "--workers", "1"});
+  ASSERT_TRUE(first.started() && second.started());
+  const std::string list = "127.0.0.1:" + std::to_string(first.port()) + ",127.0.0.1:" + std::to_string(second.port());
+  auto submitted = run({"--server", "127.0.0.1:" + std::to_string(first.port()), "submit", (dir / "a.off").string(),
+                        (dir / "a.off").string(), "-n", "10", "--max-generations", "5"});
+  ASSERT_EQ(submitted.code, 0) << submitted.err;
+  const std::string id = submitted.out.substr(0, submitted.out.find('\n'));
+  auto got = run({"--server", list, "get", id});
+  EXPECT_EQ(got.code, 3) << got.out << got.err;
+  EXPECT_NE(got.err.find("both have the server id 'twin'"), std::string::npos) << got.err;
   fs::remove_all(dir);
 }
 
