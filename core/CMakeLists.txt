@@ -19,6 +19,8 @@ add_library(isocorr_core
   src/geodesics.cpp
   src/initial_bijection.cpp
   src/linear_assignment.cpp
+  src/match_options.cpp
+  src/matcher.cpp
   src/mesh_io.cpp
   src/mesh_layout.cpp
   src/orientation.cpp

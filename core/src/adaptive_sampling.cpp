@@ -91,7 +91,7 @@ double map_d_iso(const SampleSet& s, const TargetState& t, std::span<const float
 
 Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const EdgeGraph& graph,
                                                  double diameter, GeodesicRows rows,
-                                                 const AdaptiveSamplingOptions& options,
+                                                 const AdaptiveSamplingOptions& options, unsigned threads_asked,
                                                  ProgressSink* progress, const CancelToken* cancel,
                                                  const DistanceSolver* solver, std::span<const float> weights) {
   const std::size_t n = source.size();
@@ -172,7 +172,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
   // N - 1 in each local energy), then the moved members' geodesic rows are recomputed at once,
   // one Dijkstra per thread. The pairing is fixed, so results do not depend on the thread count.
   constexpr std::size_t kBatch = 2;
-  const unsigned threads = options.threads == 0 ? default_thread_count() : options.threads;
+  const unsigned threads = threads_asked == 0 ? default_thread_count() : threads_asked;
   std::vector<DijkstraWorkspace> work(kBatch);
   std::vector<std::size_t> movers;
   for (std::uint32_t sweep = 1; sweep <= options.max_sweeps; ++sweep) {

@@ -166,14 +166,15 @@ void choose_lowest(BijectionChoice& choice, const std::vector<std::size_t>& fina
 
 BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& target,
                                  const std::vector<BijectionCandidate>& candidates,
-                                 const SelectionOptions& options, const PreparedShape* source_shape,
+                                 const SelectionOptions& options, const MatchContext& context,
+                                 const AdaptiveSamplingOptions& screening, const PreparedShape* source_shape,
                                  const PreparedShape* target_shape, const CancelToken* cancel) {
   BijectionChoice choice;
   const bool shapes = source_shape && target_shape;
   choice.orientation_used = shapes && source_shape->normals.trusted && target_shape->normals.trusted;
   const std::size_t n = source.size(), m = candidates.size();
   choice.scores.resize(m);
-  const auto weights = locality_weights(source, options.locality);
+  const auto weights = locality_weights(source, context.locality);
   // Every alternative matches the same extremities: their gradients are computed once.
   const bool orient = choice.orientation_used && options.orientation_weight > 0;
   std::optional<SampleGradients> gradients[2];
@@ -192,13 +193,13 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   std::vector<std::vector<std::uint32_t>>& maps = choice.maps;
   maps.resize(m);
   choice.weighted_maps.resize(m);
-  parallel_for(m, options.threads, [&](std::size_t b, std::size_t e) {
+  parallel_for(m, context.threads, [&](std::size_t b, std::size_t e) {
     std::vector<double> cost(n * n);
     for (std::size_t k = b; k < e; ++k) {
       const auto extra = orient && candidates[k].pairs.size() >= 2 ? mismatch_cost(*source_shape, *target_shape, candidates[k].pairs,
                                                 options.orientation_weight, *gradients[0], *gradients[1])
                                 : std::vector<double>{};
-      CorrespondenceProblem problem(source, target, candidates[k].pairs, options.tau, extra);
+      CorrespondenceProblem problem(source, target, candidates[k].pairs, context.tau, extra);
       for (std::uint32_t i = 0; i < n; ++i) {
         for (std::uint32_t j = 0; j < n; ++j) cost[i * n + j] = problem.cost(i, j);
       }
@@ -290,10 +291,9 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   choice.finalist_targets.resize(finalists.size());
 
   // Screening: a short adaptive-sampling run per finalist; the lowest D_iso wins.
-  AdaptiveSamplingOptions as = options.adaptive_sampling;
+  AdaptiveSamplingOptions as = screening;
   as.max_sweeps = sweeps;
-  as.threads = 1;  // the finalists are screened in parallel already
-  parallel_for(finalists.size(), options.threads, [&](std::size_t b, std::size_t e) {
+  parallel_for(finalists.size(), context.threads, [&](std::size_t b, std::size_t e) {
     for (std::size_t f = b; f < e; ++f) {
       const std::size_t k = finalists[f];
       GeodesicRows rows(target_shape->rows.n_vertices());
@@ -302,8 +302,9 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
         auto dst = rows.append(target_shape->rows.source(maps[k][i]));
         std::copy(src.begin(), src.end(), dst.begin());
       }
-      auto run = adaptive_sampling(source, target_shape->graph, target_shape->diameter * options.target_scale,
-                                   std::move(rows), as, nullptr, cancel, &target_shape->solver, weights);
+      // One thread each: the finalists are screened in parallel already.
+      auto run = adaptive_sampling(source, target_shape->graph, target_shape->diameter * context.target_scale,
+                                   std::move(rows), as, 1, nullptr, cancel, &target_shape->solver, weights);
       if (run) {
         choice.scores[k].screened_d_iso = run->weighted_d_iso_after;
         choice.scores[k].screened_area_mismatch = disk_profile_mismatch(

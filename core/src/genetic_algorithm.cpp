@@ -28,7 +28,7 @@ const char* ga_stop_name(GaStop stop) {
 }
 
 Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const GaOptions& options,
-                                       std::uint64_t seed, Phase phase, ProgressSink* progress,
+                                       std::uint64_t seed, unsigned threads, Phase phase, ProgressSink* progress,
                                        const CancelToken* cancel) {
   const std::size_t n = problem.size();
   if (n == 0) return invalid_argument("genetic algorithm needs at least one gene");
@@ -41,7 +41,7 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
   std::vector<double> fit(pop), sorted_fit(pop);
   auto chromosome = [&](std::size_t i) { return std::span<std::uint32_t>(genes.data() + i * n, n); };
 
-  parallel_for(pop, options.threads, [&](std::size_t b, std::size_t e) {
+  parallel_for(pop, threads, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       Rng rng(derive_seed(seed, kInitDomain, i));
       problem.random_chromosome(chromosome(i), rng);
@@ -85,7 +85,7 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
 
     // Crossover: bad-part slots are replaced by the best of several children of two random
     // good parents. Only the bad part is written, and parents are read from the good part.
-    parallel_for(pop - good, options.threads, [&](std::size_t b, std::size_t e) {
+    parallel_for(pop - good, threads, [&](std::size_t b, std::size_t e) {
       CrossoverScratch scratch;
       std::vector<std::uint32_t> child(n), best_child(n);
       for (std::size_t k = b; k < e; ++k) {
@@ -112,7 +112,7 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
     });
 
     // Mutation of everyone but the elite (index 0).
-    parallel_for(pop - 1, options.threads, [&](std::size_t b, std::size_t e) {
+    parallel_for(pop - 1, threads, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
         const std::size_t slot = 1 + k;
         Rng rng(derive_seed(seed, kMutationDomain + (std::uint64_t{gen} << 20), slot));

@@ -100,9 +100,8 @@ Result<InitialBijection> find_initial_bijection(const SampleSet& source, const S
   out.source_extremities = extremity_indices(source, options);
   out.target_extremities = extremity_indices(target, options);
   ExtremityProblem problem(source, target, out.source_extremities, out.target_extremities);
-  GaOptions ga = options.ga;
-  ga.threads = 1;  // tiny problem: threads would cost more than they save
-  auto run = run_genetic_algorithm(problem, ga, seed, Phase::kInitialBijection, progress, cancel);
+  // One thread: the problem is tiny, threads would cost more than they save.
+  auto run = run_genetic_algorithm(problem, options.ga, seed, 1, Phase::kInitialBijection, progress, cancel);
   if (!run) return run.error();
   out.pairs = problem.pairs(run->best);
   out.d_iso = pairs_d_iso(source, target, out.pairs);

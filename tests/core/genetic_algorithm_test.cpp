@@ -71,7 +71,7 @@ TEST(GeneticAlgorithm, EliteFitnessNeverDecreases) {
   CorrespondenceProblem problem(f.source.samples, f.target.samples, f.phi.pairs, 0.125);
   GaOptions options;
   options.max_generations = 150;
-  auto r = run_genetic_algorithm(problem, options, 42, Phase::kGeneticAlgorithm, nullptr, nullptr);
+  auto r = run_genetic_algorithm(problem, options, 42, 0, Phase::kGeneticAlgorithm, nullptr, nullptr);
   ASSERT_TRUE(r);
   ASSERT_FALSE(r->best_fitness_history.empty());
   for (std::size_t g = 1; g < r->best_fitness_history.size(); ++g) {
@@ -86,12 +86,9 @@ TEST(GeneticAlgorithm, SameSeedSameResultForAnyThreadCount) {
   CorrespondenceProblem problem(f.source.samples, f.target.samples, f.phi.pairs, 0.125);
   GaOptions options;
   options.max_generations = 60;
-  options.threads = 1;
-  auto a = run_genetic_algorithm(problem, options, 7, Phase::kGeneticAlgorithm, nullptr, nullptr);
-  options.threads = 2;
-  auto b = run_genetic_algorithm(problem, options, 7, Phase::kGeneticAlgorithm, nullptr, nullptr);
-  options.threads = 5;
-  auto c = run_genetic_algorithm(problem, options, 7, Phase::kGeneticAlgorithm, nullptr, nullptr);
+  auto a = run_genetic_algorithm(problem, options, 7, 1, Phase::kGeneticAlgorithm, nullptr, nullptr);
+  auto b = run_genetic_algorithm(problem, options, 7, 2, Phase::kGeneticAlgorithm, nullptr, nullptr);
+  auto c = run_genetic_algorithm(problem, options, 7, 5, Phase::kGeneticAlgorithm, nullptr, nullptr);
   ASSERT_TRUE(a && b && c);
   EXPECT_EQ(a->best, b->best);
   EXPECT_EQ(a->best, c->best);
@@ -112,7 +109,7 @@ TEST(GeneticAlgorithm, ProgressIsReportedPerGenerationAndCancelStopsIt) {
   } sink;
   CancelToken cancel;
   sink.cancel = &cancel;
-  auto r = run_genetic_algorithm(problem, {}, 1, Phase::kGeneticAlgorithm, &sink, &cancel);
+  auto r = run_genetic_algorithm(problem, {}, 1, 0, Phase::kGeneticAlgorithm, &sink, &cancel);
   ASSERT_FALSE(r);
   EXPECT_EQ(r.error().code, ErrorCode::kCancelled);
   EXPECT_EQ(sink.seen, (std::vector<std::uint32_t>{1, 2, 3, 4, 5}));
@@ -125,7 +122,7 @@ TEST(GeneticAlgorithm, ReachesTheOptimumOfItsFitnessOnASmallProblem) {
   std::vector<SamplePair> phi;
   for (auto e : f.phi.source_extremities) phi.push_back({e, e});
   CorrespondenceProblem problem(f.source.samples, f.source.samples, phi, 0.125);
-  auto r = run_genetic_algorithm(problem, {}, 3, Phase::kGeneticAlgorithm, nullptr, nullptr);
+  auto r = run_genetic_algorithm(problem, {}, 3, 0, Phase::kGeneticAlgorithm, nullptr, nullptr);
   ASSERT_TRUE(r);
   EXPECT_GT(r->best_fitness, 1 - 0.01);
 }

@@ -17,15 +17,16 @@
 namespace isocorr {
 
 struct AdaptiveSamplingOptions {
-  double alpha = 0.5;              // weight of the radius term (paper)
+  // Weight of the even-spacing (radius) term of Eq. 5; >= 0 (the paper's 0.5 suits distances
+  // at the diameter scale; at the area scale the term has less to correct).
+  double alpha = 0.1;
   std::uint32_t max_sweeps = 30;   // sweeps over all samples at most
   // Candidate positions for a sample: 0 = its one-ring (paper); > 0 = every vertex within this
   // normalised geodesic radius (a multi-step move per sweep, see docs/algorithm.md).
-  double search_radius = 0.0;
+  double search_radius = 0.05;
   // A move must lower the energy (Eq. 5, normalised) by more than this; each move costs one
   // Dijkstra run, and late sweeps make many moves that gain almost nothing.
   double min_gain = 0.0;
-  unsigned threads = 0;  // Dijkstra runs in parallel (0: one per core); results do not depend on it
   // Sweeps made by earlier stages on the same map: progress events number this run's sweeps
   // from first_sweep + 1, so that a staged run reports one increasing count.
   std::uint32_t first_sweep = 0;
@@ -49,10 +50,11 @@ struct AdaptiveSamplingResult {
 // Cost per sweep: O(N (C N + N^2)) for C candidates, plus one distance run per move.
 // `weights` (N x N, locality_weights.h; empty: uniform, the paper) weigh the pairs of the
 // D_iso term of the energy; d_iso_before/after are always the unweighted Eq. 1.
+// `threads` run the distance runs in parallel (0: one per core); results do not depend on it.
 // Fails with kCancelled/kDeadlineExceeded, kInvalidArgument for weights of the wrong size.
 Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const EdgeGraph& target_graph,
                                                  double target_diameter, GeodesicRows target_rows,
-                                                 const AdaptiveSamplingOptions& options,
+                                                 const AdaptiveSamplingOptions& options, unsigned threads,
                                                  ProgressSink* progress, const CancelToken* cancel,
                                                  const DistanceSolver* solver = nullptr,
                                                  std::span<const float> weights = {});

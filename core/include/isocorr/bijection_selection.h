@@ -19,38 +19,30 @@
 #include "isocorr/adaptive_sampling.h"
 #include "isocorr/disk_area_profile.h"
 #include "isocorr/initial_bijection.h"
+#include "isocorr/match_context.h"
 #include "isocorr/shape_preparation.h"
 
 namespace isocorr {
 
 struct SelectionOptions {
-  double tau = 0.125;
-  double orientation_weight = 0.05;   // lambda: weight of the orientation mismatch in costs
+  double orientation_weight = 0.05;   // lambda: weight of the orientation mismatch in costs; >= 0
+  // Assignment rounds refining each alternative's map (refine_assignment); 0: the descriptor
+  // assignment alone.
   std::uint32_t refinement_rounds = 3;
-  double finalist_ratio = 1.2;        // finalists: score within this factor of the best
+  double finalist_ratio = 1.2;        // finalists: score within this factor of the best; >= 1
   std::size_t max_finalists = 3;      // distinct maps only (fewer than half the matches alike)
   // Adaptive-sampling sweeps per finalist before the final choice (0: none, the refined maps
-  // decide). With the area term the choice was the same on every benchmark pair either way,
-  // and screening costs ~100 Dijkstra runs per finalist and sweep, so it is off by default.
+  // decide); each costs ~N distance runs per finalist. At most 100.
   std::uint32_t screening_sweeps = 0;
   // When screening is off and the finalists' unscreened scores are within ambiguity_threshold
   // of each other (the choice would be reported ambiguous), screen them after all with this
-  // many sweeps (0: never). Only ambiguous pairs pay for it: on the held-out SCAPE 000->004 the
-  // unscreened choice turned the body front to back (D_grd 0.296), the screened one did not
-  // (0.024; docs/algorithm.md).
+  // many sweeps (0: never). At most 100.
   std::uint32_t ambiguous_screening_sweeps = 3;
   // Finalists are ranked by screened D_iso + area_weight x disk-area profile mismatch: the
-  // distances alone cannot tell a human's front from its back, the disk areas can.
+  // distances alone cannot tell a human's front from its back, the disk areas can. >= 0.
   double area_weight = 1.0;
+  // A runner-up whose relative score gap is below this makes the choice ambiguous.
   double ambiguity_threshold = 0.02;
-  // sigma of the locality weights of the maps' scores (locality_weights.h; 0: uniform). Set
-  // from MatchOptions::locality by the pipeline.
-  double locality = 0.2;  // runner_up_gap below this is reported as ambiguous
-  AdaptiveSamplingOptions adaptive_sampling;
-  // Factor the target's diameter is multiplied by for the screening runs (distance_scale.h;
-  // the target sample set passed in is already at that scale). Set by the pipeline.
-  double target_scale = 1.0;
-  unsigned threads = 0;
 };
 
 struct CandidateScore {
@@ -99,11 +91,16 @@ std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const Samp
                                              std::span<const double> extra_cost, std::uint32_t rounds,
                                              std::span<const float> weights = {});
 
-// Chooses among `candidates` (non-empty). With only sample sets (source_shape or target_shape
-// null) there is no orientation and no screening: the lowest refined score wins.
+// Chooses among `candidates` (non-empty). `target` is at the matching scale; the context gives
+// tau, the locality weights' sigma, the threads and the target's scale factor for the screening
+// runs, which use `screening` (its max_sweeps replaced by the sweeps asked). With only sample
+// sets (source_shape or target_shape null) there is no orientation and no screening: the lowest
+// refined score wins. O(alternatives N^3) plus the screening runs; never fails (a stop request
+// leaves the choice partly screened: the caller checks `cancel`).
 BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& target,
                                  const std::vector<BijectionCandidate>& candidates,
-                                 const SelectionOptions& options, const PreparedShape* source_shape,
+                                 const SelectionOptions& options, const MatchContext& context,
+                                 const AdaptiveSamplingOptions& screening, const PreparedShape* source_shape,
                                  const PreparedShape* target_shape, const CancelToken* cancel);
 
 }  // namespace isocorr

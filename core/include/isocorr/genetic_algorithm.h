@@ -42,7 +42,6 @@ struct GaOptions {
   std::uint32_t stall_generations = 100;     // L1: stop when the elite is fixed this long
   std::uint32_t no_swap_generations = 10;    // L2: stop after this many swap-free generations
   double epsilon = 0.001;                    // stop when elite fitness > 1 - epsilon
-  unsigned threads = 0;                      // 0 = one per hardware thread
 };
 
 enum class GaStop { kConverged, kStalled, kNoSwaps, kMaxGenerations };
@@ -57,11 +56,12 @@ struct GaResult {
 };
 
 // Runs the loop until a Fig. 6 rule stops it. Each chromosome slot of each generation draws
-// from its own stream derived from `seed`, so the result does not depend on `threads`.
-// Fails with kInvalidArgument (size 0, population < 4) or kCancelled/kDeadlineExceeded.
-// O(G P N) time (G generations) plus the problem's costs; O(P N) memory.
+// from its own stream derived from `seed`, so the result does not depend on `threads` (0: one
+// per hardware thread). Fails with kInvalidArgument (size 0, population < 4) or
+// kCancelled/kDeadlineExceeded. O(G P N) time (G generations) plus the problem's costs; O(P N)
+// memory.
 Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const GaOptions& options,
-                                       std::uint64_t seed, Phase phase, ProgressSink* progress,
+                                       std::uint64_t seed, unsigned threads, Phase phase, ProgressSink* progress,
                                        const CancelToken* cancel);
 
 }  // namespace isocorr

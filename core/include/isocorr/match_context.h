@@ -1,0 +1,23 @@
+// Settings that several stages of one match share. The matcher (matcher.h) fills one context
+// from MatchOptions and the resolved distance scale and hands it to every stage, so that no
+// stage's own options carry a copy that someone must remember to overwrite.
+#pragma once
+
+namespace isocorr {
+
+struct MatchContext {
+  // Worker threads of the parallel stages (0: one per hardware thread). Results never depend
+  // on it: every parallel loop writes disjoint outputs and draws from per-item streams.
+  unsigned threads = 0;
+  // Descriptor compatibility threshold tau of the GA's and phi's costs (paper Sec. 4.3),
+  // normalised geodesic units; > 0.
+  double tau = 0.125;
+  // sigma of the locality weights (locality_weights.h) that trust near sample pairs more, in
+  // normalised geodesic units; 0 weighs all pairs alike (the paper's Eq. 2).
+  double locality = 0.2;
+  // The factor the target's diameter is multiplied by to compare its distances with the
+  // source's (distance_scale.h; 1 under the paper's diameter normalisation). > 0.
+  double target_scale = 1.0;
+};
+
+}  // namespace isocorr
