@@ -10,6 +10,7 @@
 #include "isocorr/correspondence.h"
 #include "isocorr/dense_map.h"
 #include "isocorr/evaluation.h"
+#include "isocorr/matcher.h"
 #include "mesh_loading.h"
 #include "remote_client.h"
 #include "result_json.h"
@@ -137,20 +138,23 @@ int run_match(MatchArgs& a) {
   auto prepared = prepare_pair(meshes->source, meshes->target, a.options.samples, a.options.threads,
                                &progress, nullptr, a.options.geodesics, a.landmarks);
   if (!prepared) return report_error(prepared.error());
+  auto matcher = Matcher::create(prepared->first, prepared->second, a.options);
+  if (!matcher) return report_error(matcher.error());
   GeodesicRows final_rows;
-  auto result = match_prepared(prepared->first, prepared->second, a.options, &progress, nullptr, &final_rows);
+  auto result = matcher->run(&progress, nullptr, &final_rows);
   if (!result) return report_error(result.error());
   result->times.loading = meshes->seconds;
   result->times.geodesics = std::max(prepared->first.seconds, prepared->second.seconds);
   result->times.total += result->times.loading + result->times.geodesics;
 
-  // Landmarks of large meshes come from coarse copies, whose rows index other vertices.
-  const bool coarse = !prepared->first.original_vertex.empty() || !prepared->second.original_vertex.empty();
-  // Under --geodesics hybrid the final rows are the heat method's: so must the source's be.
-  const bool refined = prepared->first.refinement && prepared->second.refinement && !a.landmarks;
-  const GeodesicRows& sample_rows = refined ? prepared->first.refinement->rows : prepared->first.rows;
-  const double source_diameter = refined ? prepared->first.refinement->diameter : prepared->first.diameter;
-  const double target_diameter = refined ? prepared->second.refinement->diameter : prepared->second.diameter;
+  // The final rows are of the GA's distances (the heat method's under --geodesics hybrid): so
+  // must the source's be. Landmarks of large meshes come from coarse copies, whose rows index
+  // other vertices: those are evaluated on the meshes themselves.
+  const MatchSpace& space = matcher->space();
+  const bool coarse = space.coarse();
+  const GeodesicRows& sample_rows = space.ga_source_rows();
+  const double source_diameter = space.ga_source_diameter();
+  const double target_diameter = space.ga_target_diameter();
   VertexPairs pairs;
   // Rows of the kept matches, in the same order as `pairs` (none for coarse copies).
   GeodesicRows source_rows(prepared->first.rows.n_vertices()), target_rows(final_rows.n_vertices());

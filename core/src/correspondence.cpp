@@ -51,6 +51,21 @@ std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target
   return (source_vertices + target_vertices) * per_vertex + candidates + ga + matrices + (std::size_t{24} << 20);
 }
 
+GeodesicMethod preparation_method(const MatchOptions& options) {
+  return options.landmarks_only && options.geodesics == GeodesicMethod::kHybrid ? GeodesicMethod::kDijkstra
+                                                                               : options.geodesics;
+}
+
+std::string preparation_key(const MatchOptions& options) {
+  return std::string(geodesic_method_name(preparation_method(options))) + (options.landmarks_only ? "#landmarks" : "");
+}
+
+Result<PreparedShape> prepare_for_match(TriangleMesh mesh, const MatchOptions& options, const CancelToken* cancel) {
+  const GeodesicMethod method = preparation_method(options);
+  return options.landmarks_only ? prepare_landmark_shape(std::move(mesh), options.samples, cancel, method)
+                                : prepare_shape(std::move(mesh), options.samples, cancel, method);
+}
+
 Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source, TriangleMesh target,
                                                              std::size_t n_samples, unsigned threads,
                                                              ProgressSink* progress,
@@ -60,13 +75,12 @@ Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source
   const auto t = Clock::now();
   std::optional<Result<PreparedShape>> prepared[2];
   TriangleMesh* meshes[2] = {&source, &target};
+  MatchOptions options;
+  options.samples = n_samples;
+  options.geodesics = method;
+  options.landmarks_only = landmarks;
   parallel_for(2, threads == 0 ? 2 : std::min(threads, 2u), [&](std::size_t b, std::size_t e) {
-    for (std::size_t k = b; k < e; ++k) {
-      // Landmarks use only the distances that choose phi: hybrid's heat part would go unused.
-      const GeodesicMethod m = landmarks && method == GeodesicMethod::kHybrid ? GeodesicMethod::kDijkstra : method;
-      prepared[k].emplace(landmarks ? prepare_landmark_shape(std::move(*meshes[k]), n_samples, cancel, m)
-                                    : prepare_shape(std::move(*meshes[k]), n_samples, cancel, m));
-    }
+    for (std::size_t k = b; k < e; ++k) prepared[k].emplace(prepare_for_match(std::move(*meshes[k]), options, cancel));
   });
   for (int k = 0; k < 2; ++k) {
     if (!*prepared[k]) {

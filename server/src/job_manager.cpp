@@ -498,14 +498,8 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
   // the memory estimate is checked with the real sizes before anything big is built.
   std::optional<TriangleMesh> loaded[2];
   std::size_t vertices[2] = {0, 0};
-  // Landmarks of large meshes come from coarse copies: cached apart from the full shapes.
-  // Landmarks use edge paths only (hybrid's heat part would go unused).
-  const GeodesicMethod method = options->landmarks_only && options->geodesics == GeodesicMethod::kHybrid
-                                    ? GeodesicMethod::kDijkstra
-                                    : options->geodesics;
-  const auto cache_key = [&](const v1::ShapeInput& in) {
-    return in.mesh_id() + "#" + geodesic_method_name(method) + (options->landmarks_only ? "#landmarks" : "");
-  };
+  // Shapes prepared differently (another method, landmarks' coarse copies) are cached apart.
+  const auto cache_key = [&](const v1::ShapeInput& in) { return in.mesh_id() + "#" + preparation_key(*options); };
   for (int k = 0; k < 2; ++k) {
     const v1::ShapeInput& in = *inputs[k];
     if (in.kind_case() == v1::ShapeInput::kGeodesics) {
@@ -531,9 +525,7 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
     if (!loaded[k]) continue;
     const v1::ShapeInput& in = *inputs[k];
     const auto tg = Clock::now();
-    auto prepared = options->landmarks_only
-                        ? prepare_landmark_shape(std::move(*loaded[k]), options->samples, &record->cancel, method)
-                        : prepare_shape(std::move(*loaded[k]), options->samples, &record->cancel, method);
+    auto prepared = prepare_for_match(std::move(*loaded[k]), *options, &record->cancel);
     loaded[k].reset();
     if (!prepared) {
       Error e = prepared.error();

@@ -48,8 +48,19 @@ Result<MatchResult> match_sample_sets(const SampleSet& source, const SampleSet& 
 Result<MatchResult> match_meshes(TriangleMesh source, TriangleMesh target, const MatchOptions& options,
                                  ProgressSink* progress = nullptr, const CancelToken* cancel = nullptr);
 
+// How a mesh is prepared for a match with these options, the one place of the rule: landmarks
+// prepare by prepare_landmark_shape (coarse copies of large meshes) and on edge paths under
+// kHybrid (its heat part would go unused); otherwise prepare_shape with options.geodesics.
+GeodesicMethod preparation_method(const MatchOptions& options);
+// What a prepared shape depends on besides the mesh and N ("dijkstra", "hybrid#landmarks", ...):
+// a cache of prepared shapes keys them by mesh, N and this. O(1).
+std::string preparation_key(const MatchOptions& options);
+// Prepares one mesh as match_meshes would for `options` (failures as prepare_shape's).
+Result<PreparedShape> prepare_for_match(TriangleMesh mesh, const MatchOptions& options, const CancelToken* cancel);
+
 // Prepares two meshes on up to two threads, reporting the geodesics phase to `progress`;
-// with `landmarks`, by prepare_landmark_shape (coarse copies of large meshes).
+// with `landmarks`, by prepare_landmark_shape (coarse copies of large meshes). Errors name the
+// side ("source: ...").
 Result<std::pair<PreparedShape, PreparedShape>> prepare_pair(TriangleMesh source, TriangleMesh target,
                                                              std::size_t n_samples, unsigned threads,
                                                              ProgressSink* progress,
