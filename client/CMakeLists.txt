@@ -9,9 +9,8 @@ add_executable(isocorr
   src/remote_client.cpp
   src/server_targets.cpp
   src/remote_commands.cpp
-  src/result_json.cpp
   src/terminal_progress.cpp
 )
-target_link_libraries(isocorr PRIVATE isocorr::core isocorr_proto CLI11::CLI11 nlohmann_json::nlohmann_json
+target_link_libraries(isocorr PRIVATE isocorr::core isocorr::schema CLI11::CLI11 nlohmann_json::nlohmann_json
                                       isocorr_warnings)
 install(TARGETS isocorr RUNTIME DESTINATION bin)

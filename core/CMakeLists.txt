@@ -30,6 +30,7 @@ add_library(isocorr_core
   src/parallel.cpp
   src/procedural_shapes.cpp
   src/render.cpp
+  src/result_json.cpp
   src/progress.cpp
   src/sample_set.cpp
   src/shape_preparation.cpp
@@ -39,7 +40,7 @@ add_library(isocorr::core ALIAS isocorr_core)
 target_include_directories(isocorr_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_features(isocorr_core PUBLIC cxx_std_20)
 target_link_libraries(isocorr_core
-  PUBLIC Threads::Threads
+  PUBLIC Threads::Threads nlohmann_json::nlohmann_json
   PRIVATE OpenMeshCore Eigen3::Eigen PNG::PNG isocorr_warnings)
 # OpenMesh's headers trip our stricter warnings; they are system headers to us.
 get_target_property(_om_inc OpenMeshCore INTERFACE_INCLUDE_DIRECTORIES)

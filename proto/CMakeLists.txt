@@ -18,3 +18,10 @@ add_custom_command(
 add_library(isocorr_proto STATIC ${_srcs} ${_hdrs})
 target_include_directories(isocorr_proto SYSTEM PUBLIC ${_out})
 target_link_libraries(isocorr_proto PUBLIC gRPC::grpc++ protobuf::libprotobuf)
+add_library(isocorr::proto ALIAS isocorr_proto)
+
+# The result schema's one conversion between core's MatchResult and the service's JobResult.
+add_library(isocorr_schema STATIC src/result_conversion.cpp)
+add_library(isocorr::schema ALIAS isocorr_schema)
+target_include_directories(isocorr_schema PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(isocorr_schema PUBLIC isocorr::proto isocorr::core PRIVATE isocorr_warnings)

@@ -12,7 +12,7 @@ add_library(isocorr_server STATIC
 )
 target_include_directories(isocorr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_compile_definitions(isocorr_server PRIVATE ISOCORR_VERSION="${PROJECT_VERSION}")
-target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr_proto OpenSSL::Crypto SQLite::SQLite3
+target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr::schema OpenSSL::Crypto SQLite::SQLite3
                                       prometheus-cpp::core prometheus-cpp::pull
                                       PRIVATE spdlog::spdlog isocorr_warnings)
 

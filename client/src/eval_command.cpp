@@ -5,7 +5,7 @@
 #include "exit_codes.h"
 #include "isocorr/evaluation.h"
 #include "mesh_loading.h"
-#include "result_json.h"
+#include "isocorr/result_json.h"
 
 namespace isocorr::cli {
 namespace {

@@ -13,7 +13,7 @@
 #include "isocorr/matcher.h"
 #include "mesh_loading.h"
 #include "remote_client.h"
-#include "result_json.h"
+#include "isocorr/result_json.h"
 #include "terminal_progress.h"
 
 namespace isocorr::cli {
@@ -239,13 +239,8 @@ int run_match(MatchArgs& a) {
   }
   if (!a.json_path.empty()) {
     nlohmann::json j = to_json(*result);
-    j["geodesics"] = geodesic_method_name(a.options.geodesics);
-    j["source"] = to_json(prepared->first.report);
     j["source"]["path"] = a.source;
-    j["source"]["diameter"] = prepared->first.diameter;
-    j["target"] = to_json(prepared->second.report);
     j["target"]["path"] = a.target;
-    j["target"]["diameter"] = prepared->second.diameter;
     if (ev) {
       j["evaluation"] = to_json(*ev, false);
       j["evaluation"]["ground_truth"] = gt->description;
@@ -295,7 +290,7 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
   auto done = client.submit_and_watch(request, [&](const v1::JobEvent& e) { show_job_event(progress, e); });
   if (!done) return report_error(done.error());
   if (done->state() != v1::JOB_STATE_SUCCEEDED) return report_error(job_error(*done));
-  MatchResult result = to_match_result(done->result());
+  MatchResult result = from_proto(done->result());
   const auto size = [](const v1::MeshRef& r) {
     return r.vertices() > 0 ? " (" + std::to_string(r.vertices()) + " vertices)" : std::string();
   };
@@ -340,10 +335,10 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
     j["job_id"] = done->job_id();
     j["server"] = server;
     // The job names the stored meshes (also when they were sent with it).
-    j["source"] = {{"path", a.source}, {"mesh_id", done->source_description()}};
-    j["target"] = {{"path", a.target}, {"mesh_id", done->target_description()}};
-    if (source.vertices() > 0) j["source"]["vertices"] = source.vertices();
-    if (target.vertices() > 0) j["target"]["vertices"] = target.vertices();
+    j["source"]["path"] = a.source;
+    j["source"]["mesh_id"] = done->source_description();
+    j["target"]["path"] = a.target;
+    j["target"]["mesh_id"] = done->target_description();
     if (ev) j["evaluation"] = to_json(*ev, false);
     std::ofstream out(a.json_path);
     out << j.dump(2) << '\n';

@@ -378,46 +378,6 @@ v1::DistanceScale to_proto_distance_scale(const std::string& name) {
   return name == "diameter" ? v1::DISTANCE_SCALE_DIAMETER : v1::DISTANCE_SCALE_AREA;
 }
 
-MatchResult to_match_result(const v1::JobResult& r) {
-  MatchResult out;
-  for (int i = 0; i < r.matches_size(); ++i) {
-    const auto& m = r.matches(i);
-    out.matches.push_back({static_cast<std::uint32_t>(i), m.source_vertex(), m.target_vertex(), m.d_iso(), m.outlier()});
-  }
-  out.d_iso = r.d_iso();
-  out.ga_d_iso = r.ga_d_iso();
-  out.seed = r.seed();
-  out.samples = r.samples();
-  out.generations = r.generations();
-  out.ga_stop = r.ga_stop();
-  for (const auto& m : r.initial_bijection()) out.initial_bijection.emplace_back(m.source_vertex(), m.target_vertex());
-  out.chosen_alternative = r.chosen_alternative();
-  out.orientation_used = r.orientation_score() >= 0;
-  out.orientation_score = r.orientation_score() >= 0 ? r.orientation_score() : std::numeric_limits<double>::quiet_NaN();
-  out.ambiguous_symmetry = r.ambiguous_symmetry();
-  if (!r.distance_scale().empty()) out.distance_scale = r.distance_scale();
-  out.distance_scale_ratio = r.distance_scale_ratio() > 0 ? r.distance_scale_ratio() : 1.0;
-  // Unknown (an older daemon) is reported like "nothing came close": the JSON shows null.
-  out.runner_up_gap = r.has_runner_up_gap() && r.runner_up_gap() >= 0 ? r.runner_up_gap()
-                                                                      : std::numeric_limits<double>::infinity();
-  out.screened_because_ambiguous = r.screened_because_ambiguous();
-  out.initial_alternatives = r.alternatives_scored();
-  out.initial_bijection_d_iso = r.initial_bijection_d_iso();
-  out.outlier_factor = r.outlier_factor();
-  out.warnings.assign(r.warnings().begin(), r.warnings().end());
-  out.times.loading = r.times().loading();
-  out.times.geodesics = r.times().geodesics();
-  out.times.initial_bijection = r.times().initial_bijection();
-  out.times.genetic_algorithm = r.times().genetic_algorithm();
-  out.times.adaptive_sampling = r.times().adaptive_sampling();
-  out.times.total = r.times().total();
-  out.adaptive = r.adaptive_sweeps() > 0;
-  out.adaptive_sweeps = r.adaptive_sweeps();
-  out.adaptive_moves = r.adaptive_moves();
-  out.outliers = r.outliers();
-  return out;
-}
-
 void show_job_event(ProgressSink& progress, const v1::JobEvent& e) {
   const auto phase = [](v1::Phase p) {
     switch (p) {

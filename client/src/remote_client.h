@@ -15,6 +15,7 @@
 #include "isocorr/progress.h"
 #include "isocorr/status.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
+#include "isocorr/result_conversion.h"
 #include "server_targets.h"
 
 namespace isocorr::cli {
@@ -87,9 +88,6 @@ class RemoteClient {
   std::vector<std::unique_ptr<v1::Correspondence::Stub>> each_;  // a list's servers, made when needed
   std::map<std::string, std::unique_ptr<v1::Correspondence::Stub>> by_dns_;  // server id -> stub
 };
-
-// A job's result in core's form, for the writers `isocorr match` uses.
-MatchResult to_match_result(const v1::JobResult& result);
 
 // The job option for a --geodesics name ("hybrid", "dijkstra" or "heat"; CLI11 checks it).
 v1::Geodesics to_proto_geodesics(const std::string& name);

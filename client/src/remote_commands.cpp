@@ -13,7 +13,7 @@
 #include "isocorr/mesh_io.h"
 #include "isocorr/shape_preparation.h"
 #include "remote_client.h"
-#include "result_json.h"
+#include "isocorr/result_json.h"
 #include "terminal_progress.h"
 
 namespace isocorr::cli {
@@ -57,7 +57,7 @@ Result<v1::ShapeInput> shape_input(RemoteClient& client, const std::string& path
 }
 
 int write_job_outputs(const v1::Job& job, const std::string& pairs_path, const std::string& json_path) {
-  const MatchResult result = to_match_result(job.result());
+  const MatchResult result = from_proto(job.result());
   if (!pairs_path.empty()) {
     VertexPairs pairs;
     for (const Match& m : result.matches) {
@@ -74,8 +74,8 @@ int write_job_outputs(const v1::Job& job, const std::string& pairs_path, const s
   if (!json_path.empty()) {
     nlohmann::json j = to_json(result);
     j["job_id"] = job.job_id();
-    j["source"] = {{"description", job.source_description()}};
-    j["target"] = {{"description", job.target_description()}};
+    j["source"]["description"] = job.source_description();
+    j["target"]["description"] = job.target_description();
     std::ofstream out(json_path);
     out << j.dump(2) << '\n';
     out.close();

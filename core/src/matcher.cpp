@@ -360,7 +360,12 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
     pi = std::move(*ga);
   }
   const PreparedShape* target = space_.target_shape();
+  result.source_shape.diameter = space_.source().diameter();
+  result.target_shape.diameter = space_.plain_target().diameter();
   if (target) {
+    result.geodesics = geodesic_method_name(options_.geodesics);
+    result.source_shape = {space_.source_shape()->report, space_.source_shape()->diameter};
+    result.target_shape = {target->report, target->diameter};
     result.distance_scale = distance_scale_name(space_.scale().used);
     result.distance_scale_ratio = space_.scale().ratio;
     if (space_.scale().fell_back) result.warnings.push_back(space_.scale().warning);

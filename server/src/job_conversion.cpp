@@ -61,48 +61,4 @@ v1::Phase to_proto(Phase phase) {
   return v1::PHASE_UNSPECIFIED;
 }
 
-v1::JobResult to_proto(const MatchResult& r) {
-  v1::JobResult out;
-  for (const Match& m : r.matches) {
-    auto* p = out.add_matches();
-    p->set_source_vertex(m.source_vertex);
-    p->set_target_vertex(m.target_vertex);
-    p->set_d_iso(m.d_iso);
-    p->set_outlier(m.outlier);
-  }
-  out.set_d_iso(r.d_iso);
-  out.set_ga_d_iso(r.ga_d_iso);
-  out.set_seed(r.seed);
-  out.set_samples(static_cast<std::uint32_t>(r.samples));
-  out.set_generations(r.generations);
-  out.set_ga_stop(r.ga_stop);
-  for (const auto& [s, t] : r.initial_bijection) {
-    auto* p = out.add_initial_bijection();
-    p->set_source_vertex(s);
-    p->set_target_vertex(t);
-  }
-  out.set_chosen_alternative(static_cast<std::uint32_t>(r.chosen_alternative));
-  out.set_orientation_score(std::isnan(r.orientation_score) ? -1.0 : r.orientation_score);
-  out.set_ambiguous_symmetry(r.ambiguous_symmetry);
-  out.set_distance_scale(r.distance_scale);
-  out.set_distance_scale_ratio(r.distance_scale_ratio);
-  out.set_runner_up_gap(std::isfinite(r.runner_up_gap) ? r.runner_up_gap : -1.0);
-  out.set_screened_because_ambiguous(r.screened_because_ambiguous);
-  out.set_alternatives_scored(static_cast<std::uint32_t>(r.initial_alternatives));
-  out.set_initial_bijection_d_iso(r.initial_bijection_d_iso);
-  out.set_outlier_factor(r.outlier_factor);
-  for (const auto& w : r.warnings) out.add_warnings(w);
-  auto* t = out.mutable_times();
-  t->set_loading(r.times.loading);
-  t->set_geodesics(r.times.geodesics);
-  t->set_initial_bijection(r.times.initial_bijection);
-  t->set_genetic_algorithm(r.times.genetic_algorithm);
-  t->set_adaptive_sampling(r.times.adaptive_sampling);
-  t->set_total(r.times.total);
-  out.set_adaptive_sweeps(r.adaptive_sweeps);
-  out.set_adaptive_moves(r.adaptive_moves);
-  out.set_outliers(static_cast<std::uint32_t>(r.outliers));
-  return out;
-}
-
 }  // namespace isocorr::server

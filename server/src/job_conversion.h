@@ -4,6 +4,7 @@
 #include "isocorr/correspondence.h"
 #include "isocorr/mesh_io.h"
 #include "isocorr/progress.h"
+#include "isocorr/result_conversion.h"
 #include "isocorr/v1/correspondence.pb.h"
 
 namespace isocorr::server {
@@ -16,6 +17,6 @@ Result<MatchOptions> to_match_options(const v1::JobOptions& options, std::size_t
 
 Result<MeshFormat> to_mesh_format(v1::MeshFormat format);
 v1::Phase to_proto(Phase phase);
-v1::JobResult to_proto(const MatchResult& result);
+// (Results: isocorr/result_conversion.h, shared with the client.)
 
 }  // namespace isocorr::server

@@ -550,7 +550,7 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
   result->times.loading = loading;
   result->times.geodesics = geodesics;
   result->times.total = std::chrono::duration<double>(Clock::now() - t0).count();
-  v1::JobResult proto = to_proto(*result);
+  v1::JobResult proto = isocorr::to_proto(*result);
   proto.mutable_times()->set_geodesics_cached(all_cached);
   finish(*record, v1::JOB_STATE_SUCCEEDED, std::nullopt, &proto);
 }

@@ -1,5 +1,6 @@
 // The isocorr client against a real daemon: same outputs as in-process, scripts' names.
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include <signal.h>
 #include <sys/wait.h>
@@ -71,6 +72,38 @@ TEST_F(ClientCli, MatchThroughTheServerWritesWhatInProcessMatchWrites) {
   ASSERT_EQ(remote.code, 0) << remote.err;
   EXPECT_EQ(data_lines(path("r.pairs")), data_lines(path("l.pairs")));
   EXPECT_NE(slurp(path("r.json")).find("\"job_id\""), std::string::npos);
+}
+
+// Drops what differs by nature between a local run and a job: times, paths, where it ran.
+nlohmann::json comparable(nlohmann::json j) {
+  for (const char* key : {"times", "job_id", "server"}) j.erase(key);
+  for (const char* side : {"source", "target"}) {
+    for (const char* key : {"path", "mesh_id", "description"}) j[side].erase(key);
+  }
+  return j;
+}
+
+// One result schema: the JSON of a match through a daemon has every field of the in-process
+// JSON, with the same values (times and paths aside), for a full match and for landmarks.
+TEST_F(ClientCli, JsonThroughTheServerAgreesWithInProcessJsonOnEveryField) {
+  for (const std::vector<std::string> extra : {std::vector<std::string>{}, std::vector<std::string>{"--landmarks"},
+                                               std::vector<std::string>{"--no-adaptive", "--geodesics", "dijkstra"}}) {
+    std::vector<std::string> local_args = {"match", path("a.off"), path("b.off"), "--samples", "30", "--seed", "3",
+                                           "--json", path("agree_local.json")};
+    local_args.insert(local_args.end(), extra.begin(), extra.end());
+    std::vector<std::string> remote_args = {"--server", server_, "match", path("a.off"), path("b.off"), "--samples",
+                                            "30", "--seed", "3", "--json", path("agree_remote.json")};
+    remote_args.insert(remote_args.end(), extra.begin(), extra.end());
+    Outcome local = run(local_args);
+    ASSERT_EQ(local.code, 0) << local.err;
+    Outcome remote = run(remote_args);
+    ASSERT_EQ(remote.code, 0) << remote.err;
+    const auto l = comparable(nlohmann::json::parse(slurp(path("agree_local.json"))));
+    const auto r = comparable(nlohmann::json::parse(slurp(path("agree_remote.json"))));
+    EXPECT_EQ(l, r) << "extra options: " << (extra.empty() ? "none" : extra.front()) << "\ndiff: "
+                    << nlohmann::json::diff(l, r).dump(1);
+    EXPECT_GT(l.at("matches").size(), 0u);
+  }
 }
 
 TEST_F(ClientCli, SubmitPrintsOnlyTheJobIdAndGetWritesTheSameFiles) {

@@ -8,7 +8,16 @@
 #include <utility>
 #include <vector>
 
+#include "isocorr/mesh.h"
+
 namespace isocorr {
+
+// A shape as it was matched: what its mesh held and the maximum geodesic distance its
+// distances were normalised by (mesh units). A sample-set match has no report (zeros).
+struct MatchedShape {
+  MeshReport report;
+  double diameter = 0;
+};
 
 struct Match {
   std::uint32_t sample = 0;  // index of the source sample (row of PreparedShape::rows)
@@ -70,6 +79,8 @@ struct MatchResult {
   // with a warning), and the factor target distances were divided by (1 under "diameter").
   std::string distance_scale = "diameter";
   double distance_scale_ratio = 1.0;
+  std::string geodesics;             // the distances the shapes were prepared with ("" for sample sets)
+  MatchedShape source_shape, target_shape;
   std::uint64_t seed = 0;
   std::size_t samples = 0;
   double outlier_factor = 0;         // as asked; 0 = no outlier marking

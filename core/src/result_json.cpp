@@ -1,8 +1,8 @@
-#include "result_json.h"
+#include "isocorr/result_json.h"
 
 #include <cmath>
 
-namespace isocorr::cli {
+namespace isocorr {
 
 using nlohmann::json;
 
@@ -39,7 +39,13 @@ json to_json(const MatchResult& r) {
   }
   json phi = json::array();
   for (const auto& [s, t] : r.initial_bijection) phi.push_back({{"source_vertex", s}, {"target_vertex", t}});
+  json source = to_json(r.source_shape.report), target = to_json(r.target_shape.report);
+  source["diameter"] = r.source_shape.diameter;
+  target["diameter"] = r.target_shape.diameter;
   return {{"samples", r.samples},
+          {"geodesics", r.geodesics},
+          {"source", source},
+          {"target", target},
           {"seed", r.seed},
           {"D_iso", r.d_iso},
           {"ga_D_iso", r.ga_d_iso},
@@ -97,4 +103,4 @@ json to_json(const MapEvaluation& e, bool per_match) {
   return out;
 }
 
-}  // namespace isocorr::cli
+}  // namespace isocorr
