@@ -18,6 +18,7 @@ add_executable(isocorr_core_tests
   core/mesh_layout_test.cpp
   core/orientation_test.cpp
   core/outliers_test.cpp
+  core/parallel_test.cpp
   core/distance_scale_test.cpp
   core/locality_weights_test.cpp
   core/vertex_clustering_test.cpp

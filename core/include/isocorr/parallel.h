@@ -10,9 +10,16 @@ namespace isocorr {
 // Threads to use when the caller says 0: one per hardware thread (at least 1).
 unsigned default_thread_count();
 
-// Calls body(begin, end) on disjoint contiguous chunks covering [0, n), using up to `threads`
-// threads (the calling thread included; 0 = default_thread_count()). Returns when all are done.
+// Calls body(begin, end) on disjoint contiguous chunks covering [0, n) — chunk k is
+// [k c, (k + 1) c) with c = ceil(n / t), t = min(threads, n) — using up to `threads` threads
+// (the calling thread included; 0 = default_thread_count()). Returns when all are done. The
+// other threads are a process-wide pool started on first use and kept (no thread is started
+// per call); nested calls are safe (a waiting thread runs queued chunks). If bodies throw, the
+// first exception is rethrown here after every chunk has finished.
 void parallel_for(std::size_t n, unsigned threads,
                   const std::function<void(std::size_t, std::size_t)>& body);
+
+// Threads the pool has started so far (for tests and diagnostics). O(1).
+std::size_t parallel_pool_threads();
 
 }  // namespace isocorr
