@@ -25,16 +25,16 @@
 #include <sstream>
 #include <thread>
 
-#include "correspondence_service.h"
+#include "isocorr/server/correspondence_service.h"
 #include "isocorr/correspondence.h"
 #include "isocorr/mesh_io.h"
 #include "bench_util.h"
 #include "isocorr/mesh_io.h"
 #include "isocorr/procedural_shapes.h"
-#include "job_manager.h"
-#include "job_store.h"
-#include "mesh_store.h"
-#include "shape_cache.h"
+#include "isocorr/server/job_manager.h"
+#include "isocorr/server/job_store.h"
+#include "isocorr/server/mesh_store.h"
+#include "isocorr/server/shape_cache.h"
 
 namespace {
 
@@ -99,7 +99,9 @@ int main(int argc, char** argv) {
   MeshStore meshes({}, {});
   ShapeCache cache(std::size_t{2} << 30);
   auto store = JobStore::open({});  // nothing kept: the figures are about the live path
-  JobManager manager(meshes, cache, **store, {.workers = 0, .queue_size = 4096});
+  JobManagerOptions options;
+  options.queue_size = 4096;
+  JobManager manager(meshes, cache, **store, options);
   CorrespondenceService service(manager, meshes, std::size_t{1} << 30);
   grpc::ServerBuilder builder;
   int port = 0;

@@ -6,10 +6,10 @@
 
 #include <google/protobuf/stubs/logging.h>
 
-#include "job_manager.h"
-#include "job_store.h"
-#include "mesh_store.h"
-#include "shape_cache.h"
+#include "isocorr/server/job_manager.h"
+#include "isocorr/server/job_store.h"
+#include "isocorr/server/mesh_store.h"
+#include "isocorr/server/shape_cache.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   using namespace isocorr::server;

@@ -10,7 +10,8 @@ add_library(isocorr_server STATIC
   src/status_mapping.cpp
   src/token_table.cpp
 )
-target_include_directories(isocorr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
+add_library(isocorr::server ALIAS isocorr_server)
+target_include_directories(isocorr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_compile_definitions(isocorr_server PRIVATE ISOCORR_VERSION="${PROJECT_VERSION}")
 target_link_libraries(isocorr_server PUBLIC isocorr::core isocorr::schema OpenSSL::Crypto SQLite::SQLite3
                                       prometheus-cpp::core prometheus-cpp::pull

@@ -3,6 +3,11 @@ include(GoogleTest)
 
 add_executable(isocorr_core_tests
   core/adaptive_sampling_test.cpp
+  core/bijection_selection_test.cpp
+  core/edge_graph_test.cpp
+  core/initial_bijection_test.cpp
+  core/random_test.cpp
+  core/shape_preparation_test.cpp
   core/candidate_refinement_test.cpp
   core/correspondence_test.cpp
   core/crossover_test.cpp
@@ -33,9 +38,13 @@ target_compile_definitions(isocorr_core_tests PRIVATE
   ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")
 gtest_discover_tests(isocorr_core_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+if(NOT ISOCORR_BUILD_SERVER)
+  return()  # the rest runs the CLI and the daemon
+endif()
+
 # CLI tests run the real binary.
 add_executable(isocorr_cli_tests cli/cli_test.cpp)
-target_link_libraries(isocorr_cli_tests PRIVATE isocorr::core GTest::gtest_main nlohmann_json::nlohmann_json)
+target_link_libraries(isocorr_cli_tests PRIVATE isocorr::core GTest::gtest_main nlohmann_json::nlohmann_json isocorr_warnings)
 target_compile_definitions(isocorr_cli_tests PRIVATE ISOCORR_BINARY="$<TARGET_FILE:isocorr>")
 add_dependencies(isocorr_cli_tests isocorr)
 gtest_discover_tests(isocorr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
@@ -43,7 +52,8 @@ gtest_discover_tests(isocorr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3
 # Service tests start the real daemon (and some the client) as child processes.
 function(isocorr_process_test name source)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE isocorr::core isocorr_proto GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_link_libraries(${name} PRIVATE isocorr::core isocorr::proto GTest::gtest_main nlohmann_json::nlohmann_json
+                                        isocorr_warnings)
   target_compile_definitions(${name} PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>"
                                              ISOCORR_BINARY="$<TARGET_FILE:isocorr>"
                                              ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")

@@ -22,8 +22,9 @@ std::optional<std::size_t> line_with_non_finite_number(std::string_view text) {
     std::size_t end = text.find('\n', start);
     if (end == std::string_view::npos) end = text.size();
     std::string_view l = text.substr(start, end - start);
-    const auto first = l.find_first_not_of(" \t\r");
-    const bool comment = first != std::string_view::npos && (l[first] == '#' || l.substr(first).rfind("comment", 0) == 0);
+    const auto text_start = l.find_first_not_of(" \t\r");
+    const bool comment = text_start != std::string_view::npos &&
+                         (l[text_start] == '#' || l.substr(text_start).rfind("comment", 0) == 0);
     if (!comment) {
       std::size_t i = 0;
       while (i < l.size()) {

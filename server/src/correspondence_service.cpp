@@ -1,10 +1,10 @@
-#include "correspondence_service.h"
+#include "isocorr/server/correspondence_service.h"
 
 #include <chrono>
 #include <thread>
 
-#include "job_conversion.h"
-#include "status_mapping.h"
+#include "isocorr/server/job_conversion.h"
+#include "isocorr/server/status_mapping.h"
 
 namespace isocorr::server {
 

@@ -1,4 +1,4 @@
-#include "job_conversion.h"
+#include "isocorr/server/job_conversion.h"
 
 #include <cmath>
 

@@ -1,4 +1,4 @@
-#include "job_manager.h"
+#include "isocorr/server/job_manager.h"
 
 #include <chrono>
 
@@ -6,8 +6,8 @@
 
 #include "isocorr/correspondence.h"
 #include "isocorr/parallel.h"
-#include "job_conversion.h"
-#include "status_mapping.h"
+#include "isocorr/server/job_conversion.h"
+#include "isocorr/server/status_mapping.h"
 
 namespace isocorr::server {
 namespace {

@@ -1,4 +1,4 @@
-#include "job_store.h"
+#include "isocorr/server/job_store.h"
 
 #include <openssl/rand.h>
 #include <sqlite3.h>

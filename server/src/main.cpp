@@ -15,13 +15,13 @@
 #include <sstream>
 #include <thread>
 
-#include "correspondence_service.h"
-#include "job_manager.h"
-#include "job_store.h"
-#include "server_metrics.h"
-#include "mesh_store.h"
-#include "shape_cache.h"
-#include "token_table.h"
+#include "isocorr/server/correspondence_service.h"
+#include "isocorr/server/job_manager.h"
+#include "isocorr/server/job_store.h"
+#include "isocorr/server/server_metrics.h"
+#include "isocorr/server/mesh_store.h"
+#include "isocorr/server/shape_cache.h"
+#include "isocorr/server/token_table.h"
 
 namespace {
 

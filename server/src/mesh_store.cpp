@@ -1,4 +1,4 @@
-#include "mesh_store.h"
+#include "isocorr/server/mesh_store.h"
 
 #include <openssl/evp.h>
 

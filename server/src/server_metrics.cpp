@@ -1,4 +1,4 @@
-#include "server_metrics.h"
+#include "isocorr/server/server_metrics.h"
 
 #include <grpcpp/support/status_code_enum.h>
 

@@ -1,4 +1,4 @@
-#include "shape_cache.h"
+#include "isocorr/server/shape_cache.h"
 
 namespace isocorr::server {
 

@@ -1,4 +1,4 @@
-#include "status_mapping.h"
+#include "isocorr/server/status_mapping.h"
 
 namespace isocorr::server {
 

@@ -1,4 +1,4 @@
-#include "token_table.h"
+#include "isocorr/server/token_table.h"
 
 #include <openssl/crypto.h>
 

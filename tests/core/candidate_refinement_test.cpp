@@ -91,7 +91,7 @@ TEST(CandidateRefinement, AnExactMapOfAnIsometricCopyStaysExact) {
   ASSERT_TRUE(s && t);
   GeodesicRows rows(t->graph.n_vertices());
   DijkstraWorkspace work;
-  for (std::size_t i = 0; i < 40; ++i) rows.compute(t->graph, pair.gt.target_of_source[s->samples.vertex(i)], work);
+  for (std::size_t i = 0; i < 40; ++i) rows.compute(t->graph, static_cast<std::uint32_t>(pair.gt.target_of_source[s->samples.vertex(i)]), work);
   const auto exact = rows.sources();
   auto clusters = cluster_vertices(t->mesh, 160);
   ASSERT_TRUE(clusters);

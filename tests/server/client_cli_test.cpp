@@ -86,7 +86,7 @@ nlohmann::json comparable(nlohmann::json j) {
 // One result schema: the JSON of a match through a daemon has every field of the in-process
 // JSON, with the same values (times and paths aside), for a full match and for landmarks.
 TEST_F(ClientCli, JsonThroughTheServerAgreesWithInProcessJsonOnEveryField) {
-  for (const std::vector<std::string> extra : {std::vector<std::string>{}, std::vector<std::string>{"--landmarks"},
+  for (const std::vector<std::string>& extra : {std::vector<std::string>{}, std::vector<std::string>{"--landmarks"},
                                                std::vector<std::string>{"--no-adaptive", "--geodesics", "dijkstra"}}) {
     std::vector<std::string> local_args = {"match", path("a.off"), path("b.off"), "--samples", "30", "--seed", "3",
                                            "--json", path("agree_local.json")};

@@ -75,7 +75,9 @@ class Daemon {
     }
   }
   ~Daemon() {
-    if (pid_ > 0) EXPECT_EQ(stop(), 0);
+    if (pid_ > 0) {
+      EXPECT_EQ(stop(), 0);
+    }
     std::filesystem::remove_all(dir_);
   }
   bool started() const { return port_ != 0; }

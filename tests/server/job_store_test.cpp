@@ -8,7 +8,7 @@
 #include <set>
 #include <string>
 
-#include "job_store.h"
+#include "isocorr/server/job_store.h"
 
 namespace isocorr::server {
 namespace {

@@ -11,7 +11,7 @@
 
 #include "isocorr/mesh_io.h"
 #include "isocorr/procedural_shapes.h"
-#include "mesh_store.h"
+#include "isocorr/server/mesh_store.h"
 
 namespace isocorr::server {
 namespace {

@@ -8,10 +8,10 @@
 #include <fstream>
 #include <sstream>
 
-#include "job_manager.h"
-#include "job_store.h"
-#include "mesh_store.h"
-#include "shape_cache.h"
+#include "isocorr/server/job_manager.h"
+#include "isocorr/server/job_store.h"
+#include "isocorr/server/mesh_store.h"
+#include "isocorr/server/shape_cache.h"
 
 namespace isocorr::server {
 namespace {
@@ -25,7 +25,11 @@ TEST(RequestCorpus, EveryStoredRequestIsRefusedOrHandledWithoutCrashing) {
   ShapeCache cache(64 << 20);
   auto store = JobStore::open({});
   ASSERT_TRUE(store);
-  JobManager jobs(meshes, cache, **store, {.workers = 1, .queue_size = 4, .max_samples = 200});
+  JobManagerOptions options;
+  options.workers = 1;
+  options.queue_size = 4;
+  options.max_samples = 200;
+  JobManager jobs(meshes, cache, **store, options);
   std::size_t hostile = 0, crashes = 0;
   for (const auto& entry : fs::directory_iterator(dir)) {
     const fs::path& p = entry.path();

@@ -479,12 +479,12 @@ TEST(Server, TheRegressionCorpusIsRefusedAndTheDaemonKeepsServing) {
   }
   EXPECT_GE(refused, 30u);
   // Broken geodesic matrices: wrong size, asymmetric, negative, NaN.
-  const auto matrix_job = [](std::vector<float> d, std::vector<std::uint32_t> ids) {
+  const auto matrix_job = [](std::vector<float> distances, std::vector<std::uint32_t> ids) {
     v1::SubmitJobRequest r;
     for (auto* side : {r.mutable_source(), r.mutable_target()}) {
       auto* m = side->mutable_geodesics();
       for (auto v : ids) m->add_sample_vertices(v);
-      for (float x : d) m->add_distances(x);
+      for (float x : distances) m->add_distances(x);
     }
     r.mutable_options()->set_samples(static_cast<std::uint32_t>(ids.size()));
     r.mutable_options()->set_adaptive_sampling(false);
@@ -497,10 +497,10 @@ TEST(Server, TheRegressionCorpusIsRefusedAndTheDaemonKeepsServing) {
       {0, -1, 2, -1, 0, 1, 2, 1, 0},                                 // negative
       {0, std::nanf(""), 2, std::nanf(""), 0, 1, 2, 1, 0},           // NaN
   };
-  for (const auto& d : bad) {
+  for (const auto& matrix : bad) {
     grpc::ClientContext ctx;
     v1::Job job;
-    EXPECT_EQ(stub->SubmitJob(&ctx, matrix_job(d, ids), &job).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_EQ(stub->SubmitJob(&ctx, matrix_job(matrix, ids), &job).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   }
   grpc::ClientContext ctx;
   v1::Job job;

@@ -21,10 +21,10 @@
 #include "isocorr/correspondence.h"
 #include "isocorr/progress.h"
 #include "isocorr/v1/correspondence.pb.h"
-#include "job_store.h"
-#include "mesh_store.h"
-#include "server_metrics.h"
-#include "shape_cache.h"
+#include "isocorr/server/job_store.h"
+#include "isocorr/server/mesh_store.h"
+#include "isocorr/server/server_metrics.h"
+#include "isocorr/server/shape_cache.h"
 
 namespace isocorr::server {
 

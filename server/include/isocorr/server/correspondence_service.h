@@ -5,10 +5,10 @@
 #include <atomic>
 
 #include "isocorr/v1/correspondence.grpc.pb.h"
-#include "job_manager.h"
-#include "mesh_store.h"
-#include "server_metrics.h"
-#include "token_table.h"
+#include "isocorr/server/job_manager.h"
+#include "isocorr/server/mesh_store.h"
+#include "isocorr/server/server_metrics.h"
+#include "isocorr/server/token_table.h"
 
 namespace isocorr::server {
 

@@ -19,7 +19,7 @@
 
 #include "isocorr/progress.h"
 #include "isocorr/status.h"
-#include "shape_cache.h"
+#include "isocorr/server/shape_cache.h"
 
 namespace isocorr::server {
 
