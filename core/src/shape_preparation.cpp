@@ -16,8 +16,7 @@ namespace {
 // Above this share of obtuse slivers the heat method is not trusted.
 constexpr double kSliverShareLimit = 0.005;
 // Nor when its normalised distance between two samples differs from the edge paths' by more
-// than this: 0.02-0.08 on the benchmark meshes, 0.81-0.87 on the procedural creatures, whose
-// long thin limb triangles the cotangent Laplacian handles badly.
+// than this (what the meshes measured: docs/algorithm.md).
 constexpr double kHeatDisagreementLimit = 0.15;
 
 // Share of faces with an angle above 150 degrees. O(F).

@@ -5,8 +5,7 @@
 // of the source's, a whole region of the map is shifted, and adaptive sampling, which moves one
 // sample at a time against locality-weighted distances, barely resists such a shift. One linear
 // assignment of all N matches onto M > N evenly spread candidates moves whole regions at once
-// (a Python model with 4N farthest-point candidates: mean error 0.037 -> 0.025 before adaptive
-// sampling; benchmark figures in docs/algorithm.md).
+// (what it measured: docs/algorithm.md).
 #pragma once
 
 #include <cstdint>

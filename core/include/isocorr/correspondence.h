@@ -25,7 +25,7 @@ namespace isocorr {
 // method's factors another ~1000, under hybrid also its N rows; 4 N bytes a target vertex for the
 // rows the re-assignment onto candidates keeps while it tries a round); the GA's two
 // generations of P = 10 N permutations (8 P N bytes); the sample matrices; 24 MiB of process.
-// Measured peak RSS of `isocorr match` is 0.81-1.02x of it (TOSCA, SCAPE, FAUST, N 100-300). O(1).
+// O(1); how it compares with measured peak RSS: docs/algorithm.md.
 std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target_vertices,
                                  const MatchOptions& options);
 

@@ -2,12 +2,9 @@
 //
 // The paper normalises each shape by its own maximum geodesic distance. On real pairs that
 // maximum changes with the pose more than distances do elsewhere (a limb stretched at its tip,
-// a tail that bends): with the ground-truth map, the typical ratio of normalised target to
-// source distances (locality-weighted median over the 21 benchmark pairs) lies between 0.955
-// and 1.049, and the matching then shifts whole regions to make up for a few percent of scale.
-// Surface area is far less pose-dependent: with distances compared in units of sqrt(area) the
-// truth's ratio lies between 0.973 and 1.013 on the same pairs (bench/distance_scale.py;
-// docs/algorithm.md has what it does to the benchmark).
+// a tail that bends), and the matching then shifts whole regions to make up for a few percent
+// of scale. Surface area is far less pose-dependent, so distances are compared in units of
+// sqrt(area) (the measurements: bench/distance_scale.py and docs/algorithm.md).
 #pragma once
 
 #include <string>

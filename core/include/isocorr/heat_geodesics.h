@@ -20,9 +20,7 @@ class HeatGeodesics {
  public:
   // Factors (M + t K) and (K + eps M) for the mesh, K the cotangent stiffness matrix, M the
   // barycentric mass matrix, t = time_factor x (mean edge length)^2 (the paper's 1). On meshes
-  // with obtuse slivers (tosca_5k: 2% of faces with an angle above 150 degrees) factor 1
-  // underestimates long distances by up to 30%; 10 stays within 2-4% of edge paths there but
-  // changed which initial bijection wins on other pairs (docs/algorithm.md).
+  // with obtuse slivers factor 1 underestimates long distances (docs/algorithm.md).
   // Fails with kInvalidArgument when a factorisation fails (degenerate mesh). O(V^1.5) time
   // and memory typical for surface meshes.
   static constexpr double kDefaultTimeFactor = 1.0;

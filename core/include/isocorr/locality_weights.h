@@ -1,11 +1,9 @@
 // Weights that make distortion measures trust nearby samples more than distant ones.
 //
 // Real shape pairs are isometric only approximately, and the error of a distance grows with
-// the distance (a limb that bends stretches the paths across it). Measured on the benchmark
-// pairs with the ground-truth images of all other samples as anchors: placing a sample where
-// its distances to all anchors fit best (uniform weights, the paper's Eq. 2) misplaces it by
-// 0.041 of the diameter on TOSCA cat0->cat4 (6% by more than 0.1), by its ten nearest anchors
-// only 0.013 (none); SCAPE 002->007 0.051 against 0.013. docs/algorithm.md has the table.
+// the distance (a limb that bends stretches the paths across it): a sample placed by its
+// distances to near anchors lands far closer to its true image than one placed by all of them
+// alike (the paper's Eq. 2; the measurement is in docs/algorithm.md).
 #pragma once
 
 #include <cstdint>
