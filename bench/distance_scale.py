@@ -9,7 +9,7 @@ paper's normalisation (each shape by its own maximum geodesic distance) the rati
 the columns say what it is
   - "diameter": with each shape normalised by its own diameter,
   - "area":     with the target's distances rescaled so that both surfaces have the same area
-                (core/include/isocorr/distance_scale.h, isocorr's default),
+                (core/include/isocorr/matching/distance_scale.h, isocorr's default),
   - "map":      the same ratio over the result's own map (diameter normalisation): a map whose
                 ratio is nearer 1 than the truth's has made up for the scale by shifting regions.
 This is the measurement behind distance_scale.h (docs/algorithm.md).

@@ -10,10 +10,10 @@
 #include <memory>
 #include <vector>
 
-#include "isocorr/edge_graph.h"
-#include "isocorr/geodesics.h"
-#include "isocorr/heat_geodesics.h"
-#include "isocorr/mesh_io.h"
+#include "isocorr/mesh/edge_graph.h"
+#include "isocorr/geodesics/geodesics.h"
+#include "isocorr/geodesics/heat_geodesics.h"
+#include "isocorr/mesh/mesh_io.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"Dijkstra throughput on one mesh"};

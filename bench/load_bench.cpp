@@ -27,8 +27,8 @@
 #include <thread>
 
 #include "bench_util.h"
-#include "isocorr/mesh_io.h"
-#include "isocorr/procedural_shapes.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh/procedural_shapes.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
 
 extern char** environ;

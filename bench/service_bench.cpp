@@ -26,11 +26,11 @@
 #include <thread>
 
 #include "isocorr/server/correspondence_service.h"
-#include "isocorr/correspondence.h"
-#include "isocorr/mesh_io.h"
+#include "isocorr/matching/correspondence.h"
+#include "isocorr/mesh/mesh_io.h"
 #include "bench_util.h"
-#include "isocorr/mesh_io.h"
-#include "isocorr/procedural_shapes.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh/procedural_shapes.h"
 #include "isocorr/server/job_manager.h"
 #include "isocorr/server/job_store.h"
 #include "isocorr/server/mesh_store.h"

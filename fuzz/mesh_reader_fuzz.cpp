@@ -4,8 +4,8 @@
 #include <cstdint>
 #include <string_view>
 
-#include "isocorr/mesh_io.h"
-#include "isocorr/mesh_layout.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh/mesh_layout.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   if (size == 0) return 0;

@@ -2,37 +2,38 @@ find_package(GTest CONFIG REQUIRED)
 include(GoogleTest)
 
 add_executable(isocorr_core_tests
-  core/adaptive_sampling_test.cpp
-  core/bijection_selection_test.cpp
-  core/edge_graph_test.cpp
-  core/initial_bijection_test.cpp
-  core/random_test.cpp
-  core/shape_preparation_test.cpp
-  core/candidate_refinement_test.cpp
-  core/correspondence_test.cpp
-  core/crossover_test.cpp
-  core/dense_map_test.cpp
-  core/disk_area_profile_test.cpp
-  core/evaluation_test.cpp
-  core/farthest_point_sampling_test.cpp
-  core/genetic_algorithm_test.cpp
-  core/heat_geodesics_test.cpp
-  core/geodesics_test.cpp
-  core/linear_assignment_test.cpp
-  core/mesh_io_test.cpp
-  core/mesh_layout_test.cpp
-  core/orientation_test.cpp
-  core/outliers_test.cpp
-  core/parallel_test.cpp
-  core/distance_scale_test.cpp
-  core/locality_weights_test.cpp
-  core/vertex_clustering_test.cpp
+  core/matching/adaptive_sampling_test.cpp
+  core/matching/bijection_selection_test.cpp
+  core/mesh/edge_graph_test.cpp
+  core/matching/initial_bijection_test.cpp
+  core/util/random_test.cpp
+  core/sampling/shape_preparation_test.cpp
+  core/matching/candidate_refinement_test.cpp
+  core/matching/correspondence_test.cpp
+  core/matching/crossover_test.cpp
+  core/matching/dense_map_test.cpp
+  core/descriptors/disk_area_profile_test.cpp
+  core/evaluation/evaluation_test.cpp
+  core/sampling/farthest_point_sampling_test.cpp
+  core/matching/genetic_algorithm_test.cpp
+  core/geodesics/heat_geodesics_test.cpp
+  core/geodesics/geodesics_test.cpp
+  core/matching/linear_assignment_test.cpp
+  core/mesh/mesh_io_test.cpp
+  core/mesh/mesh_layout_test.cpp
+  core/descriptors/orientation_test.cpp
+  core/matching/outliers_test.cpp
+  core/util/parallel_test.cpp
+  core/matching/distance_scale_test.cpp
+  core/matching/locality_weights_test.cpp
+  core/mesh/vertex_clustering_test.cpp
   core/real_data_test.cpp
   core/regression_corpus_test.cpp
-  core/render_test.cpp
-  core/sample_set_test.cpp
+  core/render/render_test.cpp
+  core/sampling/sample_set_test.cpp
 )
 target_link_libraries(isocorr_core_tests PRIVATE isocorr::core GTest::gtest_main isocorr_warnings)
+target_include_directories(isocorr_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core)
 target_compile_definitions(isocorr_core_tests PRIVATE
   ISOCORR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
   ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")

@@ -3,9 +3,9 @@
 
 #include "commands.h"
 #include "exit_codes.h"
-#include "isocorr/evaluation.h"
+#include "isocorr/evaluation/evaluation.h"
 #include "mesh_loading.h"
-#include "isocorr/result_json.h"
+#include "isocorr/evaluation/result_json.h"
 
 namespace isocorr::cli {
 namespace {

@@ -1,7 +1,7 @@
 // The one place where core errors become process exit codes (and one line on stderr).
 #pragma once
 
-#include "isocorr/status.h"
+#include "isocorr/util/status.h"
 
 namespace isocorr::cli {
 

@@ -3,8 +3,8 @@
 
 #include "commands.h"
 #include "exit_codes.h"
-#include "isocorr/mesh_io.h"
-#include "isocorr/procedural_shapes.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh/procedural_shapes.h"
 
 namespace isocorr::cli {
 namespace {

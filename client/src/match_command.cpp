@@ -7,13 +7,13 @@
 
 #include "commands.h"
 #include "exit_codes.h"
-#include "isocorr/correspondence.h"
-#include "isocorr/dense_map.h"
-#include "isocorr/evaluation.h"
-#include "isocorr/matcher.h"
+#include "isocorr/matching/correspondence.h"
+#include "isocorr/matching/dense_map.h"
+#include "isocorr/evaluation/evaluation.h"
+#include "isocorr/matching/matcher.h"
 #include "mesh_loading.h"
 #include "remote_client.h"
-#include "isocorr/result_json.h"
+#include "isocorr/evaluation/result_json.h"
 #include "terminal_progress.h"
 
 namespace isocorr::cli {

@@ -4,8 +4,8 @@
 #include <string>
 #include <utility>
 
-#include "isocorr/mesh.h"
-#include "isocorr/status.h"
+#include "isocorr/mesh/mesh.h"
+#include "isocorr/util/status.h"
 
 namespace isocorr::cli {
 

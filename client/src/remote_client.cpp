@@ -10,7 +10,7 @@
 #include <future>
 #include <sstream>
 
-#include "isocorr/mesh_io.h"
+#include "isocorr/mesh/mesh_io.h"
 
 namespace isocorr::cli {
 namespace {

@@ -11,9 +11,9 @@
 #include <CLI/CLI.hpp>
 #include <grpcpp/grpcpp.h>
 
-#include "isocorr/correspondence.h"
-#include "isocorr/progress.h"
-#include "isocorr/status.h"
+#include "isocorr/matching/correspondence.h"
+#include "isocorr/util/progress.h"
+#include "isocorr/util/status.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
 #include "isocorr/result_conversion.h"
 #include "server_targets.h"

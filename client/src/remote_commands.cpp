@@ -9,11 +9,11 @@
 
 #include "commands.h"
 #include "exit_codes.h"
-#include "isocorr/evaluation.h"
-#include "isocorr/mesh_io.h"
-#include "isocorr/shape_preparation.h"
+#include "isocorr/evaluation/evaluation.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/sampling/shape_preparation.h"
 #include "remote_client.h"
-#include "isocorr/result_json.h"
+#include "isocorr/evaluation/result_json.h"
 #include "terminal_progress.h"
 
 namespace isocorr::cli {

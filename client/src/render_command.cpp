@@ -4,12 +4,12 @@
 
 #include "commands.h"
 #include "exit_codes.h"
-#include "isocorr/edge_graph.h"
-#include "isocorr/evaluation.h"
-#include "isocorr/geodesics.h"
-#include "isocorr/mesh_io.h"
-#include "isocorr/parallel.h"
-#include "isocorr/render.h"
+#include "isocorr/mesh/edge_graph.h"
+#include "isocorr/evaluation/evaluation.h"
+#include "isocorr/geodesics/geodesics.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/util/parallel.h"
+#include "isocorr/render/render.h"
 #include "mesh_loading.h"
 
 namespace isocorr::cli {

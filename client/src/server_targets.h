@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "isocorr/status.h"
+#include "isocorr/util/status.h"
 
 namespace isocorr::cli {
 

@@ -5,7 +5,7 @@
 #include <chrono>
 #include <string>
 
-#include "isocorr/progress.h"
+#include "isocorr/util/progress.h"
 
 namespace isocorr::cli {
 

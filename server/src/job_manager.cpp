@@ -4,8 +4,8 @@
 
 #include <spdlog/spdlog.h>
 
-#include "isocorr/correspondence.h"
-#include "isocorr/parallel.h"
+#include "isocorr/matching/correspondence.h"
+#include "isocorr/util/parallel.h"
 #include "isocorr/server/job_conversion.h"
 #include "isocorr/server/status_mapping.h"
 

@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <optional>
 
-#include "isocorr/correspondence.h"
-#include "isocorr/evaluation.h"
-#include "isocorr/mesh_io.h"
+#include "isocorr/matching/correspondence.h"
+#include "isocorr/evaluation/evaluation.h"
+#include "isocorr/mesh/mesh_io.h"
 
 namespace isocorr {
 namespace {

@@ -3,7 +3,7 @@
 
 #include <filesystem>
 
-#include "isocorr/mesh_io.h"
+#include "isocorr/mesh/mesh_io.h"
 
 namespace isocorr {
 namespace {

@@ -1,8 +1,8 @@
 // Shape pairs with exact ground truth, shared by the pipeline tests.
 #pragma once
 
-#include "isocorr/evaluation.h"
-#include "isocorr/procedural_shapes.h"
+#include "isocorr/evaluation/evaluation.h"
+#include "isocorr/mesh/procedural_shapes.h"
 
 namespace isocorr::testing {
 

@@ -18,9 +18,9 @@
 #include <thread>
 #include <vector>
 
-#include "isocorr/mesh.h"
-#include "isocorr/mesh_io.h"
-#include "isocorr/procedural_shapes.h"
+#include "isocorr/mesh/mesh.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh/procedural_shapes.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
 
 extern char** environ;

@@ -9,8 +9,8 @@
 #include <unistd.h>
 #include <vector>
 
-#include "isocorr/mesh_io.h"
-#include "isocorr/procedural_shapes.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh/procedural_shapes.h"
 #include "isocorr/server/mesh_store.h"
 
 namespace isocorr::server {

@@ -10,7 +10,7 @@
 #include <thread>
 
 #include "daemon_process.h"
-#include "isocorr/procedural_shapes.h"
+#include "isocorr/mesh/procedural_shapes.h"
 
 namespace isocorr {
 namespace {

@@ -8,9 +8,9 @@
 #include <thread>
 
 #include "daemon_process.h"
-#include "isocorr/correspondence.h"
-#include "isocorr/mesh_io.h"
-#include "isocorr/procedural_shapes.h"
+#include "isocorr/matching/correspondence.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh/procedural_shapes.h"
 
 namespace isocorr {
 namespace {

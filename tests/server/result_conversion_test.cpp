@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "isocorr/result_conversion.h"
-#include "isocorr/result_json.h"
+#include "isocorr/evaluation/result_json.h"
 
 namespace isocorr {
 namespace {

@@ -9,7 +9,7 @@
 
 #include "../command_run.h"
 #include "daemon_process.h"
-#include "isocorr/procedural_shapes.h"
+#include "isocorr/mesh/procedural_shapes.h"
 
 namespace isocorr {
 namespace {

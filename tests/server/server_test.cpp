@@ -10,10 +10,10 @@
 #include <sstream>
 #include <thread>
 
-#include "isocorr/correspondence.h"
-#include "isocorr/evaluation.h"
-#include "isocorr/mesh_io.h"
-#include "isocorr/procedural_shapes.h"
+#include "isocorr/matching/correspondence.h"
+#include "isocorr/evaluation/evaluation.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh/procedural_shapes.h"
 #include "daemon_process.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
 

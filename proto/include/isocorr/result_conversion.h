@@ -3,7 +3,7 @@
 // no proto field is left unset), so a result read back from a daemon is the result it computed.
 #pragma once
 
-#include "isocorr/match_result.h"
+#include "isocorr/matching/match_result.h"
 #include "isocorr/v1/correspondence.pb.h"
 
 namespace isocorr {

@@ -1,9 +1,9 @@
 // Conversions between the service's messages and core's types.
 #pragma once
 
-#include "isocorr/correspondence.h"
-#include "isocorr/mesh_io.h"
-#include "isocorr/progress.h"
+#include "isocorr/matching/correspondence.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/util/progress.h"
 #include "isocorr/result_conversion.h"
 #include "isocorr/v1/correspondence.pb.h"
 

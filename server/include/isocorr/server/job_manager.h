@@ -18,8 +18,8 @@
 #include <thread>
 #include <vector>
 
-#include "isocorr/correspondence.h"
-#include "isocorr/progress.h"
+#include "isocorr/matching/correspondence.h"
+#include "isocorr/util/progress.h"
 #include "isocorr/v1/correspondence.pb.h"
 #include "isocorr/server/job_store.h"
 #include "isocorr/server/mesh_store.h"

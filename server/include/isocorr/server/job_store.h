@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "isocorr/status.h"
+#include "isocorr/util/status.h"
 #include "isocorr/v1/correspondence.pb.h"
 
 struct sqlite3;

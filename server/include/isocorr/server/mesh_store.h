@@ -13,9 +13,9 @@
 #include <string_view>
 #include <vector>
 
-#include "isocorr/mesh.h"
-#include "isocorr/mesh_io.h"
-#include "isocorr/status.h"
+#include "isocorr/mesh/mesh.h"
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/util/status.h"
 
 namespace isocorr::server {
 

@@ -17,8 +17,8 @@
 #include <mutex>
 #include <string>
 
-#include "isocorr/progress.h"
-#include "isocorr/status.h"
+#include "isocorr/util/progress.h"
+#include "isocorr/util/status.h"
 #include "isocorr/server/shape_cache.h"
 
 namespace isocorr::server {

@@ -10,7 +10,7 @@
 #include <mutex>
 #include <string>
 
-#include "isocorr/shape_preparation.h"
+#include "isocorr/sampling/shape_preparation.h"
 
 namespace isocorr::server {
 

@@ -3,7 +3,7 @@
 
 #include <grpcpp/support/status.h>
 
-#include "isocorr/status.h"
+#include "isocorr/util/status.h"
 
 namespace isocorr::server {
 

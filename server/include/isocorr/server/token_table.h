@@ -9,7 +9,7 @@
 #include <string>
 #include <string_view>
 
-#include "isocorr/status.h"
+#include "isocorr/util/status.h"
 
 namespace isocorr::server {
 

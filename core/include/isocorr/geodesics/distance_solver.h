@@ -1,0 +1,47 @@
+// Which geodesic distances a job uses, behind one call: Dijkstra along mesh edges (the paper)
+// or the heat method (heat_geodesics.h). Sampling, descriptors, fitness and adaptive sampling
+// all take their distance rows from the shape's solver; evaluation always uses Dijkstra, as
+// the independent evaluator does.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+#include <string_view>
+
+#include "isocorr/mesh/edge_graph.h"
+#include "isocorr/geodesics/heat_geodesics.h"
+#include "isocorr/mesh/mesh.h"
+#include "isocorr/util/status.h"
+
+namespace isocorr {
+
+// kHybrid: edge paths (Dijkstra) choose the samples and the initial bijection; the heat
+// method's distances at the same samples drive the GA and adaptive sampling, on meshes
+// without obtuse slivers (shape_preparation.h).
+enum class GeodesicMethod { kDijkstra, kHeat, kHybrid };
+
+// "dijkstra", "heat" or "hybrid".
+const char* geodesic_method_name(GeodesicMethod method);
+// Parses a name; kInvalidArgument for anything else.
+Result<GeodesicMethod> geodesic_method_from_name(std::string_view name);
+
+class DistanceSolver {
+ public:
+  DistanceSolver() = default;  // Dijkstra
+
+  // Dijkstra needs nothing; the heat method factors its two systems here (heat_geodesics.h).
+  // kHybrid gives Dijkstra (the heat part is the shape's refinement distances).
+  static Result<DistanceSolver> create(const TriangleMesh& mesh, GeodesicMethod method);
+
+  GeodesicMethod method() const { return heat_ ? GeodesicMethod::kHeat : GeodesicMethod::kDijkstra; }
+
+  // Distances from `source` to every vertex of `graph`'s mesh (mesh units, kUnreachable
+  // outside its component), written to `out`. Thread-safe.
+  void distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const;
+
+ private:
+  std::shared_ptr<const HeatGeodesics> heat_;
+};
+
+}  // namespace isocorr

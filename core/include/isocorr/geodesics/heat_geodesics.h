@@ -1,0 +1,45 @@
+// Geodesic distances by the heat method (Crane, Weischedel, Wardetzky 2013): diffuse heat
+// from the source for a short time t, normalise the negated gradient of the heat to a unit
+// field, and recover the distance whose gradient best fits it (a Poisson equation). Both
+// linear systems use the cotangent Laplacian and the lumped mass matrix and are factored once
+// per mesh (Eigen's sparse Cholesky); each source then costs two back-substitutions.
+// Unlike edge paths (Dijkstra), the result does not depend much on the triangulation.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <span>
+
+#include "isocorr/mesh/edge_graph.h"
+#include "isocorr/mesh/mesh.h"
+#include "isocorr/util/status.h"
+
+namespace isocorr {
+
+class HeatGeodesics {
+ public:
+  // Factors (M + t K) and (K + eps M) for the mesh, K the cotangent stiffness matrix, M the
+  // barycentric mass matrix, t = time_factor x (mean edge length)^2 (the paper's 1). On meshes
+  // with obtuse slivers factor 1 underestimates long distances (docs/algorithm.md).
+  // Fails with kInvalidArgument when a factorisation fails (degenerate mesh). O(V^1.5) time
+  // and memory typical for surface meshes.
+  static constexpr double kDefaultTimeFactor = 1.0;
+  static Result<std::shared_ptr<const HeatGeodesics>> build(const TriangleMesh& mesh,
+                                                            double time_factor = kDefaultTimeFactor);
+
+  // Distances (mesh units) from `source` to every vertex, written to `out` (size #V); the
+  // source is 0, vertices outside its connected component (per `graph`) are kUnreachable.
+  // Thread-safe. O(fill-in of the factors + F).
+  void distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const;
+
+  ~HeatGeodesics();
+  HeatGeodesics(const HeatGeodesics&) = delete;
+  HeatGeodesics& operator=(const HeatGeodesics&) = delete;
+
+ private:
+  HeatGeodesics();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace isocorr

@@ -1,0 +1,106 @@
+// Choosing the initial bijection phi among near-equal alternatives (the symmetric flips the
+// paper suggests tracking, Sec. 4.5), and the orientation term that keeps maps from mirroring.
+//
+// Geodesic distances to a few extremities cannot tell left from right, nor the front of a
+// torso from its back. For each alternative phi this builds the map it leads to (the optimal
+// assignment of the descriptor costs plus an orientation-mismatch term, refined by a few
+// rounds of assignment against the whole current map), keeps the alternatives whose maps keep
+// orientation, and, when several remain close, lets a short adaptive-sampling run and the
+// geodesic-disk area profiles of the matched points decide (disk_area_profile.h): the true
+// map becomes nearly isometric when the target samples may move, and matches points whose
+// surroundings have the same area at every scale.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <span>
+#include <vector>
+
+#include "isocorr/matching/adaptive_sampling.h"
+#include "isocorr/descriptors/disk_area_profile.h"
+#include "isocorr/matching/initial_bijection.h"
+#include "isocorr/matching/match_context.h"
+#include "isocorr/sampling/shape_preparation.h"
+
+namespace isocorr {
+
+struct SelectionOptions {
+  double orientation_weight = 0.05;   // lambda: weight of the orientation mismatch in costs; >= 0
+  // Assignment rounds refining each alternative's map (refine_assignment); 0: the descriptor
+  // assignment alone.
+  std::uint32_t refinement_rounds = 3;
+  double finalist_ratio = 1.2;        // finalists: score within this factor of the best; >= 1
+  std::size_t max_finalists = 3;      // distinct maps only (fewer than half the matches alike)
+  // Adaptive-sampling sweeps per finalist before the final choice (0: none, the refined maps
+  // decide); each costs ~N distance runs per finalist. At most 100.
+  std::uint32_t screening_sweeps = 0;
+  // When screening is off and the finalists' unscreened scores are within ambiguity_threshold
+  // of each other (the choice would be reported ambiguous), screen them after all with this
+  // many sweeps (0: never). At most 100.
+  std::uint32_t ambiguous_screening_sweeps = 3;
+  // Finalists are ranked by screened D_iso + area_weight x disk-area profile mismatch: the
+  // distances alone cannot tell a human's front from its back, the disk areas can. >= 0.
+  double area_weight = 1.0;
+  // A runner-up whose relative score gap is below this makes the choice ambiguous.
+  double ambiguity_threshold = 0.02;
+};
+
+struct CandidateScore {
+  double pairs_d_iso = 0;   // D_iso of phi itself
+  double map_d_iso = 0;     // Eq. 1-2 over the refined map
+  double weighted_d_iso = 0;  // the same with locality weights (= map_d_iso when uniform)
+  double score = 0;         // refined assignment cost (weighted D_iso + orientation term)
+  double orientation = std::numeric_limits<double>::quiet_NaN();  // NaN: unknown
+  double screened_d_iso = std::numeric_limits<double>::quiet_NaN();  // (weighted) after screening AS
+  double screened_orientation = std::numeric_limits<double>::quiet_NaN();
+  // disk_profile_mismatch of the refined map, and of the screened map (NaN: not screened).
+  double area_mismatch = std::numeric_limits<double>::quiet_NaN();
+  double screened_area_mismatch = std::numeric_limits<double>::quiet_NaN();
+};
+
+struct BijectionChoice {
+  std::size_t chosen = 0;
+  bool orientation_used = false;
+  // Relative gap between the chosen candidate's final score (screened D_iso + area term) and
+  // the best distinct runner-up's ((runner_up - chosen) / chosen); infinity when nothing else
+  // was close enough to be screened. A small gap means a symmetric alternative fits about as well: the map may be
+  // flipped (see ambiguity_threshold).
+  double runner_up_gap = std::numeric_limits<double>::infinity();
+  std::vector<CandidateScore> scores;  // one per candidate, in the candidates' order
+  std::vector<std::vector<std::uint32_t>> maps;  // refined map of each candidate (target sample per source sample)
+  std::vector<std::vector<std::uint32_t>> weighted_maps;  // the same refined with locality weights
+  std::vector<std::size_t> finalists;  // candidates screened (distinct maps), best score first
+  // Target vertex of every source sample in each finalist's screened map (finalists' order).
+  std::vector<std::vector<std::uint32_t>> finalist_targets;
+  // The finalists were screened because their unscreened scores were ambiguous
+  // (SelectionOptions::ambiguous_screening_sweeps).
+  bool screened_because_ambiguous = false;
+};
+
+// Orientation mismatch between every source and target sample for landmarks phi:
+// lambda * mean over landmark pairs of min(|sigma_s|, |sigma_t|) [signs differ] (see
+// orientation_signature.h). N x N row-major; empty when either orientation is not trusted.
+std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const PreparedShape& target,
+                                              const std::vector<SamplePair>& phi, double weight);
+
+// Rounds of: cost(i, j) = mean_l |D_s(i, l) - D_t(j, pi[l])| + extra(i, j), pi = optimal
+// assignment of that cost. Stops early when pi no longer changes. O(rounds N^3).
+// `weights` (locality_weights.h; empty: uniform) makes the mean a weighted one.
+std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
+                                             std::vector<std::uint32_t> pi,
+                                             std::span<const double> extra_cost, std::uint32_t rounds,
+                                             std::span<const float> weights = {});
+
+// Chooses among `candidates` (non-empty). `target` is at the matching scale; the context gives
+// tau, the locality weights' sigma, the threads and the target's scale factor for the screening
+// runs, which use `screening` (its max_sweeps replaced by the sweeps asked). With only sample
+// sets (source_shape or target_shape null) there is no orientation and no screening: the lowest
+// refined score wins. O(alternatives N^3) plus the screening runs; never fails (a stop request
+// leaves the choice partly screened: the caller checks `cancel`).
+BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& target,
+                                 const std::vector<BijectionCandidate>& candidates,
+                                 const SelectionOptions& options, const MatchContext& context,
+                                 const AdaptiveSamplingOptions& screening, const PreparedShape* source_shape,
+                                 const PreparedShape* target_shape, const CancelToken* cancel);
+
+}  // namespace isocorr

@@ -1,0 +1,67 @@
+// What a caller asks of a match: every setting of every stage, with its default. The one place
+// of each default; validate_options is the one place of their ranges. Why a default has its
+// value (the benchmark figures) is in docs/algorithm.md.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "isocorr/matching/adaptive_sampling.h"
+#include "isocorr/matching/bijection_selection.h"
+#include "isocorr/matching/distance_scale.h"
+#include "isocorr/geodesics/distance_solver.h"
+#include "isocorr/matching/genetic_algorithm.h"
+#include "isocorr/matching/initial_bijection.h"
+#include "isocorr/util/status.h"
+
+namespace isocorr {
+
+struct MatchOptions {
+  std::size_t samples = 100;       // N, evenly spaced samples per shape; 3 to 5000
+  std::uint64_t seed = 1;          // every random choice derives from it
+  bool adaptive = true;            // re-assignment and adaptive sampling after the GA (needs meshes)
+
+  // Shared by several stages (the matcher hands them on in one MatchContext).
+  double tau = 0.125;              // descriptor compatibility threshold (paper Sec. 4.3); > 0
+  // sigma of the locality weights (locality_weights.h) of phi's scores, the GA's polishing and
+  // adaptive sampling, normalised geodesic units; 0 weighs all sample pairs alike (Eq. 2).
+  double locality = 0.2;
+  unsigned threads = 0;            // 0 = one per hardware thread; results do not depend on it
+  // How the two shapes' distances are compared (distance_scale.h): kArea rescales the target's
+  // so both surfaces have the same area, for phi, the GA and adaptive sampling (the reported
+  // D_iso stays the paper's, each shape by its own diameter); kDiameter is the paper's.
+  DistanceScale distance_scale = DistanceScale::kArea;
+
+  // The stages, in order, each with its own options.
+  InitialBijectionOptions initial;  // phi: the extremities' small GA and its alternatives
+  SelectionOptions selection;       // choosing phi among its alternatives
+  GaOptions ga;                     // the GA over all samples; population 0 = 10 N
+  std::uint32_t refinement_rounds = 5;  // assignment rounds polishing the GA's elite (0: off)
+  // Before adaptive sampling, re-assign all matches at once onto about candidate_factor x N
+  // evenly spread target vertices (candidate_refinement.h), at most candidate_rounds times.
+  // candidate_factor 0: off (the GA's target samples go to adaptive sampling). At most 16 / 100.
+  std::uint32_t candidate_factor = 2;
+  std::uint32_t candidate_rounds = 5;
+  AdaptiveSamplingOptions adaptive_sampling;
+  // Adaptive sampling in stages: one run per sigma listed here (0: all pairs alike, Eq. 5 as in
+  // the paper), each from where the last stopped, then the final run with `locality`. At most
+  // 8; empty: the final run only.
+  std::vector<double> adaptive_stages;
+  // Re-assignment then adaptive sampling, this many times (1 to 10).
+  std::uint32_t adaptive_cycles = 2;
+  double outlier_factor = 0;       // > 0: mark matches with d_iso above this x the mean (3 in the
+                                   // author's code); 0 keeps every match unmarked
+
+  // Used by match_meshes / prepare_pair callers: which distances each shape is prepared with.
+  GeodesicMethod geodesics = GeodesicMethod::kHybrid;
+  // Landmarks only: stop after the initial bijection (its alternatives resolved as usual) and
+  // return its extremity samples, each matched as in the chosen alternative's refined map
+  // (usually phi itself); no GA, no adaptive sampling. Large meshes: on coarse copies
+  // (prepare_landmark_shape), ids still the meshes' own.
+  bool landmarks_only = false;
+};
+
+// Checks every option's range; kInvalidArgument naming the option and the range. O(1).
+Status validate_options(const MatchOptions& options);
+
+}  // namespace isocorr

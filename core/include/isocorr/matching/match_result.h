@@ -1,0 +1,91 @@
+// What a match returns: the matches and everything the matcher knows about how it found them.
+// The one C++ form of the result; the service's JobResult and the CLI's JSON are made from it.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "isocorr/mesh/mesh.h"
+
+namespace isocorr {
+
+// A shape as it was matched: what its mesh held and the maximum geodesic distance its
+// distances were normalised by (mesh units). A sample-set match has no report (zeros).
+struct MatchedShape {
+  MeshReport report;
+  double diameter = 0;
+};
+
+struct Match {
+  std::uint32_t sample = 0;  // index of the source sample (row of PreparedShape::rows)
+  std::uint32_t source_vertex = 0;
+  std::uint32_t target_vertex = 0;
+  double d_iso = 0;  // this match's contribution (Eq. 2 over all other matches); a confidence
+  bool outlier = false;  // d_iso above MatchOptions::outlier_factor x the mean (outliers.h)
+};
+
+struct PhaseTimes {
+  double loading = 0, geodesics = 0, initial_bijection = 0, genetic_algorithm = 0,
+         adaptive_sampling = 0, total = 0;  // seconds
+};
+
+// One alternative of the initial bijection that reached the final choice (screening).
+struct ScreenedAlternative {
+  std::size_t alternative = 0;       // index among the scored alternatives (0: the small GA's best)
+  double refined_d_iso = 0;          // D_iso of the map it leads to, before screening
+  double weighted_d_iso = 0;         // locality-weighted D_iso of its map (the ranking score)
+  double screened_d_iso = std::numeric_limits<double>::quiet_NaN();  // after the short AS run
+  double orientation = std::numeric_limits<double>::quiet_NaN();     // of the screened map
+  double area_mismatch = std::numeric_limits<double>::quiet_NaN();   // disk-area profiles, screened map
+  bool chosen = false;
+  std::vector<std::uint32_t> target_vertices;  // screened map, one per source sample (may be empty)
+};
+
+struct MatchResult {
+  std::vector<Match> matches;        // one per source sample, in sampling order
+  // The GA's (refined) map before adaptive sampling: target sample index of each match.
+  std::vector<std::uint32_t> ga_target_samples;
+  double d_iso = 0;                  // Eq. 1 over the final map
+  double ga_d_iso = 0;               // Eq. 1 over the GA's (refined) map, before adaptive sampling
+  double paper_ga_d_iso = 0;         // Eq. 1 over the GA's elite as the paper's GA leaves it
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> initial_bijection;  // vertex ids
+  double initial_bijection_d_iso = 0;
+  std::uint32_t initial_generations = 0;
+  std::size_t initial_alternatives = 0;  // candidates for phi that were scored
+  std::size_t chosen_alternative = 0;    // 0 = the small GA's own best
+  bool orientation_used = false;         // both meshes had trusted orientations
+  // A distinct alternative map (typically a symmetric flip) fitted almost as well: the map may
+  // be mirrored and deserves a check. runner_up_gap is the relative D_iso gap (inf: none).
+  bool ambiguous_symmetry = false;
+  double runner_up_gap = std::numeric_limits<double>::infinity();
+  // The finalists were screened by short adaptive-sampling runs because their unscreened
+  // scores were ambiguous (SelectionOptions::ambiguous_screening_sweeps).
+  bool screened_because_ambiguous = false;
+  std::vector<ScreenedAlternative> alternatives;  // the finalists, best pre-screening score first
+  // Share of local neighbour triples whose turning sense the final map keeps (~1 correct,
+  // ~0 mirrored); NaN when orientation is unknown.
+  double orientation_score = std::numeric_limits<double>::quiet_NaN();
+  std::vector<std::string> warnings;
+  std::uint32_t generations = 0;     // GA generations
+  std::string ga_stop;               // which Fig. 6 rule ended the GA
+  double ga_fitness = 0;             // elite fitness (1 - D_iso with phi' = phi)
+  bool adaptive = false;
+  std::uint32_t adaptive_sweeps = 0, adaptive_moves = 0;
+  std::uint32_t candidate_rounds = 0, candidate_moves = 0;  // candidate_refinement.h, before it
+  // The distance scale used (distance_scale.h): "area" or "diameter" (asked, or fallen back to
+  // with a warning), and the factor target distances were divided by (1 under "diameter").
+  std::string distance_scale = "diameter";
+  double distance_scale_ratio = 1.0;
+  std::string geodesics;             // the distances the shapes were prepared with ("" for sample sets)
+  MatchedShape source_shape, target_shape;
+  std::uint64_t seed = 0;
+  std::size_t samples = 0;
+  double outlier_factor = 0;         // as asked; 0 = no outlier marking
+  std::size_t outliers = 0;          // matches marked as outliers
+  PhaseTimes times;
+};
+
+}  // namespace isocorr

@@ -1,0 +1,149 @@
+// The matcher: one object per match. Built from two prepared shapes (or two sample sets) and
+// the options, it resolves once the space the match runs in — which distances each stage
+// uses, the distance scale, coarse-to-original vertex ids — and runs the stages in order:
+// the initial bijection phi (with the choice among its alternatives), the GA with its
+// polishing, then re-assignment onto candidates and adaptive sampling. Each stage takes its
+// own options unchanged; what several stages share travels in one MatchContext.
+//
+//   auto matcher = Matcher::create(source, target, options);   // validates, resolves the space
+//   auto result = matcher->run(progress, cancel);               // all stages
+//
+// The free functions of correspondence.h are thin layers over it. A Matcher keeps references
+// to the shapes or sample sets it was built from: they must outlive it.
+#pragma once
+
+#include <cstdint>
+#include <optional>
+#include <vector>
+
+#include "isocorr/matching/bijection_selection.h"
+#include "isocorr/matching/distance_scale.h"
+#include "isocorr/geodesics/geodesics.h"
+#include "isocorr/matching/initial_bijection.h"
+#include "isocorr/matching/match_context.h"
+#include "isocorr/matching/match_options.h"
+#include "isocorr/matching/match_result.h"
+#include "isocorr/util/progress.h"
+#include "isocorr/sampling/sample_set.h"
+#include "isocorr/sampling/shape_preparation.h"
+#include "isocorr/util/status.h"
+
+namespace isocorr {
+
+// Which distances each stage of a match reads, decided once from the shapes and options.
+//
+// phi and its alternatives are chosen on the samples' own (edge-path) distances: source(),
+// target(). The GA, its polishing and adaptive sampling run on ga_source(), ga_target(): the
+// heat method's distances at the same samples when both shapes carry them (refined(), i.e.
+// GeodesicMethod::kHybrid on two meshes the heat method can be trusted on), else the same sets.
+// Target-side sets are at the matching's distance scale (distance_scale.h); the plain_* sets
+// are the same samples normalised by the target's own diameter, for the D_iso a result reports.
+class MatchSpace {
+ public:
+  // Of two prepared shapes. kInvalidArgument when their sample counts differ, or when a shape
+  // was prepared on a coarse copy (prepare_landmark_shape) and `options.landmarks_only` is off.
+  // O(V) for the surface areas, plus O(N^2) for rescaled sample sets under the area scale.
+  static Result<MatchSpace> of_shapes(const PreparedShape& source, const PreparedShape& target,
+                                      const MatchOptions& options);
+  // Of two sample sets (e.g. cached geodesic matrices): no shapes, no refinement, the paper's
+  // diameter scale. kInvalidArgument when their sizes differ. O(1).
+  static Result<MatchSpace> of_sample_sets(const SampleSet& source, const SampleSet& target);
+
+  const PreparedShape* source_shape() const { return source_shape_; }  // null for sample sets
+  const PreparedShape* target_shape() const { return target_shape_; }
+  bool refined() const { return refined_; }
+  // A shape is a coarse copy: its vertex ids map to the mesh's own through original_vertex.
+  bool coarse() const { return coarse_; }
+  const ScaleChoice& scale() const { return scale_; }
+
+  const SampleSet& source() const { return *source_; }
+  const SampleSet& target() const { return scaled_target_ ? *scaled_target_ : *target_; }
+  const SampleSet& plain_target() const { return *target_; }
+  const SampleSet& ga_source() const { return *ga_source_; }
+  const SampleSet& ga_target() const { return scaled_ga_target_ ? *scaled_ga_target_ : *ga_target_; }
+  const SampleSet& plain_ga_target() const { return *ga_target_; }
+
+  // Shapes only. Full rows at the samples of the GA's distances (the refinement's under
+  // refined(), else the shapes' own), raw mesh units, sample order; and their diameters.
+  const GeodesicRows& ga_source_rows() const;
+  const GeodesicRows& ga_target_rows() const;
+  double ga_source_diameter() const;
+  double ga_target_diameter() const;
+  // ga_target_diameter() times the scale on those distances: the target's normaliser while
+  // matching (what re-assignment and adaptive sampling divide target distances by).
+  double match_diameter() const { return match_diameter_; }
+  const DistanceSolver& target_solver() const;  // where new target rows come from
+
+  // The mesh's own vertex id of a vertex of the (possibly coarse) shape. O(1).
+  std::uint32_t source_vertex_id(std::uint32_t v) const;
+  std::uint32_t target_vertex_id(std::uint32_t v) const;
+
+ private:
+  const PreparedShape* source_shape_ = nullptr;
+  const PreparedShape* target_shape_ = nullptr;
+  const SampleSet* source_ = nullptr;
+  const SampleSet* target_ = nullptr;
+  const SampleSet* ga_source_ = nullptr;
+  const SampleSet* ga_target_ = nullptr;
+  std::optional<SampleSet> scaled_target_, scaled_ga_target_;
+  bool refined_ = false, coarse_ = false;
+  ScaleChoice scale_;
+  double match_diameter_ = 0;
+};
+
+// What the initial-bijection stage hands on: the alternatives of phi and the choice among them.
+struct InitialStage {
+  InitialBijection phi;
+  BijectionChoice choice;
+  const BijectionCandidate& chosen() const { return phi.alternatives[choice.chosen]; }
+};
+
+class Matcher {
+ public:
+  // Validates the options (validate_options) and resolves the space (MatchSpace::of_shapes).
+  // Sample sets: options.adaptive must be off (adaptive sampling needs meshes).
+  static Result<Matcher> create(const PreparedShape& source, const PreparedShape& target, MatchOptions options);
+  static Result<Matcher> create(const SampleSet& source, const SampleSet& target, MatchOptions options);
+
+  const MatchSpace& space() const { return space_; }
+  const MatchOptions& options() const { return options_; }
+  const MatchContext& context() const { return context_; }
+
+  // Every stage, in order, then orientation check and outlier marking. `final_target_rows`
+  // (optional, shapes only) receives the rows of the final target vertices of the GA's
+  // distances, in match order, for an evaluation without further distance runs. Vertex ids in
+  // the result are always the original meshes'. kCancelled / kDeadlineExceeded on a stop
+  // request; kInvalidArgument from a stage's checks.
+  Result<MatchResult> run(ProgressSink* progress = nullptr, const CancelToken* cancel = nullptr,
+                          GeodesicRows* final_target_rows = nullptr) const;
+
+  // The stages, for callers that compose them (run calls them in this order). Each fills its
+  // part of `result` and reports its phase to `progress`.
+  // phi: the small GA over the extremities, then the choice among its alternatives
+  // (bijection_selection.h). O(alternatives N^3) plus any screening runs.
+  Result<InitialStage> initial_bijection(MatchResult& result, ProgressSink* progress,
+                                         const CancelToken* cancel) const;
+  // Landmarks only: the extremity samples matched as in the chosen alternative's weighted map;
+  // returns their target sample indices in match order. O(k^2) for k extremities.
+  std::vector<std::uint32_t> landmarks(const InitialStage& initial, MatchResult& result) const;
+  // The GA from phi, then `refinement_rounds` of polishing; returns the map as the target
+  // sample index of each source sample. O(G P N) plus O(rounds N^3).
+  Result<std::vector<std::uint32_t>> genetic_algorithm(const InitialStage& initial, MatchResult& result,
+                                                       ProgressSink* progress, const CancelToken* cancel) const;
+  // Re-assignment onto candidates then adaptive sampling, `adaptive_cycles` times, from the
+  // target rows of the current map (match order); returns the final rows and sets the final
+  // matches' targets and d_iso. Shapes only. O(cycles (rounds N^2 C + sweeps N (C N + N^2))).
+  Result<GeodesicRows> adaptive(GeodesicRows rows, MatchResult& result, ProgressSink* progress,
+                                const CancelToken* cancel) const;
+
+ private:
+  Matcher(MatchSpace space, MatchOptions options);
+  // Vertex ids of coarse copies replaced by the meshes' own, everywhere in the result.
+  void to_original_ids(MatchResult& result) const;
+
+  MatchSpace space_;
+  MatchOptions options_;
+  MatchContext context_;
+};
+
+}  // namespace isocorr

@@ -1,0 +1,57 @@
+// The edge graph of a triangle mesh: vertices joined by the (unique, undirected) edges of its
+// faces, weighted by Euclidean edge length. Geodesics in core are shortest paths in this graph
+// (Dijkstra along edges, as in the paper).
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "isocorr/mesh/mesh.h"
+
+namespace isocorr {
+
+class EdgeGraph {
+ public:
+  struct Neighbor {
+    std::uint32_t vertex;
+    float length;  // Euclidean edge length, in mesh units (>= 0); 8-byte entries keep
+                   // Dijkstra's inner loop in cache
+  };
+
+  // Builds the graph and its per-edge face counts. O(F log F) time, O(V + E) memory.
+  // Precondition: check_mesh(mesh) passed.
+  static EdgeGraph build(const TriangleMesh& mesh);
+
+  std::size_t n_vertices() const { return offsets_.size() - 1; }
+  std::size_t n_edges() const { return adjacency_.size() / 2; }
+  std::span<const Neighbor> neighbors(std::uint32_t v) const {
+    return {adjacency_.data() + offsets_[v], adjacency_.data() + offsets_[v + 1]};
+  }
+
+  // Connected components: label per vertex (0 = the largest component, then by size,
+  // ties by lowest vertex id), count, and size of each.
+  const std::vector<std::uint32_t>& component_labels() const { return component_; }
+  std::size_t n_components() const { return component_sizes_.size(); }
+  std::size_t component_size(std::uint32_t label) const { return component_sizes_[label]; }
+  bool in_largest_component(std::uint32_t v) const { return component_[v] == 0; }
+
+  // Edges with exactly one incident face (hole boundaries) and with three or more.
+  std::size_t n_boundary_edges() const { return boundary_edges_; }
+  std::size_t n_nonmanifold_edges() const { return nonmanifold_edges_; }
+
+ private:
+  std::vector<std::size_t> offsets_;  // #V + 1
+  std::vector<Neighbor> adjacency_;   // 2 #E entries
+  std::vector<std::uint32_t> component_;
+  std::vector<std::size_t> component_sizes_;
+  std::size_t boundary_edges_ = 0;
+  std::size_t nonmanifold_edges_ = 0;
+};
+
+// Summary of a mesh for people and results: counts, components, holes, degenerate faces,
+// and one warning sentence per deliberate decision (e.g. "matching uses the largest of 3
+// components"). O(V + F).
+MeshReport analyze_mesh(const TriangleMesh& mesh, const EdgeGraph& graph);
+
+}  // namespace isocorr

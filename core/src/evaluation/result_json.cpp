@@ -1,0 +1,106 @@
+#include "isocorr/evaluation/result_json.h"
+
+#include <cmath>
+
+namespace isocorr {
+
+using nlohmann::json;
+
+json to_json(const MeshReport& r) {
+  return {{"vertices", r.n_vertices},
+          {"faces", r.n_faces},
+          {"components", r.n_components},
+          {"largest_component_vertices", r.largest_component_size},
+          {"boundary_edges", r.boundary_edges},
+          {"nonmanifold_edges", r.nonmanifold_edges},
+          {"zero_area_faces", r.zero_area_faces},
+          {"warnings", r.warnings}};
+}
+
+json to_json(const MatchResult& r) {
+  json matches = json::array();
+  for (const Match& m : r.matches) {
+    matches.push_back({{"source_vertex", m.source_vertex},
+                       {"target_vertex", m.target_vertex},
+                       {"d_iso", m.d_iso},
+                       {"outlier", m.outlier}});
+  }
+  const auto number = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
+  json alternatives = json::array();
+  for (const ScreenedAlternative& a : r.alternatives) {
+    alternatives.push_back({{"alternative", a.alternative},
+                            {"refined_D_iso", a.refined_d_iso},
+                            {"weighted_D_iso", a.weighted_d_iso},
+                            {"screened_D_iso", number(a.screened_d_iso)},
+                            {"orientation", number(a.orientation)},
+                            {"area_mismatch", number(a.area_mismatch)},
+                            {"chosen", a.chosen},
+                            {"target_vertices", a.target_vertices}});
+  }
+  json phi = json::array();
+  for (const auto& [s, t] : r.initial_bijection) phi.push_back({{"source_vertex", s}, {"target_vertex", t}});
+  json source = to_json(r.source_shape.report), target = to_json(r.target_shape.report);
+  source["diameter"] = r.source_shape.diameter;
+  target["diameter"] = r.target_shape.diameter;
+  return {{"samples", r.samples},
+          {"geodesics", r.geodesics},
+          {"source", source},
+          {"target", target},
+          {"seed", r.seed},
+          {"D_iso", r.d_iso},
+          {"ga_D_iso", r.ga_d_iso},
+          {"paper_ga_D_iso", r.paper_ga_d_iso},
+          {"ga_fitness", r.ga_fitness},
+          {"generations", r.generations},
+          {"ga_stop", r.ga_stop},
+          {"initial_bijection", {{"matches", phi}, {"D_iso", r.initial_bijection_d_iso},
+                                 {"generations", r.initial_generations},
+                                 {"alternatives_scored", r.initial_alternatives},
+                                 {"chosen_alternative", r.chosen_alternative},
+                                 {"screened_because_ambiguous", r.screened_because_ambiguous},
+                                 {"finalists", alternatives}}},
+          {"distance_scale", {{"method", r.distance_scale}, {"ratio", r.distance_scale_ratio}}},
+          {"ambiguous_symmetry", r.ambiguous_symmetry},
+          {"runner_up_gap", std::isinf(r.runner_up_gap) ? json(nullptr) : json(r.runner_up_gap)},
+          {"orientation", {{"used", r.orientation_used},
+                           {"score", std::isnan(r.orientation_score) ? json(nullptr) : json(r.orientation_score)}}},
+          {"warnings", r.warnings},
+          {"outliers", {{"factor", r.outlier_factor}, {"count", r.outliers}}},
+          {"adaptive_sampling", {{"enabled", r.adaptive}, {"sweeps", r.adaptive_sweeps}, {"moves", r.adaptive_moves},
+                                 {"candidate_rounds", r.candidate_rounds}, {"candidate_moves", r.candidate_moves}}},
+          {"times", {{"loading", r.times.loading},
+                     {"geodesics", r.times.geodesics},
+                     {"initial_bijection", r.times.initial_bijection},
+                     {"genetic_algorithm", r.times.genetic_algorithm},
+                     {"adaptive_sampling", r.times.adaptive_sampling},
+                     {"total", r.times.total}}},
+          {"matches", matches}};
+}
+
+json to_json(const MapEvaluation& e, bool per_match) {
+  json out = {{"n_matches", e.n_matches}, {"D_iso", e.D_iso}, {"is_bijection", e.is_bijection}};
+  if (e.has_ground_truth && e.n_gt_known > 0) {
+    out["D_grd"] = e.D_grd;
+    out["frac_err_gt_0.1"] = e.frac_err_above_0_1;
+    out["n_gt_known"] = e.n_gt_known;
+    json curve = json::array();
+    const auto thresholds = error_curve_thresholds();
+    for (std::size_t k = 0; k < thresholds.size(); ++k) curve.push_back({thresholds[k], e.curve[k]});
+    out["error_fraction_curve"] = curve;
+  } else {
+    out["D_grd"] = nullptr;
+    out["frac_err_gt_0.1"] = nullptr;
+    out["n_gt_known"] = 0;
+  }
+  if (per_match) {
+    out["d_iso"] = e.d_iso;
+    if (e.has_ground_truth) {
+      json errors = json::array();
+      for (double x : e.errors) errors.push_back(std::isnan(x) ? json(nullptr) : json(x));
+      out["errors"] = errors;
+    }
+  }
+  return out;
+}
+
+}  // namespace isocorr

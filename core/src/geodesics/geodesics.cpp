@@ -1,0 +1,154 @@
+#include "isocorr/geodesics/geodesics.h"
+
+#include "isocorr/geodesics/distance_solver.h"
+
+#include <bit>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <functional>
+
+namespace isocorr {
+
+void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
+              DijkstraWorkspace& work) {
+  // The row itself holds the tentative distances (float, mesh units): float sums over a few
+  // hundred edges stay within ~1e-5 relative, far below what any result can notice, and half
+  // the memory traffic of doubles.
+  std::fill(out.begin(), out.end(), kUnreachable);
+  auto& buckets = work.buckets;
+  for (auto& b : buckets) b.clear();
+  // Monotone radix heap on the float bits: for non-negative floats the bits order like the
+  // values, and every pushed key is at least the last popped one (a relaxation adds a
+  // non-negative length). Entries whose key no longer equals the vertex's distance are stale.
+  const auto bits_of = [](float f) {
+    std::uint32_t b;
+    std::memcpy(&b, &f, sizeof b);
+    return b;
+  };
+  std::uint32_t last = 0;
+  std::size_t size = 1;
+  const auto bucket_of = [&last](std::uint32_t k) {
+    return static_cast<std::size_t>(k == last ? 0 : 32 - std::countl_zero(k ^ last));
+  };
+  out[source] = 0.0f;
+  buckets[0].emplace_back(0u, source);
+  while (size > 0) {
+    if (buckets[0].empty()) {
+      // Refill bucket 0 from the first non-empty bucket: its minimum becomes `last`, and
+      // every entry moves to a strictly lower bucket.
+      std::size_t b = 1;
+      while (buckets[b].empty()) ++b;
+      std::uint32_t lowest = buckets[b].front().first;
+      for (const auto& e : buckets[b]) lowest = std::min(lowest, e.first);
+      last = lowest;
+      for (const auto& e : buckets[b]) buckets[bucket_of(e.first)].push_back(e);
+      buckets[b].clear();
+    }
+    const auto [k, v] = buckets[0].back();
+    buckets[0].pop_back();
+    --size;
+    const float d = out[v];
+    if (k != bits_of(d)) continue;  // stale entry: v was improved after this push
+    for (const auto& nb : graph.neighbors(v)) {
+      const float nd = d + nb.length;
+      if (nd < out[nb.vertex]) {
+        out[nb.vertex] = nd;
+        const std::uint32_t key = bits_of(nd);
+        buckets[bucket_of(key)].emplace_back(key, nb.vertex);
+        ++size;
+      }
+    }
+  }
+}
+
+std::span<float> GeodesicRows::append(std::uint32_t source) {
+  sources_.push_back(source);
+  data_.resize(data_.size() + n_vertices_);
+  return mutable_row(sources_.size() - 1);
+}
+
+void GeodesicRows::compute(const EdgeGraph& graph, std::uint32_t source, DijkstraWorkspace& work) {
+  auto row = append(source);
+  dijkstra(graph, source, row, work);
+}
+
+void GeodesicRows::recompute(std::size_t r, const EdgeGraph& graph, std::uint32_t source,
+                             DijkstraWorkspace& work) {
+  sources_[r] = source;
+  dijkstra(graph, source, mutable_row(r), work);
+}
+
+void GeodesicRows::compute(const EdgeGraph& graph, const DistanceSolver& solver, std::uint32_t source) {
+  auto row = append(source);
+  solver.distances(graph, source, row);
+}
+
+void GeodesicRows::restore(std::size_t r, std::uint32_t source, std::span<const float> distances) {
+  sources_[r] = source;
+  std::copy(distances.begin(), distances.end(), mutable_row(r).begin());
+}
+
+void GeodesicRows::recompute(std::size_t r, const EdgeGraph& graph, const DistanceSolver& solver,
+                             std::uint32_t source) {
+  sources_[r] = source;
+  solver.distances(graph, source, mutable_row(r));
+}
+
+void GeodesicRows::truncate(std::size_t k) {
+  if (k >= sources_.size()) return;
+  sources_.resize(k);
+  data_.resize(k * n_vertices_);
+  data_.shrink_to_fit();
+}
+
+namespace {
+
+// Largest finite entry of a row and its index (first on ties); {-1, 0} when none.
+std::pair<double, std::size_t> finite_max(std::span<const float> row) {
+  double best = -1.0;
+  std::size_t at = 0;
+  for (std::size_t i = 0; i < row.size(); ++i) {
+    if (row[i] != kUnreachable && row[i] > best) {
+      best = row[i];
+      at = i;
+    }
+  }
+  return {best, at};
+}
+
+}  // namespace
+
+double reference_diameter(const EdgeGraph& graph, std::span<const float> start_row,
+                          const GeodesicRows& fps_rows, DijkstraWorkspace& work, const DistanceSolver* solver) {
+  double m = std::max(0.0, finite_max(start_row).first);
+  double longest = -1.0;
+  std::size_t far_end = 0;
+  const std::size_t k = std::min(kReferenceSamples, fps_rows.n_rows());
+  for (std::size_t r = 0; r < k; ++r) {
+    const auto [value, at] = finite_max(fps_rows.row(r));
+    if (value > longest) {
+      longest = value;
+      far_end = at;
+    }
+  }
+  m = std::max(m, longest);
+  if (k == 0) return m;
+  std::vector<float> row(graph.n_vertices());
+  auto v = static_cast<std::uint32_t>(far_end);
+  for (int sweep = 0; sweep < 10; ++sweep) {
+    if (solver) {
+      solver->distances(graph, v, row);
+    } else {
+      dijkstra(graph, v, row, work);
+    }
+    const auto [value, at] = finite_max(row);
+    if (value <= m * (1 + 1e-12)) break;
+    m = value;
+    v = static_cast<std::uint32_t>(at);
+  }
+  return m;
+}
+
+}  // namespace isocorr

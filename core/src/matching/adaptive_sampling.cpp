@@ -1,0 +1,240 @@
+#include "isocorr/matching/adaptive_sampling.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "isocorr/matching/locality_weights.h"
+#include "isocorr/util/parallel.h"
+
+namespace isocorr {
+namespace {
+
+// Nearest and second-nearest other sample of each sample, so that the radius after moving
+// one sample can be evaluated in O(N).
+struct NearestTwo {
+  double d1 = std::numeric_limits<double>::infinity(), d2 = std::numeric_limits<double>::infinity();
+  std::uint32_t i1 = ~0u;
+};
+
+class TargetState {
+ public:
+  TargetState(std::size_t n, const GeodesicRows& rows, double diameter) : n_(n), m_(n * n, 0.0), near_(n) {
+    for (std::size_t i = 0; i < n; ++i) {
+      for (std::size_t l = 0; l < n; ++l) {
+        if (l != i) m_[i * n + l] = 0.5 * (rows.row(i)[rows.source(l)] + rows.row(l)[rows.source(i)]) / diameter;
+      }
+    }
+    refresh_nearest();
+  }
+  double d(std::size_t i, std::size_t l) const { return m_[i * n_ + l]; }
+  void set(std::size_t i, std::size_t l, double v) { m_[i * n_ + l] = m_[l * n_ + i] = v; }
+  const NearestTwo& nearest(std::size_t i) const { return near_[i]; }
+  void refresh_nearest() {
+    for (std::size_t i = 0; i < n_; ++i) {
+      NearestTwo t;
+      for (std::size_t l = 0; l < n_; ++l) {
+        if (l == i) continue;
+        const double v = m_[i * n_ + l];
+        if (v < t.d1) {
+          t.d2 = t.d1;
+          t.d1 = v;
+          t.i1 = static_cast<std::uint32_t>(l);
+        } else if (v < t.d2) {
+          t.d2 = v;
+        }
+      }
+      near_[i] = t;
+    }
+  }
+  double radius() const {
+    double s = 0;
+    for (const auto& t : near_) s += t.d1;
+    return s / static_cast<double>(n_);
+  }
+
+ private:
+  std::size_t n_;
+  std::vector<double> m_;
+  std::vector<NearestTwo> near_;
+};
+
+double source_radius(const SampleSet& s) {
+  double total = 0;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t l = 0; l < s.size(); ++l) {
+      if (l != i) best = std::min(best, static_cast<double>(s.distance(i, l)));
+    }
+    total += best;
+  }
+  return total / static_cast<double>(s.size());
+}
+
+// Weighted mean of |D_s - D_t| over ordered pairs (uniform weights: Eq. 1-2).
+double map_d_iso(const SampleSet& s, const TargetState& t, std::span<const float> weights = {}) {
+  const std::size_t n = s.size();
+  double total = 0, weight = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t l = 0; l < n; ++l) {
+      if (l == i) continue;
+      const double w = pair_weight(weights, n, i, l);
+      total += w * std::abs(s.distance(i, l) - t.d(i, l));
+      weight += w;
+    }
+  }
+  return weight > 0 ? total / weight : 0.0;
+}
+
+}  // namespace
+
+Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const EdgeGraph& graph,
+                                                 double diameter, GeodesicRows rows,
+                                                 const AdaptiveSamplingOptions& options, unsigned threads_asked,
+                                                 ProgressSink* progress, const CancelToken* cancel,
+                                                 const DistanceSolver* solver, std::span<const float> weights) {
+  const std::size_t n = source.size();
+  if (rows.n_rows() != n) return invalid_argument("adaptive sampling needs one target row per match");
+  if (n < 3) return invalid_argument("adaptive sampling needs at least 3 matches");
+  if (!weights.empty() && weights.size() != n * n) return invalid_argument("adaptive sampling weights must be N x N");
+  const auto t0 = std::chrono::steady_clock::now();
+  const double inv = 1.0 / diameter;
+  double total_weight = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t l = 0; l < n; ++l) total_weight += pair_weight(weights, n, i, l);
+  }
+  if (!(total_weight > 0)) return invalid_argument("adaptive sampling weights are all zero");
+  const double pair_norm = 1.0 / total_weight;
+  const double r_s = source_radius(source);
+
+  AdaptiveSamplingResult out;
+  TargetState state(n, rows, diameter);
+  std::vector<std::uint32_t> vertex(rows.sources());
+  std::vector<std::uint8_t> occupied(graph.n_vertices(), 0);
+  for (std::uint32_t v : vertex) occupied[v] = 1;
+  auto energy = [&] { return map_d_iso(source, state, weights) + options.alpha * std::abs(state.radius() - r_s); };
+  out.d_iso_before = map_d_iso(source, state);
+  out.energy_before = energy();
+  double current_energy = out.energy_before;
+
+  // The best vertex for match i given the current state (vertex[i] when no candidate gains
+  // more than min_gain). Reads shared state only.
+  std::vector<std::uint32_t> candidates;
+  auto best_move = [&](std::size_t i) {
+    candidates.clear();
+    if (options.search_radius > 0) {
+      const auto row = rows.row(i);
+      const auto limit = static_cast<float>(options.search_radius * diameter);
+      for (std::uint32_t v = 0; v < row.size(); ++v) {
+        if (row[v] <= limit && !occupied[v]) candidates.push_back(v);
+      }
+    } else {
+      for (const auto& nb : graph.neighbors(vertex[i])) {
+        if (!occupied[nb.vertex]) candidates.push_back(nb.vertex);
+      }
+    }
+    // Current local terms of match i.
+    double pair_now = 0, radius_sum_others = 0;
+    for (std::size_t l = 0; l < n; ++l) {
+      if (l == i) continue;
+      pair_now += pair_weight(weights, n, i, l) * std::abs(source.distance(i, l) - state.d(i, l));
+      radius_sum_others += state.nearest(l).d1;
+    }
+    const double radius_now = (radius_sum_others + state.nearest(i).d1) / static_cast<double>(n);
+    const double local_now = 2 * pair_norm * pair_now + options.alpha * std::abs(radius_now - r_s);
+
+    double best_local = local_now - std::max(1e-12, options.min_gain);
+    std::uint32_t best_vertex = vertex[i];
+    for (std::uint32_t v : candidates) {
+      double pair_new = 0, radius_new = 0, nearest_i = std::numeric_limits<double>::infinity();
+      for (std::size_t l = 0; l < n; ++l) {
+        if (l == i) continue;
+        const double dv = rows.row(l)[v] * inv;
+        pair_new += pair_weight(weights, n, i, l) * std::abs(source.distance(i, l) - dv);
+        nearest_i = std::min(nearest_i, dv);
+        const NearestTwo& t = state.nearest(l);
+        const double without_i = t.i1 == i ? t.d2 : t.d1;
+        radius_new += std::min(without_i, dv);
+      }
+      radius_new = (radius_new + nearest_i) / static_cast<double>(n);
+      const double local = 2 * pair_norm * pair_new + options.alpha * std::abs(radius_new - r_s);
+      if (local < best_local) {
+        best_local = local;
+        best_vertex = v;
+      }
+    }
+    return best_vertex;
+  };
+
+  // Matches are visited in pairs (i, i + ceil(N/2)), far apart in sampling order: each
+  // member's move is chosen against the state before the pair (their mutual term is one of
+  // N - 1 in each local energy), then the moved members' geodesic rows are recomputed at once,
+  // one Dijkstra per thread. The pairing is fixed, so results do not depend on the thread count.
+  constexpr std::size_t kBatch = 2;
+  const unsigned threads = threads_asked == 0 ? default_thread_count() : threads_asked;
+  std::vector<DijkstraWorkspace> work(kBatch);
+  std::vector<std::size_t> movers;
+  for (std::uint32_t sweep = 1; sweep <= options.max_sweeps; ++sweep) {
+    std::uint32_t moved = 0;
+    const std::size_t half = (n + 1) / 2;
+    for (std::size_t i0 = 0; i0 < half; ++i0) {
+      if (cancel && cancel->stop_requested()) {
+        return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded,
+                     "adaptive sampling stopped"};
+      }
+      std::size_t members[kBatch] = {i0, i0 + half};
+      const std::size_t count = i0 + half < n ? 2 : 1;
+      std::uint32_t chosen[kBatch];
+      for (std::size_t m = 0; m < count; ++m) chosen[m] = best_move(members[m]);
+      movers.clear();
+      for (std::size_t m = 0; m < count; ++m) {
+        const std::size_t i = members[m];
+        const std::uint32_t v = chosen[m];
+        if (v == vertex[i] || occupied[v]) continue;  // no gain, or taken by an earlier member
+        occupied[vertex[i]] = 0;
+        occupied[v] = 1;
+        vertex[i] = v;
+        movers.push_back(i);
+      }
+      if (movers.empty()) continue;
+      parallel_for(movers.size(), threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) {
+          if (solver) {
+            rows.recompute(movers[k], graph, *solver, vertex[movers[k]]);
+          } else {
+            rows.recompute(movers[k], graph, vertex[movers[k]], work[k]);
+          }
+        }
+      });
+      for (std::size_t i : movers) {
+        for (std::size_t l = 0; l < n; ++l) {
+          if (l != i) state.set(i, l, rows.row(l)[vertex[i]] * inv);
+        }
+      }
+      state.refresh_nearest();
+      moved += static_cast<std::uint32_t>(movers.size());
+    }
+    out.sweeps = sweep;
+    out.moves += moved;
+    current_energy = energy();
+    if (progress) {
+      AdaptiveSamplingStats stats;
+      stats.iteration = options.first_sweep + sweep;
+      stats.moved = moved;
+      stats.energy = current_energy;
+      stats.d_iso = map_d_iso(source, state);
+      stats.elapsed_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      progress->adaptive_iteration(stats);
+    }
+    if (moved == 0) break;
+  }
+  out.energy_after = current_energy;
+  out.d_iso_after = map_d_iso(source, state);
+  out.weighted_d_iso_after = map_d_iso(source, state, weights);
+  out.target_vertices = std::move(vertex);
+  out.target_rows = std::move(rows);
+  return out;
+}
+
+}  // namespace isocorr

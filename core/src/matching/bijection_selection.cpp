@@ -1,0 +1,330 @@
+#include "isocorr/matching/bijection_selection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <numeric>
+#include <optional>
+
+#include "isocorr/matching/correspondence_problem.h"
+#include "isocorr/matching/linear_assignment.h"
+#include "isocorr/matching/locality_weights.h"
+#include "isocorr/descriptors/orientation.h"
+#include "isocorr/descriptors/orientation_signature.h"
+#include "isocorr/util/parallel.h"
+
+namespace isocorr {
+
+namespace {
+
+// Distance gradients of sample rows at every sample vertex of one shape, computed once per
+// sample index and shared by all alternatives of phi (they permute the same extremities).
+class SampleGradients {
+ public:
+  SampleGradients(const PreparedShape& shape, const std::vector<std::uint32_t>& sample_indices) {
+    for (std::uint32_t s : sample_indices) {
+      if (table_.count(s)) continue;
+      table_[s] = distance_gradients(shape.mesh, shape.graph, shape.normals, shape.rows.row(s),
+                                     shape.samples.vertices());
+    }
+  }
+  std::span<const Vec3> at(std::uint32_t sample) const { return table_.at(sample); }
+
+ private:
+  std::map<std::uint32_t, std::vector<Vec3>> table_;
+};
+
+std::vector<double> mismatch_cost(const PreparedShape& source, const PreparedShape& target,
+                                  const std::vector<SamplePair>& phi, double weight,
+                                  const SampleGradients& gs, const SampleGradients& gt) {
+  std::vector<std::span<const Vec3>> ls, lt;
+  for (const SamplePair& p : phi) {
+    ls.push_back(gs.at(p.source));
+    lt.push_back(gt.at(p.target));
+  }
+  const auto ss = orientation_signatures_from_gradients(source.normals, ls, source.samples.vertices());
+  const auto st = orientation_signatures_from_gradients(target.normals, lt, target.samples.vertices());
+  const std::size_t n = source.samples.size(), pairs = phi.size() * (phi.size() - 1) / 2;
+  std::vector<double> cost(n * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) {
+    const float* a = ss.data() + i * pairs;
+    for (std::size_t j = 0; j < n; ++j) {
+      const float* b = st.data() + j * pairs;
+      // Signs differ exactly when a b <= 0 with one of them positive; branch-free so that
+      // the loop vectorises (the signatures are never NaN).
+      float m = 0;
+      for (std::size_t p = 0; p < pairs; ++p) {
+        const bool differ = (a[p] > 0) != (b[p] > 0);
+        m += differ ? std::min(std::abs(a[p]), std::abs(b[p])) : 0.0f;
+      }
+      cost[i * n + j] = weight * m / static_cast<double>(pairs);
+    }
+  }
+  return cost;
+}
+
+std::vector<std::uint32_t> sources_of(const std::vector<SamplePair>& phi, bool target) {
+  std::vector<std::uint32_t> out;
+  for (const SamplePair& p : phi) out.push_back(target ? p.target : p.source);
+  return out;
+}
+
+}  // namespace
+
+std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const PreparedShape& target,
+                                              const std::vector<SamplePair>& phi, double weight) {
+  if (!source.normals.trusted || !target.normals.trusted || phi.size() < 2 || weight <= 0) return {};
+  const SampleGradients gs(source, sources_of(phi, false)), gt(target, sources_of(phi, true));
+  return mismatch_cost(source, target, phi, weight, gs, gt);
+}
+
+namespace {
+
+// sum_l w[l] |a[l] - b[l]| (w null: all 1), in eight float partial sums the compiler can keep
+// in one vector register: this inner loop is most of the choice of phi.
+double abs_difference_sum(const float* a, const float* b, const float* w, std::size_t n) {
+  constexpr std::size_t kLanes = 8;
+  float lanes[kLanes] = {};
+  std::size_t l = 0;
+  for (; l + kLanes <= n; l += kLanes) {
+    for (std::size_t q = 0; q < kLanes; ++q) {
+      const float d = std::abs(a[l + q] - b[l + q]);
+      lanes[q] += w ? w[l + q] * d : d;
+    }
+  }
+  double sum = 0;
+  for (; l < n; ++l) sum += (w ? w[l] : 1.0f) * std::abs(a[l] - b[l]);
+  for (float x : lanes) sum += x;
+  return sum;
+}
+
+}  // namespace
+
+std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
+                                             std::vector<std::uint32_t> pi,
+                                             std::span<const double> extra, std::uint32_t rounds,
+                                             std::span<const float> weights) {
+  const std::size_t n = source.size();
+  std::vector<double> cost(n * n);
+  std::vector<float> mapped(n);
+  // Normaliser of each source sample's weighted sum (n - 1 when uniform).
+  std::vector<double> weight_sum(n, static_cast<double>(n - 1));
+  if (!weights.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      double s = 0;
+      for (std::size_t l = 0; l < n; ++l) s += weights[i * n + l];
+      weight_sum[i] = s > 0 ? s : 1.0;
+    }
+  }
+  for (std::uint32_t r = 0; r < rounds; ++r) {
+    for (std::size_t j = 0; j < n; ++j) {
+      // Row j of the target matrix, reordered by the map: mapped[l] = D_t(j, pi[l]).
+      const auto rt = target.row(j);
+      for (std::size_t l = 0; l < n; ++l) mapped[l] = rt[pi[l]];
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto rs = source.row(i);
+        double sum = 0;
+        if (weights.empty()) {
+          sum = abs_difference_sum(rs.data(), mapped.data(), nullptr, n);
+          // l = i contributes |0 - D_t(j, pi[i])|: excluded, as Eq. 2 excludes the match itself.
+          sum -= std::abs(rs[i] - mapped[i]);
+        } else {
+          // w[i] = 0 excludes the match itself.
+          sum = abs_difference_sum(rs.data(), mapped.data(), weights.data() + i * n, n);
+        }
+        cost[i * n + j] = sum / weight_sum[i] + (extra.empty() ? 0.0 : extra[i * n + j]);
+      }
+    }
+    auto next = linear_assignment(cost, n);
+    if (next == pi) break;
+    pi = std::move(next);
+  }
+  return pi;
+}
+
+namespace {
+
+// Chooses the finalist with the lowest score and records the relative gap to the best other
+// finite one (first lowest on ties).
+template <typename Score>
+void choose_lowest(BijectionChoice& choice, const std::vector<std::size_t>& finalists, Score score) {
+  double best = std::numeric_limits<double>::infinity();
+  for (std::size_t k : finalists) {
+    if (score(k) < best) {
+      best = score(k);
+      choice.chosen = k;
+    }
+  }
+  for (std::size_t k : finalists) {
+    if (k != choice.chosen && std::isfinite(score(k)) && best > 0) {
+      choice.runner_up_gap = std::min(choice.runner_up_gap, (score(k) - best) / best);
+    }
+  }
+}
+
+}  // namespace
+
+BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& target,
+                                 const std::vector<BijectionCandidate>& candidates,
+                                 const SelectionOptions& options, const MatchContext& context,
+                                 const AdaptiveSamplingOptions& screening, const PreparedShape* source_shape,
+                                 const PreparedShape* target_shape, const CancelToken* cancel) {
+  BijectionChoice choice;
+  const bool shapes = source_shape && target_shape;
+  choice.orientation_used = shapes && source_shape->normals.trusted && target_shape->normals.trusted;
+  const std::size_t n = source.size(), m = candidates.size();
+  choice.scores.resize(m);
+  const auto weights = locality_weights(source, context.locality);
+  // Every alternative matches the same extremities: their gradients are computed once.
+  const bool orient = choice.orientation_used && options.orientation_weight > 0;
+  std::optional<SampleGradients> gradients[2];
+  if (orient) {
+    std::vector<std::uint32_t> ext[2];
+    for (const BijectionCandidate& c : candidates) {
+      if (c.pairs.size() < 2) continue;
+      for (const SamplePair& p : c.pairs) {
+        ext[0].push_back(p.source);
+        ext[1].push_back(p.target);
+      }
+    }
+    gradients[0].emplace(*source_shape, ext[0]);
+    gradients[1].emplace(*target_shape, ext[1]);
+  }
+  std::vector<std::vector<std::uint32_t>>& maps = choice.maps;
+  maps.resize(m);
+  choice.weighted_maps.resize(m);
+  parallel_for(m, context.threads, [&](std::size_t b, std::size_t e) {
+    std::vector<double> cost(n * n);
+    for (std::size_t k = b; k < e; ++k) {
+      const auto extra = orient && candidates[k].pairs.size() >= 2 ? mismatch_cost(*source_shape, *target_shape, candidates[k].pairs,
+                                                options.orientation_weight, *gradients[0], *gradients[1])
+                                : std::vector<double>{};
+      CorrespondenceProblem problem(source, target, candidates[k].pairs, context.tau, extra);
+      for (std::uint32_t i = 0; i < n; ++i) {
+        for (std::uint32_t j = 0; j < n; ++j) cost[i * n + j] = problem.cost(i, j);
+      }
+      const auto start = linear_assignment(cost, n);
+      auto pi = refine_assignment(source, target, start, extra, options.refinement_rounds);
+      CandidateScore& score = choice.scores[k];
+      score.pairs_d_iso = candidates[k].d_iso;
+      const auto d = per_match_d_iso(source, target, pi);
+      score.map_d_iso = std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(n);
+      // The locality-weighted distortion is scored on a map refined with the same weights; the
+      // uniformly refined map stays the one whose orientation and disk areas are compared.
+      if (weights.empty()) {
+        score.weighted_d_iso = score.map_d_iso;
+        choice.weighted_maps[k] = pi;
+      } else {
+        choice.weighted_maps[k] = refine_assignment(source, target, start, extra, options.refinement_rounds, weights);
+        score.weighted_d_iso = weighted_map_d_iso(source, target, choice.weighted_maps[k], weights);
+      }
+      score.score = score.weighted_d_iso;
+      if (!extra.empty()) {
+        double o = 0;
+        for (std::size_t i = 0; i < n; ++i) o += extra[i * n + pi[i]];
+        score.score += o / static_cast<double>(n);
+        std::vector<std::uint32_t> target_of(n);
+        for (std::size_t i = 0; i < n; ++i) target_of[i] = target.vertex(pi[i]);
+        score.orientation = orientation_consistency(source_shape->mesh, source_shape->normals, source,
+                                                    target_shape->mesh, target_shape->normals, target_of);
+      }
+      if (shapes) {
+        std::vector<float> mapped;
+        mapped.reserve(n * std::size(kDiskProfileRadii));
+        for (std::size_t i = 0; i < n; ++i) {
+          const std::size_t j = pi[i] * std::size(kDiskProfileRadii);
+          mapped.insert(mapped.end(), target_shape->sample_profiles.begin() + static_cast<std::ptrdiff_t>(j),
+                        target_shape->sample_profiles.begin() +
+                            static_cast<std::ptrdiff_t>(j + std::size(kDiskProfileRadii)));
+        }
+        score.area_mismatch = disk_profile_mismatch(source_shape->sample_profiles, mapped);
+      }
+      maps[k] = std::move(pi);
+    }
+  });
+
+  // Finalists: the orientation-keeping candidates (all, when none keeps it or it is unknown)
+  // whose score is close to the best of them.
+  std::vector<std::size_t> pool;
+  for (std::size_t k = 0; k < m; ++k) {
+    if (!choice.orientation_used || choice.scores[k].orientation >= 0.5) pool.push_back(k);
+  }
+  if (pool.empty()) {
+    pool.resize(m);
+    std::iota(pool.begin(), pool.end(), std::size_t{0});
+  }
+  std::stable_sort(pool.begin(), pool.end(),
+                   [&](std::size_t a, std::size_t b) { return choice.scores[a].score < choice.scores[b].score; });
+  const double limit = choice.scores[pool.front()].score * options.finalist_ratio;
+  // Finalists must lead to different maps: alternatives of phi that differ only in how the
+  // unmatched extremities are ordered, or that the refinement pulled into the same basin,
+  // would otherwise crowd out the real alternatives.
+  auto same_map = [&](std::size_t a, std::size_t b) {
+    std::size_t same = 0;
+    for (std::size_t i = 0; i < n; ++i) same += maps[a][i] == maps[b][i];
+    return same * 2 > n;
+  };
+  std::vector<std::size_t> finalists;
+  for (std::size_t k : pool) {
+    if (finalists.size() >= std::max<std::size_t>(1, options.max_finalists) || choice.scores[k].score > limit) break;
+    if (std::none_of(finalists.begin(), finalists.end(), [&](std::size_t f) { return same_map(f, k); })) {
+      finalists.push_back(k);
+    }
+  }
+  choice.chosen = finalists.front();
+  choice.finalists = finalists;
+  if (!shapes || finalists.size() == 1) return choice;
+  std::uint32_t sweeps = options.screening_sweeps;
+  if (sweeps == 0) {
+    // No screening: the refined maps themselves, with the area term, decide — unless that
+    // choice is ambiguous and ambiguous pairs are to be screened.
+    choose_lowest(choice, finalists, [&](std::size_t k) {
+      return choice.scores[k].weighted_d_iso + options.area_weight * choice.scores[k].area_mismatch;
+    });
+    if (options.ambiguous_screening_sweeps == 0 || !(choice.runner_up_gap < options.ambiguity_threshold)) {
+      return choice;
+    }
+    sweeps = options.ambiguous_screening_sweeps;
+    choice.screened_because_ambiguous = true;
+    choice.runner_up_gap = std::numeric_limits<double>::infinity();
+  }
+  choice.finalist_targets.resize(finalists.size());
+
+  // Screening: a short adaptive-sampling run per finalist; the lowest D_iso wins.
+  AdaptiveSamplingOptions as = screening;
+  as.max_sweeps = sweeps;
+  parallel_for(finalists.size(), context.threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t f = b; f < e; ++f) {
+      const std::size_t k = finalists[f];
+      GeodesicRows rows(target_shape->rows.n_vertices());
+      for (std::size_t i = 0; i < n; ++i) {
+        const auto src = target_shape->rows.row(maps[k][i]);
+        auto dst = rows.append(target_shape->rows.source(maps[k][i]));
+        std::copy(src.begin(), src.end(), dst.begin());
+      }
+      // One thread each: the finalists are screened in parallel already.
+      auto run = adaptive_sampling(source, target_shape->graph, target_shape->diameter * context.target_scale,
+                                   std::move(rows), as, 1, nullptr, cancel, &target_shape->solver, weights);
+      if (run) {
+        choice.scores[k].screened_d_iso = run->weighted_d_iso_after;
+        choice.scores[k].screened_area_mismatch = disk_profile_mismatch(
+            source_shape->sample_profiles,
+            disk_area_profiles(target_shape->vertex_areas, run->target_rows, target_shape->diameter));
+        choice.finalist_targets[f] = run->target_vertices;
+        if (choice.orientation_used) {
+          choice.scores[k].screened_orientation =
+              orientation_consistency(source_shape->mesh, source_shape->normals, source, target_shape->mesh,
+                                      target_shape->normals, run->target_vertices);
+        }
+      }
+    }
+  });
+  choose_lowest(choice, finalists, [&](std::size_t k) {
+    const CandidateScore& sc = choice.scores[k];
+    if (!std::isfinite(sc.screened_d_iso)) return std::numeric_limits<double>::infinity();
+    return sc.screened_d_iso + options.area_weight * sc.screened_area_mismatch;
+  });
+  return choice;
+}
+
+}  // namespace isocorr

@@ -1,0 +1,115 @@
+#include "isocorr/matching/candidate_refinement.h"
+
+#include <cmath>
+#include <vector>
+
+#include "isocorr/matching/linear_assignment.h"
+#include "isocorr/matching/locality_weights.h"
+#include "isocorr/util/parallel.h"
+
+namespace isocorr {
+
+Result<CandidateRefinementStats> refine_on_candidates(const SampleSet& source, const EdgeGraph& graph,
+                                                      double diameter, GeodesicRows& rows,
+                                                      std::span<const std::uint32_t> candidates,
+                                                      std::span<const float> weights, std::uint32_t max_rounds,
+                                                      const DistanceSolver* solver, unsigned threads,
+                                                      const CancelToken* cancel) {
+  const std::size_t n = source.size();
+  if (rows.n_rows() != n) return invalid_argument("candidate refinement needs one target row per match");
+  if (rows.n_vertices() != graph.n_vertices()) return invalid_argument("candidate refinement: rows do not fit the mesh");
+  if (!weights.empty() && weights.size() != n * n) return invalid_argument("candidate refinement weights must be N x N");
+  if (!(diameter > 0)) return invalid_argument("candidate refinement needs a positive diameter");
+
+  // Candidate set: the matches' own vertices first (so that staying is always possible), then
+  // the given vertices that are reachable and not already in.
+  std::vector<std::uint8_t> taken(graph.n_vertices(), 0);
+  std::vector<std::uint32_t> pool;
+  pool.reserve(n + candidates.size());
+  for (std::size_t i = 0; i < n; ++i) {
+    pool.push_back(rows.source(i));
+    taken[rows.source(i)] = 1;
+  }
+  for (std::uint32_t v : candidates) {
+    if (v >= graph.n_vertices()) return invalid_argument("candidate vertex " + std::to_string(v) + " is not on the mesh");
+    if (taken[v] || !std::isfinite(rows.row(0)[v])) continue;
+    taken[v] = 1;
+    pool.push_back(v);
+  }
+  const std::size_t m = pool.size();
+  const unsigned n_threads = threads == 0 ? default_thread_count() : threads;
+  const double inv = 1.0 / diameter;
+
+  // The energy a round must lower: the map's locality-weighted D_iso.
+  const auto energy = [&] { return weighted_map_d_iso(source, rows, diameter, weights); };
+
+  CandidateRefinementStats stats;
+  double current = energy();
+  std::vector<float> saved;
+  std::vector<double> cost(n * m, 0.0);
+  std::vector<std::uint32_t> vertex(rows.sources());
+  for (std::uint32_t round = 0; round < max_rounds; ++round) {
+    if (cancel && cancel->stop_requested()) {
+      return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded,
+                   "candidate refinement stopped"};
+    }
+    parallel_for(n, n_threads, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        double* out = cost.data() + i * m;
+        for (std::size_t c = 0; c < m; ++c) out[c] = 0;
+        for (std::size_t l = 0; l < n; ++l) {
+          if (l == i) continue;
+          const double w = pair_weight(weights, n, i, l);
+          if (w <= 0) continue;
+          const double ds = source.distance(i, l);
+          const auto row = rows.row(l);
+          for (std::size_t c = 0; c < m; ++c) out[c] += w * std::abs(ds - row[pool[c]] * inv);
+        }
+      }
+    });
+    const auto assignment = linear_assignment(cost, n, m);
+    ++stats.rounds;
+    std::vector<std::size_t> moved;
+    for (std::size_t i = 0; i < n; ++i) {
+      const std::uint32_t v = pool[assignment[i]];
+      if (v != vertex[i]) {
+        vertex[i] = v;
+        moved.push_back(i);
+      }
+    }
+    if (moved.empty()) break;
+    // Moving all at once can raise the energy (each cost saw the others where they were):
+    // such a round is undone and ends the refinement.
+    const std::size_t nv = rows.n_vertices();
+    saved.resize(moved.size() * nv);
+    for (std::size_t k = 0; k < moved.size(); ++k) {
+      const auto row = rows.row(moved[k]);
+      std::copy(row.begin(), row.end(), saved.begin() + static_cast<std::ptrdiff_t>(k * nv));
+    }
+    std::vector<std::uint32_t> old_vertex(moved.size());
+    for (std::size_t k = 0; k < moved.size(); ++k) old_vertex[k] = rows.source(moved[k]);
+    parallel_for(moved.size(), n_threads, [&](std::size_t b, std::size_t e) {
+      DijkstraWorkspace work;
+      for (std::size_t k = b; k < e; ++k) {
+        if (solver) {
+          rows.recompute(moved[k], graph, *solver, vertex[moved[k]]);
+        } else {
+          rows.recompute(moved[k], graph, vertex[moved[k]], work);
+        }
+      }
+    });
+    const double next = energy();
+    if (!(next < current)) {
+      for (std::size_t k = 0; k < moved.size(); ++k) {
+        rows.restore(moved[k], old_vertex[k], std::span<const float>(saved.data() + k * nv, nv));
+        vertex[moved[k]] = old_vertex[k];
+      }
+      break;
+    }
+    current = next;
+    stats.moves += static_cast<std::uint32_t>(moved.size());
+  }
+  return stats;
+}
+
+}  // namespace isocorr

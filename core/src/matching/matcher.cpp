@@ -1,0 +1,405 @@
+#include "isocorr/matching/matcher.h"
+
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "isocorr/matching/candidate_refinement.h"
+#include "isocorr/matching/correspondence_problem.h"
+#include "isocorr/matching/locality_weights.h"
+#include "isocorr/descriptors/orientation.h"
+#include "isocorr/matching/outliers.h"
+#include "isocorr/util/random.h"
+#include "isocorr/mesh/vertex_clustering.h"
+
+namespace isocorr {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Seeds of the two stochastic stages, derived so that changing one stage's draws never
+// shifts the other's.
+constexpr std::uint64_t kInitialBijectionStream = 1;
+constexpr std::uint64_t kGeneticStream = 2;
+
+// Surface area of the part that is matched: other components (scan debris, say) do not count.
+double matched_area(const PreparedShape& s) {
+  double sum = 0;
+  for (std::size_t v = 0; v < s.vertex_areas.size(); ++v) {
+    if (s.graph.in_largest_component(static_cast<std::uint32_t>(v))) sum += s.vertex_areas[v];
+  }
+  return sum;
+}
+
+Error stop_error(const CancelToken& cancel, const char* where) {
+  return Error{cancel.cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded, where};
+}
+
+}  // namespace
+
+Result<MatchSpace> MatchSpace::of_shapes(const PreparedShape& source, const PreparedShape& target,
+                                         const MatchOptions& options) {
+  if (source.samples.size() != target.samples.size()) {
+    return invalid_argument("source has " + std::to_string(source.samples.size()) + " samples, target " +
+                            std::to_string(target.samples.size()));
+  }
+  MatchSpace s;
+  s.source_shape_ = &source;
+  s.target_shape_ = &target;
+  s.coarse_ = !source.original_vertex.empty() || !target.original_vertex.empty();
+  if (s.coarse_ && !options.landmarks_only) return invalid_argument("a shape prepared on a coarse copy serves landmarks only");
+  // Under kHybrid both shapes carry heat-method distances for the GA and adaptive sampling;
+  // one without (slivers) makes both use edge paths, so that the two metrics agree.
+  s.refined_ = source.refinement && target.refinement;
+  s.source_ = &source.samples;
+  s.target_ = &target.samples;
+  s.ga_source_ = s.refined_ ? &source.refinement->samples : &source.samples;
+  s.ga_target_ = s.refined_ ? &target.refinement->samples : &target.samples;
+  // The distance scale (distance_scale.h), decided on the shapes' own diameters and applied to
+  // the refinement's as well (both diameters change with the pose alike).
+  const double source_area = matched_area(source), target_area = matched_area(target);
+  s.scale_ = choose_distance_scale(options.distance_scale, source_area, source.diameter, target_area, target.diameter);
+  double ga_scale = 1.0;
+  if (s.scale_.used == DistanceScale::kArea) {
+    ga_scale = area_scale_ratio(source_area, s.ga_source_diameter(), target_area, s.ga_target_diameter());
+  }
+  s.match_diameter_ = s.ga_target_diameter() * ga_scale;
+  if (s.scale_.used == DistanceScale::kArea) {
+    s.scaled_target_ = SampleSet::from_rows(target.rows, target.samples.size(), target.diameter * s.scale_.ratio);
+    s.scaled_ga_target_ = s.refined_ ? SampleSet::from_rows(s.ga_target_rows(), s.ga_target_->size(), s.match_diameter_)
+                                     : *s.scaled_target_;
+  }
+  return s;
+}
+
+Result<MatchSpace> MatchSpace::of_sample_sets(const SampleSet& source, const SampleSet& target) {
+  if (source.size() != target.size()) {
+    return invalid_argument("source has " + std::to_string(source.size()) + " samples, target " +
+                            std::to_string(target.size()));
+  }
+  MatchSpace s;
+  s.source_ = s.ga_source_ = &source;
+  s.target_ = s.ga_target_ = &target;
+  return s;
+}
+
+const GeodesicRows& MatchSpace::ga_source_rows() const {
+  return refined_ ? source_shape_->refinement->rows : source_shape_->rows;
+}
+const GeodesicRows& MatchSpace::ga_target_rows() const {
+  return refined_ ? target_shape_->refinement->rows : target_shape_->rows;
+}
+double MatchSpace::ga_source_diameter() const {
+  return refined_ ? source_shape_->refinement->diameter : source_shape_->diameter;
+}
+double MatchSpace::ga_target_diameter() const {
+  return refined_ ? target_shape_->refinement->diameter : target_shape_->diameter;
+}
+const DistanceSolver& MatchSpace::target_solver() const {
+  return refined_ ? target_shape_->refinement->solver : target_shape_->solver;
+}
+std::uint32_t MatchSpace::source_vertex_id(std::uint32_t v) const {
+  return source_shape_ && !source_shape_->original_vertex.empty() ? source_shape_->original_vertex[v] : v;
+}
+std::uint32_t MatchSpace::target_vertex_id(std::uint32_t v) const {
+  return target_shape_ && !target_shape_->original_vertex.empty() ? target_shape_->original_vertex[v] : v;
+}
+
+Matcher::Matcher(MatchSpace space, MatchOptions options) : space_(std::move(space)), options_(std::move(options)) {
+  context_.threads = options_.threads;
+  context_.tau = options_.tau;
+  context_.locality = options_.locality;
+  context_.target_scale = space_.scale().ratio;
+}
+
+Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape& target, MatchOptions options) {
+  if (Status s = validate_options(options); !s) return s.error();
+  auto space = MatchSpace::of_shapes(source, target, options);
+  if (!space) return space.error();
+  return Matcher(std::move(*space), std::move(options));
+}
+
+Result<Matcher> Matcher::create(const SampleSet& source, const SampleSet& target, MatchOptions options) {
+  if (Status s = validate_options(options); !s) return s.error();
+  if (options.adaptive) return invalid_argument("adaptive sampling needs meshes, not only distance matrices");
+  auto space = MatchSpace::of_sample_sets(source, target);
+  if (!space) return space.error();
+  return Matcher(std::move(*space), std::move(options));
+}
+
+Result<InitialStage> Matcher::initial_bijection(MatchResult& result, ProgressSink* progress,
+                                                const CancelToken* cancel) const {
+  const SampleSet& source = space_.source();
+  const SampleSet& target = space_.target();
+  if (progress) progress->phase_started(Phase::kInitialBijection);
+  const auto t = Clock::now();
+  auto phi = find_initial_bijection(source, target, options_.initial,
+                                    derive_seed(options_.seed, kInitialBijectionStream), progress, cancel);
+  if (!phi) return phi.error();
+  InitialStage stage{std::move(*phi), {}};
+  stage.choice = choose_bijection(source, target, stage.phi.alternatives, options_.selection, context_,
+                                  options_.adaptive_sampling, space_.source_shape(), space_.target_shape(), cancel);
+  if (cancel && cancel->stop_requested()) return stop_error(*cancel, "stopped while choosing the initial bijection");
+  const BijectionChoice& choice = stage.choice;
+  const BijectionCandidate& chosen = stage.chosen();
+  result.times.initial_bijection = since(t);
+  if (progress) progress->phase_finished(Phase::kInitialBijection, result.times.initial_bijection);
+  for (const SamplePair& p : chosen.pairs) {
+    result.initial_bijection.emplace_back(source.vertex(p.source), target.vertex(p.target));
+  }
+  result.initial_bijection_d_iso = chosen.d_iso;
+  result.initial_generations = stage.phi.generations;
+  result.initial_alternatives = stage.phi.alternatives.size();
+  result.chosen_alternative = choice.chosen;
+  result.orientation_used = choice.orientation_used;
+  result.runner_up_gap = choice.runner_up_gap;
+  result.screened_because_ambiguous = choice.screened_because_ambiguous;
+  for (std::size_t f = 0; f < choice.finalists.size(); ++f) {
+    const std::size_t k = choice.finalists[f];
+    const CandidateScore& sc = choice.scores[k];
+    ScreenedAlternative a;
+    a.alternative = k;
+    a.refined_d_iso = sc.map_d_iso;
+    a.weighted_d_iso = sc.weighted_d_iso;
+    a.screened_d_iso = sc.screened_d_iso;
+    a.orientation = std::isnan(sc.screened_orientation) ? sc.orientation : sc.screened_orientation;
+    a.area_mismatch = std::isnan(sc.screened_area_mismatch) ? sc.area_mismatch : sc.screened_area_mismatch;
+    a.chosen = k == choice.chosen;
+    if (f < choice.finalist_targets.size()) a.target_vertices = choice.finalist_targets[f];
+    result.alternatives.push_back(std::move(a));
+  }
+  result.ambiguous_symmetry = choice.runner_up_gap < options_.selection.ambiguity_threshold;
+  if (result.ambiguous_symmetry) {
+    result.warnings.push_back("ambiguous: a distinct alternative map (a symmetric flip) fits almost as well "
+                              "(score within " + std::to_string(static_cast<int>(100 * choice.runner_up_gap + 0.5)) +
+                              "%); the map may be flipped left to right");
+  }
+  if (progress) {
+    BijectionChoiceStats stats;
+    stats.extremity_matches = chosen.pairs.size();
+    stats.alternatives = stage.phi.alternatives.size();
+    stats.finalists = choice.finalists.size();
+    stats.chosen = choice.chosen;
+    const double o = choice.scores[choice.chosen].orientation;
+    stats.orientation = std::isnan(o) ? -1.0 : o;
+    stats.runner_up_gap = std::isinf(choice.runner_up_gap) ? -1.0 : choice.runner_up_gap;
+    stats.ambiguous = result.ambiguous_symmetry;
+    progress->bijection_chosen(stats);
+  }
+  return stage;
+}
+
+std::vector<std::uint32_t> Matcher::landmarks(const InitialStage& initial, MatchResult& result) const {
+  // The extremity samples, each with its image in the map phi leads to (refined with the
+  // locality weights), and its distortion among the landmarks (Eq. 2).
+  const SampleSet& source = space_.source();
+  const SampleSet& target = space_.target();
+  const BijectionChoice& choice = initial.choice;
+  const BijectionCandidate& chosen = initial.chosen();
+  const std::vector<std::uint32_t>& map = choice.weighted_maps[choice.chosen];
+  const std::size_t k = chosen.pairs.size();
+  std::vector<SamplePair> marks(k);
+  std::vector<std::uint32_t> pi;
+  for (std::size_t i = 0; i < k; ++i) marks[i] = {chosen.pairs[i].source, map[chosen.pairs[i].source]};
+  for (std::size_t i = 0; i < k; ++i) {
+    double sum = 0;
+    for (std::size_t l = 0; l < k; ++l) {
+      if (l == i) continue;
+      sum += std::abs(static_cast<double>(source.distance(marks[i].source, marks[l].source)) -
+                      space_.plain_target().distance(marks[i].target, marks[l].target));
+    }
+    result.matches.push_back({marks[i].source, source.vertex(marks[i].source), target.vertex(marks[i].target),
+                              k > 1 ? sum / static_cast<double>(k - 1) : 0.0});
+    pi.push_back(marks[i].target);
+  }
+  result.d_iso = result.ga_d_iso = result.paper_ga_d_iso = pairs_d_iso(source, space_.plain_target(), marks);
+  result.orientation_score = choice.scores[choice.chosen].orientation;  // of the map phi leads to
+  if (!choice.orientation_used) {
+    result.warnings.push_back("orientation unknown: a left-right mirrored map cannot be ruled out");
+  }
+  return pi;
+}
+
+Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage& initial, MatchResult& result,
+                                                              ProgressSink* progress,
+                                                              const CancelToken* cancel) const {
+  const SampleSet& ga_source = space_.ga_source();
+  const SampleSet& ga_target = space_.ga_target();
+  const BijectionChoice& choice = initial.choice;
+  const BijectionCandidate& chosen = initial.chosen();
+  if (progress) progress->phase_started(Phase::kGeneticAlgorithm);
+  const auto t = Clock::now();
+  const auto orientation_cost =
+      choice.orientation_used ? orientation_mismatch_cost(*space_.source_shape(), *space_.target_shape(), chosen.pairs,
+                                                          options_.selection.orientation_weight)
+                              : std::vector<double>{};
+  CorrespondenceProblem problem(ga_source, ga_target, chosen.pairs, context_.tau, orientation_cost);
+  auto run = run_genetic_algorithm(problem, options_.ga, derive_seed(options_.seed, kGeneticStream), context_.threads,
+                                   Phase::kGeneticAlgorithm, progress, cancel);
+  if (!run) return run.error();
+  result.times.genetic_algorithm = since(t);
+  if (progress) progress->phase_finished(Phase::kGeneticAlgorithm, result.times.genetic_algorithm);
+  result.generations = run->generations;
+  result.ga_stop = ga_stop_name(run->stop);
+  result.ga_fitness = run->best_fitness;
+  std::vector<std::uint32_t> pi = run->best;
+  result.paper_ga_d_iso = weighted_map_d_iso(ga_source, space_.plain_ga_target(), pi, {});
+  // The GA's fitness sees distances to phi only; a few assignment rounds against the whole
+  // map (Eq. 2 with phi' = all matches) polish its elite (docs/algorithm.md).
+  if (options_.refinement_rounds > 0) {
+    const auto weights = locality_weights(ga_source, context_.locality);
+    auto refined = refine_assignment(ga_source, ga_target, pi, orientation_cost, options_.refinement_rounds, weights);
+    if (!weights.empty() || problem.map_d_iso(refined) < problem.map_d_iso(pi)) pi = std::move(refined);
+  }
+  const auto d = per_match_d_iso(ga_source, space_.plain_ga_target(), pi);
+  result.ga_target_samples = pi;
+  result.matches.resize(pi.size());
+  for (std::size_t i = 0; i < pi.size(); ++i) {
+    result.matches[i] = {static_cast<std::uint32_t>(i), space_.source().vertex(i), space_.target().vertex(pi[i]), d[i]};
+  }
+  result.ga_d_iso = std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size());
+  result.d_iso = result.ga_d_iso;
+  if (!choice.orientation_used) {
+    result.warnings.push_back("orientation unknown: a left-right mirrored map cannot be ruled out");
+  }
+  return pi;
+}
+
+Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, ProgressSink* progress,
+                                       const CancelToken* cancel) const {
+  if (!space_.target_shape()) return invalid_argument("adaptive sampling needs meshes, not only distance matrices");
+  const PreparedShape& target = *space_.target_shape();
+  const SampleSet& ga_source = space_.ga_source();
+  const double match_diameter = space_.match_diameter();
+  if (progress) progress->phase_started(Phase::kAdaptiveSampling);
+  const auto t = Clock::now();
+  AdaptiveSamplingOptions as_options = options_.adaptive_sampling;
+  const std::size_t n = rows.n_rows();
+  // The GA's map lives on the N target samples: re-assign it at once onto about
+  // candidate_factor x N evenly spread vertices (candidate_refinement.h), then run adaptive
+  // sampling (its stages, then the final run); `adaptive_cycles` times.
+  std::vector<std::uint32_t> candidates;
+  if (options_.candidate_factor > 0) {
+    auto clusters = cluster_vertices(target.mesh, std::size_t{options_.candidate_factor} * n);
+    if (!clusters) return clusters.error();
+    candidates = std::move(clusters->original_vertex);
+  }
+  const auto local_weights = locality_weights(ga_source, context_.locality);
+  std::vector<double> stages = options_.adaptive_stages;
+  stages.push_back(context_.locality);
+  for (std::uint32_t cycle = 0; cycle < options_.adaptive_cycles; ++cycle) {
+    if (options_.candidate_factor > 0) {
+      auto refined = refine_on_candidates(ga_source, target.graph, match_diameter, rows, candidates, local_weights,
+                                          options_.candidate_rounds, &space_.target_solver(), context_.threads, cancel);
+      if (!refined) return refined.error();
+      result.candidate_rounds += refined->rounds;
+      result.candidate_moves += refined->moves;
+    }
+    for (const double sigma : stages) {
+      as_options.first_sweep = result.adaptive_sweeps;
+      const auto weights = sigma == context_.locality ? local_weights : locality_weights(ga_source, sigma);
+      auto as = adaptive_sampling(ga_source, target.graph, match_diameter, std::move(rows), as_options,
+                                  context_.threads, progress, cancel, &space_.target_solver(), weights);
+      if (!as) return as.error();
+      result.adaptive_sweeps += as->sweeps;
+      result.adaptive_moves += as->moves;
+      rows = std::move(as->target_rows);
+    }
+  }
+  result.times.adaptive_sampling = since(t);
+  if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result.times.adaptive_sampling);
+  result.adaptive = true;
+  // Per-match d_iso over the final map, from the source sample matrix and the new rows, each
+  // shape by its own diameter (the paper's D_iso).
+  const double inv = 1.0 / space_.ga_target_diameter();
+  double total = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    double sum = 0;
+    for (std::size_t l = 0; l < n; ++l) {
+      if (l == i) continue;
+      sum += std::abs(ga_source.distance(i, l) - rows.row(i)[rows.source(l)] * inv);
+    }
+    result.matches[i].target_vertex = rows.source(i);
+    result.matches[i].d_iso = sum / static_cast<double>(n - 1);
+    total += result.matches[i].d_iso;
+  }
+  result.d_iso = total / static_cast<double>(n);
+  return rows;
+}
+
+void Matcher::to_original_ids(MatchResult& result) const {
+  if (!space_.coarse()) return;
+  for (Match& m : result.matches) {
+    m.source_vertex = space_.source_vertex_id(m.source_vertex);
+    m.target_vertex = space_.target_vertex_id(m.target_vertex);
+  }
+  for (auto& [s, t] : result.initial_bijection) {
+    s = space_.source_vertex_id(s);
+    t = space_.target_vertex_id(t);
+  }
+  for (ScreenedAlternative& a : result.alternatives) {
+    for (std::uint32_t& v : a.target_vertices) v = space_.target_vertex_id(v);
+  }
+}
+
+Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* cancel,
+                                 GeodesicRows* final_target_rows) const {
+  const auto t0 = Clock::now();
+  MatchResult result;
+  result.seed = options_.seed;
+  result.samples = space_.source().size();
+  auto initial = initial_bijection(result, progress, cancel);
+  if (!initial) return initial.error();
+  std::vector<std::uint32_t> pi;
+  if (options_.landmarks_only) {
+    pi = landmarks(*initial, result);
+  } else {
+    auto ga = genetic_algorithm(*initial, result, progress, cancel);
+    if (!ga) return ga.error();
+    pi = std::move(*ga);
+  }
+  const PreparedShape* target = space_.target_shape();
+  result.source_shape.diameter = space_.source().diameter();
+  result.target_shape.diameter = space_.plain_target().diameter();
+  if (target) {
+    result.geodesics = geodesic_method_name(options_.geodesics);
+    result.source_shape = {space_.source_shape()->report, space_.source_shape()->diameter};
+    result.target_shape = {target->report, target->diameter};
+    result.distance_scale = distance_scale_name(space_.scale().used);
+    result.distance_scale_ratio = space_.scale().ratio;
+    if (space_.scale().fell_back) result.warnings.push_back(space_.scale().warning);
+    to_original_ids(result);
+    // Target rows in match order: row i belongs to the target vertex of match i.
+    const GeodesicRows& target_rows = space_.ga_target_rows();
+    GeodesicRows rows(target_rows.n_vertices());
+    for (std::size_t i = 0; i < pi.size(); ++i) {
+      const auto src = target_rows.row(pi[i]);
+      auto dst = rows.append(target_rows.source(pi[i]));
+      std::copy(src.begin(), src.end(), dst.begin());
+    }
+    if (options_.adaptive && !options_.landmarks_only) {
+      auto adapted = adaptive(std::move(rows), result, progress, cancel);
+      if (!adapted) return adapted.error();
+      rows = std::move(*adapted);
+    }
+    if (result.orientation_used && !options_.landmarks_only) {
+      const PreparedShape& source = *space_.source_shape();
+      std::vector<std::uint32_t> target_of(result.matches.size());
+      for (std::size_t i = 0; i < target_of.size(); ++i) target_of[i] = result.matches[i].target_vertex;
+      result.orientation_score = orientation_consistency(source.mesh, source.normals, source.samples, target->mesh,
+                                                         target->normals, target_of);
+      if (result.orientation_score < 0.5) {
+        result.warnings.push_back("the map reverses orientation (score " + std::to_string(result.orientation_score) +
+                                  "): it is probably mirrored left to right");
+      }
+    }
+    if (final_target_rows) *final_target_rows = std::move(rows);
+  }
+  result.outlier_factor = options_.outlier_factor;
+  result.outliers = mark_outliers(result.matches, options_.outlier_factor);
+  result.times.total = since(t0);
+  return result;
+}
+
+}  // namespace isocorr

@@ -1,0 +1,149 @@
+#include "isocorr/mesh/edge_graph.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+namespace isocorr {
+namespace {
+
+double distance(const Vec3& a, const Vec3& b) {
+  const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
+  return std::sqrt(dx * dx + dy * dy + dz * dz);
+}
+
+}  // namespace
+
+EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
+  const std::size_t n = mesh.n_vertices();
+  // Every face side as a key (low id << 32 | high id); sorting groups the sides of one edge,
+  // and the run length is the number of faces that share it.
+  std::vector<std::uint64_t> keys;
+  keys.reserve(mesh.n_faces() * 3);
+  for (const Triangle& t : mesh.triangles) {
+    for (int c = 0; c < 3; ++c) {
+      std::uint32_t a = t[static_cast<std::size_t>(c)], b = t[static_cast<std::size_t>((c + 1) % 3)];
+      if (a > b) std::swap(a, b);
+      keys.push_back((static_cast<std::uint64_t>(a) << 32) | b);
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+
+  EdgeGraph g;
+  std::vector<std::uint32_t> degree(n, 0);
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  edges.reserve(keys.size() / 2 + 1);
+  for (std::size_t i = 0; i < keys.size();) {
+    std::size_t j = i;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    const std::size_t faces = j - i;
+    if (faces == 1) ++g.boundary_edges_;
+    if (faces >= 3) ++g.nonmanifold_edges_;
+    const auto a = static_cast<std::uint32_t>(keys[i] >> 32);
+    const auto b = static_cast<std::uint32_t>(keys[i] & 0xffffffffu);
+    edges.emplace_back(a, b);
+    ++degree[a];
+    ++degree[b];
+    i = j;
+  }
+
+  g.offsets_.assign(n + 1, 0);
+  for (std::size_t v = 0; v < n; ++v) g.offsets_[v + 1] = g.offsets_[v] + degree[v];
+  g.adjacency_.resize(g.offsets_[n]);
+  std::vector<std::size_t> fill(g.offsets_.begin(), g.offsets_.end() - 1);
+  // Edges come sorted by (a, b), so each adjacency list ends up sorted by neighbour id:
+  // results never depend on hash or insertion order.
+  for (const auto& [a, b] : edges) {
+    const double len = distance(mesh.positions[a], mesh.positions[b]);
+    g.adjacency_[fill[a]++] = {b, static_cast<float>(len)};
+  }
+  for (const auto& [a, b] : edges) {
+    const double len = distance(mesh.positions[a], mesh.positions[b]);
+    g.adjacency_[fill[b]++] = {a, static_cast<float>(len)};
+  }
+  for (std::size_t v = 0; v < n; ++v) {
+    std::sort(g.adjacency_.begin() + static_cast<std::ptrdiff_t>(g.offsets_[v]),
+              g.adjacency_.begin() + static_cast<std::ptrdiff_t>(g.offsets_[v + 1]),
+              [](const Neighbor& x, const Neighbor& y) { return x.vertex < y.vertex; });
+  }
+
+  // Components by breadth-first search, in order of their lowest vertex id.
+  constexpr std::uint32_t kNone = ~std::uint32_t{0};
+  std::vector<std::uint32_t> raw(n, kNone);
+  std::vector<std::size_t> sizes;
+  std::vector<std::uint32_t> queue;
+  queue.reserve(n);
+  for (std::uint32_t s = 0; s < n; ++s) {
+    if (raw[s] != kNone) continue;
+    const auto label = static_cast<std::uint32_t>(sizes.size());
+    queue.clear();
+    queue.push_back(s);
+    raw[s] = label;
+    for (std::size_t q = 0; q < queue.size(); ++q) {
+      for (const Neighbor& nb : g.neighbors(queue[q])) {
+        if (raw[nb.vertex] == kNone) {
+          raw[nb.vertex] = label;
+          queue.push_back(nb.vertex);
+        }
+      }
+    }
+    sizes.push_back(queue.size());
+  }
+  // Relabel: largest first; stable, so equal sizes keep lowest-id order.
+  std::vector<std::uint32_t> order(sizes.size());
+  std::iota(order.begin(), order.end(), 0u);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](std::uint32_t x, std::uint32_t y) { return sizes[x] > sizes[y]; });
+  std::vector<std::uint32_t> rank(sizes.size());
+  for (std::uint32_t r = 0; r < order.size(); ++r) rank[order[r]] = r;
+  g.component_.resize(n);
+  for (std::size_t v = 0; v < n; ++v) g.component_[v] = rank[raw[v]];
+  g.component_sizes_.resize(sizes.size());
+  for (std::size_t r = 0; r < order.size(); ++r) g.component_sizes_[r] = sizes[order[r]];
+  return g;
+}
+
+MeshReport analyze_mesh(const TriangleMesh& mesh, const EdgeGraph& graph) {
+  MeshReport r;
+  r.n_vertices = mesh.n_vertices();
+  r.n_faces = mesh.n_faces();
+  r.n_components = graph.n_components();
+  r.largest_component_size = graph.n_components() ? graph.component_size(0) : 0;
+  r.boundary_edges = graph.n_boundary_edges();
+  r.nonmanifold_edges = graph.n_nonmanifold_edges();
+  for (std::uint32_t v = 0; v < mesh.n_vertices(); ++v) {
+    if (graph.neighbors(v).empty()) ++r.unreferenced_vertices;
+  }
+  for (const Triangle& t : mesh.triangles) {
+    const Vec3 &a = mesh.positions[t[0]], &b = mesh.positions[t[1]], &c = mesh.positions[t[2]];
+    const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
+    const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
+    const double cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx;
+    const double area2 = std::sqrt(cx * cx + cy * cy + cz * cz);
+    const double scale = ux * ux + uy * uy + uz * uz + vx * vx + vy * vy + vz * vz;
+    if (area2 <= 1e-12 * scale) ++r.zero_area_faces;
+  }
+  const std::size_t isolated_components = r.unreferenced_vertices;
+  if (r.n_components > 1 + isolated_components || r.unreferenced_vertices > 0) {
+    r.warnings.push_back("matching uses the largest connected component (" +
+                         std::to_string(r.largest_component_size) + " of " +
+                         std::to_string(r.n_vertices) + " vertices, " +
+                         std::to_string(r.n_components) + " components); other vertices are "
+                         "never matched");
+  }
+  if (r.boundary_edges > 0) {
+    r.warnings.push_back("mesh has holes (" + std::to_string(r.boundary_edges) +
+                         " boundary edges); geodesics go around them");
+  }
+  if (r.nonmanifold_edges > 0) {
+    r.warnings.push_back(std::to_string(r.nonmanifold_edges) +
+                         " non-manifold edges (three or more faces); kept in the edge graph");
+  }
+  if (r.zero_area_faces > 0) {
+    r.warnings.push_back(std::to_string(r.zero_area_faces) +
+                         " zero-area faces; their edges are kept in the edge graph");
+  }
+  return r;
+}
+
+}  // namespace isocorr

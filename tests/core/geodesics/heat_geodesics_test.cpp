@@ -1,0 +1,97 @@
+#include "isocorr/geodesics/heat_geodesics.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <vector>
+
+#include "isocorr/geodesics/geodesics.h"
+#include "isocorr/mesh/procedural_shapes.h"
+#include "isocorr/sampling/shape_preparation.h"
+
+namespace isocorr {
+namespace {
+
+// Mean relative error against the great-circle distance on the unit sphere, away from the
+// source and its antipode (where any method has a cusp).
+double sphere_error(const TriangleMesh& m, std::span<const float> row, std::uint32_t source) {
+  double total = 0;
+  std::size_t count = 0;
+  const Vec3& s = m.positions[source];
+  for (std::size_t v = 0; v < m.n_vertices(); ++v) {
+    const Vec3& p = m.positions[v];
+    const double c = std::clamp(s[0] * p[0] + s[1] * p[1] + s[2] * p[2], -1.0, 1.0);
+    const double exact = std::acos(c);
+    if (exact < 0.3 || exact > M_PI - 0.3) continue;
+    total += std::abs(row[v] - exact) / exact;
+    ++count;
+  }
+  return total / static_cast<double>(count);
+}
+
+TEST(HeatGeodesics, BeatsEdgePathsOnASphere) {
+  const TriangleMesh sphere = icosphere(4);
+  const EdgeGraph graph = EdgeGraph::build(sphere);
+  auto heat = HeatGeodesics::build(sphere);
+  ASSERT_TRUE(heat) << heat.error().message;
+  std::vector<float> h(sphere.n_vertices()), d(sphere.n_vertices());
+  DijkstraWorkspace work;
+  for (std::uint32_t source : {0u, 17u, 1234u}) {
+    (*heat)->distances(graph, source, h);
+    dijkstra(graph, source, d, work);
+    EXPECT_EQ(h[source], 0.0f);
+    const double heat_error = sphere_error(sphere, h, source), edge_error = sphere_error(sphere, d, source);
+    EXPECT_LT(heat_error, 0.03) << "source " << source;
+    EXPECT_LT(heat_error, edge_error) << "source " << source;
+  }
+}
+
+TEST(HeatGeodesics, IsSymmetricEnoughAndKeepsComponentsApart) {
+  TriangleMesh two = icosphere(3);
+  const std::size_t n = two.n_vertices();
+  TriangleMesh other = icosphere(2);
+  for (Vec3 p : other.positions) two.positions.push_back({p[0] + 5, p[1], p[2]});
+  for (Triangle t : other.triangles) {
+    two.triangles.push_back({t[0] + static_cast<std::uint32_t>(n), t[1] + static_cast<std::uint32_t>(n),
+                             t[2] + static_cast<std::uint32_t>(n)});
+  }
+  const EdgeGraph graph = EdgeGraph::build(two);
+  auto heat = HeatGeodesics::build(two);
+  ASSERT_TRUE(heat);
+  std::vector<float> a(two.n_vertices()), b(two.n_vertices());
+  (*heat)->distances(graph, 3, a);
+  (*heat)->distances(graph, 200, b);
+  EXPECT_NEAR(a[200], b[3], 0.03 * a[200]);
+  EXPECT_EQ(a[n + 1], kUnreachable);
+  for (std::size_t v = 0; v < n; ++v) EXPECT_GE(a[v], 0.0f);
+}
+
+TEST(HybridGeodesics, HeatRowsAtTheEdgePathSamplesWhereTheTwoAgree) {
+  // A round sphere: the heat method is trusted; rows at the very samples edge paths chose.
+  auto sphere = prepare_shape(icosphere(4), 40, nullptr, GeodesicMethod::kHybrid);
+  ASSERT_TRUE(sphere) << sphere.error().message;
+  ASSERT_TRUE(sphere->refinement);
+  EXPECT_EQ(sphere->solver.method(), GeodesicMethod::kDijkstra);
+  EXPECT_EQ(sphere->refinement->solver.method(), GeodesicMethod::kHeat);
+  EXPECT_EQ(sphere->refinement->rows.sources(), sphere->rows.sources());
+  EXPECT_EQ(sphere->refinement->samples.vertices(), sphere->samples.vertices());
+  // The heat method's distances are shorter than edge paths (closer to pi on the unit
+  // sphere) and normalised by their own largest entry.
+  EXPECT_LT(sphere->refinement->diameter, sphere->diameter);
+  EXPECT_NEAR(sphere->refinement->diameter, M_PI, 0.05);
+  for (std::size_t i = 0; i < 40; ++i) EXPECT_LE(sphere->refinement->samples.distance(0, i), 1.0f + 1e-6f);
+  // The creature's thin limb triangles: the two disagree, so edge paths stay, and it is said.
+  auto creature = prepare_shape(make_creature({.subdivisions = 4}), 40, nullptr, GeodesicMethod::kHybrid);
+  ASSERT_TRUE(creature) << creature.error().message;
+  EXPECT_FALSE(creature->refinement);
+  bool said = false;
+  for (const auto& w : creature->report.warnings) said = said || w.find("disagree") != std::string::npos;
+  EXPECT_TRUE(said);
+  // Plain edge paths never carry heat rows.
+  auto plain = prepare_shape(icosphere(3), 20, nullptr, GeodesicMethod::kDijkstra);
+  ASSERT_TRUE(plain);
+  EXPECT_FALSE(plain->refinement);
+}
+
+}  // namespace
+}  // namespace isocorr

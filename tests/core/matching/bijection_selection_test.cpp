@@ -1,0 +1,90 @@
+// Choosing phi among its alternatives: each alternative scored by the map it leads to, the
+// orientation-keeping ones preferred, the choice reproducible and reported with its margin.
+#include "isocorr/matching/bijection_selection.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <set>
+
+#include "isocorr/matching/correspondence_problem.h"
+#include "isocorr/sampling/shape_preparation.h"
+#include "test_pairs.h"
+
+namespace isocorr {
+namespace {
+
+struct Fixture {
+  PreparedShape source, target;
+  InitialBijection phi;
+  static const Fixture& posed() {
+    static const Fixture f = [] {
+      auto pair = testing::posed_creatures(3, 0.0, 0.6);
+      Fixture x{*prepare_shape(pair.source, 40), *prepare_shape(pair.target, 40), {}};
+      x.phi = *find_initial_bijection(x.source.samples, x.target.samples, {}, 5, nullptr, nullptr);
+      return x;
+    }();
+    return f;
+  }
+};
+
+TEST(BijectionSelection, RefiningAnExactMapKeepsIt) {
+  const auto& f = Fixture::posed();
+  const std::size_t n = f.source.samples.size();
+  std::vector<std::uint32_t> identity(n);
+  for (std::uint32_t i = 0; i < n; ++i) identity[i] = i;
+  EXPECT_EQ(refine_assignment(f.source.samples, f.source.samples, identity, {}, 3), identity);
+}
+
+TEST(BijectionSelection, EveryAlternativeIsScoredAndTheChoiceIsAFinalist) {
+  const auto& f = Fixture::posed();
+  const BijectionChoice c = choose_bijection(f.source.samples, f.target.samples, f.phi.alternatives, {}, {},
+                                             AdaptiveSamplingOptions{}, &f.source, &f.target, nullptr);
+  const std::size_t m = f.phi.alternatives.size();
+  ASSERT_EQ(c.scores.size(), m);
+  ASSERT_EQ(c.maps.size(), m);
+  const std::size_t n = f.source.samples.size();
+  for (const auto& map : c.maps) {
+    ASSERT_EQ(map.size(), n);
+    EXPECT_EQ(std::set<std::uint32_t>(map.begin(), map.end()).size(), n) << "each map is a bijection";
+  }
+  ASSERT_FALSE(c.finalists.empty());
+  EXPECT_NE(std::find(c.finalists.begin(), c.finalists.end(), c.chosen), c.finalists.end());
+  EXPECT_TRUE(c.orientation_used) << "the creature's normals can be trusted";
+  EXPECT_GE(c.scores[c.chosen].orientation, 0.5) << "the chosen map keeps orientation";
+  EXPECT_GE(c.runner_up_gap, 0.0);
+  // The chosen map is close to the truth (identity ids on two poses of one creature).
+  std::size_t right = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    // The meshes' samples differ: an image is right when it lies near the true vertex.
+    const std::uint32_t truth = f.source.samples.vertex(i);
+    const auto row = f.target.rows.row(c.maps[c.chosen][i]);
+    right += row[truth] / f.target.diameter < 0.1 ? 1 : 0;
+  }
+  EXPECT_GE(right, n * 2 / 3) << "the map phi leads to, before the GA and adaptive sampling";
+}
+
+TEST(BijectionSelection, WithSampleSetsOnlyTheLowestScoreWins) {
+  const auto& f = Fixture::posed();
+  const BijectionChoice c = choose_bijection(f.source.samples, f.target.samples, f.phi.alternatives, {}, {},
+                                             AdaptiveSamplingOptions{}, nullptr, nullptr, nullptr);
+  EXPECT_FALSE(c.orientation_used);
+  for (std::size_t k = 0; k < c.scores.size(); ++k) EXPECT_LE(c.scores[c.chosen].score, c.scores[k].score + 1e-12);
+}
+
+TEST(BijectionSelection, TheChoiceDoesNotDependOnTheThreadCount) {
+  const auto& f = Fixture::posed();
+  MatchContext one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const auto a = choose_bijection(f.source.samples, f.target.samples, f.phi.alternatives, {}, one, {}, &f.source,
+                                  &f.target, nullptr);
+  const auto b = choose_bijection(f.source.samples, f.target.samples, f.phi.alternatives, {}, two, {}, &f.source,
+                                  &f.target, nullptr);
+  EXPECT_EQ(a.chosen, b.chosen);
+  EXPECT_EQ(a.maps, b.maps);
+  EXPECT_EQ(a.finalists, b.finalists);
+}
+
+}  // namespace
+}  // namespace isocorr

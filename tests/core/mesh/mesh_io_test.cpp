@@ -1,0 +1,121 @@
+#include "isocorr/mesh/mesh_io.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "isocorr/mesh/procedural_shapes.h"
+
+namespace isocorr {
+namespace {
+
+namespace fs = std::filesystem;
+
+class MeshIo : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    dir_ = fs::temp_directory_path() / ("isocorr_mesh_io_" + std::to_string(::getpid()) + "_" +
+                                        ::testing::UnitTest::GetInstance()->current_test_info()->name());
+    fs::create_directories(dir_);
+  }
+  void TearDown() override { fs::remove_all(dir_); }
+  fs::path write(const std::string& name, const std::string& text) {
+    const fs::path p = dir_ / name;
+    std::ofstream(p, std::ios::binary) << text;
+    return p;
+  }
+  fs::path dir_;
+};
+
+TEST_F(MeshIo, RoundTripsEveryFormat) {
+  const TriangleMesh sphere = icosphere(2);
+  for (const char* ext : {".off", ".obj", ".ply", ".stl"}) {
+    for (bool binary : {false, true}) {
+      if (binary && (std::string(ext) == ".off" || std::string(ext) == ".obj")) continue;
+      const fs::path p = dir_ / (std::string("sphere") + (binary ? "_bin" : "") + ext);
+      ASSERT_TRUE(write_mesh(sphere, p, binary)) << p;
+      auto back = read_mesh(p);
+      ASSERT_TRUE(back) << p << ": " << back.error().message;
+      EXPECT_EQ(back->n_faces(), sphere.n_faces()) << p;
+      // STL stores corners per face; the reader welds them back into shared vertices.
+      EXPECT_EQ(back->n_vertices(), sphere.n_vertices()) << p;
+      if (std::string(ext) != ".stl") {
+        for (std::size_t v = 0; v < sphere.n_vertices(); ++v) {
+          for (int c = 0; c < 3; ++c) EXPECT_NEAR(back->positions[v][c], sphere.positions[v][c], 1e-6);
+        }
+      }
+    }
+  }
+}
+
+TEST_F(MeshIo, ReadsFromMemory) {
+  const std::string off = "OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2\n3 1 3 2\n";
+  auto m = read_mesh_from_memory(off, MeshFormat::kOff, "upload");
+  ASSERT_TRUE(m) << m.error().message;
+  EXPECT_EQ(m->n_vertices(), 4u);
+  EXPECT_EQ(m->n_faces(), 2u);
+  EXPECT_EQ(m->triangles[1], (Triangle{1, 3, 2}));
+}
+
+void expect_invalid(const Result<TriangleMesh>& r, const std::string& fragment) {
+  ASSERT_FALSE(r) << "expected an error mentioning '" << fragment << "'";
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument) << r.error().message;
+  EXPECT_NE(r.error().message.find(fragment), std::string::npos) << r.error().message;
+}
+
+TEST_F(MeshIo, BadFilesGiveClearErrors) {
+  expect_invalid(read_mesh(write("quad.off", "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n")),
+                 "face 0 has 4 vertices");
+  // The first face that is not a triangle is the one named, wherever it is.
+  expect_invalid(read_mesh(write("late_quad.off",
+                                 "OFF\n5 3 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n2 2 0\n3 0 1 2\n4 0 1 2 3\n5 0 1 2 3 4\n")),
+                 "face 1 has 4 vertices");
+  expect_invalid(read_mesh(write("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n")),
+                 "non-finite");
+  expect_invalid(read_mesh(write("inf.obj", "v 0 0 0\nv inf 0 0\nv 0 1 0\nf 1 2 3\n")), "non-finite");
+  expect_invalid(read_mesh(write("nofaces.off", "OFF\n3 0 0\n0 0 0\n1 0 0\n0 1 0\n")), "no faces");
+  expect_invalid(read_mesh(write("empty.off", "")), "empty");
+  expect_invalid(read_mesh(write("repeat.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 1\n")), "repeats vertex");
+  expect_invalid(read_mesh(write("mesh.xyz", "1 2 3\n")), "unknown mesh format");
+  const auto missing = read_mesh(dir_ / "does_not_exist.off");
+  ASSERT_FALSE(missing);
+  EXPECT_EQ(missing.error().code, ErrorCode::kNotFound);
+}
+
+TEST_F(MeshIo, OutOfRangeIndexIsRejected) {
+  const auto r = read_mesh(write("range.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n"));
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kInvalidArgument) << r.error().message;
+}
+
+TEST_F(MeshIo, GarbageAndHostileHeadersDoNotCrash) {
+  const std::string cases[] = {
+      "OFF\n1000000000 1 0\n0 0 0\n",          // declares a billion vertices
+      "OFF\n3 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+      "OFF\n3 1 0\n0 0\n",                       // truncated
+      "\x01\x02\x03garbage\xff\xfe",
+      "OFF\n-5 -5 0\n",
+  };
+  int k = 0;
+  for (const auto& text : cases) {
+    for (const char* ext : {".off", ".ply", ".obj", ".stl"}) {
+      const auto r = read_mesh(write("bad" + std::to_string(k++) + ext, text));
+      EXPECT_FALSE(r) << "case " << k << ext;
+    }
+  }
+}
+
+TEST_F(MeshIo, CheckMeshValidatesInMemoryMeshes) {
+  TriangleMesh m = icosphere(1);
+  EXPECT_TRUE(check_mesh(m));
+  m.triangles[3][1] = 9999;
+  EXPECT_FALSE(check_mesh(m));
+  m = icosphere(1);
+  m.positions[2][0] = std::nan("");
+  EXPECT_FALSE(check_mesh(m));
+}
+
+}  // namespace
+}  // namespace isocorr

@@ -1,0 +1,75 @@
+// parallel_for: every index once, in the documented chunks, on a pool that does not grow per
+// call; nested calls finish; a body's exception reaches the caller instead of terminating.
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <mutex>
+#include <set>
+#include <stdexcept>
+#include <utility>
+#include <vector>
+
+#include "isocorr/util/parallel.h"
+
+namespace isocorr {
+namespace {
+
+TEST(ParallelFor, CoversEveryIndexOnceInTheDocumentedChunks) {
+  for (const std::size_t n : {0u, 1u, 2u, 5u, 7u, 100u, 1001u}) {
+    for (const unsigned threads : {1u, 2u, 3u, 8u}) {
+      std::vector<std::atomic<int>> hits(n);
+      std::mutex m;
+      std::set<std::pair<std::size_t, std::size_t>> chunks;
+      parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) ++hits[i];
+        const std::lock_guard<std::mutex> lock(m);
+        chunks.emplace(b, e);
+      });
+      for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(hits[i].load(), 1) << "n " << n << " threads " << threads;
+      const std::size_t t = std::min<std::size_t>(threads, n);
+      std::set<std::pair<std::size_t, std::size_t>> expected;
+      if (t == 1) expected.emplace(0, n);
+      if (t > 1) {
+        const std::size_t c = (n + t - 1) / t;
+        for (std::size_t b = 0; b < n; b += c) expected.emplace(b, std::min(n, b + c));
+      }
+      EXPECT_EQ(chunks, expected) << "n " << n << " threads " << threads;
+    }
+  }
+}
+
+TEST(ParallelFor, ThePoolDoesNotGrowPerCall) {
+  parallel_for(4, 3, [](std::size_t, std::size_t) {});
+  const std::size_t started = parallel_pool_threads();
+  EXPECT_GE(started, 2u);
+  for (int k = 0; k < 200; ++k) parallel_for(4, 3, [](std::size_t, std::size_t) {});
+  EXPECT_EQ(parallel_pool_threads(), started);
+}
+
+TEST(ParallelFor, NestedCallsFinish) {
+  std::atomic<int> total{0};
+  parallel_for(4, 4, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      parallel_for(10, 4, [&](std::size_t bb, std::size_t ee) { total += static_cast<int>(ee - bb); });
+    }
+  });
+  EXPECT_EQ(total.load(), 40);
+}
+
+TEST(ParallelFor, ABodysExceptionReachesTheCallerAfterEveryChunk) {
+  std::atomic<int> finished{0};
+  EXPECT_THROW(parallel_for(8, 4,
+                            [&](std::size_t b, std::size_t) {
+                              if (b == 2) throw std::runtime_error("chunk failed");
+                              ++finished;
+                            }),
+               std::runtime_error);
+  EXPECT_EQ(finished.load(), 3);
+  // The pool still works afterwards.
+  std::atomic<int> after{0};
+  parallel_for(8, 4, [&](std::size_t b, std::size_t e) { after += static_cast<int>(e - b); });
+  EXPECT_EQ(after.load(), 8);
+}
+
+}  // namespace
+}  // namespace isocorr
