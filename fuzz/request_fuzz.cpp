@@ -6,6 +6,7 @@
 
 #include <google/protobuf/stubs/logging.h>
 
+#include "isocorr/server/job_conversion.h"
 #include "isocorr/server/job_manager.h"
 #include "isocorr/server/job_store.h"
 #include "isocorr/server/mesh_store.h"
@@ -20,10 +21,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   static ShapeCache cache(64 << 20);
   static auto store = JobStore::open({});
   // No workers run: only validation and queueing are exercised; the queue is drained by cancel.
-  static JobManager jobs(meshes, cache, **store, {.workers = 1, .queue_size = 4, .max_samples = 200});
+  static JobManager jobs(meshes, cache, **store, [] {
+    JobManagerOptions o;
+    o.workers = 1;
+    o.queue_size = 4;
+    o.max_samples = 200;
+    return o;
+  }());
   isocorr::v1::SubmitJobRequest request;
   if (!request.ParseFromArray(data, static_cast<int>(size))) return 0;
-  auto job = jobs.submit(request);
-  if (job) (void)jobs.cancel(job->job_id());
+  auto spec = to_job_spec(request, jobs.max_samples());
+  if (!spec) return 0;
+  auto job = jobs.submit(std::move(*spec));
+  if (job) (void)jobs.cancel(job->id);
   return 0;
 }

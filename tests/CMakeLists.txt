@@ -69,7 +69,7 @@ isocorr_process_test(isocorr_several_servers_tests server/several_servers_test.c
 isocorr_process_test(isocorr_metrics_tests server/metrics_test.cpp)
 
 # The daemon's parts, used directly.
-add_executable(isocorr_server_unit_tests server/job_store_test.cpp server/mesh_store_test.cpp
+add_executable(isocorr_server_unit_tests server/job_manager_test.cpp server/job_store_test.cpp server/mesh_store_test.cpp
                                          server/result_conversion_test.cpp
                                          server/request_corpus_test.cpp)
 target_link_libraries(isocorr_server_unit_tests PRIVATE isocorr_server GTest::gtest_main isocorr_warnings)

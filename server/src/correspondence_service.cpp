@@ -86,16 +86,22 @@ grpc::Status CorrespondenceService::SubmitJob(grpc::ServerContext* context, cons
                                               v1::Job* response) {
   std::string owner;
   if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
-  auto job = jobs_.submit(*request, owner, quota_key(*context, owner));
+  auto spec = to_job_spec(*request, jobs_.max_samples());
+  if (!spec) return observe(to_grpc_status(spec.error()));
+  auto job = jobs_.submit(std::move(*spec), owner, quota_key(*context, owner));
   if (!job) return observe(to_grpc_status(job.error()));
-  *response = std::move(*job);
+  *response = to_proto(*job);
   return observe(grpc::Status::OK);
 }
 
 grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, const std::string& job_id,
-                                                  const std::string& owner, grpc::ServerWriter<v1::JobEvent>* writer) {
-  auto record = jobs_.find(job_id, owner);
-  if (!record) return to_grpc_status(record.error());
+                                                  const std::string& owner, grpc::ServerWriter<v1::JobEvent>* writer,
+                                                  std::unique_ptr<JobWatch> watch) {
+  if (!watch) {
+    auto found = jobs_.watch(job_id, owner);
+    if (!found) return to_grpc_status(found.error());
+    watch = std::move(*found);
+  }
   // A late watcher first gets the current state, then everything since submission.
   auto snapshot = jobs_.get(job_id, owner);
   if (!snapshot) return to_grpc_status(snapshot.error());
@@ -103,11 +109,11 @@ grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, 
   first.set_job_id(job_id);
   first.set_sequence(0);
   first.set_time_unix(std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
-  *first.mutable_snapshot() = std::move(*snapshot);
-  first.mutable_snapshot()->clear_result();
+  snapshot->result.reset();
+  *first.mutable_snapshot() = to_proto(*snapshot);
   if (!writer->Write(first)) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
   std::uint64_t next = 1;
-  std::vector<v1::JobEvent> batch;
+  std::vector<JobEvent> batch;
   // Events are sent in batches at most every kCoalesce: a GA generation can take a millisecond,
   // and waking this thread and writing one message per generation would slow the job down on
   // a busy machine; a few milliseconds of delay are far below what a person or pipeline sees.
@@ -116,13 +122,15 @@ grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, 
     if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
     if (stopping_) return {grpc::StatusCode::UNAVAILABLE, "the server is shutting down"};
     batch.clear();
-    const bool more = jobs_.wait_events(**record, next, batch,
+    const bool more = jobs_.wait_events(watch->record(), next, batch,
                                         std::chrono::steady_clock::now() + std::chrono::milliseconds(200));
     for (std::size_t i = 0; i < batch.size(); ++i) {
       grpc::WriteOptions options;
       if (i + 1 < batch.size()) options.set_buffer_hint();
-      if (!writer->Write(batch[i], options)) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
-      next = batch[i].sequence() + 1;
+      if (!writer->Write(to_proto(batch[i], job_id), options)) {
+        return {grpc::StatusCode::CANCELLED, "the watcher went away"};
+      }
+      next = batch[i].sequence + 1;
     }
     if (!more) return grpc::Status::OK;
     if (!batch.empty()) std::this_thread::sleep_for(kCoalesce);
@@ -140,9 +148,12 @@ grpc::Status CorrespondenceService::SubmitAndWatch(grpc::ServerContext* context,
                                                    grpc::ServerWriter<v1::JobEvent>* writer) {
   std::string owner;
   if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
-  auto job = jobs_.submit(*request, owner, quota_key(*context, owner));
+  auto spec = to_job_spec(*request, jobs_.max_samples());
+  if (!spec) return observe(to_grpc_status(spec.error()));
+  std::unique_ptr<JobWatch> watch;
+  auto job = jobs_.submit(std::move(*spec), owner, quota_key(*context, owner), &watch);
   if (!job) return observe(to_grpc_status(job.error()));
-  return observe(stream_events(context, job->job_id(), owner, writer));
+  return observe(stream_events(context, job->id, owner, writer, std::move(watch)));
 }
 
 grpc::Status CorrespondenceService::GetJob(grpc::ServerContext* context, const v1::GetJobRequest* request,
@@ -151,7 +162,7 @@ grpc::Status CorrespondenceService::GetJob(grpc::ServerContext* context, const v
   if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
   auto job = jobs_.get(request->job_id(), owner);
   if (!job) return observe(to_grpc_status(job.error()));
-  *response = std::move(*job);
+  *response = to_proto(*job);
   return observe(grpc::Status::OK);
 }
 
@@ -159,7 +170,7 @@ grpc::Status CorrespondenceService::ListJobs(grpc::ServerContext* context, const
                                              v1::ListJobsResponse* response) {
   std::string owner;
   if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
-  for (auto& j : jobs_.list(request->limit(), owner)) *response->add_jobs() = std::move(j);
+  for (const auto& j : jobs_.list(request->limit(), owner)) *response->add_jobs() = to_proto(j);
   return observe(grpc::Status::OK);
 }
 
@@ -169,7 +180,7 @@ grpc::Status CorrespondenceService::CancelJob(grpc::ServerContext* context, cons
   if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
   auto job = jobs_.cancel(request->job_id(), owner);
   if (!job) return observe(to_grpc_status(job.error()));
-  *response = std::move(*job);
+  *response = to_proto(*job);
   return observe(grpc::Status::OK);
 }
 

@@ -1,9 +1,12 @@
 #include "isocorr/server/job_store.h"
 
+#include "isocorr/server/job_conversion.h"
+
 #include <openssl/rand.h>
 #include <sqlite3.h>
 
 #include <algorithm>
+#include <limits>
 #include <chrono>
 #include <cstdlib>
 #include <random>
@@ -75,10 +78,11 @@ Status JobStore::exec(const char* sql) {
   return Ok{};
 }
 
-Status JobStore::save(std::uint64_t order, const v1::Job& job, const v1::SubmitJobRequest& request) {
+Status JobStore::save(std::uint64_t order, const JobSnapshot& snapshot) {
   if (!db_) return Ok{};
+  const v1::Job job = to_proto(snapshot);
   const std::string job_bytes = job.SerializeAsString();
-  const std::string request_bytes = request.SerializeAsString();
+  const std::string request_bytes = snapshot.spec ? to_proto(*snapshot.spec).SerializeAsString() : std::string();
   const std::lock_guard<std::mutex> lock(mutex_);
   Statement st(db_, "INSERT OR REPLACE INTO jobs (id, ord, state, finished, job, request) VALUES (?, ?, ?, ?, ?, ?)");
   if (!st.ok()) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
@@ -104,20 +108,25 @@ Result<std::vector<StoredJob>> JobStore::load_all(std::vector<std::string>* skip
     if (!st.ok()) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
     int rc = 0;
     while ((rc = sqlite3_step(st.get())) == SQLITE_ROW) {
-      StoredJob j;
       const auto* id = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 0));
-      j.order = static_cast<std::uint64_t>(sqlite3_column_int64(st.get(), 1));
+      const auto order = static_cast<std::uint64_t>(sqlite3_column_int64(st.get(), 1));
       const void* jb = sqlite3_column_blob(st.get(), 2);
       const int jn = sqlite3_column_bytes(st.get(), 2);
       const void* rb = sqlite3_column_blob(st.get(), 3);
       const int rn = sqlite3_column_bytes(st.get(), 3);
-      const bool parsed = j.job.ParseFromArray(jb, jn) && j.request.ParseFromArray(rb, rn) && id &&
-                          j.job.job_id() == id;
-      if (!parsed) {
+      v1::Job job;
+      v1::SubmitJobRequest request;
+      const bool parsed = job.ParseFromArray(jb, jn) && request.ParseFromArray(rb, rn) && id && job.job_id() == id;
+      // Recovered jobs run with the limits of the server that accepted them.
+      auto spec = parsed ? to_job_spec(request, std::numeric_limits<std::size_t>::max())
+                         : Result<JobSpec>(invalid_argument("unreadable"));
+      auto snapshot = spec ? from_proto(job, std::make_shared<const JobSpec>(std::move(*spec)))
+                           : Result<JobSnapshot>(spec.error());
+      if (!snapshot) {
         bad.emplace_back(id ? id : "?");
         continue;
       }
-      out.push_back(std::move(j));
+      out.push_back({order, std::move(*snapshot)});
     }
     if (rc != SQLITE_DONE) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
   }
@@ -128,6 +137,17 @@ Result<std::vector<StoredJob>> JobStore::load_all(std::vector<std::string>* skip
   }
   if (skipped) *skipped = std::move(bad);
   return out;
+}
+
+Status JobStore::remove(const std::string& job_id) {
+  if (!db_) return Ok{};
+  const std::lock_guard<std::mutex> lock(mutex_);
+  Statement del(db_, "DELETE FROM jobs WHERE id = ?");
+  sqlite3_bind_text(del.get(), 1, job_id.c_str(), -1, SQLITE_TRANSIENT);
+  if (sqlite3_step(del.get()) != SQLITE_DONE) {
+    return Error{ErrorCode::kIo, path_.string() + ": cannot forget job " + job_id + ": " + sqlite3_errmsg(db_)};
+  }
+  return Ok{};
 }
 
 Result<std::size_t> JobStore::apply_retention(double max_age_seconds, std::uint64_t max_bytes) {

@@ -150,17 +150,6 @@ int main(int argc, char** argv) {
   ShapeCache cache(a.cache_mb << 20);
   ServerMetrics metrics;
   ServerMetrics* counted = a.metrics_listen.empty() ? nullptr : &metrics;
-  JobManager jobs(meshes, cache, **store,
-                  {.workers = a.workers, .queue_size = a.queue_size, .max_samples = a.max_samples,
-                   .max_jobs_per_client = a.max_jobs_per_client, .max_job_bytes = a.max_job_memory_mb << 20,
-                   .server_id = a.server_id, .metrics = counted},
-                  &recovery);
-  // Scrapes read `jobs`: the HTTP server stops before `jobs` goes, whichever way main returns.
-  struct StopMetrics {
-    ServerMetrics& m;
-    ~StopMetrics() { m.stop(); }
-  } stop_metrics{metrics};
-  for (const auto& line : recovery) spdlog::info("{}", line);
   std::optional<TokenTable> tokens;
   if (!a.tokens_file.empty()) {
     auto loaded = TokenTable::load(a.tokens_file);
@@ -171,6 +160,17 @@ int main(int argc, char** argv) {
     tokens = std::move(*loaded);
     spdlog::info("token authentication on: {} clients", tokens->size());
   }
+  JobManager jobs(meshes, cache, **store,
+                  {.workers = a.workers, .queue_size = a.queue_size, .max_samples = a.max_samples,
+                   .max_jobs_per_client = a.max_jobs_per_client, .max_job_bytes = a.max_job_memory_mb << 20,
+                   .server_id = a.server_id, .metrics = counted, .start_workers = false},
+                  &recovery);
+  for (const auto& line : recovery) spdlog::info("{}", line);
+  // Scrapes read `jobs`: the HTTP server stops before `jobs` goes, whichever way main returns.
+  struct StopMetrics {
+    ServerMetrics& m;
+    ~StopMetrics() { m.stop(); }
+  } stop_metrics{metrics};
   CorrespondenceService service(jobs, meshes, a.max_upload_mb << 20, tokens ? &*tokens : nullptr, counted);
   std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
   if (!a.tls_cert.empty() || !a.tls_key.empty()) {
@@ -223,6 +223,8 @@ int main(int argc, char** argv) {
     }
     spdlog::info("metrics on port {} at /metrics", metrics.port());
   }
+  // Listening, with its TLS files and tokens: now recovered and new jobs may run.
+  jobs.start();
   if (!a.port_file.empty() && !write_port_file(a.port_file, port)) {
     spdlog::error("cannot write the port file {}", a.port_file);
     return 1;

@@ -16,6 +16,18 @@ grpc::StatusCode to_grpc_code(ErrorCode code) {
   return grpc::StatusCode::INTERNAL;
 }
 
+ErrorCode from_grpc_code(int code) {
+  switch (static_cast<grpc::StatusCode>(code)) {
+    case grpc::StatusCode::INVALID_ARGUMENT: return ErrorCode::kInvalidArgument;
+    case grpc::StatusCode::NOT_FOUND: return ErrorCode::kNotFound;
+    case grpc::StatusCode::RESOURCE_EXHAUSTED: return ErrorCode::kResourceExhausted;
+    case grpc::StatusCode::CANCELLED: return ErrorCode::kCancelled;
+    case grpc::StatusCode::DEADLINE_EXCEEDED: return ErrorCode::kDeadlineExceeded;
+    case grpc::StatusCode::UNAUTHENTICATED: return ErrorCode::kUnauthenticated;
+    default: return ErrorCode::kInternal;
+  }
+}
+
 grpc::Status to_grpc_status(const Error& error) { return {to_grpc_code(error.code), error.message}; }
 
 }  // namespace isocorr::server

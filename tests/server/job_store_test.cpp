@@ -10,6 +10,8 @@
 
 #include "isocorr/server/job_store.h"
 
+#include <memory>
+
 namespace isocorr::server {
 namespace {
 
@@ -64,11 +66,12 @@ TEST(JobStore, OrdersAreNotReusedAfterRetentionForgetsEveryJob) {
   ASSERT_TRUE(store);
   EXPECT_EQ(*(*store)->next_order(), 1u);
   for (std::uint64_t order = 1; order <= 3; ++order) {
-    v1::Job job;
-    job.set_job_id("s-" + std::to_string(order));
-    job.set_state(v1::JOB_STATE_SUCCEEDED);
-    job.set_finished_unix(1.0);  // long ago
-    ASSERT_TRUE((*store)->save(order, job, v1::SubmitJobRequest{}));
+    JobSnapshot job;
+    job.id = "s-" + std::to_string(order);
+    job.spec = std::make_shared<const JobSpec>();
+    job.state = JobState::kSucceeded;
+    job.finished_unix = 1.0;  // long ago
+    ASSERT_TRUE((*store)->save(order, job));
   }
   EXPECT_EQ(*(*store)->next_order(), 4u);
   auto dropped = (*store)->apply_retention(3600, 1 << 20);

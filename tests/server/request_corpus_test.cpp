@@ -8,6 +8,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "isocorr/server/job_conversion.h"
 #include "isocorr/server/job_manager.h"
 #include "isocorr/server/job_store.h"
 #include "isocorr/server/mesh_store.h"
@@ -17,6 +18,13 @@ namespace isocorr::server {
 namespace {
 
 namespace fs = std::filesystem;
+
+// What the service does with a SubmitJob request.
+Result<JobSnapshot> submit(JobManager& jobs, const v1::SubmitJobRequest& request) {
+  auto spec = to_job_spec(request, jobs.max_samples());
+  if (!spec) return spec.error();
+  return jobs.submit(std::move(*spec));
+}
 
 TEST(RequestCorpus, EveryStoredRequestIsRefusedOrHandledWithoutCrashing) {
   const fs::path dir = fs::path(ISOCORR_REGRESSIONS) / "requests";
@@ -39,7 +47,7 @@ TEST(RequestCorpus, EveryStoredRequestIsRefusedOrHandledWithoutCrashing) {
     v1::SubmitJobRequest request;
     if (p.extension() == ".textproto") {
       ASSERT_TRUE(google::protobuf::TextFormat::ParseFromString(bytes.str(), &request)) << p;
-      auto job = jobs.submit(request);
+      auto job = submit(jobs, request);
       EXPECT_FALSE(job) << p.filename() << " was accepted";
       if (!job) {
         EXPECT_FALSE(job.error().message.empty()) << p.filename();
@@ -47,7 +55,7 @@ TEST(RequestCorpus, EveryStoredRequestIsRefusedOrHandledWithoutCrashing) {
       ++hostile;
     } else if (p.extension() == ".pb") {
       if (!request.ParseFromString(bytes.str())) continue;  // as the fuzzer: unparsable is fine
-      if (auto job = jobs.submit(request)) (void)jobs.cancel(job->job_id());
+      if (auto job = submit(jobs, request)) (void)jobs.cancel(job->id);
       ++crashes;
     }
   }

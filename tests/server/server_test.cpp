@@ -96,7 +96,9 @@ TEST(Server, JobStreamsProgressInOrderAndMatchesTheInProcessResult) {
   EXPECT_EQ(job.result().screened_because_ambiguous(), local->screened_because_ambiguous);
   EXPECT_EQ(job.result().outlier_factor(), 0.0);
 
-  // Get returns the result; a late watcher gets the snapshot and the whole log.
+  // Get returns the result; a late watcher gets the snapshot and the log, compacted now that the
+  // job finished and nobody watches: every event but the per-generation and per-sweep ones,
+  // of which the last of each run stays.
   grpc::ClientContext gctx;
   v1::GetJobRequest get;
   get.set_job_id(job.job_id());
@@ -106,8 +108,17 @@ TEST(Server, JobStreamsProgressInOrderAndMatchesTheInProcessResult) {
   grpc::Status st;
   const auto replay = watch_all(*stub, job.job_id(), &st);
   EXPECT_TRUE(st.ok());
-  EXPECT_EQ(replay.size(), events.size());
+  std::vector<std::uint64_t> expected, replayed;
+  const auto progress = [](const v1::JobEvent& x) { return x.has_generation() || x.has_adaptive_iteration(); };
+  for (std::size_t i = 1; i < events.size(); ++i) {
+    const bool last_of_run = i + 1 == events.size() || events[i + 1].event_case() != events[i].event_case();
+    if (!progress(events[i]) || last_of_run) expected.push_back(events[i].sequence());
+  }
+  for (std::size_t i = 1; i < replay.size(); ++i) replayed.push_back(replay[i].sequence());
+  EXPECT_EQ(replayed, expected);
+  EXPECT_LT(replay.size(), events.size() / 2) << "the log is bounded";
   EXPECT_EQ(replay.front().snapshot().state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_TRUE(replay.back().has_finished());
 }
 
 TEST(Server, SixteenClientsAtOnceAreAllAnsweredAndSecondJobsSkipGeodesics) {

@@ -38,8 +38,9 @@ class CorrespondenceService final : public v1::Correspondence::Service {
   void stop_watches() { stopping_ = true; }
 
  private:
+  // `watch`: the job's watch when the caller has one (SubmitAndWatch), else one is taken here.
   grpc::Status stream_events(grpc::ServerContext* context, const std::string& job_id, const std::string& owner,
-                             grpc::ServerWriter<v1::JobEvent>* writer);
+                             grpc::ServerWriter<v1::JobEvent>* writer, std::unique_ptr<JobWatch> watch = nullptr);
   // The calling client's name, or UNAUTHENTICATED.
   grpc::Status authenticate(const grpc::ServerContext* context, std::string* owner) const;
   // Whom a submission counts against for the per-client job limit: the authenticated client,

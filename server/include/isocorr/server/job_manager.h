@@ -1,7 +1,8 @@
 // The daemon's jobs: a bounded priority queue (higher priority first, FIFO within one), a pool
 // of worker threads that run them (never gRPC's threads), each job's event log that watchers
-// replay and follow, cancellation and deadlines. Independent of gRPC transport; it speaks the
-// service's messages.
+// replay and follow, cancellation and deadlines, per-client quotas and recovery from the job
+// database. Plain C++ types throughout (job.h): the gRPC service converts at its edge, so this
+// layer is tested and reused without any transport.
 #pragma once
 
 #include <atomic>
@@ -19,16 +20,14 @@
 #include <vector>
 
 #include "isocorr/matching/correspondence.h"
-#include "isocorr/util/progress.h"
-#include "isocorr/v1/correspondence.pb.h"
+#include "isocorr/server/job.h"
 #include "isocorr/server/job_store.h"
+#include "isocorr/util/progress.h"
 #include "isocorr/server/mesh_store.h"
 #include "isocorr/server/server_metrics.h"
 #include "isocorr/server/shape_cache.h"
 
 namespace isocorr::server {
-
-namespace v1 = ::isocorr::v1;
 
 struct JobManagerOptions {
   unsigned workers = 0;           // 0: one per core
@@ -43,23 +42,43 @@ struct JobManagerOptions {
   // (JobStore::server_id: random at first start, then kept with the jobs).
   std::string server_id;
   ServerMetrics* metrics = nullptr;   // counts finished jobs, phase times, generations; null: none
+  // false: the workers (and so recovered jobs) wait for start() — the daemon first checks that
+  // it can listen, with its TLS files and tokens.
+  bool start_workers = true;
 };
 
-// One job and everything watchers need; guarded by `mutex`.
+// A finished job nobody watches keeps its events but the per-generation and per-sweep ones
+// (the last of each run of them stays), so that 10 000 kept jobs do not hold millions of events.
+
+// One job and everything watchers need.
 struct JobRecord {
-  std::mutex mutex;
-  std::condition_variable changed;
-  v1::Job job;                       // state, options, timestamps, result or error
-  v1::SubmitJobRequest request;
-  std::vector<v1::JobEvent> events;  // sequence 1, 2, ... (index + 1)
-  CancelToken cancel;
-  std::atomic<bool> cancelled_by_client{false};
+  std::mutex mutex;  // guards snapshot and events; taken after the manager's mutex_ or alone, never before it
+  std::condition_variable changed;   // notified under `mutex` when an event is added
+  JobSnapshot snapshot;              // state, timestamps, result or error
+  std::vector<JobEvent> events;      // increasing sequence (gaps once a finished job is compacted)
+  // Set before the record is shared, then read only:
+  std::shared_ptr<const JobSpec> spec;  // snapshot.spec: what was asked (mesh ids, never inline bytes)
   std::uint64_t order = 0;           // submission order
   std::string quota_key;             // whose max_jobs_per_client it counts against
-  bool finished() const {
-    return job.state() == v1::JOB_STATE_SUCCEEDED || job.state() == v1::JOB_STATE_FAILED ||
-           job.state() == v1::JOB_STATE_CANCELLED;
-  }
+  // Thread-safe by themselves:
+  CancelToken cancel;
+  std::atomic<bool> cancelled_by_client{false};
+  std::size_t watchers = 0;          // streams following it (JobManager::watch); guarded by mutex
+  bool finished() const { return is_finished(snapshot.state); }  // caller holds mutex
+};
+
+// A watch of a job: while one lasts, the job's full event log is kept (a finished job's log is
+// compacted when its last watcher goes).
+class JobWatch {
+ public:
+  explicit JobWatch(std::shared_ptr<JobRecord> record);
+  ~JobWatch();
+  JobWatch(const JobWatch&) = delete;
+  JobWatch& operator=(const JobWatch&) = delete;
+  JobRecord& record() const { return *record_; }
+
+ private:
+  std::shared_ptr<JobRecord> record_;
 };
 
 // The per-client limit's key of an authenticated client ("" for no owner).
@@ -76,68 +95,84 @@ class JobManager {
   JobManager(const JobManager&) = delete;
   JobManager& operator=(const JobManager&) = delete;
 
-  // Checks the request (options, mesh references, matrices) and queues it. kInvalidArgument or
-  // kNotFound for a bad request, kResourceExhausted when the queue is full, kCancelled after
-  // shutdown began.
+  // Checks the job (mesh references, matrices; options were checked by to_job_spec), stores
+  // inline meshes, commits the job to the database and queues it. kInvalidArgument or kNotFound
+  // for a bad request, kResourceExhausted when the queue is full, kCancelled after shutdown began,
+  // kIo when the database refuses.
   // `owner` is the authenticated client ("" without authentication): jobs and meshes belong to
   // the client that created them, and every lookup by another client is kNotFound.
   // `quota_key` names the client for max_jobs_per_client (client_quota_key(owner), or without
   // authentication the peer's host); "" means client_quota_key(owner). kResourceExhausted past that limit or when the job's
   // memory estimate is above max_job_bytes.
-  Result<v1::Job> submit(const v1::SubmitJobRequest& request, const std::string& owner = "",
-                         const std::string& quota_key = "");
+  // `watch` (optional) receives a watch of the job made before it can run, so that none of its
+  // events is compacted away (SubmitAndWatch).
+  Result<JobSnapshot> submit(JobSpec spec, const std::string& owner = "", const std::string& quota_key = "",
+                             std::unique_ptr<JobWatch>* watch = nullptr);
 
   Result<std::shared_ptr<JobRecord>> find(const std::string& job_id, const std::string& owner = "") const;
   // The job's current state (with its position while queued).
-  Result<v1::Job> get(const std::string& job_id, const std::string& owner = "") const;
-  std::vector<v1::Job> list(std::size_t limit, const std::string& owner = "") const;
-  Result<v1::Job> cancel(const std::string& job_id, const std::string& owner = "");
+  Result<JobSnapshot> get(const std::string& job_id, const std::string& owner = "") const;
+  // Newest first, without results; `limit` 0: all.
+  std::vector<JobSnapshot> list(std::size_t limit, const std::string& owner = "") const;
+  Result<JobSnapshot> cancel(const std::string& job_id, const std::string& owner = "");
 
-  // Waits until the job has events from `next_sequence` on, or has finished, or `until`
-  // passes; appends them to `out`. Returns true while more events may come.
-  bool wait_events(JobRecord& record, std::uint64_t next_sequence, std::vector<v1::JobEvent>& out,
+  // A watch of the job; kNotFound when it is unknown to `owner`.
+  Result<std::unique_ptr<JobWatch>> watch(const std::string& job_id, const std::string& owner = "") const;
+
+  // Waits until the job has events with sequence >= `next_sequence`, or has finished, or
+  // `until` passes; appends them to `out`. Returns true while more events may come.
+  bool wait_events(JobRecord& record, std::uint64_t next_sequence, std::vector<JobEvent>& out,
                    std::chrono::steady_clock::time_point until) const;
 
   // Stops taking jobs, lets running ones finish for up to `grace`, then cancels them and every
   // queued job (each ends CANCELLED with a message). Idempotent.
   void shutdown(std::chrono::milliseconds grace);
 
+  // Starts the workers when the options did not (idempotent).
+  void start();
+
   std::size_t queued() const;
   std::size_t running() const;
   const std::string& server_id() const { return options_.server_id; }
+  std::size_t max_samples() const { return options_.max_samples; }
   // Queue depth by priority, running jobs, cache statistics: what a metrics scrape reads.
   LiveCounts live_counts() const;
-  std::size_t workers() const { return workers_.size(); }
+  std::size_t workers() const;
 
  private:
   void worker_loop();
   void run(const std::shared_ptr<JobRecord>& record);
   // Ends a job; `persist` false leaves the stored record as it was (a shutdown cancels jobs
   // only for this process: they run again after a restart).
-  void finish(JobRecord& record, v1::JobState state, const std::optional<Error>& error,
-              const v1::JobResult* result, bool persist = true);
+  void finish(JobRecord& record, JobState state, const std::optional<Error>& error,
+              std::optional<MatchResult> result, bool geodesics_cached = false, bool persist = true);
   void recover(std::vector<std::string>* log);
   std::uint32_t position_of(const JobRecord& record) const;  // caller holds mutex_
   void forget_old_jobs();                                     // caller holds mutex_
   // kResourceExhausted naming the estimate and the limit when a job would need too much.
   Status check_memory(const MatchOptions& options, std::size_t source_vertices, std::size_t target_vertices) const;
 
+  // Thread-safe by themselves (their own locks); no call into them is made under mutex_:
+  // disk I/O (the database, the mesh store) never holds up the queue.
   MeshStore& meshes_;
   ShapeCache& cache_;
   JobStore& store_;
-  JobManagerOptions options_;
+  const JobManagerOptions options_;   // fixed after construction (server_id resolved)
+  ServerMetrics* metrics_ = nullptr;  // options_.metrics
+
+  // Guards every member below. Lock order: mutex_, then a record's mutex.
   mutable std::mutex mutex_;
-  std::condition_variable work_;
+  std::condition_variable work_;      // notified under mutex_: a job queued, one ended, stopping
   // Queue order: (-priority, order) -> job.
   std::map<std::pair<std::int64_t, std::uint64_t>, std::shared_ptr<JobRecord>> queue_;
   std::map<std::string, std::shared_ptr<JobRecord>> jobs_;
   std::deque<std::string> finished_order_;
   std::set<std::shared_ptr<JobRecord>> running_;
-  std::map<std::string, std::size_t> active_per_client_;  // queued + running, by quota_key
+  std::map<std::string, std::size_t> active_per_client_;  // queued + running + being committed, by quota_key
+  std::size_t committing_ = 0;        // accepted submissions being written to the database
   std::uint64_t next_order_ = 1;
   bool stopping_ = false;
-  std::vector<std::thread> workers_;
-  ServerMetrics* metrics_ = nullptr;  // options_.metrics
+  std::vector<std::thread> workers_;  // started by start(), joined by the destructor (after stopping_)
 };
 
 }  // namespace isocorr::server

@@ -10,19 +10,16 @@
 #include <string>
 #include <vector>
 
+#include "isocorr/server/job.h"
 #include "isocorr/util/status.h"
-#include "isocorr/v1/correspondence.pb.h"
 
 struct sqlite3;
 
 namespace isocorr::server {
 
-namespace v1 = ::isocorr::v1;
-
 struct StoredJob {
-  std::uint64_t order = 0;          // submission order
-  v1::Job job;                      // as last saved (state, timestamps, result or error)
-  v1::SubmitJobRequest request;     // with mesh ids, never inline bytes
+  std::uint64_t order = 0;  // submission order
+  JobSnapshot job;          // as last saved (state, timestamps, result or error; its spec)
 };
 
 class JobStore {
@@ -38,7 +35,10 @@ class JobStore {
 
   // Inserts or replaces a job (durable when this returns: WAL with synchronous=NORMAL survives a
   // process crash). kIo when the disk refuses.
-  Status save(std::uint64_t order, const v1::Job& job, const v1::SubmitJobRequest& request);
+  // Rows are the protocol's Job and SubmitJobRequest bytes (job_conversion.h).
+  Status save(std::uint64_t order, const JobSnapshot& job);
+  // Forgets a job (one that was saved but then not accepted). kIo when the disk refuses.
+  Status remove(const std::string& job_id);
   // Every stored job, in submission order. Entries that do not parse are skipped and named in
   // `skipped` (quarantined: deleted from the table after the caller logs them).
   Result<std::vector<StoredJob>> load_all(std::vector<std::string>* skipped);

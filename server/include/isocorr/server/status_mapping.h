@@ -11,6 +11,8 @@ namespace isocorr::server {
 // RESOURCE_EXHAUSTED, kCancelled -> CANCELLED, kDeadlineExceeded -> DEADLINE_EXCEEDED,
 // kIo and kInternal -> INTERNAL; the message is kept.
 grpc::StatusCode to_grpc_code(ErrorCode code);
+// The inverse where it exists (a stored job's error code); others are kInternal.
+ErrorCode from_grpc_code(int code);
 grpc::Status to_grpc_status(const Error& error);
 
 }  // namespace isocorr::server

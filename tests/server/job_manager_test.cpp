@@ -1,0 +1,156 @@
+// The job layer on its own, without any transport: submission, quotas, the event log and its
+// compaction, cancellation, shutdown, and workers that wait for start().
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <thread>
+
+#include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh/procedural_shapes.h"
+#include "isocorr/server/job_manager.h"
+#include "isocorr/server/job_store.h"
+#include "isocorr/server/mesh_store.h"
+#include "isocorr/server/shape_cache.h"
+
+namespace isocorr::server {
+namespace {
+
+using namespace std::chrono_literals;
+
+JobSpec creature_spec(double pose, std::uint64_t seed = 3) {
+  JobSpec spec;
+  for (auto* side : {&spec.source, &spec.target}) {
+    side->kind = ShapeInput::Kind::kInlineMesh;
+    side->inline_format = MeshFormat::kOff;
+  }
+  spec.source.inline_bytes = mesh_to_off_text(make_creature({.subdivisions = 2}));
+  spec.target.inline_bytes = mesh_to_off_text(make_creature({.subdivisions = 2, .pose = pose}));
+  spec.options.samples = 20;
+  spec.options.seed = seed;
+  spec.options.threads = 1;
+  spec.options.ga.max_generations = 60;
+  return spec;
+}
+
+struct Fixture {
+  MeshStore meshes{{}, {.max_bytes = 8 << 20, .max_vertices = 100000, .max_faces = 200000}};
+  ShapeCache cache{64 << 20};
+  std::unique_ptr<JobStore> store = [] {
+    auto opened = JobStore::open({});
+    return std::move(opened.value());
+  }();
+  static JobManagerOptions options(bool start, std::size_t per_client = 64) {
+    JobManagerOptions o;
+    o.workers = 1;
+    o.start_workers = start;
+    o.max_jobs_per_client = per_client;
+    return o;
+  }
+};
+
+// Waits for the job's end; its events as seen by one watcher from the start.
+std::vector<JobEvent> follow(JobManager& jobs, JobWatch& watch) {
+  std::vector<JobEvent> all;
+  std::uint64_t next = 1;
+  for (int i = 0; i < 3000; ++i) {
+    std::vector<JobEvent> batch;
+    const bool more = jobs.wait_events(watch.record(), next, batch, std::chrono::steady_clock::now() + 100ms);
+    for (auto& e : batch) {
+      next = e.sequence + 1;
+      all.push_back(std::move(e));
+    }
+    if (!more) break;
+  }
+  return all;
+}
+
+TEST(JobManager, AJobRunsToItsResultAndAWatcherSeesEveryEventInOrder) {
+  Fixture f;
+  JobManager jobs(f.meshes, f.cache, *f.store, Fixture::options(true));
+  std::unique_ptr<JobWatch> watch;
+  auto job = jobs.submit(creature_spec(0.5), "", "", &watch);
+  ASSERT_TRUE(job) << job.error().message;
+  EXPECT_EQ(job->state, JobState::kQueued);
+  EXPECT_EQ(job->id.rfind(jobs.server_id() + "-", 0), 0u);
+  EXPECT_EQ(job->source_description.rfind("sha256:", 0), 0u) << "inline meshes are stored and named by hash";
+  ASSERT_TRUE(watch);
+  const auto events = follow(jobs, *watch);
+  ASSERT_GE(events.size(), 5u);
+  EXPECT_TRUE(std::holds_alternative<QueuedEvent>(events.front().body));
+  ASSERT_TRUE(events.back().is_finished());
+  for (std::size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].sequence, i + 1) << "a watcher misses nothing";
+  const JobSnapshot& done = std::get<FinishedEvent>(events.back().body).job;
+  ASSERT_EQ(done.state, JobState::kSucceeded) << (done.error ? done.error->message : "");
+  ASSERT_TRUE(done.result);
+  EXPECT_EQ(done.result->matches.size(), 20u);
+  EXPECT_EQ(done.result->seed, 3u);
+  auto got = jobs.get(job->id);
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->state, JobState::kSucceeded);
+  EXPECT_FALSE(jobs.get(job->id, "someone else")) << "another client's job is unknown";
+}
+
+TEST(JobManager, AFinishedJobNobodyWatchesKeepsACompactedLog) {
+  Fixture f;
+  JobManager jobs(f.meshes, f.cache, *f.store, Fixture::options(true));
+  auto job = jobs.submit(creature_spec(0.4));
+  ASSERT_TRUE(job);
+  for (int i = 0; i < 600 && !is_finished(jobs.get(job->id)->state); ++i) std::this_thread::sleep_for(10ms);
+  auto watch = jobs.watch(job->id);
+  ASSERT_TRUE(watch);
+  std::vector<JobEvent> log;
+  EXPECT_FALSE(jobs.wait_events((*watch)->record(), 1, log, std::chrono::steady_clock::now()));
+  ASSERT_TRUE(log.back().is_finished());
+  for (std::size_t i = 1; i < log.size(); ++i) {
+    const bool progress = std::holds_alternative<GenerationEvent>(log[i].body) ||
+                          std::holds_alternative<AdaptiveSamplingStats>(log[i].body);
+    EXPECT_FALSE(progress && log[i].body.index() == log[i - 1].body.index()) << "one progress event per run";
+    EXPECT_GT(log[i].sequence, log[i - 1].sequence);
+  }
+  EXPECT_LT(log.size(), 30u);
+}
+
+TEST(JobManager, QuotasQueueingAndStartAreEnforced) {
+  Fixture f;
+  JobManager jobs(f.meshes, f.cache, *f.store, Fixture::options(false, 1));
+  auto first = jobs.submit(creature_spec(0.3), "", "client-a");
+  ASSERT_TRUE(first);
+  auto second = jobs.submit(creature_spec(0.3), "", "client-a");
+  ASSERT_FALSE(second);
+  EXPECT_EQ(second.error().code, ErrorCode::kResourceExhausted);
+  EXPECT_TRUE(jobs.submit(creature_spec(0.3), "", "client-b")) << "another client has its own room";
+  std::this_thread::sleep_for(50ms);
+  EXPECT_EQ(jobs.get(first->id)->state, JobState::kQueued) << "no worker runs before start()";
+  EXPECT_EQ(jobs.queued(), 2u);
+  auto cancelled = jobs.cancel(first->id);
+  ASSERT_TRUE(cancelled);
+  EXPECT_EQ(cancelled->state, JobState::kCancelled);
+  EXPECT_TRUE(jobs.submit(creature_spec(0.3), "", "client-a")) << "a cancelled job frees its client's room";
+  jobs.start();
+  EXPECT_EQ(jobs.workers(), 1u);
+  jobs.shutdown(0ms);
+  auto late = jobs.submit(creature_spec(0.3), "", "client-c");
+  ASSERT_FALSE(late);
+  EXPECT_EQ(late.error().code, ErrorCode::kCancelled);
+}
+
+TEST(JobManager, ABadSideIsRefusedNamingIt) {
+  Fixture f;
+  JobManager jobs(f.meshes, f.cache, *f.store, Fixture::options(false));
+  JobSpec spec = creature_spec(0.2);
+  spec.target.kind = ShapeInput::Kind::kMeshId;
+  spec.target.mesh_id = "sha256:0000";
+  auto r = jobs.submit(spec);
+  ASSERT_FALSE(r);
+  EXPECT_EQ(r.error().code, ErrorCode::kNotFound);
+  EXPECT_NE(r.error().message.find("target"), std::string::npos) << r.error().message;
+  JobSpec matrix = creature_spec(0.2);
+  matrix.source.kind = ShapeInput::Kind::kGeodesics;
+  matrix.source.geodesics = {{0, 1, 2}, {0, 1, 1, 1, 0, 1, 1, 1, 0}, 0};
+  auto m = jobs.submit(matrix);
+  ASSERT_FALSE(m);
+  EXPECT_NE(m.error().message.find("source geodesic matrix has 3 samples"), std::string::npos) << m.error().message;
+}
+
+}  // namespace
+}  // namespace isocorr::server
