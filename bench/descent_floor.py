@@ -35,30 +35,15 @@ import sys
 import numpy as np
 
 from bench_pairs import evaluator, keep_only, pair_files, pairs_dir_parser, result_pairs
-
-
-def pair_cost(objective, ds, dt):
-    if objective == 'l1':
-        return np.abs(ds - dt)
-    if objective == 'l2':
-        return (ds - dt) ** 2
-    if objective == 'rel':
-        return np.abs(ds - dt) / (ds + dt + 0.02)
-    if objective == 'log':
-        return np.abs(np.log((dt + 0.01) / (ds + 0.01)))
-    raise ValueError(objective)
+from formulas import locality_weights, pair_cost, weighted_map_d_iso
 
 
 def weights_of(dss, sigma):
-    w = np.ones_like(dss) if sigma <= 0 else np.exp(-(dss / sigma) ** 2)
-    np.fill_diagonal(w, 0)
-    return w
+    return locality_weights(dss, sigma)
 
 
 def energy(objective, dss, w, dtt):
-    c = pair_cost(objective, dss, dtt)
-    np.fill_diagonal(c, 0)
-    return (w * c).sum() / w.sum()
+    return weighted_map_d_iso(dss, dtt, w, objective)
 
 
 def descend(objective, dss, w, geo, x, rows, radius=0.05, max_sweeps=15):

@@ -25,19 +25,12 @@ import sys
 import numpy as np
 
 from bench_pairs import evaluator, keep_only, pair_files, pairs_dir_parser, result_pairs
+from formulas import area_scale_ratio, surface_area, weighted_median
 
 
-def weighted_median(x, w):
-    order = np.argsort(x)
-    c = np.cumsum(w[order])
-    return float(x[order][np.searchsorted(c, c[-1] / 2)])
-
-
-def surface_area(mesh):
+def mesh_area(mesh):
     """Area of the mesh's faces (all components; the benchmark meshes have one)."""
-    v = mesh.vertices
-    f = np.asarray(mesh.faces)
-    return 0.5 * float(np.linalg.norm(np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]]), axis=1).sum())
+    return surface_area(mesh.vertices, mesh.faces)
 
 
 def main():
@@ -62,9 +55,9 @@ def main():
             return weighted_median(dt[use] / ds[use], w[use])
 
         src, tgt = files[stem]
-        area_s = surface_area(M.load_off(os.path.join(a.data, src)))
-        area_t = surface_area(M.load_off(os.path.join(a.data, tgt)))
-        by_area = np.sqrt(area_t / area_s) * gs.diameter() / gt.diameter()
+        area_s = mesh_area(M.load_off(os.path.join(a.data, src)))
+        area_t = mesh_area(M.load_off(os.path.join(a.data, tgt)))
+        by_area = area_scale_ratio(area_s, gs.diameter(), area_t, gt.diameter())
         truth = ratio(g)
         row = {'diameter': truth, 'area': truth / by_area, 'map': ratio(t)}
         for k, v in row.items():

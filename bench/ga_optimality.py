@@ -20,11 +20,11 @@ import sys
 import numpy as np
 
 from bench_pairs import evaluator, keep_only, pairs_dir_parser, result_pairs
-from descent_floor import weights_of
+from formulas import locality_weights as weights_of, weighted_map_d_iso
 
 
 def energy(ds, dt, w, p):
-    return float((w * np.abs(ds - dt[np.ix_(p, p)])).sum() / w.sum())
+    return weighted_map_d_iso(ds, dt[np.ix_(p, p)], w)
 
 
 def swap_descent(ds, dt, w, p):

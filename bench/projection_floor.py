@@ -29,7 +29,8 @@ import numpy as np
 
 from bench_pairs import evaluator, keep_only, pair_files, pairs_dir_parser, result_pairs
 from descent_floor import ScaledGeodesics, descend, weights_of
-from distance_scale import surface_area
+from distance_scale import mesh_area
+from formulas import area_scale_ratio
 
 
 def main():
@@ -67,8 +68,8 @@ def main():
                 f"{r['projected'] / r['oracle'] - 1:+6.1%}")
         if a.from_truth:
             src, tgt = pair_files(a.data)[stem]
-            area = lambda f: surface_area(M.load_off(os.path.join(a.data, f)))
-            ratio = np.sqrt(area(tgt) / area(src)) * gs.diameter() / gt.diameter()
+            area = lambda f: mesh_area(M.load_off(os.path.join(a.data, f)))
+            ratio = area_scale_ratio(area(src), gs.diameter(), area(tgt), gt.diameter())
             ds = gs.normalized(gs.rows(s[known]))[:, s[known]]
             floor = descend('l1', ds, weights_of(ds, 0.2), ScaledGeodesics(gt, ratio), g[known], truth / ratio)
             _, from_floor = linear_sum_assignment(sample_rows[:, floor].T)

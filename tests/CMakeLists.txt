@@ -86,3 +86,8 @@ add_test(NAME Deploy.ImageComposeAndKubernetesMatchTheBinaries
          COMMAND ${ISOCORR_SYSTEM_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/deploy/check_deploy.py --root ${CMAKE_SOURCE_DIR}
                  --isocorrd $<TARGET_FILE:isocorrd> --isocorr $<TARGET_FILE:isocorr>)
 set_tests_properties(Deploy.ImageComposeAndKubernetesMatchTheBinaries PROPERTIES TIMEOUT 120)
+
+# bench/formulas.py (the formulas the benchmark analyses need in Python) against the binary.
+add_test(NAME Bench.FormulasAgreeWithCore
+         COMMAND ${ISOCORR_SYSTEM_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/bench/formulas_test.py --isocorr $<TARGET_FILE:isocorr>)
+set_tests_properties(Bench.FormulasAgreeWithCore PROPERTIES TIMEOUT 120)
