@@ -56,6 +56,8 @@ v1::JobResult to_proto(const MatchResult& r) {
   }
   out.set_initial_bijection_d_iso(r.initial_bijection_d_iso);
   out.set_initial_generations(r.initial_generations);
+  out.set_source_extremities(r.source_extremities);
+  out.set_target_extremities(r.target_extremities);
   out.set_alternatives_scored(static_cast<std::uint32_t>(r.initial_alternatives));
   out.set_chosen_alternative(static_cast<std::uint32_t>(r.chosen_alternative));
   out.set_orientation_used(r.orientation_used);
@@ -115,6 +117,8 @@ MatchResult from_proto(const v1::JobResult& r) {
   for (const auto& m : r.initial_bijection()) out.initial_bijection.emplace_back(m.source_vertex(), m.target_vertex());
   out.initial_bijection_d_iso = r.initial_bijection_d_iso();
   out.initial_generations = r.initial_generations();
+  out.source_extremities = r.source_extremities();
+  out.target_extremities = r.target_extremities();
   out.initial_alternatives = r.alternatives_scored();
   out.chosen_alternative = r.chosen_alternative();
   out.orientation_used = r.has_orientation_used() ? r.orientation_used() : r.orientation_score() >= 0;

@@ -25,6 +25,8 @@ MatchResult every_field_set() {
   r.initial_bijection = {{10, 20}, {11, 21}};
   r.initial_bijection_d_iso = 0.05;
   r.initial_generations = 7;
+  r.source_extremities = 6;
+  r.target_extremities = 5;
   r.initial_alternatives = 9;
   r.chosen_alternative = 2;
   r.orientation_used = true;

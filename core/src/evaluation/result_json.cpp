@@ -55,6 +55,8 @@ json to_json(const MatchResult& r) {
           {"ga_stop", r.ga_stop},
           {"initial_bijection", {{"matches", phi}, {"D_iso", r.initial_bijection_d_iso},
                                  {"generations", r.initial_generations},
+                                 {"source_extremities", r.source_extremities},
+                                 {"target_extremities", r.target_extremities},
                                  {"alternatives_scored", r.initial_alternatives},
                                  {"chosen_alternative", r.chosen_alternative},
                                  {"screened_because_ambiguous", r.screened_because_ambiguous},

@@ -150,6 +150,8 @@ Result<InitialStage> Matcher::initial_bijection(MatchResult& result, ProgressSin
   }
   result.initial_bijection_d_iso = chosen.d_iso;
   result.initial_generations = stage.phi.generations;
+  result.source_extremities = static_cast<std::uint32_t>(stage.phi.source_extremities.size());
+  result.target_extremities = static_cast<std::uint32_t>(stage.phi.target_extremities.size());
   result.initial_alternatives = stage.phi.alternatives.size();
   result.chosen_alternative = choice.chosen;
   result.orientation_used = choice.orientation_used;

@@ -54,6 +54,9 @@ struct MatchResult {
   std::vector<std::pair<std::uint32_t, std::uint32_t>> initial_bijection;  // vertex ids
   double initial_bijection_d_iso = 0;
   std::uint32_t initial_generations = 0;
+  // Extremities found on each shape (limb tips, head, tail; initial_bijection.h): phi matches
+  // min of the two. Fewer on one side than the other hints that it lost a limb (a partial scan).
+  std::uint32_t source_extremities = 0, target_extremities = 0;
   std::size_t initial_alternatives = 0;  // candidates for phi that were scored
   std::size_t chosen_alternative = 0;    // 0 = the small GA's own best
   bool orientation_used = false;         // both meshes had trusted orientations
