@@ -8,7 +8,8 @@ int exit_code_for(ErrorCode code) {
   switch (code) {
     case ErrorCode::kInvalidArgument: return 3;
     case ErrorCode::kNotFound: return 4;
-    case ErrorCode::kIo: return 5;
+    case ErrorCode::kIo:
+    case ErrorCode::kUnavailable: return 5;
     case ErrorCode::kResourceExhausted: return 6;
     case ErrorCode::kCancelled: return 7;
     case ErrorCode::kDeadlineExceeded: return 8;

@@ -24,7 +24,7 @@ ErrorCode code_of(grpc::StatusCode code) {
     case grpc::StatusCode::RESOURCE_EXHAUSTED: return ErrorCode::kResourceExhausted;
     case grpc::StatusCode::CANCELLED: return ErrorCode::kCancelled;
     case grpc::StatusCode::DEADLINE_EXCEEDED: return ErrorCode::kDeadlineExceeded;
-    case grpc::StatusCode::UNAVAILABLE: return ErrorCode::kIo;
+    case grpc::StatusCode::UNAVAILABLE: return ErrorCode::kUnavailable;
     case grpc::StatusCode::UNAUTHENTICATED:
     case grpc::StatusCode::PERMISSION_DENIED: return ErrorCode::kUnauthenticated;
     default: return ErrorCode::kInternal;
@@ -35,7 +35,7 @@ ErrorCode code_of(grpc::StatusCode code) {
 
 Error to_error(const grpc::Status& status, const std::string& server) {
   if (status.error_code() == grpc::StatusCode::UNAVAILABLE) {
-    return {ErrorCode::kIo, "cannot reach the server at " + server + ": " + status.error_message()};
+    return {ErrorCode::kUnavailable, "cannot reach the server at " + server + ": " + status.error_message()};
   }
   return {code_of(status.error_code()), status.error_message()};
 }
@@ -192,7 +192,7 @@ Result<v1::Correspondence::Stub*> RemoteClient::stub_for_job(const std::string& 
   for (std::size_t i = 0; i < each_.size(); ++i) {
     auto info = info_of(*each_[i], targets_.each[i]);
     if (!info) {
-      if (info.error().code == ErrorCode::kIo) {
+      if (info.error().code == ErrorCode::kUnavailable) {
         unreachable += (unreachable.empty() ? "" : ", ") + targets_.each[i];
         continue;
       }
@@ -286,21 +286,46 @@ Result<v1::ShapeInput> RemoteClient::mesh_input(const std::string& path, v1::Mes
   return in;
 }
 
+std::size_t RemoteClient::submission_attempts() const {
+  // With several servers a refusal as UNAVAILABLE (one shutting down, one unreachable) is tried
+  // again: round_robin sends each new call to the next server, so every one gets its turn.
+  if (!targets_.several()) return 1;
+  return targets_.each.size() > 1 ? targets_.each.size() : 3;
+}
+
 Result<v1::Job> RemoteClient::submit_and_watch(const v1::SubmitJobRequest& request,
                                                const std::function<void(const v1::JobEvent&)>& on_event) {
   if (!targets_status_) return targets_status_.error();
-  grpc::ClientContext ctx;
-  authorize(ctx);
-  auto reader = stub_->SubmitAndWatch(&ctx, request);
-  return follow(*reader, on_event, address_, "the job");
+  Result<v1::Job> out = Error{ErrorCode::kInternal, "not submitted"};
+  for (std::size_t attempt = 0; attempt < submission_attempts(); ++attempt) {
+    grpc::ClientContext ctx;
+    authorize(ctx);
+    bool any_event = false;
+    auto reader = stub_->SubmitAndWatch(&ctx, request);
+    out = follow(
+        *reader,
+        [&](const v1::JobEvent& e) {
+          any_event = true;
+          on_event(e);
+        },
+        address_, "the job");
+    // Only a refusal before the job was accepted is tried elsewhere: once an event came, the job
+    // exists on that server and must not run twice.
+    if (out || any_event || out.error().code != ErrorCode::kUnavailable) return out;
+  }
+  return out;
 }
 
 Result<v1::Job> RemoteClient::submit(const v1::SubmitJobRequest& request) {
   if (!targets_status_) return targets_status_.error();
-  grpc::ClientContext ctx;
-  authorize(ctx);
+  grpc::Status status;
   v1::Job job;
-  const grpc::Status status = stub_->SubmitJob(&ctx, request, &job);
+  for (std::size_t attempt = 0; attempt < submission_attempts(); ++attempt) {
+    grpc::ClientContext ctx;
+    authorize(ctx);
+    status = stub_->SubmitJob(&ctx, request, &job);
+    if (status.error_code() != grpc::StatusCode::UNAVAILABLE) break;
+  }
   if (!status.ok()) return to_error(status, address_);
   return job;
 }

@@ -235,7 +235,7 @@ Result<JobSnapshot> JobManager::submit(JobSpec spec, const std::string& owner, c
     // Admission: the queue's and the client's room are taken now, under the lock; the job is
     // committed to the database outside it.
     const std::lock_guard<std::mutex> lock(mutex_);
-    if (stopping_) return Error{ErrorCode::kCancelled, "the server is shutting down"};
+    if (stopping_) return Error{ErrorCode::kUnavailable, "the server is shutting down; submit to another server or later"};
     if (queue_.size() + committing_ >= options_.queue_size) {
       return Error{ErrorCode::kResourceExhausted,
                    "the queue is full (" + std::to_string(options_.queue_size) + " jobs waiting); try again later"};
@@ -275,7 +275,7 @@ Result<JobSnapshot> JobManager::submit(JobSpec spec, const std::string& owner, c
     if (!saved) {
       refused = Error{ErrorCode::kIo, "cannot record the job: " + saved.error().message};
     } else if (stopping_) {
-      refused = Error{ErrorCode::kCancelled, "the server is shutting down"};
+      refused = Error{ErrorCode::kUnavailable, "the server is shutting down; submit to another server or later"};
     }
     if (refused) {
       if (auto it = active_per_client_.find(record->quota_key); it != active_per_client_.end() && --it->second == 0) {

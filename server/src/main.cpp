@@ -94,7 +94,7 @@ int main(int argc, char** argv) {
   app.add_option("--tls-cert", a.tls_cert, "Server certificate (PEM): serve TLS");
   app.add_option("--tls-key", a.tls_key, "Server private key (PEM)");
   app.add_option("--tls-client-ca", a.tls_client_ca, "CA (PEM) that client certificates must chain to: mutual TLS");
-  app.add_option("--tokens", a.tokens_file, "File of 'NAME TOKEN' lines: every call needs a token (health excepted)");
+  app.add_option("--tokens", a.tokens_file, "File of 'NAME TOKEN' lines: every isocorr.v1 call needs a token (health and reflection do not)");
   app.add_option("--metrics-listen", a.metrics_listen,
                  "Serve Prometheus metrics over HTTP at HOST:PORT/metrics (port 0 picks a free one)");
   app.add_option("--metrics-port-file", a.metrics_port_file, "Write the metrics port here, alone on a line");
@@ -225,6 +225,8 @@ int main(int argc, char** argv) {
   }
   // Listening, with its TLS files and tokens: now recovered and new jobs may run.
   jobs.start();
+  // Health answers for the service by name too (grpc.health.v1 with service set).
+  server->GetHealthCheckService()->SetServingStatus(isocorr::v1::Correspondence::service_full_name(), true);
   if (!a.port_file.empty() && !write_port_file(a.port_file, port)) {
     spdlog::error("cannot write the port file {}", a.port_file);
     return 1;
@@ -235,6 +237,8 @@ int main(int argc, char** argv) {
   int received = 0;
   sigwait(&signals, &received);
   spdlog::info("signal {}: draining (running jobs get {} s)", received, a.grace_seconds);
+  // Draining: health says NOT_SERVING (overall and for the service by name), new jobs are refused
+  // as UNAVAILABLE, so clients and balancers go elsewhere.
   server->GetHealthCheckService()->SetServingStatus(false);
   jobs.shutdown(std::chrono::milliseconds(static_cast<long long>(a.grace_seconds * 1000)));
   spdlog::info("jobs drained");

@@ -10,6 +10,7 @@ grpc::StatusCode to_grpc_code(ErrorCode code) {
     case ErrorCode::kCancelled: return grpc::StatusCode::CANCELLED;
     case ErrorCode::kDeadlineExceeded: return grpc::StatusCode::DEADLINE_EXCEEDED;
     case ErrorCode::kUnauthenticated: return grpc::StatusCode::UNAUTHENTICATED;
+    case ErrorCode::kUnavailable: return grpc::StatusCode::UNAVAILABLE;
     case ErrorCode::kIo:
     case ErrorCode::kInternal: return grpc::StatusCode::INTERNAL;
   }
@@ -24,6 +25,7 @@ ErrorCode from_grpc_code(int code) {
     case grpc::StatusCode::CANCELLED: return ErrorCode::kCancelled;
     case grpc::StatusCode::DEADLINE_EXCEEDED: return ErrorCode::kDeadlineExceeded;
     case grpc::StatusCode::UNAUTHENTICATED: return ErrorCode::kUnauthenticated;
+    case grpc::StatusCode::UNAVAILABLE: return ErrorCode::kUnavailable;
     default: return ErrorCode::kInternal;
   }
 }

@@ -89,6 +89,8 @@ class Daemon {
     ::kill(pid_, SIGTERM);
     return reap();
   }
+  // SIGTERM without waiting: the daemon drains while the test goes on.
+  void begin_stop() const { ::kill(pid_, SIGTERM); }
   // SIGKILL: no shutdown at all.
   void kill9() {
     channel_.reset();
@@ -103,6 +105,7 @@ class Daemon {
     s << in.rdbuf();
     return s.str();
   }
+  std::shared_ptr<grpc::Channel> channel() const { return channel_; }
   std::unique_ptr<v1::Correspondence::Stub> stub() const {
     if (!channel_) {
       ADD_FAILURE() << "the daemon did not start:\n" << log();

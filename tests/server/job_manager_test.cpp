@@ -131,7 +131,19 @@ TEST(JobManager, QuotasQueueingAndStartAreEnforced) {
   jobs.shutdown(0ms);
   auto late = jobs.submit(creature_spec(0.3), "", "client-c");
   ASSERT_FALSE(late);
-  EXPECT_EQ(late.error().code, ErrorCode::kCancelled);
+  EXPECT_EQ(late.error().code, ErrorCode::kUnavailable) << "the code a client retries elsewhere";
+}
+
+TEST(JobManager, AHugeDeadlineSaturatesInsteadOfCancellingTheJob) {
+  Fixture f;
+  JobManager jobs(f.meshes, f.cache, *f.store, Fixture::options(true));
+  JobSpec spec = creature_spec(0.3);
+  spec.deadline_seconds = 1e300;  // nanoseconds of this overflow any integer clock
+  auto job = jobs.submit(spec);
+  ASSERT_TRUE(job) << job.error().message;
+  for (int i = 0; i < 600 && !is_finished(jobs.get(job->id)->state); ++i) std::this_thread::sleep_for(10ms);
+  const auto done = jobs.get(job->id);
+  EXPECT_EQ(done->state, JobState::kSucceeded) << (done->error ? done->error->message : "");
 }
 
 TEST(JobManager, ABadSideIsRefusedNamingIt) {

@@ -1,5 +1,6 @@
 // Integration tests: the real isocorrd binary on port 0, talked to over real gRPC.
 #include <gtest/gtest.h>
+#include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/grpcpp.h>
 
 #include <chrono>
@@ -26,6 +27,32 @@ using namespace std::chrono_literals;
 using testing::Daemon;
 using testing::creature_job;
 using testing::off_bytes;
+
+// grpc.health.v1.Health/Check for `service` by a generic call (no generated health stubs):
+// 1 SERVING, 2 NOT_SERVING, -1 the call failed with `failed` set.
+int health_of(const std::shared_ptr<grpc::Channel>& channel, const std::string& service,
+              grpc::StatusCode* failed = nullptr) {
+  grpc::GenericStub generic(channel);
+  grpc::ClientContext ctx;
+  ctx.set_deadline(std::chrono::system_clock::now() + 5s);
+  std::string request;  // HealthCheckRequest { string service = 1; }
+  if (!service.empty()) request = std::string("\x0a") + static_cast<char>(service.size()) + service;
+  grpc::Slice slice(request);
+  grpc::ByteBuffer in(&slice, 1), out;
+  std::promise<grpc::Status> done;
+  generic.UnaryCall(&ctx, "/grpc.health.v1.Health/Check", grpc::StubOptions(), &in, &out,
+                    [&done](grpc::Status s) { done.set_value(std::move(s)); });
+  const grpc::Status status = done.get_future().get();
+  if (!status.ok()) {
+    if (failed) *failed = status.error_code();
+    return -1;
+  }
+  std::vector<grpc::Slice> slices;
+  (void)out.Dump(&slices);
+  std::string bytes;
+  for (const auto& sl : slices) bytes.append(reinterpret_cast<const char*>(sl.begin()), sl.size());
+  return bytes.size() >= 2 && bytes[0] == 0x08 ? bytes[1] : 0;
+}
 
 std::vector<v1::JobEvent> watch_all(v1::Correspondence::Stub& stub, const std::string& id, grpc::Status* status) {
   grpc::ClientContext ctx;
@@ -182,6 +209,38 @@ TEST(Server, CancelMidGaEndsPromptlyAndFreesTheWorker) {
   while (small->Read(&e)) last = e;
   EXPECT_TRUE(small->Finish().ok());
   EXPECT_EQ(last.finished().state(), v1::JOB_STATE_SUCCEEDED);
+}
+
+TEST(Server, HealthAnswersForTheServiceByNameAndDrainingRefusesJobsAsUnavailable) {
+  Daemon d({"--workers", "1"});
+  ASSERT_TRUE(d.started());
+  EXPECT_EQ(health_of(d.channel(), ""), 1);
+  EXPECT_EQ(health_of(d.channel(), "isocorr.v1.Correspondence"), 1);
+  grpc::StatusCode unknown_code = grpc::StatusCode::OK;
+  EXPECT_EQ(health_of(d.channel(), "no.such.Service", &unknown_code), -1);
+  EXPECT_EQ(unknown_code, grpc::StatusCode::NOT_FOUND);
+  // A job long enough to keep the daemon draining for a while after SIGTERM.
+  auto stub = d.stub();
+  auto long_job = creature_job(4, 0.7, 150);
+  long_job.mutable_options()->set_max_generations(1000);
+  {
+    grpc::ClientContext ctx;
+    v1::Job job;
+    ASSERT_TRUE(stub->SubmitJob(&ctx, long_job, &job).ok());
+  }
+  std::this_thread::sleep_for(300ms);
+  d.begin_stop();
+  std::this_thread::sleep_for(150ms);
+  grpc::ClientContext ctx;
+  v1::Job refused;
+  const grpc::Status s = stub->SubmitJob(&ctx, creature_job(2, 0.5, 20), &refused);
+  // Refused by the draining daemon, or (had the job ended) by a daemon already gone: either way
+  // the code a client with several servers retries elsewhere.
+  EXPECT_EQ(s.error_code(), grpc::StatusCode::UNAVAILABLE) << s.error_message();
+  grpc::StatusCode failed = grpc::StatusCode::OK;
+  const int draining = health_of(d.channel(), "isocorr.v1.Correspondence", &failed);
+  EXPECT_TRUE(draining == 2 || (draining == -1 && failed == grpc::StatusCode::UNAVAILABLE))
+      << draining << " " << failed;
 }
 
 TEST(Server, QueueFullIsResourceExhausted) {

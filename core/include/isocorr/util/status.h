@@ -17,6 +17,7 @@ enum class ErrorCode {
   kCancelled,          // the caller cancelled the work
   kDeadlineExceeded,   // the caller's deadline passed
   kUnauthenticated,    // the caller did not prove who it is (a missing or unknown token)
+  kUnavailable,        // the service cannot take the work now (shutting down); try elsewhere or later
   kInternal,           // a bug: an invariant of core itself did not hold
 };
 

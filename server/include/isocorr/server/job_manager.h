@@ -97,7 +97,7 @@ class JobManager {
 
   // Checks the job (mesh references, matrices; options were checked by to_job_spec), stores
   // inline meshes, commits the job to the database and queues it. kInvalidArgument or kNotFound
-  // for a bad request, kResourceExhausted when the queue is full, kCancelled after shutdown began,
+  // for a bad request, kResourceExhausted when the queue is full, kUnavailable after shutdown began,
   // kIo when the database refuses.
   // `owner` is the authenticated client ("" without authentication): jobs and meshes belong to
   // the client that created them, and every lookup by another client is kNotFound.

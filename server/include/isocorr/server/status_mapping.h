@@ -9,7 +9,7 @@ namespace isocorr::server {
 
 // kInvalidArgument -> INVALID_ARGUMENT, kNotFound -> NOT_FOUND, kResourceExhausted ->
 // RESOURCE_EXHAUSTED, kCancelled -> CANCELLED, kDeadlineExceeded -> DEADLINE_EXCEEDED,
-// kIo and kInternal -> INTERNAL; the message is kept.
+// kUnavailable -> UNAVAILABLE, kIo and kInternal -> INTERNAL; the message is kept.
 grpc::StatusCode to_grpc_code(ErrorCode code);
 // The inverse where it exists (a stored job's error code); others are kInternal.
 ErrorCode from_grpc_code(int code);
