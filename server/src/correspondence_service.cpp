@@ -120,10 +120,14 @@ grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, 
   constexpr auto kCoalesce = std::chrono::milliseconds(10);
   for (;;) {
     if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
-    if (stopping_) return {grpc::StatusCode::UNAVAILABLE, "the server is shutting down"};
+    // Shutting down: the jobs have ended by now (the daemon stops watches only after its workers
+    // are idle), so what is left of the log, the final event included, is sent before the stream
+    // ends; only a job that somehow did not end leaves its watcher with UNAVAILABLE.
+    const bool last_round = stopping_;
     batch.clear();
     const bool more = jobs_.wait_events(watch->record(), next, batch,
-                                        std::chrono::steady_clock::now() + std::chrono::milliseconds(200));
+                                        std::chrono::steady_clock::now() +
+                                            (last_round ? std::chrono::milliseconds(0) : std::chrono::milliseconds(200)));
     for (std::size_t i = 0; i < batch.size(); ++i) {
       grpc::WriteOptions options;
       if (i + 1 < batch.size()) options.set_buffer_hint();
@@ -133,6 +137,7 @@ grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, 
       next = batch[i].sequence + 1;
     }
     if (!more) return grpc::Status::OK;
+    if (last_round) return {grpc::StatusCode::UNAVAILABLE, "the server is shutting down"};
     if (!batch.empty()) std::this_thread::sleep_for(kCoalesce);
   }
 }

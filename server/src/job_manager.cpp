@@ -606,6 +606,11 @@ void JobManager::shutdown(std::chrono::milliseconds grace) {
   work_.notify_all();
 }
 
+bool JobManager::wait_idle(std::chrono::milliseconds timeout) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return work_.wait_for(lock, timeout, [&] { return running_.empty(); });
+}
+
 std::size_t JobManager::queued() const {
   const std::lock_guard<std::mutex> lock(mutex_);
   return queue_.size();

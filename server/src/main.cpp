@@ -241,6 +241,9 @@ int main(int argc, char** argv) {
   // as UNAVAILABLE, so clients and balancers go elsewhere.
   server->GetHealthCheckService()->SetServingStatus(false);
   jobs.shutdown(std::chrono::milliseconds(static_cast<long long>(a.grace_seconds * 1000)));
+  // Cancelled jobs stop at their next check (a Dijkstra run, a generation): wait for their final
+  // events, so that every watcher gets one.
+  if (!jobs.wait_idle(std::chrono::seconds(10))) spdlog::warn("a job did not stop within 10 s of its cancel");
   spdlog::info("jobs drained");
   service.stop_watches();
   // By now jobs are drained and watch streams end within their 200 ms wait; what is left are

@@ -243,6 +243,41 @@ TEST(Server, HealthAnswersForTheServiceByNameAndDrainingRefusesJobsAsUnavailable
       << draining << " " << failed;
 }
 
+// SIGTERM while a watched job runs: the job finishes within the grace period and its watcher
+// gets every event up to the final one, never UNAVAILABLE instead; 20 times over, since it is a race.
+TEST(Server, WatchersOfAJobFinishingDuringShutdownGetItsFinalEvent) {
+  int lost = 0;
+  for (int run = 0; run < 20; ++run) {
+    Daemon d({"--workers", "1"});
+    ASSERT_TRUE(d.started());
+    auto stub = d.stub();
+    grpc::ClientContext ctx;
+    auto reader = stub->SubmitAndWatch(&ctx, creature_job(3, 0.6, 30, static_cast<std::uint64_t>(run + 1)));
+    std::vector<v1::JobEvent> events;
+    v1::JobEvent e;
+    bool signalled = false;
+    while (reader->Read(&e)) {
+      events.push_back(e);
+      // Stop the daemon at different points of the job from run to run.
+      const bool at = run % 2 == 0 ? e.has_generation() : e.has_bijection_chosen();
+      if (!signalled && at) {
+        d.begin_stop();
+        signalled = true;
+      }
+    }
+    const grpc::Status status = reader->Finish();
+    const bool got_final = status.ok() && !events.empty() && events.back().has_finished();
+    if (!got_final) ++lost;
+    EXPECT_TRUE(got_final) << "run " << run << ": " << status.error_code() << " " << status.error_message();
+    if (got_final) {
+      EXPECT_EQ(events.back().finished().state(), v1::JOB_STATE_SUCCEEDED);
+    }
+    EXPECT_TRUE(signalled) << "run " << run;
+    EXPECT_EQ(d.stop(), 0);
+  }
+  EXPECT_EQ(lost, 0);
+}
+
 TEST(Server, QueueFullIsResourceExhausted) {
   Daemon d({"--workers", "1", "--queue-size", "2"});
   auto stub = d.stub();

@@ -128,6 +128,10 @@ class JobManager {
   // queued job (each ends CANCELLED with a message). Idempotent.
   void shutdown(std::chrono::milliseconds grace);
 
+  // Waits until no job runs (after shutdown: every job has its final event), at most `timeout`;
+  // true when idle.
+  bool wait_idle(std::chrono::milliseconds timeout);
+
   // Starts the workers when the options did not (idempotent).
   void start();
 
