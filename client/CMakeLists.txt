@@ -4,6 +4,7 @@ add_executable(isocorr
   src/exit_codes.cpp
   src/match_command.cpp
   src/eval_command.cpp
+  src/event_lines.cpp
   src/generate_command.cpp
   src/render_command.cpp
   src/remote_client.cpp

@@ -6,6 +6,7 @@
 #include <optional>
 
 #include "commands.h"
+#include "event_lines.h"
 #include "exit_codes.h"
 #include "isocorr/matching/correspondence.h"
 #include "isocorr/matching/dense_map.h"
@@ -23,6 +24,7 @@ struct MatchArgs {
   std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "hybrid", as_stages = "none",
               scale = "area";
   bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false, landmarks = false;
+  bool events = false;  // --server only: JSON lines on stdout instead of the summary
   MatchOptions options;
 };
 
@@ -286,20 +288,34 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
   *request.mutable_source() = std::move(*source_input);
   *request.mutable_target() = std::move(*target_input);
   *request.mutable_options() = to_job_options(a);
-  TerminalProgress progress(!a.quiet && stderr_is_terminal());
-  auto done = client.submit_and_watch(request, [&](const v1::JobEvent& e) { show_job_event(progress, e); });
+  TerminalProgress progress(!a.quiet && !a.events && stderr_is_terminal());
+  auto done = client.submit_and_watch(request, [&](const v1::JobEvent& e) {
+    if (a.events) {
+      print_line(event_line(e));
+    } else {
+      show_job_event(progress, e);
+    }
+  });
   if (!done) return report_error(done.error());
-  if (done->state() != v1::JOB_STATE_SUCCEEDED) return report_error(job_error(*done));
+  if (done->state() != v1::JOB_STATE_SUCCEEDED) {
+    if (a.events) print_line(result_line(*done));
+    return report_error(job_error(*done));
+  }
   MatchResult result = from_proto(done->result());
+  // With --events stdout carries only JSON lines: the summary below goes nowhere.
+  std::FILE* summary = a.events ? nullptr : stdout;
+  const auto say = [summary](const char* format, auto... values) {
+    if (summary) std::fprintf(summary, format, values...);
+  };
   const auto size = [](const v1::MeshRef& r) {
     return r.vertices() > 0 ? " (" + std::to_string(r.vertices()) + " vertices)" : std::string();
   };
-  std::printf("isocorr match: job %s on %s, %zu samples  %s%s -> %s%s\n", done->job_id().c_str(), server.c_str(),
+  say("isocorr match: job %s on %s, %zu samples  %s%s -> %s%s\n", done->job_id().c_str(), server.c_str(),
               result.samples, a.source.c_str(), size(source).c_str(), a.target.c_str(), size(target).c_str());
-  std::printf("  D_iso %.4f  seed %llu  generations %u (%s)\n", result.d_iso,
+  say("  D_iso %.4f  seed %llu  generations %u (%s)\n", result.d_iso,
               static_cast<unsigned long long>(result.seed), result.generations, result.ga_stop.c_str());
-  for (const auto& w : result.warnings) std::printf("  warning: %s\n", w.c_str());
-  std::printf("  time on the server: geodesics %.2fs%s  initial bijection %.2fs  GA %.2fs  adaptive %.2fs  total %.2fs\n",
+  for (const auto& w : result.warnings) say("  warning: %s\n", w.c_str());
+  say("  time on the server: geodesics %.2fs%s  initial bijection %.2fs  GA %.2fs  adaptive %.2fs  total %.2fs\n",
               result.times.geodesics, done->result().times().geodesics_cached() ? " (cached)" : "",
               result.times.initial_bijection, result.times.genetic_algorithm, result.times.adaptive_sampling,
               result.times.total);
@@ -319,8 +335,16 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
     auto e = evaluate_map_on_meshes(meshes->source, meshes->target, pairs, &**truth);
     if (!e) return report_error(e.error());
     ev = std::move(*e);
-    std::printf("  ground truth: D_grd %.4f  matches with error > 0.1: %.1f%%  (%zu of %zu with known truth)\n",
+    say("  ground truth: D_grd %.4f  matches with error > 0.1: %.1f%%  (%zu of %zu with known truth)\n",
                 ev->D_grd, 100.0 * ev->frac_err_above_0_1, ev->n_gt_known, ev->n_matches);
+  }
+  if (a.events) {
+    nlohmann::json last = result_line(*done);
+    if (ev) {
+      last["D_grd"] = ev->D_grd;
+      last["frac_err_gt_0.1"] = ev->frac_err_above_0_1;
+    }
+    print_line(last);
   }
   if (!a.pairs_path.empty()) {
     const std::vector<std::string> header = {
@@ -425,6 +449,9 @@ Runner add_match_command(CLI::App& app) {
   cmd->add_flag("--drop-outliers", args->drop_outliers,
                 "Leave outliers (default factor 3, as the author's code) out of --pairs and the evaluation");
   cmd->add_flag("--quiet,-q", args->quiet, "No progress line on stderr");
+  cmd->add_flag("--events", args->events,
+                "With --server: one JSON object per job event per line on stdout, flushed as it arrives, the last "
+                "line the result (instead of the summary)");
   return [args, &app, cmd] {
     const auto* server = app.get_option_no_throw("--server");
     if (server && server->count() > 0) {
@@ -440,6 +467,9 @@ Runner add_match_command(CLI::App& app) {
       auto connection = connection_from(app);
       if (!connection) return report_error(connection.error());
       return run_remote_match(*args, *connection);
+    }
+    if (args->events) {
+      return report_error(invalid_argument("--events streams a server job's events: give --server HOST:PORT"));
     }
     return run_match(*args);
   };

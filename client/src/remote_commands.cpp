@@ -13,6 +13,7 @@
 #include "isocorr/mesh/mesh_io.h"
 #include "isocorr/sampling/shape_preparation.h"
 #include "remote_client.h"
+#include "event_lines.h"
 #include "isocorr/evaluation/result_json.h"
 #include "terminal_progress.h"
 
@@ -54,6 +55,30 @@ Result<v1::ShapeInput> shape_input(RemoteClient& client, const std::string& path
     return in;
   }
   return client.mesh_input(path);
+}
+
+int write_job_outputs(const v1::Job& job, const std::string& pairs_path, const std::string& json_path);
+
+// Follows a job to its end: a progress line on stderr (a terminal, not --quiet), or with
+// `events` JSON lines on stdout; then the outcome and the files asked for.
+int follow_job(RemoteClient& client, const std::string& job_id, bool quiet, bool events, const std::string& pairs,
+               const std::string& json) {
+  TerminalProgress progress(!quiet && !events && stderr_is_terminal());
+  auto done = client.watch(job_id, [&](const v1::JobEvent& e) {
+    if (events) {
+      print_line(event_line(e));
+    } else {
+      show_job_event(progress, e);
+    }
+  });
+  if (!done) return report_error(done.error());
+  if (events) {
+    print_line(result_line(*done));
+  } else {
+    std::printf("%s %s\n", done->job_id().c_str(), state_name(done->state()));
+  }
+  if (done->state() != v1::JOB_STATE_SUCCEEDED) return report_error(job_error(*done));
+  return write_job_outputs(*done, pairs, json);
 }
 
 int write_job_outputs(const v1::Job& job, const std::string& pairs_path, const std::string& json_path) {
@@ -112,6 +137,8 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       double deadline = 0;
       bool no_adaptive = false, landmarks = false;
       std::string geodesics = "hybrid", scale = "area";
+      bool watch = false, events = false, quiet = false;
+      std::string pairs, json;
     };
     auto a = std::make_shared<SubmitArgs>();
     CLI::App* cmd = app.add_subcommand("submit", "Queue a job on the server; prints only its id");
@@ -130,6 +157,11 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
         ->check(CLI::IsMember({"area", "diameter"}))
         ->capture_default_str();
     cmd->add_option("--deadline", a->deadline, "Seconds the job may take from now (0: none)");
+    cmd->add_flag("--watch", a->watch, "Then follow it as watch does (prints the id first, then as watch)");
+    cmd->add_flag("--events", a->events, "With --watch: JSON lines on stdout as watch --events (the id is in each)");
+    cmd->add_flag("--quiet,-q", a->quiet, "With --watch: no progress line on stderr");
+    cmd->add_option("--pairs", a->pairs, "With --watch: then write the pairs file");
+    cmd->add_option("--json", a->json, "With --watch: then write the whole result as JSON");
     out.emplace_back(cmd, [a, &app] {
       auto connection = connection_from(app);
       if (!connection) return report_error(connection.error());
@@ -151,16 +183,28 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       o->set_deadline_seconds(a->deadline);
       o->set_geodesics(to_proto_geodesics(a->geodesics));
       o->set_distance_scale(to_proto_distance_scale(a->scale));
+      if ((a->events || !a->pairs.empty() || !a->json.empty()) && !a->watch) {
+        return report_error(invalid_argument("--events, --pairs and --json of submit go with --watch"));
+      }
       auto job = client.submit(request);
       if (!job) return report_error(job.error());
-      std::printf("%s\n", job->job_id().c_str());
-      return kExitOk;
+      if (!a->watch) {
+        std::printf("%s\n", job->job_id().c_str());
+        return kExitOk;
+      }
+      if (a->events) {
+        print_line({{"event", "submitted"}, {"job_id", job->job_id()}});
+      } else {
+        std::printf("%s\n", job->job_id().c_str());
+        std::fflush(stdout);
+      }
+      return follow_job(client, job->job_id(), a->quiet, a->events, a->pairs, a->json);
     });
   }
   {
     struct JobArgs {
       std::string job, pairs, json;
-      bool quiet = false;
+      bool quiet = false, events = false;
     };
     auto w = std::make_shared<JobArgs>();
     CLI::App* watch = app.add_subcommand("watch", "Follow a job's progress until it ends (exit 0: it succeeded)");
@@ -168,16 +212,13 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     watch->add_option("--pairs", w->pairs, "Then write the pairs file");
     watch->add_option("--json", w->json, "Then write the whole result as JSON");
     watch->add_flag("--quiet,-q", w->quiet, "No progress line on stderr");
+    watch->add_flag("--events", w->events,
+                    "One JSON object per event per line on stdout, flushed as it arrives; the last line the result");
     out.emplace_back(watch, [w, &app] {
       auto connection = connection_from(app);
       if (!connection) return report_error(connection.error());
       RemoteClient client(*connection);
-      TerminalProgress progress(!w->quiet && stderr_is_terminal());
-      auto done = client.watch(w->job, [&](const v1::JobEvent& e) { show_job_event(progress, e); });
-      if (!done) return report_error(done.error());
-      std::printf("%s %s\n", done->job_id().c_str(), state_name(done->state()));
-      if (done->state() != v1::JOB_STATE_SUCCEEDED) return report_error(job_error(*done));
-      return write_job_outputs(*done, w->pairs, w->json);
+      return follow_job(client, w->job, w->quiet, w->events, w->pairs, w->json);
     });
     auto g = std::make_shared<JobArgs>();
     CLI::App* get = app.add_subcommand("get", "A job's state; with --pairs/--json its result (exit 0: it succeeded)");

@@ -106,6 +106,64 @@ TEST_F(ClientCli, JsonThroughTheServerAgreesWithInProcessJsonOnEveryField) {
   }
 }
 
+// Lines of JSON, one event each, then the result: what a pipeline pipes into its logger.
+std::vector<nlohmann::json> json_lines(const std::string& text) {
+  std::vector<nlohmann::json> out;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) out.push_back(nlohmann::json::parse(line));
+  return out;
+}
+
+void expect_event_stream(const std::vector<nlohmann::json>& lines, const std::string& first_event) {
+  ASSERT_GE(lines.size(), 5u);
+  EXPECT_EQ(lines.front().at("event"), first_event);
+  EXPECT_EQ(lines.back().at("event"), "result");
+  EXPECT_EQ(lines.back().at("state"), "succeeded");
+  EXPECT_EQ(lines.back().at("seed"), 5);
+  EXPECT_EQ(lines[lines.size() - 2].at("event"), "finished");
+  std::size_t generations = 0, sweeps = 0;
+  std::uint64_t last = 0;
+  for (std::size_t i = 0; i + 1 < lines.size(); ++i) {
+    const auto& l = lines[i];
+    if (l.at("event") == "submitted") continue;
+    if (l.at("event") != "snapshot") {
+      EXPECT_GT(l.at("sequence").get<std::uint64_t>(), last);
+      last = l.at("sequence").get<std::uint64_t>();
+    }
+    generations += l.at("event") == "generation" ? 1 : 0;
+    sweeps += l.at("event") == "adaptive_sweep" ? 1 : 0;
+    if (l.at("event") == "generation") {
+      EXPECT_TRUE(l.contains("best_d_iso") && l.contains("phase"));
+    }
+  }
+  EXPECT_GT(generations, 0u);
+  EXPECT_GT(sweeps, 0u);
+}
+
+TEST_F(ClientCli, EventsAreJsonLinesEndingWithTheResult) {
+  Outcome match = run({"--server", server_, "match", path("a.off"), path("b.off"), "--samples", "30", "--seed", "5",
+                       "--events"});
+  ASSERT_EQ(match.code, 0) << match.err;
+  expect_event_stream(json_lines(match.out), "snapshot");
+  Outcome submitted = run({"--server", server_, "submit", path("a.off"), path("b.off"), "--samples", "30", "--seed",
+                           "5", "--watch", "--events"});
+  ASSERT_EQ(submitted.code, 0) << submitted.err;
+  const auto lines = json_lines(submitted.out);
+  expect_event_stream(lines, "submitted");
+  const std::string id = lines.front().at("job_id");
+  Outcome watched = run({"--server", server_, "watch", id, "--events"});
+  ASSERT_EQ(watched.code, 0) << watched.err;
+  const auto replay = json_lines(watched.out);
+  ASSERT_GE(replay.size(), 3u);
+  EXPECT_EQ(replay.front().at("event"), "snapshot");
+  EXPECT_EQ(replay.front().at("state"), "succeeded");
+  EXPECT_EQ(replay.back().at("event"), "result");
+  EXPECT_EQ(replay.back().at("job_id"), id);
+  Outcome local = run({"match", path("a.off"), path("b.off"), "--events"});
+  EXPECT_EQ(local.code, 3);
+  EXPECT_NE(local.err.find("--server"), std::string::npos) << local.err;
+}
+
 TEST_F(ClientCli, SubmitPrintsOnlyTheJobIdAndGetWritesTheSameFiles) {
   Outcome submit = run({"--server", server_, "submit", path("a.off"), path("b.off"), "--samples", "30", "--seed", "5"});
   ASSERT_EQ(submit.code, 0) << submit.err;
