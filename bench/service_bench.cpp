@@ -113,7 +113,7 @@ int main(int argc, char** argv) {
   auto stub = v1::Correspondence::NewStub(channel);
   std::string ids[2];
   for (int k = 0; k < 2; ++k) {
-    ids[k] = mesh_id_of(bytes[k]);
+    ids[k] = isocorr::mesh_id_of(bytes[k]);
     auto put = meshes.put(bytes[k], isocorr::MeshFormat::kOff, "bench");
     if (!put) return 3;
   }

@@ -20,8 +20,9 @@ target_include_directories(isocorr_proto SYSTEM PUBLIC ${_out})
 target_link_libraries(isocorr_proto PUBLIC gRPC::grpc++ protobuf::libprotobuf)
 add_library(isocorr::proto ALIAS isocorr_proto)
 
-# The result schema's one conversion between core's MatchResult and the service's JobResult.
-add_library(isocorr_schema STATIC src/result_conversion.cpp)
+# What the daemon and its clients share beyond the generated code: the result schema's one
+# conversion between core's MatchResult and the service's JobResult, and mesh ids.
+add_library(isocorr_schema STATIC src/result_conversion.cpp src/mesh_id.cpp)
 add_library(isocorr::schema ALIAS isocorr_schema)
 target_include_directories(isocorr_schema PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(isocorr_schema PUBLIC isocorr::proto isocorr::core PRIVATE isocorr_warnings)
+target_link_libraries(isocorr_schema PUBLIC isocorr::proto isocorr::core PRIVATE OpenSSL::Crypto isocorr_warnings)

@@ -53,7 +53,7 @@ gtest_discover_tests(isocorr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 3
 # Service tests start the real daemon (and some the client) as child processes.
 function(isocorr_process_test name source)
   add_executable(${name} ${source})
-  target_link_libraries(${name} PRIVATE isocorr::core isocorr::proto GTest::gtest_main nlohmann_json::nlohmann_json
+  target_link_libraries(${name} PRIVATE isocorr::core isocorr::schema GTest::gtest_main nlohmann_json::nlohmann_json
                                         isocorr_warnings)
   target_compile_definitions(${name} PRIVATE ISOCORRD_BINARY="$<TARGET_FILE:isocorrd>"
                                              ISOCORR_BINARY="$<TARGET_FILE:isocorr>"

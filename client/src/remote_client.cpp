@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh_id.h"
 
 namespace isocorr::cli {
 namespace {
@@ -258,6 +259,7 @@ Result<v1::MeshRef> RemoteClient::upload(const std::string& path) {
   header->set_format(file->first);
   header->set_size_bytes(bytes.size());
   header->set_name(std::filesystem::path(path).filename().string());
+  header->set_sha256(sha256_hex(bytes));  // the server checks what it received against it
   bool ok = writer->Write(part);
   constexpr std::size_t kChunk = 1 << 20;
   for (std::size_t at = 0; ok && at < bytes.size(); at += kChunk) {

@@ -1,5 +1,6 @@
 #include "isocorr/server/correspondence_service.h"
 
+#include <cctype>
 #include <chrono>
 #include <thread>
 
@@ -47,6 +48,13 @@ grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext* context,
                                                               " bytes is above the server's limit of " +
                                                               std::to_string(max_upload_bytes_)});
   }
+  std::string expected_hash = header.sha256();
+  if (expected_hash.rfind("sha256:", 0) == 0) expected_hash = expected_hash.substr(7);
+  for (char& c : expected_hash) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (!expected_hash.empty() &&
+      (expected_hash.size() != 64 || expected_hash.find_first_not_of("0123456789abcdef") != std::string::npos)) {
+    return observe({grpc::StatusCode::INVALID_ARGUMENT, "the header's sha256 is not 64 hexadecimal digits"});
+  }
   std::string bytes;
   bytes.reserve(static_cast<std::size_t>(header.size_bytes()));
   while (reader->Read(&part)) {
@@ -60,6 +68,14 @@ grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext* context,
   if (bytes.size() != header.size_bytes()) {
     return observe({grpc::StatusCode::INVALID_ARGUMENT, "the upload stopped after " + std::to_string(bytes.size()) +
                                                             " of " + std::to_string(header.size_bytes()) + " bytes"});
+  }
+  if (!expected_hash.empty()) {
+    const std::string received = isocorr::sha256_hex(bytes);
+    if (received != expected_hash) {
+      return observe({grpc::StatusCode::INVALID_ARGUMENT, "the upload's bytes have SHA-256 " + received +
+                                                              " but its header says " + expected_hash +
+                                                              " (chunks lost, reordered or corrupted); nothing was stored"});
+    }
   }
   const std::string name = header.name().empty() ? "uploaded mesh" : header.name().substr(0, 200);
   auto put = meshes_.put(bytes, *format, name, owner);

@@ -1,24 +1,9 @@
 #include "isocorr/server/mesh_store.h"
 
-#include <openssl/evp.h>
-
 #include <fstream>
 #include <sstream>
 
 namespace isocorr::server {
-
-std::string mesh_id_of(std::string_view bytes) {
-  unsigned char digest[EVP_MAX_MD_SIZE];
-  unsigned int length = 0;
-  EVP_Digest(bytes.data(), bytes.size(), digest, &length, EVP_sha256(), nullptr);
-  static const char* hex = "0123456789abcdef";
-  std::string out = "sha256:";
-  for (unsigned int i = 0; i < length; ++i) {
-    out.push_back(hex[digest[i] >> 4]);
-    out.push_back(hex[digest[i] & 15]);
-  }
-  return out;
-}
 
 MeshStore::MeshStore(std::filesystem::path data_dir, MeshLimits limits, std::vector<std::string>* log)
     : limits_(limits) {

@@ -16,6 +16,7 @@
 #include "isocorr/mesh/mesh_io.h"
 #include "isocorr/mesh/procedural_shapes.h"
 #include "daemon_process.h"
+#include "isocorr/mesh_id.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
 
 namespace isocorr {
@@ -645,6 +646,45 @@ TEST(Server, UploadsAreContentAddressed) {
   }
   EXPECT_EQ(ids[0], ids[1]);
   EXPECT_EQ(ids[0].rfind("sha256:", 0), 0u);
+}
+
+// An upload may name its SHA-256: chunks sent out of order (a mesh that still parses) are
+// refused naming both hashes, and nothing is stored; the right hash is accepted.
+TEST(Server, AnUploadsHashIsCheckedAgainstItsBytes) {
+  Daemon d;
+  auto stub = d.stub();
+  const std::string bytes = off_bytes(make_creature({.subdivisions = 3}));
+  const auto upload = [&](const std::vector<std::string>& chunks, const std::string& sha256, v1::MeshRef* ref) {
+    grpc::ClientContext ctx;
+    auto writer = stub->UploadMesh(&ctx, ref);
+    v1::UploadMeshRequest part;
+    part.mutable_header()->set_format(v1::MESH_FORMAT_OFF);
+    part.mutable_header()->set_size_bytes(bytes.size());
+    part.mutable_header()->set_sha256(sha256);
+    writer->Write(part);
+    for (const auto& c : chunks) {
+      part.set_chunk(c);
+      writer->Write(part);
+    }
+    writer->WritesDone();
+    return writer->Finish();
+  };
+  // The vertex lines of the first and second half swapped: the same size, still an OFF file.
+  const std::string digest = isocorr::sha256_hex(bytes);
+  const auto header_end = bytes.find('\n', bytes.find('\n') + 1) + 1;
+  const std::string head = bytes.substr(0, header_end), body = bytes.substr(header_end);
+  const auto mid = body.find('\n', body.size() / 2) + 1;
+  const std::string swapped_body = body.substr(mid) + body.substr(0, mid);
+  v1::MeshRef ref;
+  const grpc::Status reordered = upload({head, swapped_body}, "sha256:" + digest, &ref);
+  EXPECT_EQ(reordered.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_NE(reordered.error_message().find(digest), std::string::npos) << reordered.error_message();
+  EXPECT_NE(reordered.error_message().find(isocorr::sha256_hex(head + swapped_body)), std::string::npos);
+  const grpc::Status malformed = upload({bytes}, "not-a-hash", &ref);
+  EXPECT_EQ(malformed.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  ASSERT_TRUE(upload({bytes}, digest, &ref).ok());
+  EXPECT_EQ(ref.mesh_id(), "sha256:" + digest);
+  EXPECT_FALSE(ref.already_stored()) << "the refused uploads stored nothing";
 }
 
 TEST(Server, LandmarksOfLargeMeshesUseCoarseCopiesCachedApartFromFullShapes) {

@@ -15,12 +15,11 @@
 
 #include "isocorr/mesh/mesh.h"
 #include "isocorr/mesh/mesh_io.h"
+#include "isocorr/mesh_id.h"
 #include "isocorr/util/status.h"
 
 namespace isocorr::server {
 
-// "sha256:" + 64 lower-case hex digits of the bytes' SHA-256 (OpenSSL). O(bytes).
-std::string mesh_id_of(std::string_view bytes);
 
 struct StoredMesh {
   std::string id;
