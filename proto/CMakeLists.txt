@@ -26,3 +26,19 @@ add_library(isocorr_schema STATIC src/result_conversion.cpp src/mesh_id.cpp)
 add_library(isocorr::schema ALIAS isocorr_schema)
 target_include_directories(isocorr_schema PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(isocorr_schema PUBLIC isocorr::proto isocorr::core PRIVATE OpenSSL::Crypto isocorr_warnings)
+
+# Python stubs for python/isocorr_client.py, generated at build time (never committed) with
+# Debian's protoc and grpc_python_plugin into BUILD/python/isocorr/v1/.
+find_program(ISOCORR_GRPC_PYTHON_PLUGIN grpc_python_plugin)
+if(ISOCORR_GRPC_PYTHON_PLUGIN)
+  set(_py_out ${CMAKE_BINARY_DIR}/python)
+  set(_py_stubs ${_py_out}/isocorr/v1/correspondence_pb2.py ${_py_out}/isocorr/v1/correspondence_pb2_grpc.py)
+  add_custom_command(
+    OUTPUT ${_py_stubs}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${_py_out}
+    COMMAND protobuf::protoc --proto_path=${CMAKE_CURRENT_SOURCE_DIR} --python_out=${_py_out} --grpc_out=${_py_out}
+            --plugin=protoc-gen-grpc=${ISOCORR_GRPC_PYTHON_PLUGIN} ${_proto}
+    DEPENDS ${_proto}
+    COMMENT "protoc: Python stubs of isocorr/v1/correspondence.proto")
+  add_custom_target(isocorr_python_stubs ALL DEPENDS ${_py_stubs})
+endif()

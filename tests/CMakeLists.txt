@@ -91,3 +91,12 @@ set_tests_properties(Deploy.ImageComposeAndKubernetesMatchTheBinaries PROPERTIES
 add_test(NAME Bench.FormulasAgreeWithCore
          COMMAND ${ISOCORR_SYSTEM_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/bench/formulas_test.py --isocorr $<TARGET_FILE:isocorr>)
 set_tests_properties(Bench.FormulasAgreeWithCore PROPERTIES TIMEOUT 120)
+
+# The Python client (python/isocorr_client.py) against a real daemon: the protocol as an outside
+# client sees it, with stubs generated at build time.
+if(TARGET isocorr_python_stubs)
+  add_test(NAME Python.ClientAgainstARealDaemon
+           COMMAND ${ISOCORR_SYSTEM_PYTHON3} ${CMAKE_SOURCE_DIR}/tests/python/client_test.py
+                   --isocorrd $<TARGET_FILE:isocorrd> --isocorr $<TARGET_FILE:isocorr> --stubs ${CMAKE_BINARY_DIR}/python)
+  set_tests_properties(Python.ClientAgainstARealDaemon PROPERTIES TIMEOUT 180)
+endif()

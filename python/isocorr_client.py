@@ -1,0 +1,259 @@
+"""A Python client of the isocorr daemon (isocorrd), for scan-registration pipelines.
+
+    from isocorr_client import Client
+    client = Client("127.0.0.1:50051")
+    result = client.match("scan.ply", "template.off", samples=100, seed=1)
+    pairs = result.pairs()            # N x 2 numpy array: source vertex, target vertex
+    for event in client.watch(job_id):  # progress as dicts, like `isocorr watch --events`
+        ...
+
+The gRPC stubs are generated from proto/isocorr/v1/correspondence.proto at build time (the
+`isocorr_python_stubs` target writes BUILD/python/isocorr/v1/); this module finds them through
+$ISOCORR_PYTHON_STUBS or, by default, the build/python directory next to it. Debian's
+python3-grpcio, python3-protobuf and python3-numpy are all it needs.
+
+Errors are IsocorrError, carrying the gRPC status code name and the server's message.
+"""
+
+import hashlib
+import os
+import sys
+
+import numpy as np
+
+_HERE = os.path.dirname(os.path.abspath(__file__))
+_STUBS = os.environ.get("ISOCORR_PYTHON_STUBS", os.path.join(_HERE, "..", "build", "python"))
+if _STUBS not in sys.path:
+    sys.path.insert(0, _STUBS)
+
+import grpc  # noqa: E402
+from google.protobuf import json_format  # noqa: E402
+
+try:
+    from isocorr.v1 import correspondence_pb2 as pb  # noqa: E402
+    from isocorr.v1 import correspondence_pb2_grpc as pb_grpc  # noqa: E402
+except ImportError as e:  # pragma: no cover - a setup problem, said plainly
+    raise ImportError(
+        f"isocorr_client: the generated stubs were not found in {_STUBS} (build the isocorr_python_stubs "
+        "target, or set ISOCORR_PYTHON_STUBS to the directory holding isocorr/v1/correspondence_pb2.py)"
+    ) from e
+
+_CHUNK = 1 << 20
+_FORMATS = {".off": pb.MESH_FORMAT_OFF, ".obj": pb.MESH_FORMAT_OBJ, ".ply": pb.MESH_FORMAT_PLY, ".stl": pb.MESH_FORMAT_STL}
+_GEODESICS = {"hybrid": pb.GEODESICS_HYBRID, "dijkstra": pb.GEODESICS_DIJKSTRA, "heat": pb.GEODESICS_HEAT}
+_SCALES = {"area": pb.DISTANCE_SCALE_AREA, "diameter": pb.DISTANCE_SCALE_DIAMETER}
+# The event names of `isocorr watch --events`.
+_EVENT_NAMES = {"adaptive_iteration": "adaptive_sweep"}
+_STATES = {pb.JOB_STATE_QUEUED: "queued", pb.JOB_STATE_RUNNING: "running", pb.JOB_STATE_SUCCEEDED: "succeeded",
+           pb.JOB_STATE_FAILED: "failed", pb.JOB_STATE_CANCELLED: "cancelled"}
+
+
+_CODE_NAMES = {code.value[0]: code.name for code in grpc.StatusCode}
+
+
+class IsocorrError(Exception):
+    """A call or a job that failed: `code` is the gRPC status name (e.g. "INVALID_ARGUMENT")."""
+
+    def __init__(self, code, message):
+        super().__init__(f"{code}: {message}")
+        self.code = code
+        self.message = message
+
+
+def _error(e):
+    return IsocorrError(e.code().name, e.details())
+
+
+class Result:
+    """A finished job's result with NumPy arrays; `raw` is the JobResult message itself."""
+
+    def __init__(self, job_id, raw):
+        self.job_id = job_id
+        self.raw = raw
+        self.seed = raw.seed
+        self.samples = raw.samples
+        self.d_iso = raw.d_iso
+        self.warnings = list(raw.warnings)
+        self.source_vertices = np.array([m.source_vertex for m in raw.matches], dtype=np.uint32)
+        self.target_vertices = np.array([m.target_vertex for m in raw.matches], dtype=np.uint32)
+        self.match_d_iso = np.array([m.d_iso for m in raw.matches], dtype=np.float64)
+        self.outlier = np.array([m.outlier for m in raw.matches], dtype=bool)
+
+    def pairs(self, drop_outliers=False):
+        """N x 2 array of (source vertex, target vertex), 0-based ids of the meshes as given."""
+        keep = ~self.outlier if drop_outliers else np.ones(len(self.source_vertices), dtype=bool)
+        return np.stack([self.source_vertices[keep], self.target_vertices[keep]], axis=1)
+
+    def __len__(self):
+        return len(self.source_vertices)
+
+
+def event_dict(event):
+    """A JobEvent as a dict like a line of `isocorr watch --events`: "event" names its kind."""
+    kind = event.WhichOneof("event")
+    body = getattr(event, kind)
+    d = json_format.MessageToDict(body, preserving_proto_field_name=True, including_default_value_fields=True)
+    if kind in ("snapshot", "finished"):
+        d = {"state": _STATES.get(body.state, "unspecified"), "job": body}
+    if "phase" in d:  # "PHASE_GENETIC_ALGORITHM" -> "genetic_algorithm", as the CLI's lines
+        d["phase"] = d["phase"].replace("PHASE_", "").lower()
+    if kind == "adaptive_iteration":
+        d["phase"] = "adaptive_sampling"
+        d["sweep"] = d.pop("iteration")
+    d.update({"event": _EVENT_NAMES.get(kind, kind), "job_id": event.job_id, "sequence": event.sequence,
+              "time_unix": event.time_unix})
+    return d
+
+
+def _mesh_bytes(path):
+    ext = os.path.splitext(path)[1].lower()
+    if ext not in _FORMATS:
+        raise IsocorrError("INVALID_ARGUMENT", f"{path}: not a mesh file (.off, .obj, .ply or .stl)")
+    with open(path, "rb") as f:
+        return _FORMATS[ext], f.read()
+
+
+class Client:
+    """A connection to one isocorrd (HOST:PORT or any gRPC target)."""
+
+    def __init__(self, address, token=None, tls_ca=None, tls_cert=None, tls_key=None):
+        if tls_ca:
+            read = lambda p: open(p, "rb").read() if p else None  # noqa: E731
+            creds = grpc.ssl_channel_credentials(read(tls_ca), read(tls_key), read(tls_cert))
+            self._channel = grpc.secure_channel(address, creds)
+        else:
+            self._channel = grpc.insecure_channel(address)
+        self._stub = pb_grpc.CorrespondenceStub(self._channel)
+        self._metadata = [("authorization", f"Bearer {token}")] if token else []
+
+    def close(self):
+        self._channel.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    def health(self, service="", timeout=5.0):
+        """True when grpc.health.v1 says SERVING (for `service`, "" the server as a whole)."""
+        check = self._channel.unary_unary("/grpc.health.v1.Health/Check", request_serializer=lambda b: b,
+                                          response_deserializer=lambda b: b)
+        request = b"" if not service else b"\x0a" + bytes([len(service)]) + service.encode()
+        try:
+            reply = check(request, timeout=timeout)
+        except grpc.RpcError as e:
+            raise _error(e)
+        return len(reply) >= 2 and reply[0] == 0x08 and reply[1] == 0x01
+
+    def server_info(self):
+        try:
+            return self._stub.GetServerInfo(pb.GetServerInfoRequest(), metadata=self._metadata)
+        except grpc.RpcError as e:
+            raise _error(e)
+
+    def upload(self, path):
+        """Uploads a mesh file in chunks with its SHA-256; returns its mesh id ("sha256:...")."""
+        fmt, data = _mesh_bytes(path)
+
+        def parts():
+            header = pb.MeshHeader(format=fmt, size_bytes=len(data), name=os.path.basename(path),
+                                   sha256=hashlib.sha256(data).hexdigest())
+            yield pb.UploadMeshRequest(header=header)
+            for at in range(0, len(data), _CHUNK):
+                yield pb.UploadMeshRequest(chunk=data[at:at + _CHUNK])
+
+        try:
+            return self._stub.UploadMesh(parts(), metadata=self._metadata).mesh_id
+        except grpc.RpcError as e:
+            raise _error(e)
+
+    def _request(self, source, target, samples=100, seed=1, adaptive=True, max_generations=1000, priority=0,
+                 deadline_seconds=0.0, landmarks=False, outlier_factor=0.0, geodesics="hybrid", distance_scale="area"):
+        request = pb.SubmitJobRequest()
+        for side, given in ((request.source, source), (request.target, target)):
+            if isinstance(given, str) and given.startswith("sha256:"):
+                side.mesh_id = given
+            else:
+                fmt, data = _mesh_bytes(given)
+                side.inline_mesh.format = fmt
+                side.inline_mesh.data = data
+        if geodesics not in _GEODESICS:
+            raise IsocorrError("INVALID_ARGUMENT", f"geodesics must be one of {sorted(_GEODESICS)}")
+        if distance_scale not in _SCALES:
+            raise IsocorrError("INVALID_ARGUMENT", f"distance_scale must be one of {sorted(_SCALES)}")
+        o = request.options
+        o.samples = samples
+        o.seed = seed
+        o.adaptive_sampling = adaptive and not landmarks
+        o.max_generations = max_generations
+        o.priority = priority
+        o.deadline_seconds = deadline_seconds
+        o.landmarks_only = landmarks
+        o.outlier_factor = outlier_factor
+        o.geodesics = _GEODESICS[geodesics]
+        o.distance_scale = _SCALES[distance_scale]
+        return request
+
+    def submit(self, source, target, **options):
+        """Queues a job; `source`/`target` are mesh files (sent with the job) or mesh ids. Options:
+        samples, seed, adaptive, max_generations, priority, deadline_seconds, landmarks,
+        outlier_factor, geodesics, distance_scale. Returns the job id."""
+        try:
+            return self._stub.SubmitJob(self._request(source, target, **options), metadata=self._metadata).job_id
+        except grpc.RpcError as e:
+            raise _error(e)
+
+    def watch(self, job_id):
+        """The job's events as dicts (event_dict), from a snapshot to the final "finished"."""
+        try:
+            for event in self._stub.WatchJob(pb.WatchJobRequest(job_id=job_id), metadata=self._metadata):
+                yield event_dict(event)
+        except grpc.RpcError as e:
+            raise _error(e)
+
+    def job(self, job_id):
+        """The Job message (state, options, timestamps, result or error)."""
+        try:
+            return self._stub.GetJob(pb.GetJobRequest(job_id=job_id), metadata=self._metadata)
+        except grpc.RpcError as e:
+            raise _error(e)
+
+    def result(self, job_id):
+        """The finished job's Result; IsocorrError when it failed, was cancelled or has not ended."""
+        return self._result_of(self.job(job_id))
+
+    def cancel(self, job_id):
+        try:
+            return self._stub.CancelJob(pb.CancelJobRequest(job_id=job_id), metadata=self._metadata)
+        except grpc.RpcError as e:
+            raise _error(e)
+
+    def match(self, source, target, on_event=None, **options):
+        """Submits and follows a job in one call (SubmitAndWatch); `on_event(dict)` sees every event.
+        Returns its Result."""
+        final = None
+        try:
+            for event in self._stub.SubmitAndWatch(self._request(source, target, **options), metadata=self._metadata):
+                if on_event:
+                    on_event(event_dict(event))
+                if event.WhichOneof("event") == "finished":
+                    final = event.finished
+        except grpc.RpcError as e:
+            raise _error(e)
+        if final is None:
+            raise IsocorrError("UNAVAILABLE", "the stream ended before the job did")
+        return self._result_of(final)
+
+    def landmarks(self, source, target, **options):
+        """A handful of flip-resolved extremity matches (limb tips, head, tail), fast."""
+        return self.match(source, target, landmarks=True, **options)
+
+    @staticmethod
+    def _result_of(job):
+        if job.state == pb.JOB_STATE_SUCCEEDED:
+            return Result(job.job_id, job.result)
+        if job.state in (pb.JOB_STATE_FAILED, pb.JOB_STATE_CANCELLED):
+            raise IsocorrError(_CODE_NAMES.get(job.error.code, str(job.error.code)), f"job {job.job_id}: {job.error.message}")
+        raise IsocorrError("FAILED_PRECONDITION", f"job {job.job_id} is {_STATES.get(job.state, 'unspecified')}")
+
