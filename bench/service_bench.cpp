@@ -35,6 +35,7 @@
 #include "isocorr/server/job_store.h"
 #include "isocorr/server/mesh_store.h"
 #include "isocorr/server/shape_cache.h"
+#include "isocorr/server/upload_spool.h"
 
 namespace {
 
@@ -102,7 +103,8 @@ int main(int argc, char** argv) {
   JobManagerOptions options;
   options.queue_size = 4096;
   JobManager manager(meshes, cache, **store, options);
-  CorrespondenceService service(manager, meshes, std::size_t{1} << 30);
+  UploadSpool uploads({}, {.max_bytes_in_flight = std::size_t{1} << 30});
+  CorrespondenceService service(manager, meshes, uploads, std::size_t{1} << 30);
   grpc::ServerBuilder builder;
   int port = 0;
   builder.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port);

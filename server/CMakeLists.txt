@@ -9,6 +9,7 @@ add_library(isocorr_server STATIC
   src/shape_cache.cpp
   src/status_mapping.cpp
   src/token_table.cpp
+  src/upload_spool.cpp
 )
 add_library(isocorr::server ALIAS isocorr_server)
 target_include_directories(isocorr_server PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

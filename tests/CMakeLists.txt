@@ -67,6 +67,7 @@ isocorr_process_test(isocorr_recovery_tests server/recovery_test.cpp)
 isocorr_process_test(isocorr_security_tests server/security_test.cpp)
 isocorr_process_test(isocorr_several_servers_tests server/several_servers_test.cpp)
 isocorr_process_test(isocorr_metrics_tests server/metrics_test.cpp)
+isocorr_process_test(isocorr_upload_tests server/upload_test.cpp)
 
 # The daemon's parts, used directly.
 add_executable(isocorr_server_unit_tests server/job_manager_test.cpp server/job_store_test.cpp server/mesh_store_test.cpp

@@ -1,5 +1,7 @@
 #include "isocorr/server/correspondence_service.h"
 
+#include <spdlog/spdlog.h>
+
 #include <cctype>
 #include <chrono>
 #include <thread>
@@ -55,28 +57,41 @@ grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext* context,
       (expected_hash.size() != 64 || expected_hash.find_first_not_of("0123456789abcdef") != std::string::npos)) {
     return observe({grpc::StatusCode::INVALID_ARGUMENT, "the header's sha256 is not 64 hexadecimal digits"});
   }
-  std::string bytes;
-  bytes.reserve(static_cast<std::size_t>(header.size_bytes()));
+  // Spooled to disk as the chunks arrive, within the bound on uploads in progress; an upload
+  // idle for longer than the limit is cancelled by the spool's watchdog.
+  auto upload = uploads_.begin(static_cast<std::size_t>(header.size_bytes()), [context] { context->TryCancel(); });
+  if (!upload) return observe(to_grpc_status(upload.error()));
   while (reader->Read(&part)) {
     if (!part.has_chunk()) return observe({grpc::StatusCode::INVALID_ARGUMENT, "a second header in one upload"});
-    if (bytes.size() + part.chunk().size() > header.size_bytes()) {
+    if ((*upload)->received() + part.chunk().size() > header.size_bytes()) {
       return observe({grpc::StatusCode::INVALID_ARGUMENT, "the upload sent more bytes than its header declared (" +
                                                               std::to_string(header.size_bytes()) + ")"});
     }
-    bytes += part.chunk();
+    if (Status s = (*upload)->append(part.chunk()); !s) return observe(to_grpc_status(s.error()));
   }
-  if (bytes.size() != header.size_bytes()) {
-    return observe({grpc::StatusCode::INVALID_ARGUMENT, "the upload stopped after " + std::to_string(bytes.size()) +
-                                                            " of " + std::to_string(header.size_bytes()) + " bytes"});
+  if ((*upload)->timed_out()) {
+    spdlog::warn("upload from {} dropped: idle for more than {} ms after {} of {} bytes", context->peer(),
+                 uploads_.limits().idle_timeout.count(), (*upload)->received(), header.size_bytes());
+    return observe({grpc::StatusCode::DEADLINE_EXCEEDED,
+                    "the upload sent nothing for " + std::to_string(uploads_.limits().idle_timeout.count() / 1000) +
+                        " s and was dropped"});
   }
+  if ((*upload)->received() != header.size_bytes()) {
+    return observe({grpc::StatusCode::INVALID_ARGUMENT, "the upload stopped after " +
+                                                            std::to_string((*upload)->received()) + " of " +
+                                                            std::to_string(header.size_bytes()) + " bytes"});
+  }
+  const std::string received = (*upload)->sha256_hex();
   if (!expected_hash.empty()) {
-    const std::string received = isocorr::sha256_hex(bytes);
     if (received != expected_hash) {
       return observe({grpc::StatusCode::INVALID_ARGUMENT, "the upload's bytes have SHA-256 " + received +
                                                               " but its header says " + expected_hash +
                                                               " (chunks lost, reordered or corrupted); nothing was stored"});
     }
   }
+  auto read_back = (*upload)->bytes();
+  if (!read_back) return observe(to_grpc_status(read_back.error()));
+  const std::string bytes = std::move(*read_back);
   const std::string name = header.name().empty() ? "uploaded mesh" : header.name().substr(0, 200);
   auto put = meshes_.put(bytes, *format, name, owner);
   if (!put) return observe(to_grpc_status(put.error()));

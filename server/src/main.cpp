@@ -22,6 +22,7 @@
 #include "isocorr/server/mesh_store.h"
 #include "isocorr/server/shape_cache.h"
 #include "isocorr/server/token_table.h"
+#include "isocorr/server/upload_spool.h"
 
 namespace {
 
@@ -35,6 +36,8 @@ struct DaemonArgs {
   std::string tls_cert, tls_key, tls_client_ca, tokens_file, metrics_listen, metrics_port_file;
   double retention_hours = 168;
   std::size_t retention_mb = 1024;
+  std::size_t max_uploads_mb = 0;  // 0: --max-upload-mb
+  double upload_idle_seconds = 60;
   bool check_flags = false;
 };
 
@@ -68,6 +71,13 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(std::size_t{1}, std::size_t{1024}))
       ->capture_default_str();
   app.add_option("--max-upload-mb", a.max_upload_mb, "Largest mesh upload (MiB)")->capture_default_str();
+  app.add_option("--max-uploads-mb", a.max_uploads_mb,
+                 "Uploads in progress at most, by their declared sizes (MiB; spooled to DATA_DIR/spool, each read "
+                 "back once when complete); more get RESOURCE_EXHAUSTED. 0: --max-upload-mb")
+      ->capture_default_str();
+  app.add_option("--upload-idle-seconds", a.upload_idle_seconds, "An upload that sends nothing for this long is dropped")
+      ->check(CLI::Range(0.1, 86400.0))
+      ->capture_default_str();
   app.add_option("--max-samples", a.max_samples, "Largest N a job may ask for")->capture_default_str();
   app.add_option("--max-vertices", a.max_vertices, "Largest mesh accepted (vertices)")->capture_default_str();
   app.add_option("--max-jobs-per-client", a.max_jobs_per_client,
@@ -171,7 +181,10 @@ int main(int argc, char** argv) {
     ServerMetrics& m;
     ~StopMetrics() { m.stop(); }
   } stop_metrics{metrics};
-  CorrespondenceService service(jobs, meshes, a.max_upload_mb << 20, tokens ? &*tokens : nullptr, counted);
+  UploadSpool uploads(std::filesystem::path(a.data_dir) / "spool",
+                      {.max_bytes_in_flight = (a.max_uploads_mb ? a.max_uploads_mb : a.max_upload_mb) << 20,
+                       .idle_timeout = std::chrono::milliseconds(static_cast<long long>(a.upload_idle_seconds * 1000))});
+  CorrespondenceService service(jobs, meshes, uploads, a.max_upload_mb << 20, tokens ? &*tokens : nullptr, counted);
   std::shared_ptr<grpc::ServerCredentials> credentials = grpc::InsecureServerCredentials();
   if (!a.tls_cert.empty() || !a.tls_key.empty()) {
     const auto read = [](const std::string& path, std::string* out) {

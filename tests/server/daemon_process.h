@@ -82,6 +82,15 @@ class Daemon {
   }
   bool started() const { return port_ != 0; }
   int port() const { return port_; }
+  pid_t pid() const { return pid_; }
+  // The daemon's resident memory (VmRSS), bytes; 0 when it cannot be read.
+  std::size_t rss_bytes() const {
+    std::ifstream in("/proc/" + std::to_string(pid_) + "/status");
+    for (std::string line; std::getline(in, line);) {
+      if (line.rfind("VmRSS:", 0) == 0) return std::stoull(line.substr(6)) * 1024;  // "VmRSS:  1234 kB"
+    }
+    return 0;
+  }
   // SIGTERM and wait; the exit code.
   int stop() {
     if (pid_ <= 0) return exit_code_;

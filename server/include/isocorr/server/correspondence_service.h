@@ -9,6 +9,7 @@
 #include "isocorr/server/mesh_store.h"
 #include "isocorr/server/server_metrics.h"
 #include "isocorr/server/token_table.h"
+#include "isocorr/server/upload_spool.h"
 
 namespace isocorr::server {
 
@@ -16,9 +17,11 @@ class CorrespondenceService final : public v1::Correspondence::Service {
  public:
   // `tokens` null: no authentication, one anonymous owner.
   // `metrics` null: nothing counted.
-  CorrespondenceService(JobManager& jobs, MeshStore& meshes, std::size_t max_upload_bytes,
+  // Uploads are spooled by `uploads` (bounded in flight, dropped when idle).
+  CorrespondenceService(JobManager& jobs, MeshStore& meshes, UploadSpool& uploads, std::size_t max_upload_bytes,
                         const TokenTable* tokens = nullptr, ServerMetrics* metrics = nullptr)
-      : jobs_(jobs), meshes_(meshes), max_upload_bytes_(max_upload_bytes), tokens_(tokens), metrics_(metrics) {}
+      : jobs_(jobs), meshes_(meshes), uploads_(uploads), max_upload_bytes_(max_upload_bytes), tokens_(tokens),
+        metrics_(metrics) {}
 
   grpc::Status UploadMesh(grpc::ServerContext* context, grpc::ServerReader<v1::UploadMeshRequest>* reader,
                           v1::MeshRef* response) override;
@@ -50,6 +53,7 @@ class CorrespondenceService final : public v1::Correspondence::Service {
   grpc::Status observe(grpc::Status status) const;
   JobManager& jobs_;
   MeshStore& meshes_;
+  UploadSpool& uploads_;
   std::size_t max_upload_bytes_;
   const TokenTable* tokens_;
   ServerMetrics* metrics_;
