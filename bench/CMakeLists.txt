@@ -11,3 +11,6 @@ target_link_libraries(isocorr_bench_service PRIVATE isocorr_server CLI11::CLI11 
 
 add_executable(isocorr_bench_load load_bench.cpp)
 target_link_libraries(isocorr_bench_load PRIVATE isocorr::core isocorr::proto CLI11::CLI11 isocorr_warnings)
+
+add_executable(isocorr_bench_watchers watchers_bench.cpp)
+target_link_libraries(isocorr_bench_watchers PRIVATE isocorr::core isocorr::proto CLI11::CLI11 isocorr_warnings)

@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cctype>
+#include <deque>
 #include <chrono>
 #include <thread>
 
@@ -11,7 +12,7 @@
 
 namespace isocorr::server {
 
-grpc::Status CorrespondenceService::authenticate(const grpc::ServerContext* context, std::string* owner) const {
+grpc::Status CorrespondenceService::authenticate(const grpc::ServerContextBase* context, std::string* owner) const {
   owner->clear();
   if (!tokens_) return grpc::Status::OK;
   const auto& metadata = context->client_metadata();
@@ -104,7 +105,7 @@ grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext* context,
   return observe(grpc::Status::OK);
 }
 
-std::string CorrespondenceService::quota_key(const grpc::ServerContext& context, const std::string& owner) {
+std::string CorrespondenceService::quota_key(const grpc::ServerContextBase& context, const std::string& owner) {
   if (!owner.empty()) return client_quota_key(owner);
   // Without tokens, clients are told apart by host: "ipv4:10.0.0.7:53122" -> "ipv4:10.0.0.7".
   const std::string peer = context.peer();
@@ -125,71 +126,213 @@ grpc::Status CorrespondenceService::SubmitJob(grpc::ServerContext* context, cons
   return observe(grpc::Status::OK);
 }
 
-grpc::Status CorrespondenceService::stream_events(grpc::ServerContext* context, const std::string& job_id,
-                                                  const std::string& owner, grpc::ServerWriter<v1::JobEvent>* writer,
-                                                  std::unique_ptr<JobWatch> watch) {
+// One watch stream on gRPC's callback API: no thread of its own. It is woken by the job's events
+// (JobWatch::on_event, on the worker thread: it only starts a write when none is in flight) and
+// by its own write completions, and writes the job's log in order, then ends.
+class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
+ public:
+  WatchReactor(CorrespondenceService& service, JobManager& jobs, std::unique_ptr<JobWatch> watch, std::string job_id,
+               v1::JobEvent first)
+      : service_(service), jobs_(jobs), watch_(std::move(watch)), job_id_(std::move(job_id)),
+        waker_(std::make_shared<Waker>()) {
+    waker_->reactor = this;
+    queue_.push_back(std::move(first));
+    service_.add_reactor(this);
+    // On the job's worker thread: only hand the stream to the service's pump thread (once until
+    // it has run), never write from here, so that a job does not slow down with its watchers.
+    watch_->on_event([w = waker_] {
+      const std::lock_guard<std::mutex> lock(w->mutex);
+      if (w->reactor && !w->reactor->scheduled_.exchange(true)) w->reactor->service_.schedule(w->reactor);
+    });
+    pump();
+  }
+  // Ends the stream once what is left of the log is written (shutdown).
+  void wake() { pump(); }
+  void OnWriteDone(bool ok) override {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      writing_ = false;
+      if (!ok) finish_locked({grpc::StatusCode::CANCELLED, "the watcher went away"});
+    }
+    pump();
+  }
+  void OnCancel() override {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    cancelled_ = true;
+    if (!writing_) finish_locked({grpc::StatusCode::CANCELLED, "the watcher went away"});
+  }
+  void OnDone() override {
+    {
+      const std::lock_guard<std::mutex> lock(waker_->mutex);  // no wake runs, none will
+      waker_->reactor = nullptr;
+    }
+    service_.remove_reactor(this);
+    delete this;
+  }
+
+ private:
+  struct Waker {
+    std::mutex mutex;
+    WatchReactor* reactor = nullptr;
+  };
+  // Starts the next write when none is in flight; ends the stream after the final event.
+  void pump() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (writing_ || finished_) return;
+    if (cancelled_) return finish_locked({grpc::StatusCode::CANCELLED, "the watcher went away"});
+    if (queue_.empty()) {
+      const bool stopping = service_.stopping();
+      std::vector<JobEvent> batch;
+      more_ = jobs_.wait_events(watch_->record(), next_, batch, std::chrono::steady_clock::now());
+      for (const JobEvent& e : batch) {
+        queue_.push_back(to_proto(e, job_id_));
+        next_ = e.sequence + 1;
+      }
+      if (queue_.empty()) {
+        if (!more_) return finish_locked(grpc::Status::OK);
+        // Shutting down with the job not ended (the daemon waits for jobs first, so rarely).
+        if (stopping) return finish_locked({grpc::StatusCode::UNAVAILABLE, "the server is shutting down"});
+        return;  // caught up: the next event wakes it
+      }
+    }
+    current_ = std::move(queue_.front());
+    queue_.pop_front();
+    writing_ = true;
+    // More already queued: let gRPC gather them into fewer socket writes.
+    grpc::WriteOptions options;
+    if (!queue_.empty()) options.set_buffer_hint();
+    StartWrite(&current_, options);
+  }
+  void finish_locked(const grpc::Status& status) {
+    if (finished_) return;
+    finished_ = true;
+    Finish(status);
+  }
+
+  friend class CorrespondenceService;
+  CorrespondenceService& service_;
+  JobManager& jobs_;
+  std::atomic<bool> scheduled_{false};  // waiting in the service's pump queue
+  std::unique_ptr<JobWatch> watch_;
+  const std::string job_id_;
+  std::shared_ptr<Waker> waker_;
+  std::mutex mutex_;  // guards everything below; taken before the job's lock, never after it
+  std::deque<v1::JobEvent> queue_;
+  v1::JobEvent current_;  // the message being written (alive until OnWriteDone)
+  std::uint64_t next_ = 1;
+  bool more_ = true, writing_ = false, finished_ = false, cancelled_ = false;
+};
+
+grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::start_watch(grpc::CallbackServerContext* context,
+                                                                          const std::string& job_id,
+                                                                          const std::string& owner,
+                                                                          std::unique_ptr<JobWatch> watch) {
+  (void)context;
   if (!watch) {
     auto found = jobs_.watch(job_id, owner);
-    if (!found) return to_grpc_status(found.error());
+    if (!found) return refused_watch(to_grpc_status(found.error()));
     watch = std::move(*found);
   }
   // A late watcher first gets the current state, then everything since submission.
   auto snapshot = jobs_.get(job_id, owner);
-  if (!snapshot) return to_grpc_status(snapshot.error());
+  if (!snapshot) return refused_watch(to_grpc_status(snapshot.error()));
   v1::JobEvent first;
   first.set_job_id(job_id);
   first.set_sequence(0);
   first.set_time_unix(std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count());
   snapshot->result.reset();
   *first.mutable_snapshot() = to_proto(*snapshot);
-  if (!writer->Write(first)) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
-  std::uint64_t next = 1;
-  std::vector<JobEvent> batch;
-  // Events are sent in batches at most every kCoalesce: a GA generation can take a millisecond,
-  // and waking this thread and writing one message per generation would slow the job down on
-  // a busy machine; a few milliseconds of delay are far below what a person or pipeline sees.
-  constexpr auto kCoalesce = std::chrono::milliseconds(10);
+  return new WatchReactor(*this, jobs_, std::move(watch), job_id, std::move(first));
+}
+
+grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::refused_watch(const grpc::Status& status) {
+  // A reactor that only ends the call with the status.
+  class Refused final : public grpc::ServerWriteReactor<v1::JobEvent> {
+   public:
+    explicit Refused(const grpc::Status& s) { Finish(s); }
+    void OnDone() override { delete this; }
+  };
+  return new Refused(observe(status));
+}
+
+grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::WatchJob(grpc::CallbackServerContext* context,
+                                                                       const v1::WatchJobRequest* request) {
+  std::string owner;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return refused_watch(s);
+  return start_watch(context, request->job_id(), owner, nullptr);
+}
+
+grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::SubmitAndWatch(grpc::CallbackServerContext* context,
+                                                                             const v1::SubmitJobRequest* request) {
+  std::string owner;
+  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return refused_watch(s);
+  auto spec = to_job_spec(*request, jobs_.max_samples());
+  if (!spec) return refused_watch(to_grpc_status(spec.error()));
+  std::unique_ptr<JobWatch> watch;
+  auto job = jobs_.submit(std::move(*spec), owner, quota_key(*context, owner), &watch);
+  if (!job) return refused_watch(to_grpc_status(job.error()));
+  return start_watch(context, job->id, owner, std::move(watch));
+}
+
+CorrespondenceService::CorrespondenceService(JobManager& jobs, MeshStore& meshes, UploadSpool& uploads,
+                                             std::size_t max_upload_bytes, const TokenTable* tokens,
+                                             ServerMetrics* metrics)
+    : jobs_(jobs), meshes_(meshes), uploads_(uploads), max_upload_bytes_(max_upload_bytes), tokens_(tokens),
+      metrics_(metrics) {
+  pump_thread_ = std::thread([this] { pump_loop(); });
+}
+
+CorrespondenceService::~CorrespondenceService() {
+  {
+    const std::lock_guard<std::mutex> lock(due_mutex_);
+    pump_stopping_ = true;
+  }
+  due_changed_.notify_all();
+  pump_thread_.join();
+}
+
+void CorrespondenceService::schedule(WatchReactor* r) {
+  {
+    const std::lock_guard<std::mutex> lock(due_mutex_);
+    due_.push_back(r);
+  }
+  due_changed_.notify_one();
+}
+
+void CorrespondenceService::pump_loop() {
+  std::vector<WatchReactor*> batch;
   for (;;) {
-    if (context->IsCancelled()) return {grpc::StatusCode::CANCELLED, "the watcher went away"};
-    // Shutting down: the jobs have ended by now (the daemon stops watches only after its workers
-    // are idle), so what is left of the log, the final event included, is sent before the stream
-    // ends; only a job that somehow did not end leaves its watcher with UNAVAILABLE.
-    const bool last_round = stopping_;
-    batch.clear();
-    const bool more = jobs_.wait_events(watch->record(), next, batch,
-                                        std::chrono::steady_clock::now() +
-                                            (last_round ? std::chrono::milliseconds(0) : std::chrono::milliseconds(200)));
-    for (std::size_t i = 0; i < batch.size(); ++i) {
-      grpc::WriteOptions options;
-      if (i + 1 < batch.size()) options.set_buffer_hint();
-      if (!writer->Write(to_proto(batch[i], job_id), options)) {
-        return {grpc::StatusCode::CANCELLED, "the watcher went away"};
-      }
-      next = batch[i].sequence + 1;
+    {
+      std::unique_lock<std::mutex> lock(due_mutex_);
+      due_changed_.wait(lock, [this] { return pump_stopping_ || !due_.empty(); });
+      if (pump_stopping_) return;
+      batch.swap(due_);
     }
-    if (!more) return grpc::Status::OK;
-    if (last_round) return {grpc::StatusCode::UNAVAILABLE, "the server is shutting down"};
-    if (!batch.empty()) std::this_thread::sleep_for(kCoalesce);
+    // Under reactors_mutex_: a stream in the batch cannot end (OnDone) while it is pumped.
+    const std::lock_guard<std::mutex> lock(reactors_mutex_);
+    for (WatchReactor* r : batch) {
+      if (!reactors_.count(r)) continue;
+      r->scheduled_.store(false);
+      r->pump();
+    }
+    batch.clear();
   }
 }
 
-grpc::Status CorrespondenceService::WatchJob(grpc::ServerContext* context, const v1::WatchJobRequest* request,
-                                             grpc::ServerWriter<v1::JobEvent>* writer) {
-  std::string owner;
-  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
-  return observe(stream_events(context, request->job_id(), owner, writer));
+void CorrespondenceService::add_reactor(WatchReactor* r) {
+  const std::lock_guard<std::mutex> lock(reactors_mutex_);
+  reactors_.insert(r);
 }
 
-grpc::Status CorrespondenceService::SubmitAndWatch(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
-                                                   grpc::ServerWriter<v1::JobEvent>* writer) {
-  std::string owner;
-  if (grpc::Status s = authenticate(context, &owner); !s.ok()) return observe(s);
-  auto spec = to_job_spec(*request, jobs_.max_samples());
-  if (!spec) return observe(to_grpc_status(spec.error()));
-  std::unique_ptr<JobWatch> watch;
-  auto job = jobs_.submit(std::move(*spec), owner, quota_key(*context, owner), &watch);
-  if (!job) return observe(to_grpc_status(job.error()));
-  return observe(stream_events(context, job->id, owner, writer, std::move(watch)));
+void CorrespondenceService::remove_reactor(WatchReactor* r) {
+  const std::lock_guard<std::mutex> lock(reactors_mutex_);
+  reactors_.erase(r);
+}
+
+void CorrespondenceService::stop_watches() {
+  stopping_ = true;
+  const std::lock_guard<std::mutex> lock(reactors_mutex_);
+  for (WatchReactor* r : reactors_) r->wake();
 }
 
 grpc::Status CorrespondenceService::GetJob(grpc::ServerContext* context, const v1::GetJobRequest* request,

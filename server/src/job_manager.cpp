@@ -17,11 +17,20 @@ double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-// Appends an event to a job's log and wakes its watchers. Caller holds record.mutex.
-void append_locked(JobRecord& record, JobEventBody body) {
+// Appends an event to a job's log and wakes its waiting watchers. Caller holds record.mutex;
+// it calls the returned listeners (callback watchers) once it has let go of it.
+[[nodiscard]] std::vector<std::function<void()>> append_locked(JobRecord& record, JobEventBody body) {
   const std::uint64_t sequence = record.events.empty() ? 1 : record.events.back().sequence + 1;
   record.events.push_back({sequence, unix_now(), std::move(body)});
   record.changed.notify_all();
+  std::vector<std::function<void()>> wake;
+  wake.reserve(record.listeners.size());
+  for (const auto& [id, f] : record.listeners) wake.push_back(f);
+  return wake;
+}
+
+void call_all(const std::vector<std::function<void()>>& wake) {
+  for (const auto& f : wake) f();
 }
 
 // Appends core's progress to a job's event log.
@@ -43,8 +52,12 @@ class EventSink final : public ProgressSink {
 
  private:
   void push(JobEventBody body) {
-    const std::lock_guard<std::mutex> lock(record_.mutex);
-    append_locked(record_, std::move(body));
+    std::vector<std::function<void()>> wake;
+    {
+      const std::lock_guard<std::mutex> lock(record_.mutex);
+      wake = append_locked(record_, std::move(body));
+    }
+    call_all(wake);
   }
   JobRecord& record_;
   ServerMetrics* metrics_;
@@ -286,7 +299,7 @@ Result<JobSnapshot> JobManager::submit(JobSpec spec, const std::string& owner, c
       jobs_.emplace(job.id, record);
       position = position_of(*record);
       const std::lock_guard<std::mutex> job_lock(record->mutex);
-      append_locked(*record, QueuedEvent{position});
+      (void)append_locked(*record, QueuedEvent{position});  // no listener yet: the record was not shared
       accepted = record->snapshot;
       accepted.queue_position = position;
     }
@@ -385,9 +398,17 @@ JobWatch::JobWatch(std::shared_ptr<JobRecord> record) : record_(std::move(record
   ++record_->watchers;
 }
 
+void JobWatch::on_event(std::function<void()> wake) {
+  const std::lock_guard<std::mutex> lock(record_->mutex);
+  if (listener_ != 0) record_->listeners.erase(listener_);
+  listener_ = record_->next_listener++;
+  record_->listeners.emplace(listener_, std::move(wake));
+}
+
 JobWatch::~JobWatch() {
   if (!record_) return;
   const std::lock_guard<std::mutex> lock(record_->mutex);
+  if (listener_ != 0) record_->listeners.erase(listener_);
   if (--record_->watchers == 0 && record_->finished()) compact_locked(*record_);
 }
 
@@ -415,6 +436,7 @@ void JobManager::finish(JobRecord& record, JobState state, const std::optional<E
                         std::optional<MatchResult> result, bool geodesics_cached, bool persist) {
   JobSnapshot saved;
   std::string id;
+  std::vector<std::function<void()>> wake;
   {
     const std::lock_guard<std::mutex> lock(record.mutex);
     if (record.finished()) return;
@@ -432,10 +454,11 @@ void JobManager::finish(JobRecord& record, JobState state, const std::optional<E
       spdlog::info("job {} {} in {:.2f} s (D_iso {:.4f}, geodesics {})", job.id, job_state_name(state), seconds,
                    job.result ? job.result->d_iso : 0.0, job.geodesics_cached ? "cached" : "computed");
     }
-    append_locked(record, FinishedEvent{job});
+    wake = append_locked(record, FinishedEvent{job});
     if (record.watchers == 0) compact_locked(record);
     if (persist) saved = job;
   }
+  call_all(wake);
   // The database is written outside the job's lock: watchers are woken first.
   if (persist) {
     if (Status s = store_.save(record.order, saved); !s) spdlog::error("job {}: {}", saved.id, s.error().message);

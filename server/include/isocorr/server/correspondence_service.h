@@ -2,6 +2,12 @@
 // errors into statuses. Runs on gRPC's threads and never does a job's work there.
 #pragma once
 
+#include <condition_variable>
+#include <mutex>
+#include <set>
+#include <thread>
+#include <vector>
+
 #include <atomic>
 
 #include "isocorr/v1/correspondence.grpc.pb.h"
@@ -13,23 +19,29 @@
 
 namespace isocorr::server {
 
-class CorrespondenceService final : public v1::Correspondence::Service {
+class WatchReactor;
+
+// WatchJob and SubmitAndWatch run on gRPC's callback API (a reactor per stream, woken by the
+// job's events: no thread per watcher); the unary calls and uploads on the synchronous one.
+using CorrespondenceServiceBase = v1::Correspondence::WithCallbackMethod_WatchJob<
+    v1::Correspondence::WithCallbackMethod_SubmitAndWatch<v1::Correspondence::Service>>;
+
+class CorrespondenceService final : public CorrespondenceServiceBase {
  public:
   // `tokens` null: no authentication, one anonymous owner.
   // `metrics` null: nothing counted.
   // Uploads are spooled by `uploads` (bounded in flight, dropped when idle).
   CorrespondenceService(JobManager& jobs, MeshStore& meshes, UploadSpool& uploads, std::size_t max_upload_bytes,
-                        const TokenTable* tokens = nullptr, ServerMetrics* metrics = nullptr)
-      : jobs_(jobs), meshes_(meshes), uploads_(uploads), max_upload_bytes_(max_upload_bytes), tokens_(tokens),
-        metrics_(metrics) {}
+                        const TokenTable* tokens = nullptr, ServerMetrics* metrics = nullptr);
+  ~CorrespondenceService() override;
 
   grpc::Status UploadMesh(grpc::ServerContext* context, grpc::ServerReader<v1::UploadMeshRequest>* reader,
                           v1::MeshRef* response) override;
   grpc::Status SubmitJob(grpc::ServerContext* context, const v1::SubmitJobRequest* request, v1::Job* response) override;
-  grpc::Status WatchJob(grpc::ServerContext* context, const v1::WatchJobRequest* request,
-                        grpc::ServerWriter<v1::JobEvent>* writer) override;
-  grpc::Status SubmitAndWatch(grpc::ServerContext* context, const v1::SubmitJobRequest* request,
-                              grpc::ServerWriter<v1::JobEvent>* writer) override;
+  grpc::ServerWriteReactor<v1::JobEvent>* WatchJob(grpc::CallbackServerContext* context,
+                                                  const v1::WatchJobRequest* request) override;
+  grpc::ServerWriteReactor<v1::JobEvent>* SubmitAndWatch(grpc::CallbackServerContext* context,
+                                                        const v1::SubmitJobRequest* request) override;
   grpc::Status GetJob(grpc::ServerContext* context, const v1::GetJobRequest* request, v1::Job* response) override;
   grpc::Status ListJobs(grpc::ServerContext* context, const v1::ListJobsRequest* request,
                         v1::ListJobsResponse* response) override;
@@ -37,18 +49,29 @@ class CorrespondenceService final : public v1::Correspondence::Service {
   grpc::Status GetServerInfo(grpc::ServerContext* context, const v1::GetServerInfoRequest* request,
                              v1::ServerInfo* response) override;
 
-  // Ends every watch stream soon (shutdown).
-  void stop_watches() { stopping_ = true; }
+  // Ends every watch stream once it has written what is left of its job's log (shutdown: call
+  // after the jobs have ended, so that every watcher gets the final event).
+  void stop_watches();
+  bool stopping() const { return stopping_; }
 
  private:
-  // `watch`: the job's watch when the caller has one (SubmitAndWatch), else one is taken here.
-  grpc::Status stream_events(grpc::ServerContext* context, const std::string& job_id, const std::string& owner,
-                             grpc::ServerWriter<v1::JobEvent>* writer, std::unique_ptr<JobWatch> watch = nullptr);
+  friend class WatchReactor;
+  // The stream of a job's events. `watch`: the job's watch when the caller has one
+  // (SubmitAndWatch), else one is taken here.
+  grpc::ServerWriteReactor<v1::JobEvent>* start_watch(grpc::CallbackServerContext* context, const std::string& job_id,
+                                                      const std::string& owner, std::unique_ptr<JobWatch> watch);
+  // A stream that only ends with `status` (counted by observe).
+  grpc::ServerWriteReactor<v1::JobEvent>* refused_watch(const grpc::Status& status);
+  void add_reactor(WatchReactor* reactor);
+  // Queues a stream for the pump thread, which starts its next write (woken by job events).
+  void schedule(WatchReactor* reactor);
+  void pump_loop();
+  void remove_reactor(WatchReactor* reactor);
   // The calling client's name, or UNAUTHENTICATED.
-  grpc::Status authenticate(const grpc::ServerContext* context, std::string* owner) const;
+  grpc::Status authenticate(const grpc::ServerContextBase* context, std::string* owner) const;
   // Whom a submission counts against for the per-client job limit: the authenticated client,
   // else the peer's host (its port differs per connection).
-  static std::string quota_key(const grpc::ServerContext& context, const std::string& owner);
+  static std::string quota_key(const grpc::ServerContextBase& context, const std::string& owner);
   // Counts a refusal (any error but CANCELLED) and returns the status.
   grpc::Status observe(grpc::Status status) const;
   JobManager& jobs_;
@@ -58,6 +81,13 @@ class CorrespondenceService final : public v1::Correspondence::Service {
   const TokenTable* tokens_;
   ServerMetrics* metrics_;
   std::atomic<bool> stopping_{false};
+  std::mutex reactors_mutex_;           // guards reactors_
+  std::set<WatchReactor*> reactors_;    // the watch streams open now
+  std::mutex due_mutex_;                // guards due_ and pump_stopping_
+  std::condition_variable due_changed_;
+  std::vector<WatchReactor*> due_;      // streams with new events to write
+  bool pump_stopping_ = false;
+  std::thread pump_thread_;             // the one thread that starts writes for job events
 };
 
 }  // namespace isocorr::server

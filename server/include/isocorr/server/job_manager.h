@@ -10,6 +10,7 @@
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
+#include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -64,6 +65,9 @@ struct JobRecord {
   CancelToken cancel;
   std::atomic<bool> cancelled_by_client{false};
   std::size_t watchers = 0;          // streams following it (JobManager::watch); guarded by mutex
+  // Called after an event is appended, outside `mutex` (JobWatch::on_event); guarded by mutex.
+  std::map<std::uint64_t, std::function<void()>> listeners;
+  std::uint64_t next_listener = 1;
   bool finished() const { return is_finished(snapshot.state); }  // caller holds mutex
 };
 
@@ -76,9 +80,14 @@ class JobWatch {
   JobWatch(const JobWatch&) = delete;
   JobWatch& operator=(const JobWatch&) = delete;
   JobRecord& record() const { return *record_; }
+  // `wake` is called (from the thread that added it, without the job's lock held) after every
+  // event appended to the job's log from now on, until this watch goes. It must be quick: it
+  // runs on the job's worker thread. At most one per watch.
+  void on_event(std::function<void()> wake);
 
  private:
   std::shared_ptr<JobRecord> record_;
+  std::uint64_t listener_ = 0;
 };
 
 // The per-client limit's key of an authenticated client ("" for no owner).
