@@ -112,6 +112,29 @@ Result<std::vector<double>> parse_stage_list(const std::string& text) {
   return out;
 }
 
+// Writes a dense map (source vertex -> target vertex, -1 unreached) as a pairs file and says so
+// on `say` (null: silent).
+Status write_dense(const MatchArgs& a, const MatchResult& result, const std::vector<std::int64_t>& image,
+                   double seconds, std::FILE* say) {
+  VertexPairs dense;
+  for (std::size_t v = 0; v < image.size(); ++v) {
+    if (image[v] < 0) continue;
+    dense.source.push_back(static_cast<std::uint32_t>(v));
+    dense.target.push_back(static_cast<std::uint32_t>(image[v]));
+  }
+  if (say) {
+    std::fprintf(say, "  dense map: %zu of %zu source vertices mapped in %.2fs, written to %s\n", dense.source.size(),
+                 image.size(), seconds, a.dense_path.c_str());
+  }
+  std::vector<std::string> header = {
+      "isocorr match --dense " + a.source + " " + a.target,
+      "every source vertex of the matched component -> the target vertex whose distances to the " +
+          std::to_string(result.samples) + " matched samples are most alike (seed " + std::to_string(result.seed) +
+          ")",
+      "source_vertex target_vertex (0-based)"};
+  return write_pairs(a.dense_path, dense, header);
+}
+
 int run_match(MatchArgs& a) {
   a.options.adaptive = !a.no_adaptive && !a.landmarks;
   a.options.landmarks_only = a.landmarks;
@@ -155,8 +178,6 @@ int run_match(MatchArgs& a) {
   const MatchSpace& space = matcher->space();
   const bool coarse = space.coarse();
   const GeodesicRows& sample_rows = space.ga_source_rows();
-  const double source_diameter = space.ga_source_diameter();
-  const double target_diameter = space.ga_target_diameter();
   VertexPairs pairs;
   // Rows of the kept matches, in the same order as `pairs` (none for coarse copies).
   GeodesicRows source_rows(prepared->first.rows.n_vertices()), target_rows(final_rows.n_vertices());
@@ -219,25 +240,10 @@ int run_match(MatchArgs& a) {
   }
   if (!a.dense_path.empty()) {
     const auto t = std::chrono::steady_clock::now();
-    auto image = dense_map(source_rows, source_diameter, prepared->second.graph, target_rows, target_diameter,
-                           {.threads = a.options.threads});
+    auto image = dense_map_of_match(space, *result, final_rows, a.drop_outliers, {.threads = a.options.threads});
     if (!image) return report_error(image.error());
-    VertexPairs dense;
-    for (std::size_t v = 0; v < image->size(); ++v) {
-      if ((*image)[v] < 0) continue;
-      dense.source.push_back(static_cast<std::uint32_t>(v));
-      dense.target.push_back(static_cast<std::uint32_t>((*image)[v]));
-    }
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-    std::printf("  dense map: %zu of %zu source vertices mapped in %.2fs, written to %s\n", dense.source.size(),
-                image->size(), seconds, a.dense_path.c_str());
-    std::vector<std::string> header = {
-        "isocorr match --dense " + a.source + " " + a.target,
-        "every source vertex of the matched component -> the target vertex whose distances to the " +
-            std::to_string(result->samples) + " matched samples are most alike (seed " +
-            std::to_string(result->seed) + ")",
-        "source_vertex target_vertex (0-based)"};
-    if (Status s = write_pairs(a.dense_path, dense, header); !s) return report_error(s.error());
+    if (Status s = write_dense(a, *result, *image, seconds, stdout); !s) return report_error(s.error());
   }
   if (!a.json_path.empty()) {
     nlohmann::json j = to_json(*result);
@@ -270,12 +276,14 @@ v1::JobOptions to_job_options(const MatchArgs& a) {
   o.set_outlier_factor(a.drop_outliers && a.options.outlier_factor == 0 ? 3.0 : a.options.outlier_factor);
   o.set_geodesics(to_proto_geodesics(a.geodesics));
   o.set_distance_scale(to_proto_distance_scale(a.scale));
+  o.set_dense(!a.dense_path.empty());
   return o;
 }
 
 int run_remote_match(MatchArgs& a, const Connection& connection) {
-  if (!a.dense_path.empty()) {
-    return report_error(invalid_argument("--dense is not available with --server"));
+  if (!a.dense_path.empty() && a.drop_outliers) {
+    return report_error(invalid_argument("--dense with --drop-outliers is not available with --server (the server's "
+                                         "dense map uses every match)"));
   }
   const std::string& server = connection.address;
   RemoteClient client(connection);
@@ -337,6 +345,11 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
     ev = std::move(*e);
     say("  ground truth: D_grd %.4f  matches with error > 0.1: %.1f%%  (%zu of %zu with known truth)\n",
                 ev->D_grd, 100.0 * ev->frac_err_above_0_1, ev->n_gt_known, ev->n_matches);
+  }
+  if (!a.dense_path.empty()) {
+    const auto& sent = done->result().dense_target_vertices();
+    const std::vector<std::int64_t> image(sent.begin(), sent.end());
+    if (Status s = write_dense(a, result, image, result.times.total, summary); !s) return report_error(s.error());
   }
   if (a.events) {
     nlohmann::json last = result_line(*done);

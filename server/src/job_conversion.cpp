@@ -60,6 +60,7 @@ v1::JobOptions to_proto_options(const JobSpec& spec) {
                                                            : v1::GEODESICS_HYBRID);
   o.set_distance_scale(m.distance_scale == DistanceScale::kDiameter ? v1::DISTANCE_SCALE_DIAMETER
                                                                      : v1::DISTANCE_SCALE_AREA);
+  o.set_dense(spec.dense);
   return o;
 }
 
@@ -116,6 +117,10 @@ Result<JobSpec> to_job_spec(const v1::SubmitJobRequest& request, std::size_t max
   spec.options = std::move(*options);
   spec.priority = request.options().priority();
   spec.deadline_seconds = request.options().deadline_seconds();
+  spec.dense = request.options().dense();
+  if (spec.dense && spec.options.landmarks_only) {
+    return invalid_argument("dense needs the whole map; landmarks_only gives only a few matches");
+  }
   auto source = to_shape_input(request.source(), "source");
   if (!source) return source.error();
   auto target = to_shape_input(request.target(), "target");
@@ -168,6 +173,7 @@ v1::Job to_proto(const JobSnapshot& job) {
   if (job.result) {
     *out.mutable_result() = isocorr::to_proto(*job.result);
     out.mutable_result()->mutable_times()->set_geodesics_cached(job.geodesics_cached);
+    for (const std::int32_t v : job.dense_map) out.mutable_result()->add_dense_target_vertices(v);
   }
   if (job.error) {
     out.mutable_error()->set_code(static_cast<int>(to_grpc_code(job.error->code)));
@@ -197,6 +203,7 @@ Result<JobSnapshot> from_proto(const v1::Job& job, std::shared_ptr<const JobSpec
   if (job.has_result()) {
     out.result = isocorr::from_proto(job.result());
     out.geodesics_cached = job.result().times().geodesics_cached();
+    out.dense_map.assign(job.result().dense_target_vertices().begin(), job.result().dense_target_vertices().end());
   }
   if (job.has_error()) out.error = Error{from_grpc_code(job.error().code()), job.error().message()};
   return out;

@@ -6,6 +6,8 @@
 
 #include <spdlog/spdlog.h>
 
+#include "isocorr/matching/dense_map.h"
+#include "isocorr/matching/matcher.h"
 #include "isocorr/util/parallel.h"
 
 namespace isocorr::server {
@@ -227,6 +229,7 @@ Result<JobSnapshot> JobManager::submit(JobSpec spec, const std::string& owner, c
                                   " samples but the job asks for " + std::to_string(options.samples));
         }
         matrices[k] = true;
+        if (spec.dense) return invalid_argument("dense needs meshes, not geodesic matrices");
         descriptions[k] = "geodesic matrix (" + std::to_string(s->size()) + " samples)";
         break;
       }
@@ -593,8 +596,18 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
   if (record->cancel.stop_requested()) return fail(stopped_error(record->cancel, "the job"));
 
   Result<MatchResult> result = Error{ErrorCode::kInternal, "not run"};
+  std::vector<std::int32_t> dense;
   if (shapes[0].prepared && shapes[1].prepared) {
-    result = match_prepared(*shapes[0].prepared, *shapes[1].prepared, options, &sink, &record->cancel);
+    auto matcher = Matcher::create(*shapes[0].prepared, *shapes[1].prepared, options);
+    if (!matcher) return fail(matcher.error());
+    GeodesicRows final_rows;
+    result = matcher->run(&sink, &record->cancel, spec.dense ? &final_rows : nullptr);
+    if (result && spec.dense) {
+      auto image = dense_map_of_match(matcher->space(), *result, final_rows, false, {.threads = options.threads},
+                                      &record->cancel);
+      if (!image) return fail(image.error());
+      dense.assign(image->begin(), image->end());
+    }
   } else {
     result = match_sample_sets(shapes[0].sample_set(), shapes[1].sample_set(), options, &sink, &record->cancel);
   }
@@ -602,6 +615,10 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
   result->times.loading = loading;
   result->times.geodesics = geodesics;
   result->times.total = std::chrono::duration<double>(Clock::now() - t0).count();
+  {
+    const std::lock_guard<std::mutex> lock(record->mutex);
+    record->snapshot.dense_map = std::move(dense);
+  }
   finish(*record, JobState::kSucceeded, std::nullopt, std::move(*result), all_cached);
 }
 

@@ -6,6 +6,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdlib>
 #include <filesystem>
@@ -162,6 +163,22 @@ TEST_F(ClientCli, EventsAreJsonLinesEndingWithTheResult) {
   Outcome local = run({"match", path("a.off"), path("b.off"), "--events"});
   EXPECT_EQ(local.code, 3);
   EXPECT_NE(local.err.find("--server"), std::string::npos) << local.err;
+}
+
+// The dense map through the service is the local one, vertex for vertex.
+TEST_F(ClientCli, DenseMapThroughTheServerIsTheLocalOne) {
+  Outcome local = run({"match", path("a.off"), path("b.off"), "--samples", "30", "--seed", "5", "--dense",
+                       path("l.dense"), "--quiet"});
+  ASSERT_EQ(local.code, 0) << local.err;
+  Outcome remote = run({"--server", server_, "match", path("a.off"), path("b.off"), "--samples", "30", "--seed", "5",
+                        "--dense", path("r.dense"), "--quiet"});
+  ASSERT_EQ(remote.code, 0) << remote.err;
+  const std::string lines = data_lines(path("l.dense"));
+  EXPECT_EQ(std::count(lines.begin(), lines.end(), '\n'), 642) << "every source vertex (level 3: 642)";
+  EXPECT_EQ(data_lines(path("r.dense")), lines);
+  Outcome refused = run({"--server", server_, "match", path("a.off"), path("b.off"), "--landmarks", "--dense",
+                         path("x.dense")});
+  EXPECT_EQ(refused.code, 3) << refused.err;
 }
 
 TEST_F(ClientCli, SubmitPrintsOnlyTheJobIdAndGetWritesTheSameFiles) {

@@ -110,7 +110,7 @@ TEST(ResultConversion, ToProtoWritesEveryField) {
   const std::vector<std::string> expected = {
       "matches[0].outlier",   "initial_bijection[0].d_iso", "initial_bijection[0].outlier",
       "initial_bijection[1].d_iso", "initial_bijection[1].outlier", "times.geodesics_cached",
-      "finalists[1].chosen",  "finalists[1].target_vertices"};
+      "finalists[1].chosen",  "finalists[1].target_vertices", "dense_target_vertices"};
   EXPECT_EQ(unset, expected);
 }
 

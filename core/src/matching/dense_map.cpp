@@ -1,5 +1,7 @@
 #include "isocorr/matching/dense_map.h"
 
+#include "isocorr/matching/matcher.h"
+
 #include <algorithm>
 #include <atomic>
 #include <cmath>
@@ -83,6 +85,30 @@ Result<std::vector<std::int64_t>> dense_map(const GeodesicRows& source_rows, dou
     return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded, "dense map stopped"};
   }
   return image;
+}
+
+Result<std::vector<std::int64_t>> dense_map_of_match(const MatchSpace& space, const MatchResult& result,
+                                                     const GeodesicRows& final_target_rows, bool drop_outliers,
+                                                     const DenseMapOptions& options, const CancelToken* cancel) {
+  if (!space.source_shape() || !space.target_shape()) {
+    return invalid_argument("a dense map needs meshes, not only distance matrices");
+  }
+  if (space.coarse() || final_target_rows.n_rows() != result.matches.size()) {
+    return invalid_argument("a dense map needs the whole map (not landmarks)");
+  }
+  // Rows of the kept matches, row i of both sides belonging to the same match.
+  const GeodesicRows& sample_rows = space.ga_source_rows();
+  GeodesicRows source_rows(sample_rows.n_vertices()), target_rows(final_target_rows.n_vertices());
+  for (std::size_t i = 0; i < result.matches.size(); ++i) {
+    const Match& m = result.matches[i];
+    if (drop_outliers && m.outlier) continue;
+    const auto sr = sample_rows.row(m.sample);
+    std::copy(sr.begin(), sr.end(), source_rows.append(sample_rows.source(m.sample)).begin());
+    const auto tr = final_target_rows.row(i);
+    std::copy(tr.begin(), tr.end(), target_rows.append(final_target_rows.source(i)).begin());
+  }
+  return dense_map(source_rows, space.ga_source_diameter(), space.target_shape()->graph, target_rows,
+                   space.ga_target_diameter(), options, cancel);
 }
 
 }  // namespace isocorr

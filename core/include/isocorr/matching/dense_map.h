@@ -32,4 +32,17 @@ Result<std::vector<std::int64_t>> dense_map(const GeodesicRows& source_rows, dou
                                             double target_diameter, const DenseMapOptions& options = {},
                                             const CancelToken* cancel = nullptr);
 
+class MatchSpace;
+struct MatchResult;
+
+// The dense map of a finished match (Matcher::run on shapes, not landmarks): the rows of its
+// matches (leaving out those marked outliers when `drop_outliers`) from the match's space and
+// the final target rows run() returned, then dense_map. Source vertex v -> target vertex, -1 when
+// unreached. kInvalidArgument for a sample-set match, landmarks or coarse copies, rows that do
+// not belong to the result; the failures of dense_map.
+Result<std::vector<std::int64_t>> dense_map_of_match(const MatchSpace& space, const MatchResult& result,
+                                                     const GeodesicRows& final_target_rows, bool drop_outliers,
+                                                     const DenseMapOptions& options = {},
+                                                     const CancelToken* cancel = nullptr);
+
 }  // namespace isocorr

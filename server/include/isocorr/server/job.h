@@ -50,6 +50,7 @@ struct JobSpec {
   MatchOptions options;
   std::int64_t priority = 0;     // higher runs first; FIFO within one
   double deadline_seconds = 0;   // > 0: the job is stopped this long after submission
+  bool dense = false;            // also the dense map (meshes, not landmarks)
 };
 
 // A job as a client sees it.
@@ -64,6 +65,7 @@ struct JobSnapshot {
   std::uint32_t queue_position = 0;  // while queued: jobs ahead of it
   std::optional<MatchResult> result;  // when succeeded
   bool geodesics_cached = false;      // with the result: both shapes came from the cache
+  std::vector<std::int32_t> dense_map;  // with the result and JobSpec::dense: source vertex -> target (-1)
   std::optional<Error> error;         // when failed or cancelled
 };
 
