@@ -31,7 +31,6 @@
 #include "isocorr/mesh/procedural_shapes.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
 
-extern char** environ;
 
 namespace {
 
@@ -72,25 +71,10 @@ int main(int argc, char** argv) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("isocorr_load_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  std::vector<std::string> args = {daemon, "--listen", "127.0.0.1:0", "--port-file", (dir / "port").string(),
-                                   "--data-dir", (dir / "data").string(), "--queue-size", "512",
-                                   // Every client here is one host (loopback): the per-client limit
-                                   // would count them as one.
-                                   "--max-jobs-per-client", "512"};
-  std::vector<char*> argv_c;
-  for (auto& s : args) argv_c.push_back(s.data());
-  argv_c.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 2, (dir / "daemon.log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, argv_c[0], &actions, nullptr, argv_c.data(), environ) != 0) return 1;
-  int port = 0;
-  for (int i = 0; i < 400 && port == 0; ++i) {
-    std::ifstream in(dir / "port");
-    if (!(in >> port)) port = 0;
-    std::this_thread::sleep_for(std::chrono::milliseconds(25));
-  }
+  // Every client here is one host (loopback): the per-client limit would count them as one.
+  const auto spawned = isocorr::bench::spawn_daemon(daemon, dir, {"--queue-size", "512", "--max-jobs-per-client", "512"});
+  const pid_t pid = spawned.pid;
+  const int port = spawned.port;
   if (port == 0) return 1;
   auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());
   const std::string a = isocorr::mesh_to_off_text(isocorr::make_creature({.subdivisions = 3}));

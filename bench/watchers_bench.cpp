@@ -29,8 +29,6 @@
 #include "isocorr/mesh/procedural_shapes.h"
 #include "isocorr/v1/correspondence.grpc.pb.h"
 
-extern char** environ;
-
 namespace {
 
 namespace v1 = ::isocorr::v1;
@@ -62,22 +60,9 @@ int main(int argc, char** argv) {
   namespace fs = std::filesystem;
   const fs::path dir = fs::temp_directory_path() / ("isocorr_watchers_" + std::to_string(::getpid()));
   fs::create_directories(dir);
-  std::vector<std::string> args = {daemon,          "--listen", "127.0.0.1:0", "--port-file", (dir / "port").string(),
-                                   "--data-dir",    (dir / "data").string(),   "--workers",   "1"};
-  std::vector<char*> argv_c;
-  for (auto& s : args) argv_c.push_back(s.data());
-  argv_c.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, 2, (dir / "daemon.log").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = 0;
-  if (posix_spawn(&pid, argv_c[0], &actions, nullptr, argv_c.data(), environ) != 0) return 1;
-  int port = 0;
-  for (int i = 0; i < 400 && port == 0; ++i) {
-    std::ifstream in(dir / "port");
-    if (!(in >> port)) port = 0;
-    std::this_thread::sleep_for(std::chrono::milliseconds(25));
-  }
+  const auto spawned = isocorr::bench::spawn_daemon(daemon, dir, {"--workers", "1"});
+  const pid_t pid = spawned.pid;
+  const int port = spawned.port;
   if (port == 0) return 1;
   const std::string address = "127.0.0.1:" + std::to_string(port);
   auto stub = v1::Correspondence::NewStub(grpc::CreateChannel(address, grpc::InsecureChannelCredentials()));

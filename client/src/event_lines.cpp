@@ -18,6 +18,8 @@ const char* phase_name(v1::Phase p) {
   }
 }
 
+}  // namespace
+
 const char* state_text(v1::JobState s) {
   switch (s) {
     case v1::JOB_STATE_QUEUED: return "queued";
@@ -25,9 +27,11 @@ const char* state_text(v1::JobState s) {
     case v1::JOB_STATE_SUCCEEDED: return "succeeded";
     case v1::JOB_STATE_FAILED: return "failed";
     case v1::JOB_STATE_CANCELLED: return "cancelled";
-    default: return "unspecified";
+    default: return "unknown";
   }
 }
+
+namespace {
 
 json known(double x) { return x < 0 ? json(nullptr) : json(x); }  // the protocol's -1: unknown
 

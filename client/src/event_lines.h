@@ -15,6 +15,9 @@ nlohmann::json event_line(const v1::JobEvent& event);
 // {"event": "result", "job_id", "state", and for a success "D_iso", "seed", "samples",
 //  "generations", "matches", "warnings"; for a failure "error": {"code", "message"}}.
 nlohmann::json result_line(const v1::Job& job);
+// "queued", "running", "succeeded", "failed", "cancelled" ("unknown" otherwise): what the CLI
+// prints and the JSON lines carry. O(1).
+const char* state_text(v1::JobState state);
 // Writes `line` and a newline to stdout and flushes it.
 void print_line(const nlohmann::json& line);
 

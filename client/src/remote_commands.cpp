@@ -20,16 +20,7 @@
 namespace isocorr::cli {
 namespace {
 
-const char* state_name(v1::JobState s) {
-  switch (s) {
-    case v1::JOB_STATE_QUEUED: return "queued";
-    case v1::JOB_STATE_RUNNING: return "running";
-    case v1::JOB_STATE_SUCCEEDED: return "succeeded";
-    case v1::JOB_STATE_FAILED: return "failed";
-    case v1::JOB_STATE_CANCELLED: return "cancelled";
-    default: return "unknown";
-  }
-}
+const char* state_name(v1::JobState s) { return state_text(s); }
 
 // A shape for a job: a mesh file (uploaded to one server, sent with the job to several) or a
 // geodesics file written by `isocorr geodesics`.
