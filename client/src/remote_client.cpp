@@ -288,22 +288,33 @@ Result<v1::ShapeInput> RemoteClient::mesh_input(const std::string& path, v1::Mes
   return in;
 }
 
-std::size_t RemoteClient::submission_attempts() const {
-  // With several servers a refusal as UNAVAILABLE (one shutting down, one unreachable) is tried
-  // again: round_robin sends each new call to the next server, so every one gets its turn.
-  if (!targets_.several()) return 1;
-  return targets_.each.size() > 1 ? targets_.each.size() : 3;
+std::vector<v1::Correspondence::Stub*> RemoteClient::submission_stubs() {
+  // First the balanced channel; when it answers UNAVAILABLE (a server shutting down or gone),
+  // each listed server in turn (round_robin would send a quick retry to the same one: the only
+  // connection ready yet), or for a DNS name the balanced channel twice more.
+  std::vector<v1::Correspondence::Stub*> out = {stub_.get()};
+  if (!targets_.several()) return out;
+  if (targets_.each.size() > 1) {
+    if (each_.empty()) {
+      for (const auto& a : targets_.each) each_.push_back(v1::Correspondence::NewStub(make_channel(a)));
+    }
+    for (auto& s : each_) out.push_back(s.get());
+  } else {
+    out.push_back(stub_.get());
+    out.push_back(stub_.get());
+  }
+  return out;
 }
 
 Result<v1::Job> RemoteClient::submit_and_watch(const v1::SubmitJobRequest& request,
                                                const std::function<void(const v1::JobEvent&)>& on_event) {
   if (!targets_status_) return targets_status_.error();
   Result<v1::Job> out = Error{ErrorCode::kInternal, "not submitted"};
-  for (std::size_t attempt = 0; attempt < submission_attempts(); ++attempt) {
+  for (v1::Correspondence::Stub* stub : submission_stubs()) {
     grpc::ClientContext ctx;
     authorize(ctx);
     bool any_event = false;
-    auto reader = stub_->SubmitAndWatch(&ctx, request);
+    auto reader = stub->SubmitAndWatch(&ctx, request);
     out = follow(
         *reader,
         [&](const v1::JobEvent& e) {
@@ -322,10 +333,10 @@ Result<v1::Job> RemoteClient::submit(const v1::SubmitJobRequest& request) {
   if (!targets_status_) return targets_status_.error();
   grpc::Status status;
   v1::Job job;
-  for (std::size_t attempt = 0; attempt < submission_attempts(); ++attempt) {
+  for (v1::Correspondence::Stub* stub : submission_stubs()) {
     grpc::ClientContext ctx;
     authorize(ctx);
-    status = stub_->SubmitJob(&ctx, request, &job);
+    status = stub->SubmitJob(&ctx, request, &job);
     if (status.error_code() != grpc::StatusCode::UNAVAILABLE) break;
   }
   if (!status.ok()) return to_error(status, address_);

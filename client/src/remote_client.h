@@ -76,8 +76,9 @@ class RemoteClient {
  private:
   void authorize(grpc::ClientContext& ctx) const;
   std::shared_ptr<grpc::Channel> make_channel(const std::string& target) const;
-  // How many times a submission refused as UNAVAILABLE is sent (1 with one server).
-  std::size_t submission_attempts() const;
+  // Where a submission goes, in order, while it is refused as UNAVAILABLE (just the balanced
+  // stub with one server).
+  std::vector<v1::Correspondence::Stub*> submission_stubs();
   // The stub of the server holding `job_id` (the balanced one with a single server).
   Result<v1::Correspondence::Stub*> stub_for_job(const std::string& job_id);
   Result<v1::ServerInfo> info_of(v1::Correspondence::Stub& stub, const std::string& where);

@@ -4,10 +4,12 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <filesystem>
 #include <map>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "../command_run.h"
@@ -167,6 +169,41 @@ TEST(SeveralServers, DefaultServerIdsAreUniqueAndEveryJobComesBackFromItsOwnServ
     const std::string next = submit_one(again, dir / "a.off");
     EXPECT_EQ(next.substr(0, next.rfind('-')), server_id);
     EXPECT_NE(next, first_job);
+  }
+  fs::remove_all(dir);
+}
+
+// A draining daemon refuses new jobs as UNAVAILABLE; a client given several servers sends the job
+// to another one instead of failing.
+TEST(SeveralServers, ASubmissionRefusedByADrainingServerGoesToAnother) {
+  const fs::path dir = fs::temp_directory_path() / ("isocorr_failover_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const auto run = [&dir](const std::vector<std::string>& args) {
+    return testing::run_command(ISOCORR_BINARY, args, dir);
+  };
+  ASSERT_EQ(run({"generate", "creature", (dir / "a.off").string(), "--level", "2"}).code, 0);
+  Daemon draining({"--server-id", "draining", "--workers", "1"});  // grace 2 s
+  Daemon serving({"--server-id", "serving", "--workers", "1"});
+  ASSERT_TRUE(draining.started() && serving.started());
+  // A long job keeps the first daemon draining (accepting calls, refusing jobs) after SIGTERM.
+  auto stub = draining.stub();
+  {
+    grpc::ClientContext ctx;
+    v1::Job job;
+    auto long_job = testing::creature_job(4, 0.7, 150);
+    long_job.mutable_options()->set_max_generations(1000);
+    ASSERT_TRUE(stub->SubmitJob(&ctx, long_job, &job).ok());
+  }
+  std::this_thread::sleep_for(std::chrono::milliseconds(300));
+  draining.begin_stop();
+  std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  const std::string list = "127.0.0.1:" + std::to_string(draining.port()) + ",127.0.0.1:" +
+                           std::to_string(serving.port());
+  for (int k = 0; k < 4; ++k) {
+    auto r = run({"--server", list, "submit", (dir / "a.off").string(), (dir / "a.off").string(), "-n", "10",
+                  "--max-generations", "5"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    EXPECT_EQ(r.out.rfind("serving-", 0), 0u) << r.out;
   }
   fs::remove_all(dir);
 }
