@@ -20,8 +20,6 @@
 namespace isocorr::cli {
 namespace {
 
-const char* state_name(v1::JobState s) { return state_text(s); }
-
 // A shape for a job: a mesh file (uploaded to one server, sent with the job to several) or a
 // geodesics file written by `isocorr geodesics`.
 Result<v1::ShapeInput> shape_input(RemoteClient& client, const std::string& path) {
@@ -66,7 +64,7 @@ int follow_job(RemoteClient& client, const std::string& job_id, bool quiet, bool
   if (events) {
     print_line(result_line(*done));
   } else {
-    std::printf("%s %s\n", done->job_id().c_str(), state_name(done->state()));
+    std::printf("%s %s\n", done->job_id().c_str(), state_text(done->state()));
   }
   if (done->state() != v1::JOB_STATE_SUCCEEDED) return report_error(job_error(*done));
   return write_job_outputs(*done, pairs, json);
@@ -222,7 +220,7 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       RemoteClient client(*connection);
       auto job = client.get(g->job);
       if (!job) return report_error(job.error());
-      std::printf("%s %s", job->job_id().c_str(), state_name(job->state()));
+      std::printf("%s %s", job->job_id().c_str(), state_text(job->state()));
       if (job->state() == v1::JOB_STATE_QUEUED) std::printf(" (position %u)", job->queue_position());
       if (job->state() == v1::JOB_STATE_SUCCEEDED) std::printf(" D_iso %.4f", job->result().d_iso());
       std::printf("\n");
@@ -241,7 +239,7 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       RemoteClient client(*connection);
       auto job = client.cancel(c->job);
       if (!job) return report_error(job.error());
-      std::printf("%s %s\n", job->job_id().c_str(), state_name(job->state()));
+      std::printf("%s %s\n", job->job_id().c_str(), state_text(job->state()));
       return kExitOk;
     });
   }
@@ -256,7 +254,7 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       auto jobs = client.list(*limit);
       if (!jobs) return report_error(jobs.error());
       for (const auto& j : *jobs) {
-        std::printf("%s  %-9s  %s -> %s\n", j.job_id().c_str(), state_name(j.state()), j.source_description().c_str(),
+        std::printf("%s  %-9s  %s -> %s\n", j.job_id().c_str(), state_text(j.state()), j.source_description().c_str(),
                     j.target_description().c_str());
       }
       return kExitOk;

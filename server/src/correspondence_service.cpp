@@ -94,7 +94,7 @@ grpc::Status CorrespondenceService::UploadMesh(grpc::ServerContext* context,
   if (!read_back) return observe(to_grpc_status(read_back.error()));
   const std::string bytes = std::move(*read_back);
   const std::string name = header.name().empty() ? "uploaded mesh" : header.name().substr(0, 200);
-  auto put = meshes_.put(bytes, *format, name, owner);
+  auto put = meshes_.put(bytes, *format, name, owner, received);  // hashed on the way in
   if (!put) return observe(to_grpc_status(put.error()));
   if (metrics_) metrics_->uploaded(bytes.size());
   response->set_mesh_id(put->first.id);
@@ -223,11 +223,9 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
   bool more_ = true, writing_ = false, finished_ = false, cancelled_ = false;
 };
 
-grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::start_watch(grpc::CallbackServerContext* context,
-                                                                          const std::string& job_id,
+grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::start_watch(const std::string& job_id,
                                                                           const std::string& owner,
                                                                           std::unique_ptr<JobWatch> watch) {
-  (void)context;
   if (!watch) {
     auto found = jobs_.watch(job_id, owner);
     if (!found) return refused_watch(to_grpc_status(found.error()));
@@ -259,7 +257,7 @@ grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::WatchJob(grpc::Ca
                                                                        const v1::WatchJobRequest* request) {
   std::string owner;
   if (grpc::Status s = authenticate(context, &owner); !s.ok()) return refused_watch(s);
-  return start_watch(context, request->job_id(), owner, nullptr);
+  return start_watch(request->job_id(), owner, nullptr);
 }
 
 grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::SubmitAndWatch(grpc::CallbackServerContext* context,
@@ -271,7 +269,7 @@ grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::SubmitAndWatch(gr
   std::unique_ptr<JobWatch> watch;
   auto job = jobs_.submit(std::move(*spec), owner, quota_key(*context, owner), &watch);
   if (!job) return refused_watch(to_grpc_status(job.error()));
-  return start_watch(context, job->id, owner, std::move(watch));
+  return start_watch(job->id, owner, std::move(watch));
 }
 
 CorrespondenceService::CorrespondenceService(JobManager& jobs, MeshStore& meshes, UploadSpool& uploads,

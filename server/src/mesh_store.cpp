@@ -69,13 +69,13 @@ Result<StoredMesh> MeshStore::find_for(const std::string& id, const std::string&
 }
 
 Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshFormat format, std::string_view name,
-                                                   const std::string& owner) {
+                                                   const std::string& owner, const std::string& sha256_hex) {
   if (bytes.size() > limits_.max_bytes) {
     return Error{ErrorCode::kResourceExhausted, std::string(name) + ": " + std::to_string(bytes.size()) +
                                                     " bytes, above the server's limit of " +
                                                     std::to_string(limits_.max_bytes)};
   }
-  const std::string id = mesh_id_of(bytes);
+  const std::string id = sha256_hex.empty() ? mesh_id_of(bytes) : "sha256:" + sha256_hex;
   {
     const std::lock_guard<std::mutex> lock(mutex_);
     // Stored meshes are not parsed again, except once after a restart to learn their size.

@@ -22,14 +22,30 @@ namespace fs = std::filesystem;
 namespace v1 = ::isocorr::v1;
 using testing::Daemon;
 
-TEST(SeveralServers, JobsAreSpreadOverAllAndAnsweredByIdFromTheServerThatRanThem) {
-  const fs::path dir = fs::temp_directory_path() / ("isocorr_several_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const auto run = [&dir](const std::vector<std::string>& args) {
+// A scratch directory for one test, removed after it, with the CLI run from it.
+struct Scratch {
+  explicit Scratch(const std::string& name)
+      : dir(fs::temp_directory_path() / ("isocorr_" + name + "_" + std::to_string(::getpid()))) {
+    fs::create_directories(dir);
+  }
+  ~Scratch() { fs::remove_all(dir); }
+  testing::CommandResult run(const std::vector<std::string>& args) const {
     return testing::run_command(ISOCORR_BINARY, args, dir);
-  };
-  ASSERT_EQ(run({"generate", "creature", (dir / "a.off").string(), "--level", "2"}).code, 0);
-  ASSERT_EQ(run({"generate", "creature", (dir / "b.off").string(), "--level", "2", "--pose", "0.5"}).code, 0);
+  }
+  // a.off and b.off: the creature at rest and posed, at subdivision `level`.
+  bool make_pair(unsigned level) const {
+    return run({"generate", "creature", (dir / "a.off").string(), "--level", std::to_string(level)}).code == 0 &&
+           run({"generate", "creature", (dir / "b.off").string(), "--level", std::to_string(level), "--pose", "0.5"})
+                   .code == 0;
+  }
+  const fs::path dir;
+};
+
+TEST(SeveralServers, JobsAreSpreadOverAllAndAnsweredByIdFromTheServerThatRanThem) {
+  const Scratch scratch("several");
+  const fs::path& dir = scratch.dir;
+  const auto run = [&scratch](const std::vector<std::string>& args) { return scratch.run(args); };
+  ASSERT_TRUE(scratch.make_pair(2));
   std::vector<std::unique_ptr<Daemon>> daemons;
   std::string list;
   for (int k = 0; k < 3; ++k) {
@@ -101,20 +117,16 @@ TEST(SeveralServers, JobsAreSpreadOverAllAndAnsweredByIdFromTheServerThatRanThem
   auto unknown = run({"--server", "no-such-host.invalid:1,localhost:2", "list"});
   EXPECT_EQ(unknown.code, 5);
   EXPECT_NE(unknown.err.find("cannot resolve"), std::string::npos) << unknown.err;
-  fs::remove_all(dir);
 }
 
 
 // Daemons started without --server-id each draw an id of their own, so job ids never collide,
 // and every job's result comes back from the daemon that ran it (its seed and id in the result).
 TEST(SeveralServers, DefaultServerIdsAreUniqueAndEveryJobComesBackFromItsOwnServer) {
-  const fs::path dir = fs::temp_directory_path() / ("isocorr_default_ids_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const auto run = [&dir](const std::vector<std::string>& args) {
-    return testing::run_command(ISOCORR_BINARY, args, dir);
-  };
-  ASSERT_EQ(run({"generate", "creature", (dir / "a.off").string(), "--level", "2"}).code, 0);
-  ASSERT_EQ(run({"generate", "creature", (dir / "b.off").string(), "--level", "2", "--pose", "0.5"}).code, 0);
+  const Scratch scratch("default_ids");
+  const fs::path& dir = scratch.dir;
+  const auto run = [&scratch](const std::vector<std::string>& args) { return scratch.run(args); };
+  ASSERT_TRUE(scratch.make_pair(2));
   std::vector<std::unique_ptr<Daemon>> daemons;
   std::string list;
   std::set<std::string> server_ids;
@@ -170,18 +182,15 @@ TEST(SeveralServers, DefaultServerIdsAreUniqueAndEveryJobComesBackFromItsOwnServ
     EXPECT_EQ(next.substr(0, next.rfind('-')), server_id);
     EXPECT_NE(next, first_job);
   }
-  fs::remove_all(dir);
 }
 
 // A draining daemon refuses new jobs as UNAVAILABLE; a client given several servers sends the job
 // to another one instead of failing.
 TEST(SeveralServers, ASubmissionRefusedByADrainingServerGoesToAnother) {
-  const fs::path dir = fs::temp_directory_path() / ("isocorr_failover_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const auto run = [&dir](const std::vector<std::string>& args) {
-    return testing::run_command(ISOCORR_BINARY, args, dir);
-  };
-  ASSERT_EQ(run({"generate", "creature", (dir / "a.off").string(), "--level", "2"}).code, 0);
+  const Scratch scratch("failover");
+  const fs::path& dir = scratch.dir;
+  const auto run = [&scratch](const std::vector<std::string>& args) { return scratch.run(args); };
+  ASSERT_TRUE(scratch.make_pair(2));
   Daemon draining({"--server-id", "draining", "--workers", "1"});  // grace 2 s
   Daemon serving({"--server-id", "serving", "--workers", "1"});
   ASSERT_TRUE(draining.started() && serving.started());
@@ -205,18 +214,15 @@ TEST(SeveralServers, ASubmissionRefusedByADrainingServerGoesToAnother) {
     ASSERT_EQ(r.code, 0) << r.err;
     EXPECT_EQ(r.out.rfind("serving-", 0), 0u) << r.out;
   }
-  fs::remove_all(dir);
 }
 
 // Two daemons given the same --server-id: the client refuses to pick one for a job of that id
 // (either could answer with its own job of the same number) and says why.
 TEST(SeveralServers, TwoServersWithOneIdAreRefusedNotGuessed) {
-  const fs::path dir = fs::temp_directory_path() / ("isocorr_same_ids_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  const auto run = [&dir](const std::vector<std::string>& args) {
-    return testing::run_command(ISOCORR_BINARY, args, dir);
-  };
-  ASSERT_EQ(run({"generate", "creature", (dir / "a.off").string(), "--level", "1"}).code, 0);
+  const Scratch scratch("same_ids");
+  const fs::path& dir = scratch.dir;
+  const auto run = [&scratch](const std::vector<std::string>& args) { return scratch.run(args); };
+  ASSERT_TRUE(scratch.make_pair(1));
   Daemon first({"--server-id", "twin", "--workers", "1"}), second({"--server-id", "twin", "--workers", "1"});
   ASSERT_TRUE(first.started() && second.started());
   const std::string list = "127.0.0.1:" + std::to_string(first.port()) + ",127.0.0.1:" + std::to_string(second.port());
@@ -227,7 +233,6 @@ TEST(SeveralServers, TwoServersWithOneIdAreRefusedNotGuessed) {
   auto got = run({"--server", list, "get", id});
   EXPECT_EQ(got.code, 3) << got.out << got.err;
   EXPECT_NE(got.err.find("both have the server id 'twin'"), std::string::npos) << got.err;
-  fs::remove_all(dir);
 }
 
 }  // namespace

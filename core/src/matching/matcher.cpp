@@ -372,15 +372,17 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
     result.distance_scale_ratio = space_.scale().ratio;
     if (space_.scale().fell_back) result.warnings.push_back(space_.scale().warning);
     to_original_ids(result);
-    // Target rows in match order: row i belongs to the target vertex of match i.
+    // Target rows in match order: row i belongs to the target vertex of match i (what adaptive
+    // sampling starts from and the caller may evaluate with; N full rows, so only when read).
     const GeodesicRows& target_rows = space_.ga_target_rows();
     GeodesicRows rows(target_rows.n_vertices());
-    for (std::size_t i = 0; i < pi.size(); ++i) {
+    const bool adapt = options_.adaptive && !options_.landmarks_only;
+    for (std::size_t i = 0; (adapt || final_target_rows) && i < pi.size(); ++i) {
       const auto src = target_rows.row(pi[i]);
       auto dst = rows.append(target_rows.source(pi[i]));
       std::copy(src.begin(), src.end(), dst.begin());
     }
-    if (options_.adaptive && !options_.landmarks_only) {
+    if (adapt) {
       auto adapted = adaptive(std::move(rows), result, progress, cancel);
       if (!adapted) return adapted.error();
       rows = std::move(*adapted);

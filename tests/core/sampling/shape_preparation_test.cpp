@@ -47,6 +47,7 @@ TEST(ShapePreparation, TooFewVerticesIsRefusedNamingTheCount) {
   auto s = prepare_shape(tiny, 10);
   ASSERT_FALSE(s);
   EXPECT_EQ(s.error().code, ErrorCode::kInvalidArgument);
+  EXPECT_NE(s.error().message.find('4'), std::string::npos) << s.error().message;
 }
 
 TEST(ShapePreparation, HybridAddsHeatRowsAtTheSameSamples) {

@@ -58,8 +58,8 @@ class CorrespondenceService final : public CorrespondenceServiceBase {
   friend class WatchReactor;
   // The stream of a job's events. `watch`: the job's watch when the caller has one
   // (SubmitAndWatch), else one is taken here.
-  grpc::ServerWriteReactor<v1::JobEvent>* start_watch(grpc::CallbackServerContext* context, const std::string& job_id,
-                                                      const std::string& owner, std::unique_ptr<JobWatch> watch);
+  grpc::ServerWriteReactor<v1::JobEvent>* start_watch(const std::string& job_id, const std::string& owner,
+                                                      std::unique_ptr<JobWatch> watch);
   // A stream that only ends with `status` (counted by observe).
   grpc::ServerWriteReactor<v1::JobEvent>* refused_watch(const grpc::Status& status);
   void add_reactor(WatchReactor* reactor);

@@ -44,9 +44,10 @@ class MeshStore {
   // Parses and checks the bytes (kInvalidArgument naming the problem, kResourceExhausted
   // past a limit), then stores them. Returns the entry and whether it was already stored.
   // `owner` (a client name; "" without authentication) may use the mesh from then on; the
-  // "already stored" answer is only true when this owner had stored it before.
+  // "already stored" answer is only true when this owner had stored it before. `sha256_hex`: the
+  // bytes' hash when the caller already has it (an upload hashed on the way), else computed.
   Result<std::pair<StoredMesh, bool>> put(std::string_view bytes, MeshFormat format, std::string_view name,
-                                          const std::string& owner = "");
+                                          const std::string& owner = "", const std::string& sha256_hex = "");
 
   // The parsed mesh of a stored id; kNotFound for an unknown id. A stored file whose bytes no
   // longer hash to its id is moved to quarantine and reported as kNotFound.
