@@ -3,6 +3,8 @@ add_library(isocorr_core
   src/matching/bijection_selection.cpp
   src/matching/candidate_refinement.cpp
   src/matching/locality_weights.cpp
+  src/matching/partiality.cpp
+  src/matching/confidence.cpp
   src/mesh/vertex_clustering.cpp
   src/matching/correspondence.cpp
   src/matching/correspondence_problem.cpp

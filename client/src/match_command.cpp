@@ -22,7 +22,7 @@ namespace {
 
 struct MatchArgs {
   std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "hybrid", as_stages = "none",
-              scale = "area";
+              scale = "area", partial = "auto";
   bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false, landmarks = false;
   bool events = false;  // --server only: JSON lines on stdout instead of the summary
   MatchOptions options;
@@ -47,6 +47,10 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
   }
   std::printf("\n  distances compared by %s", r.distance_scale.c_str());
   if (r.distance_scale == "area") std::printf(" (target's divided by %.4f)", r.distance_scale_ratio);
+  if (r.partial.part != "none") {
+    std::printf("\n  partial: the %s is the part (%.0f%% of the other's area); %zu of the whole's samples uncovered",
+                r.partial.part.c_str(), 100.0 * r.partial.area_ratio, r.partial.uncovered_vertices.size());
+  }
   std::printf("\n  seed %llu  generations %u (%s)  initial bijection: %zu extremity matches, D_iso %.4f\n",
               static_cast<unsigned long long>(r.seed), r.generations, r.ga_stop.c_str(),
               r.initial_bijection.size(), r.initial_bijection_d_iso);
@@ -55,6 +59,16 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
                 100.0 * r.orientation_score, r.chosen_alternative, r.initial_alternatives);
   }
   for (const auto& w : r.warnings) std::printf("  warning: %s\n", w.c_str());
+  if (r.restarts.size() > 1) {
+    std::printf("  restarts: %zu runs from the initial bijection's finalists; kept run %zu\n", r.restarts.size(),
+                r.kept_restart);
+  }
+  if (r.confidence.reliable) {
+    std::printf("  confidence %.2f: reliable\n", r.confidence.score);
+  } else {
+    std::printf("  NOT RELIABLE (confidence %.2f): check this map before using it\n", r.confidence.score);
+  }
+  for (const auto& reason : r.confidence.reasons) std::printf("    - %s\n", reason.c_str());
   if (r.outlier_factor > 0) {
     std::printf("  outliers: %zu of %zu matches have d_iso above %.1fx the mean%s\n", r.outliers, r.matches.size(),
                 r.outlier_factor, a.drop_outliers ? "; left out of the pairs file and the evaluation" : "");
@@ -147,6 +161,9 @@ int run_match(MatchArgs& a) {
   if (!parse_distance_scale(a.scale, a.options.distance_scale)) {
     return report_error(invalid_argument("--scale must be area or diameter, got '" + a.scale + "'"));
   }
+  if (!parse_partial_mode(a.partial, a.options.partial)) {
+    return report_error(invalid_argument("--partial must be auto, on or off, got '" + a.partial + "'"));
+  }
   auto stages = parse_stage_list(a.as_stages);
   if (!stages) return report_error(stages.error());
   a.options.adaptive_stages = std::move(*stages);
@@ -165,6 +182,9 @@ int run_match(MatchArgs& a) {
   if (!prepared) return report_error(prepared.error());
   auto matcher = Matcher::create(prepared->first, prepared->second, a.options);
   if (!matcher) return report_error(matcher.error());
+  if (!a.dense_path.empty()) {
+    if (Status s = matcher->dense_supported(); !s) return report_error(s.error());
+  }
   GeodesicRows final_rows;
   auto result = matcher->run(&progress, nullptr, &final_rows);
   if (!result) return report_error(result.error());
@@ -176,7 +196,9 @@ int run_match(MatchArgs& a) {
   // must the source's be. Landmarks of large meshes come from coarse copies, whose rows index
   // other vertices: those are evaluated on the meshes themselves.
   const MatchSpace& space = matcher->space();
-  const bool coarse = space.coarse();
+  // Coarse copies (landmarks of large meshes) and a match run from the target (the part) onto
+  // the source have no source sample rows for the matches: those are evaluated from scratch.
+  const bool coarse = space.coarse() || matcher->swapped();
   const GeodesicRows& sample_rows = space.ga_source_rows();
   VertexPairs pairs;
   // Rows of the kept matches, in the same order as `pairs` (none for coarse copies).
@@ -277,6 +299,10 @@ v1::JobOptions to_job_options(const MatchArgs& a) {
   o.set_geodesics(to_proto_geodesics(a.geodesics));
   o.set_distance_scale(to_proto_distance_scale(a.scale));
   o.set_dense(!a.dense_path.empty());
+  o.set_partial(a.options.partial == PartialMode::kOn    ? v1::PARTIAL_MODE_ON
+                : a.options.partial == PartialMode::kOff ? v1::PARTIAL_MODE_OFF
+                                                         : v1::PARTIAL_MODE_AUTO);
+  o.set_restarts(a.options.restarts);
   return o;
 }
 
@@ -285,6 +311,8 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
     return report_error(invalid_argument("--dense with --drop-outliers is not available with --server (the server's "
                                          "dense map uses every match)"));
   }
+  // CLI11 checked the name already; the same parse as the local path.
+  parse_partial_mode(a.partial, a.options.partial);
   const std::string& server = connection.address;
   RemoteClient client(connection);
   v1::MeshRef source, target;  // sizes known when uploaded (one server)
@@ -416,6 +444,19 @@ Runner add_match_command(CLI::App& app) {
                   "own maximum geodesic distance, the paper)")
       ->check(CLI::IsMember({"area", "diameter"}))
       ->capture_default_str();
+  cmd->add_option("--partial", args->partial,
+                  "Partial matching, when one shape is part of the other (a range view, a cut, a scan with holes): "
+                  "auto (when exactly one shape has a long boundary), on, or off")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+  cmd->add_option("--restarts", args->options.restarts,
+                  "When the choice of the initial bijection is ambiguous, run the GA from this many starts (its "
+                  "finalists, then new seeds) and keep the best by the objective (1: one run)")
+      ->capture_default_str();
+  cmd->add_option("--restart-sweeps", args->options.restart_sweeps,
+                  "Adaptive-sampling sweeps each restart is ranked after (0: ranked on the GA's map)")
+      ->capture_default_str();
+  cmd->add_flag("--restart-always", args->options.restart_always, "Restart every pair, not only ambiguous ones");
   cmd->add_option("--as-radius", args->options.adaptive_sampling.search_radius,
                   "Adaptive sampling search radius (normalised; 0 = one-ring as in the paper)")
       ->capture_default_str();

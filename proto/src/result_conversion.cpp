@@ -94,6 +94,27 @@ v1::JobResult to_proto(const MatchResult& r) {
   out.set_samples(static_cast<std::uint32_t>(r.samples));
   out.set_outlier_factor(r.outlier_factor);
   out.set_outliers(static_cast<std::uint32_t>(r.outliers));
+  auto* partial = out.mutable_partial();
+  partial->set_mode(r.partial.mode);
+  partial->set_part(r.partial.part);
+  partial->set_source_openness(r.partial.source_openness);
+  partial->set_target_openness(r.partial.target_openness);
+  partial->set_area_ratio(r.partial.area_ratio);
+  partial->set_reason(r.partial.reason);
+  for (const std::uint32_t v : r.partial.uncovered_vertices) partial->add_uncovered_vertices(v);
+  for (const RestartRun& run : r.restarts) {
+    auto* p = out.add_restarts();
+    p->set_alternative(static_cast<std::uint32_t>(run.alternative));
+    p->set_ga_seed(run.ga_seed);
+    p->set_objective(run.objective);
+    p->set_d_iso(run.d_iso);
+    p->set_agreement(run.agreement);
+  }
+  out.set_kept_restart(static_cast<std::uint32_t>(r.kept_restart));
+  out.set_objective(r.objective);
+  out.mutable_confidence()->set_reliable(r.confidence.reliable);
+  out.mutable_confidence()->set_score(r.confidence.score);
+  for (const auto& reason : r.confidence.reasons) out.mutable_confidence()->add_reasons(reason);
   auto* t = out.mutable_times();
   t->set_loading(r.times.loading);
   t->set_geodesics(r.times.geodesics);
@@ -158,6 +179,28 @@ MatchResult from_proto(const v1::JobResult& r) {
   out.samples = r.samples();
   out.outlier_factor = r.outlier_factor();
   out.outliers = r.outliers();
+  if (r.has_partial()) {
+    const auto& p = r.partial();
+    if (!p.mode().empty()) out.partial.mode = p.mode();
+    if (!p.part().empty()) out.partial.part = p.part();
+    out.partial.source_openness = p.source_openness();
+    out.partial.target_openness = p.target_openness();
+    out.partial.area_ratio = p.area_ratio();
+    out.partial.reason = p.reason();
+    out.partial.uncovered_vertices.assign(p.uncovered_vertices().begin(), p.uncovered_vertices().end());
+  }
+  for (const auto& run : r.restarts()) {
+    out.restarts.push_back({run.alternative(), run.ga_seed(), run.objective(), run.d_iso(), run.agreement()});
+  }
+  out.kept_restart = r.kept_restart();
+  out.objective = r.objective();
+  if (r.has_confidence()) {
+    out.confidence.reliable = r.confidence().reliable();
+    out.confidence.score = r.confidence().score();
+    out.confidence.reasons.assign(r.confidence().reasons().begin(), r.confidence().reasons().end());
+  } else {
+    out.confidence = {false, 0.0, {"the server did not assess the result's confidence (an older daemon)"}};
+  }
   out.times.loading = r.times().loading();
   out.times.geodesics = r.times().geodesics();
   out.times.initial_bijection = r.times().initial_bijection();

@@ -34,6 +34,14 @@ Result<MatchOptions> to_match_options(const v1::JobOptions& o, std::size_t max_s
       return invalid_argument("distance_scale " + std::to_string(static_cast<int>(o.distance_scale())) +
                               " is unknown");
   }
+  switch (o.partial()) {
+    case v1::PARTIAL_MODE_UNSPECIFIED:
+    case v1::PARTIAL_MODE_AUTO: m.partial = PartialMode::kAuto; break;
+    case v1::PARTIAL_MODE_ON: m.partial = PartialMode::kOn; break;
+    case v1::PARTIAL_MODE_OFF: m.partial = PartialMode::kOff; break;
+    default: return invalid_argument("partial " + std::to_string(static_cast<int>(o.partial())) + " is unknown");
+  }
+  if (o.restarts() != 0) m.restarts = o.restarts();
   if (!(o.deadline_seconds() >= 0) || !std::isfinite(o.deadline_seconds())) {
     return invalid_argument("deadline_seconds must be a non-negative number");
   }
@@ -61,6 +69,10 @@ v1::JobOptions to_proto_options(const JobSpec& spec) {
   o.set_distance_scale(m.distance_scale == DistanceScale::kDiameter ? v1::DISTANCE_SCALE_DIAMETER
                                                                      : v1::DISTANCE_SCALE_AREA);
   o.set_dense(spec.dense);
+  o.set_partial(m.partial == PartialMode::kOn    ? v1::PARTIAL_MODE_ON
+                : m.partial == PartialMode::kOff ? v1::PARTIAL_MODE_OFF
+                                                 : v1::PARTIAL_MODE_AUTO);
+  o.set_restarts(m.restarts);
   return o;
 }
 

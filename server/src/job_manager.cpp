@@ -600,6 +600,9 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
   if (shapes[0].prepared && shapes[1].prepared) {
     auto matcher = Matcher::create(*shapes[0].prepared, *shapes[1].prepared, options);
     if (!matcher) return fail(matcher.error());
+    if (spec.dense) {
+      if (Status s = matcher->dense_supported(); !s) return fail(s.error());
+    }
     GeodesicRows final_rows;
     result = matcher->run(&sink, &record->cancel, spec.dense ? &final_rows : nullptr);
     if (result && spec.dense) {

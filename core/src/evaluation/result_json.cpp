@@ -37,6 +37,11 @@ json to_json(const MatchResult& r) {
                             {"chosen", a.chosen},
                             {"target_vertices", a.target_vertices}});
   }
+  json restarts = json::array();
+  for (const RestartRun& run : r.restarts) {
+    restarts.push_back({{"alternative", run.alternative}, {"ga_seed", run.ga_seed}, {"objective", run.objective},
+                        {"D_iso", run.d_iso}, {"agreement", run.agreement}});
+  }
   json phi = json::array();
   for (const auto& [s, t] : r.initial_bijection) phi.push_back({{"source_vertex", s}, {"target_vertex", t}});
   json source = to_json(r.source_shape.report), target = to_json(r.target_shape.report);
@@ -62,7 +67,17 @@ json to_json(const MatchResult& r) {
                                  {"screened_because_ambiguous", r.screened_because_ambiguous},
                                  {"finalists", alternatives}}},
           {"distance_scale", {{"method", r.distance_scale}, {"ratio", r.distance_scale_ratio}}},
+          {"partial", {{"mode", r.partial.mode},
+                       {"part", r.partial.part},
+                       {"source_openness", r.partial.source_openness},
+                       {"target_openness", r.partial.target_openness},
+                       {"area_ratio", r.partial.area_ratio},
+                       {"reason", r.partial.reason},
+                       {"uncovered_vertices", r.partial.uncovered_vertices}}},
           {"ambiguous_symmetry", r.ambiguous_symmetry},
+          {"confidence", {{"reliable", r.confidence.reliable}, {"score", r.confidence.score},
+                          {"reasons", r.confidence.reasons}}},
+          {"restarts", {{"kept", r.kept_restart}, {"objective", r.objective}, {"runs", restarts}}},
           {"runner_up_gap", std::isinf(r.runner_up_gap) ? json(nullptr) : json(r.runner_up_gap)},
           {"orientation", {{"used", r.orientation_used},
                            {"score", std::isnan(r.orientation_score) ? json(nullptr) : json(r.orientation_score)}}},

@@ -175,6 +175,10 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   const std::size_t n = source.size(), m = candidates.size();
   choice.scores.resize(m);
   const auto weights = locality_weights(source, context.locality);
+  const std::vector<float>* source_profiles = shapes ? &source_shape->sample_profiles : nullptr;
+  const std::vector<float>* target_profiles =
+      context.target_profiles ? context.target_profiles.get() : shapes ? &target_shape->sample_profiles : nullptr;
+  const double profile_diameter = context.target_profiles ? context.profile_diameter : shapes ? target_shape->diameter : 0;
   // Every alternative matches the same extremities: their gradients are computed once.
   const bool orient = choice.orientation_used && options.orientation_weight > 0;
   std::optional<SampleGradients> gradients[2];
@@ -233,11 +237,10 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
         mapped.reserve(n * std::size(kDiskProfileRadii));
         for (std::size_t i = 0; i < n; ++i) {
           const std::size_t j = pi[i] * std::size(kDiskProfileRadii);
-          mapped.insert(mapped.end(), target_shape->sample_profiles.begin() + static_cast<std::ptrdiff_t>(j),
-                        target_shape->sample_profiles.begin() +
-                            static_cast<std::ptrdiff_t>(j + std::size(kDiskProfileRadii)));
+          mapped.insert(mapped.end(), target_profiles->begin() + static_cast<std::ptrdiff_t>(j),
+                        target_profiles->begin() + static_cast<std::ptrdiff_t>(j + std::size(kDiskProfileRadii)));
         }
-        score.area_mismatch = disk_profile_mismatch(source_shape->sample_profiles, mapped);
+        score.area_mismatch = disk_profile_mismatch(*source_profiles, mapped);
       }
       maps[k] = std::move(pi);
     }
@@ -308,8 +311,7 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
       if (run) {
         choice.scores[k].screened_d_iso = run->weighted_d_iso_after;
         choice.scores[k].screened_area_mismatch = disk_profile_mismatch(
-            source_shape->sample_profiles,
-            disk_area_profiles(target_shape->vertex_areas, run->target_rows, target_shape->diameter));
+            *source_profiles, disk_area_profiles(target_shape->vertex_areas, run->target_rows, profile_diameter));
         choice.finalist_targets[f] = run->target_vertices;
         if (choice.orientation_used) {
           choice.scores[k].screened_orientation =

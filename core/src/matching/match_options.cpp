@@ -8,6 +8,12 @@ namespace isocorr {
 Status validate_options(const MatchOptions& o) {
   if (o.samples < 3) return invalid_argument("samples must be at least 3, got " + std::to_string(o.samples));
   if (o.samples > 5000) return invalid_argument("samples must be at most 5000, got " + std::to_string(o.samples));
+  if (o.restarts < 1 || o.restarts > 16) {
+    return invalid_argument("restarts must be between 1 and 16, got " + std::to_string(o.restarts));
+  }
+  if (o.restart_sweeps > 100) {
+    return invalid_argument("restart sweeps must be between 0 and 100, got " + std::to_string(o.restart_sweeps));
+  }
   if (!(o.tau > 0) || !std::isfinite(o.tau)) return invalid_argument("tau must be a positive number");
   if (o.ga.population != 0 && o.ga.population < 4) return invalid_argument("population must be at least 4");
   if (o.ga.max_generations == 0) return invalid_argument("max generations must be at least 1");

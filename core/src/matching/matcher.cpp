@@ -1,11 +1,15 @@
 #include "isocorr/matching/matcher.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numeric>
 
 #include "isocorr/matching/candidate_refinement.h"
+#include "isocorr/matching/confidence.h"
 #include "isocorr/matching/correspondence_problem.h"
+#include "isocorr/descriptors/disk_area_profile.h"
 #include "isocorr/matching/locality_weights.h"
 #include "isocorr/descriptors/orientation.h"
 #include "isocorr/matching/outliers.h"
@@ -22,6 +26,11 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 // shifts the other's.
 constexpr std::uint64_t kInitialBijectionStream = 1;
 constexpr std::uint64_t kGeneticStream = 2;
+constexpr std::uint64_t kRestartStream = 3;  // restart r >= 1: derive_seed(derive_seed(seed, 3), r)
+
+// Matches whose target vertices lie within this distance (normalised by the target's diameter)
+// count as agreeing between two restarts.
+constexpr double kAgreementRadius = 0.05;
 
 // Surface area of the part that is matched: other components (scan debris, say) do not count.
 double matched_area(const PreparedShape& s) {
@@ -30,6 +39,29 @@ double matched_area(const PreparedShape& s) {
     if (s.graph.in_largest_component(static_cast<std::uint32_t>(v))) sum += s.vertex_areas[v];
   }
   return sum;
+}
+
+// The whole's own samples that no match lies near, given the rows of the final matches on the
+// whole (match order): a sample is uncovered when its distance to the nearest match exceeds
+// 1.5 x the median distance between neighbouring matches. O(N^2).
+std::vector<std::uint32_t> uncovered_samples(const SampleSet& whole, const GeodesicRows& rows) {
+  const std::size_t n = rows.n_rows();
+  std::vector<std::uint32_t> out;
+  if (n < 2) return out;
+  std::vector<float> spacing(n, kUnreachable);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t l = 0; l < n; ++l) {
+      if (l != i) spacing[i] = std::min(spacing[i], rows.row(i)[rows.source(l)]);
+    }
+  }
+  std::nth_element(spacing.begin(), spacing.begin() + static_cast<std::ptrdiff_t>(n / 2), spacing.end());
+  const float radius = 1.5f * spacing[n / 2];
+  for (std::uint32_t v : whole.vertices()) {
+    float nearest = kUnreachable;
+    for (std::size_t i = 0; i < n; ++i) nearest = std::min(nearest, rows.row(i)[v]);
+    if (nearest > radius) out.push_back(v);
+  }
+  return out;
 }
 
 Error stop_error(const CancelToken& cancel, const char* where) {
@@ -59,13 +91,32 @@ Result<MatchSpace> MatchSpace::of_shapes(const PreparedShape& source, const Prep
   // The distance scale (distance_scale.h), decided on the shapes' own diameters and applied to
   // the refinement's as well (both diameters change with the pose alike).
   const double source_area = matched_area(source), target_area = matched_area(target);
-  s.scale_ = choose_distance_scale(options.distance_scale, source_area, source.diameter, target_area, target.diameter);
+  SurfaceOpenness source_open, target_open;
+  if (options.partial != PartialMode::kOff) {
+    source_open = surface_openness(source.mesh, source.graph);
+    target_open = surface_openness(target.mesh, target.graph);
+  }
+  s.partiality_ = detect_partiality(source_open, target_open, options.partial);
+  if (s.partiality_.part == PartSide::kNone) {
+    s.scale_ = choose_distance_scale(options.distance_scale, source_area, source.diameter, target_area, target.diameter);
+  } else {
+    s.scale_ = choose_partial_scale(source_area, source.diameter, target_area, target.diameter, s.partiality_.area_ratio);
+  }
+  if (s.scale_.used == DistanceScale::kUnits && s.partiality_.part == PartSide::kSource) {
+    // Profiles of a part and its whole (match_context.h): disks of the same radius in mesh
+    // units on both (the part's diameter is not the whole's).
+    s.profile_diameter_ = target.diameter * s.scale_.ratio;
+    s.target_profiles_ = std::make_shared<const std::vector<float>>(
+        disk_area_profiles(target.vertex_areas, target.rows, s.profile_diameter_));
+  }
   double ga_scale = 1.0;
   if (s.scale_.used == DistanceScale::kArea) {
     ga_scale = area_scale_ratio(source_area, s.ga_source_diameter(), target_area, s.ga_target_diameter());
+  } else if (s.scale_.used == DistanceScale::kUnits) {
+    ga_scale = s.ga_source_diameter() / s.ga_target_diameter();
   }
   s.match_diameter_ = s.ga_target_diameter() * ga_scale;
-  if (s.scale_.used == DistanceScale::kArea) {
+  if (s.scale_.used != DistanceScale::kDiameter) {
     s.scaled_target_ = SampleSet::from_rows(target.rows, target.samples.size(), target.diameter * s.scale_.ratio);
     s.scaled_ga_target_ = s.refined_ ? SampleSet::from_rows(s.ga_target_rows(), s.ga_target_->size(), s.match_diameter_)
                                      : *s.scaled_target_;
@@ -111,13 +162,26 @@ Matcher::Matcher(MatchSpace space, MatchOptions options) : space_(std::move(spac
   context_.tau = options_.tau;
   context_.locality = options_.locality;
   context_.target_scale = space_.scale().ratio;
+  context_.target_profiles = space_.target_profiles();
+  context_.profile_diameter = space_.profile_diameter();
 }
 
 Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape& target, MatchOptions options) {
   if (Status s = validate_options(options); !s) return s.error();
   auto space = MatchSpace::of_shapes(source, target, options);
   if (!space) return space.error();
-  return Matcher(std::move(*space), std::move(options));
+  if (space->partiality().part != PartSide::kTarget) {
+    return Matcher(std::move(*space), std::move(options));
+  }
+  // The target is the part: the match runs from the part onto the whole, and the result is
+  // turned back to the caller's direction (to_caller_direction).
+  const Partiality as_asked = space->partiality();
+  auto swapped = MatchSpace::of_shapes(target, source, options);
+  if (!swapped) return swapped.error();
+  Matcher matcher(std::move(*swapped), std::move(options));
+  matcher.swapped_ = true;
+  matcher.caller_partiality_ = as_asked;
+  return matcher;
 }
 
 Result<Matcher> Matcher::create(const SampleSet& source, const SampleSet& target, MatchOptions options) {
@@ -226,6 +290,12 @@ std::vector<std::uint32_t> Matcher::landmarks(const InitialStage& initial, Match
 Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage& initial, MatchResult& result,
                                                               ProgressSink* progress,
                                                               const CancelToken* cancel) const {
+  return genetic_algorithm(initial, result, progress, cancel, derive_seed(options_.seed, kGeneticStream));
+}
+
+Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage& initial, MatchResult& result,
+                                                              ProgressSink* progress, const CancelToken* cancel,
+                                                              std::uint64_t seed) const {
   const SampleSet& ga_source = space_.ga_source();
   const SampleSet& ga_target = space_.ga_target();
   const BijectionChoice& choice = initial.choice;
@@ -237,7 +307,7 @@ Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage
                                                           options_.selection.orientation_weight)
                               : std::vector<double>{};
   CorrespondenceProblem problem(ga_source, ga_target, chosen.pairs, context_.tau, orientation_cost);
-  auto run = run_genetic_algorithm(problem, options_.ga, derive_seed(options_.seed, kGeneticStream), context_.threads,
+  auto run = run_genetic_algorithm(problem, options_.ga, seed, context_.threads,
                                    Phase::kGeneticAlgorithm, progress, cancel);
   if (!run) return run.error();
   result.times.genetic_algorithm = since(t);
@@ -270,6 +340,12 @@ Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage
 
 Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, ProgressSink* progress,
                                        const CancelToken* cancel) const {
+  return adaptive(std::move(rows), result, progress, cancel, options_.adaptive_cycles, 0);
+}
+
+Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, ProgressSink* progress,
+                                       const CancelToken* cancel, std::uint32_t cycles,
+                                       std::uint32_t max_sweeps) const {
   if (!space_.target_shape()) return invalid_argument("adaptive sampling needs meshes, not only distance matrices");
   const PreparedShape& target = *space_.target_shape();
   const SampleSet& ga_source = space_.ga_source();
@@ -277,6 +353,7 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, P
   if (progress) progress->phase_started(Phase::kAdaptiveSampling);
   const auto t = Clock::now();
   AdaptiveSamplingOptions as_options = options_.adaptive_sampling;
+  if (max_sweeps > 0) as_options.max_sweeps = std::min(as_options.max_sweeps, max_sweeps);
   const std::size_t n = rows.n_rows();
   // The GA's map lives on the N target samples: re-assign it at once onto about
   // candidate_factor x N evenly spread vertices (candidate_refinement.h), then run adaptive
@@ -290,7 +367,7 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, P
   const auto local_weights = locality_weights(ga_source, context_.locality);
   std::vector<double> stages = options_.adaptive_stages;
   stages.push_back(context_.locality);
-  for (std::uint32_t cycle = 0; cycle < options_.adaptive_cycles; ++cycle) {
+  for (std::uint32_t cycle = 0; cycle < cycles; ++cycle) {
     if (options_.candidate_factor > 0) {
       auto refined = refine_on_candidates(ga_source, target.graph, match_diameter, rows, candidates, local_weights,
                                           options_.candidate_rounds, &space_.target_solver(), context_.threads, cancel);
@@ -330,6 +407,28 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, P
   return rows;
 }
 
+Status Matcher::dense_supported() const {
+  if (!swapped_) return Ok{};
+  return invalid_argument("dense map: the target is a part of the source, and a dense map from a whole onto its "
+                          "part is not supported; match the part onto the whole (swap the two meshes)");
+}
+
+void Matcher::to_caller_direction(MatchResult& result) const {
+  if (!swapped_) return;
+  for (Match& m : result.matches) std::swap(m.source_vertex, m.target_vertex);
+  for (auto& [s, t] : result.initial_bijection) std::swap(s, t);
+  // Vertices of the whole per sample of the part: not the caller's source order, so dropped.
+  for (ScreenedAlternative& a : result.alternatives) a.target_vertices.clear();
+  result.ga_target_samples.clear();
+  std::swap(result.source_extremities, result.target_extremities);
+  std::swap(result.source_shape, result.target_shape);
+  result.partial.part = part_side_name(caller_partiality_.part);
+  result.partial.source_openness = caller_partiality_.source_openness;
+  result.partial.target_openness = caller_partiality_.target_openness;
+  result.partial.area_ratio = caller_partiality_.area_ratio;
+  result.partial.reason = caller_partiality_.reason + "; matched from the part onto the whole, reported source to target";
+}
+
 void Matcher::to_original_ids(MatchResult& result) const {
   if (!space_.coarse()) return;
   for (Match& m : result.matches) {
@@ -345,63 +444,197 @@ void Matcher::to_original_ids(MatchResult& result) const {
   }
 }
 
-Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* cancel,
-                                 GeodesicRows* final_target_rows) const {
-  const auto t0 = Clock::now();
-  MatchResult result;
-  result.seed = options_.seed;
-  result.samples = space_.source().size();
-  auto initial = initial_bijection(result, progress, cancel);
-  if (!initial) return initial.error();
-  std::vector<std::uint32_t> pi;
-  if (options_.landmarks_only) {
-    pi = landmarks(*initial, result);
-  } else {
-    auto ga = genetic_algorithm(*initial, result, progress, cancel);
-    if (!ga) return ga.error();
-    pi = std::move(*ga);
+std::vector<std::size_t> Matcher::restart_starts(const InitialStage& initial, bool ambiguous) const {
+  std::vector<std::size_t> starts{initial.choice.chosen};
+  if (options_.restarts <= 1 || !(ambiguous || options_.restart_always)) return starts;
+  for (std::size_t k : initial.choice.finalists) {
+    if (starts.size() >= options_.restarts) break;
+    if (k != initial.choice.chosen) starts.push_back(k);
   }
+  while (starts.size() < options_.restarts) starts.push_back(initial.choice.chosen);
+  return starts;
+}
+
+void Matcher::select_alternative(const InitialStage& initial, MatchResult& result) const {
+  const BijectionCandidate& chosen = initial.chosen();
+  result.initial_bijection.clear();
+  for (const SamplePair& p : chosen.pairs) {
+    result.initial_bijection.emplace_back(space_.source().vertex(p.source), space_.target().vertex(p.target));
+  }
+  result.initial_bijection_d_iso = chosen.d_iso;
+  result.chosen_alternative = initial.choice.chosen;
+  for (ScreenedAlternative& a : result.alternatives) a.chosen = a.alternative == initial.choice.chosen;
+}
+
+Status Matcher::complete(std::vector<std::uint32_t> pi, MatchResult& result, bool keep_rows, GeodesicRows& rows,
+                         ProgressSink* progress, const CancelToken* cancel, bool ranking) const {
   const PreparedShape* target = space_.target_shape();
   result.source_shape.diameter = space_.source().diameter();
   result.target_shape.diameter = space_.plain_target().diameter();
-  if (target) {
-    result.geodesics = geodesic_method_name(options_.geodesics);
-    result.source_shape = {space_.source_shape()->report, space_.source_shape()->diameter};
-    result.target_shape = {target->report, target->diameter};
-    result.distance_scale = distance_scale_name(space_.scale().used);
-    result.distance_scale_ratio = space_.scale().ratio;
-    if (space_.scale().fell_back) result.warnings.push_back(space_.scale().warning);
-    to_original_ids(result);
-    // Target rows in match order: row i belongs to the target vertex of match i (what adaptive
-    // sampling starts from and the caller may evaluate with; N full rows, so only when read).
-    const GeodesicRows& target_rows = space_.ga_target_rows();
-    GeodesicRows rows(target_rows.n_vertices());
-    const bool adapt = options_.adaptive && !options_.landmarks_only;
-    for (std::size_t i = 0; (adapt || final_target_rows) && i < pi.size(); ++i) {
-      const auto src = target_rows.row(pi[i]);
-      auto dst = rows.append(target_rows.source(pi[i]));
-      std::copy(src.begin(), src.end(), dst.begin());
+  if (!target) return Ok{};
+  result.geodesics = geodesic_method_name(options_.geodesics);
+  result.source_shape = {space_.source_shape()->report, space_.source_shape()->diameter};
+  result.target_shape = {target->report, target->diameter};
+  result.distance_scale = distance_scale_name(space_.scale().used);
+  result.distance_scale_ratio = space_.scale().ratio;
+  if (space_.scale().fell_back) result.warnings.push_back(space_.scale().warning);
+  to_original_ids(result);
+  // Target rows in match order: row i belongs to the target vertex of match i (what adaptive
+  // sampling starts from and the caller may evaluate with; N full rows, so only when read).
+  const GeodesicRows& target_rows = space_.ga_target_rows();
+  rows = GeodesicRows(target_rows.n_vertices());
+  const bool adapt = options_.adaptive && !options_.landmarks_only && !(ranking && options_.restart_sweeps == 0);
+  for (std::size_t i = 0; (adapt || keep_rows) && i < pi.size(); ++i) {
+    const auto src = target_rows.row(pi[i]);
+    auto dst = rows.append(target_rows.source(pi[i]));
+    std::copy(src.begin(), src.end(), dst.begin());
+  }
+  if (adapt) {
+    auto adapted = ranking ? adaptive(std::move(rows), result, nullptr, cancel, 1, options_.restart_sweeps)
+                           : adaptive(std::move(rows), result, progress, cancel);
+    if (!adapted) return adapted.error();
+    rows = std::move(*adapted);
+  }
+  if (space_.partiality().part == PartSide::kSource && rows.n_rows() == pi.size() && !space_.coarse()) {
+    result.partial.uncovered_vertices = uncovered_samples(target->samples, rows);
+  }
+  if (result.orientation_used && !options_.landmarks_only) {
+    const PreparedShape& source = *space_.source_shape();
+    std::vector<std::uint32_t> target_of(result.matches.size());
+    for (std::size_t i = 0; i < target_of.size(); ++i) target_of[i] = result.matches[i].target_vertex;
+    result.orientation_score = orientation_consistency(source.mesh, source.normals, source.samples, target->mesh,
+                                                       target->normals, target_of);
+    if (result.orientation_score < 0.5) {
+      result.warnings.push_back("the map reverses orientation (score " + std::to_string(result.orientation_score) +
+                                "): it is probably mirrored left to right");
     }
-    if (adapt) {
-      auto adapted = adaptive(std::move(rows), result, progress, cancel);
-      if (!adapted) return adapted.error();
-      rows = std::move(*adapted);
+  }
+  return Ok{};
+}
+
+double Matcher::objective(const MatchResult& result, const GeodesicRows& rows) const {
+  const SampleSet& ga_source = space_.ga_source();
+  const auto weights = locality_weights(ga_source, context_.locality);
+  const std::vector<std::uint32_t>& pi = result.ga_target_samples;
+  const PreparedShape* source = space_.source_shape();
+  const PreparedShape* target = space_.target_shape();
+  if (!source || !target) return weighted_map_d_iso(ga_source, space_.ga_target(), pi, weights);
+  const std::vector<float>& source_profiles = source->sample_profiles;
+  const std::vector<float>& target_profiles = context_.target_profiles ? *context_.target_profiles : target->sample_profiles;
+  if (result.adaptive && rows.n_rows() == ga_source.size()) {
+    // The ranking rows are of the GA's distances; the profiles' radii, of the shape's diameter
+    // at the matching scale (as the samples' were computed).
+    const double profile_diameter = context_.target_profiles ? context_.profile_diameter : target->diameter;
+    return weighted_map_d_iso(ga_source, rows, space_.match_diameter(), weights) +
+           options_.selection.area_weight *
+               disk_profile_mismatch(source_profiles, disk_area_profiles(target->vertex_areas, rows, profile_diameter));
+  }
+  const std::size_t radii = std::size(kDiskProfileRadii);
+  std::vector<float> mapped;
+  mapped.reserve(pi.size() * radii);
+  for (std::uint32_t j : pi) {
+    const auto first = target_profiles.begin() + static_cast<std::ptrdiff_t>(j * radii);
+    mapped.insert(mapped.end(), first, first + static_cast<std::ptrdiff_t>(radii));
+  }
+  return weighted_map_d_iso(ga_source, space_.ga_target(), pi, weights) +
+         options_.selection.area_weight * disk_profile_mismatch(source_profiles, mapped);
+}
+
+Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* cancel,
+                                 GeodesicRows* final_target_rows) const {
+  const auto t0 = Clock::now();
+  MatchResult base;
+  base.seed = options_.seed;
+  base.samples = space_.source().size();
+  const Partiality& partiality = space_.partiality();
+  base.partial.mode = partial_mode_name(options_.partial);
+  base.partial.part = part_side_name(partiality.part);
+  base.partial.source_openness = partiality.source_openness;
+  base.partial.target_openness = partiality.target_openness;
+  base.partial.area_ratio = partiality.area_ratio;
+  base.partial.reason = partiality.reason;
+  auto initial = initial_bijection(base, progress, cancel);
+  if (!initial) return initial.error();
+  GeodesicRows rows;
+  MatchResult result;
+  if (options_.landmarks_only) {
+    result = std::move(base);
+    auto pi = landmarks(*initial, result);
+    if (Status s = complete(std::move(pi), result, final_target_rows != nullptr, rows, progress, cancel); !s) {
+      return s.error();
     }
-    if (result.orientation_used && !options_.landmarks_only) {
-      const PreparedShape& source = *space_.source_shape();
-      std::vector<std::uint32_t> target_of(result.matches.size());
-      for (std::size_t i = 0; i < target_of.size(); ++i) target_of[i] = result.matches[i].target_vertex;
-      result.orientation_score = orientation_consistency(source.mesh, source.normals, source.samples, target->mesh,
-                                                         target->normals, target_of);
-      if (result.orientation_score < 0.5) {
-        result.warnings.push_back("the map reverses orientation (score " + std::to_string(result.orientation_score) +
-                                  "): it is probably mirrored left to right");
+  } else {
+    // One run, or restarts from the finalists of phi (MatchOptions::restarts); the lowest
+    // objective is kept.
+    const auto starts = restart_starts(*initial, base.ambiguous_symmetry);
+    std::vector<RestartRun> runs;
+    std::vector<MatchResult> after_ga;
+    std::vector<std::vector<std::uint32_t>> maps, run_targets;
+    GeodesicRows kept_rows;
+    double best = std::numeric_limits<double>::infinity(), ga_seconds = 0, as_seconds = 0;
+    std::size_t kept = 0;
+    for (std::size_t r = 0; r < starts.size(); ++r) {
+      InitialStage stage = *initial;
+      stage.choice.chosen = starts[r];
+      MatchResult attempt = base;
+      if (r > 0) select_alternative(stage, attempt);
+      const std::uint64_t seed =
+          r == 0 ? derive_seed(options_.seed, kGeneticStream) : derive_seed(derive_seed(options_.seed, kRestartStream), r);
+      auto ga = genetic_algorithm(stage, attempt, progress, cancel, seed);
+      if (!ga) return ga.error();
+      ga_seconds += attempt.times.genetic_algorithm;
+      if (starts.size() == 1) {
+        result = std::move(attempt);
+        if (Status s = complete(std::move(*ga), result, final_target_rows != nullptr, rows, progress, cancel); !s) {
+          return s.error();
+        }
+        as_seconds = result.times.adaptive_sampling;
+        runs.push_back({starts[r], seed, objective(result, rows), result.d_iso, 1.0});
+        break;
+      }
+      // Ranked on a short run: re-assignment and a few adaptive-sampling sweeps.
+      MatchResult probe = attempt;
+      GeodesicRows probe_rows;
+      if (Status s = complete(*ga, probe, true, probe_rows, progress, cancel, true); !s) return s.error();
+      as_seconds += probe.times.adaptive_sampling;
+      const double value = objective(probe, probe_rows);
+      runs.push_back({starts[r], seed, value, probe.d_iso, 1.0});
+      std::vector<std::uint32_t> targets;
+      for (const Match& m : probe.matches) targets.push_back(m.target_vertex);
+      run_targets.push_back(std::move(targets));
+      after_ga.push_back(std::move(attempt));
+      maps.push_back(std::move(*ga));
+      if (value < best) {
+        best = value;
+        kept = r;
+        kept_rows = std::move(probe_rows);
       }
     }
-    if (final_target_rows) *final_target_rows = std::move(rows);
+    if (starts.size() > 1) {
+      // Agreement with the kept run's ranking map, by target distance from its rows.
+      const double radius = kAgreementRadius * space_.ga_target_diameter();
+      for (std::size_t r = 0; r < runs.size() && kept_rows.n_rows() == run_targets[r].size(); ++r) {
+        std::size_t agree = 0;
+        for (std::size_t i = 0; i < run_targets[r].size(); ++i) agree += kept_rows.row(i)[run_targets[r][i]] <= radius;
+        runs[r].agreement = static_cast<double>(agree) / static_cast<double>(std::max<std::size_t>(1, run_targets[r].size()));
+      }
+      result = std::move(after_ga[kept]);
+      if (Status s = complete(std::move(maps[kept]), result, final_target_rows != nullptr, rows, progress, cancel); !s) {
+        return s.error();
+      }
+      as_seconds += result.times.adaptive_sampling;
+    }
+    result.kept_restart = kept;
+    result.objective = rows.n_rows() == result.matches.size() || starts.size() == 1 ? objective(result, rows) : best;
+    result.restarts = std::move(runs);
+    result.times.genetic_algorithm = ga_seconds;
+    result.times.adaptive_sampling = as_seconds;
   }
+  if (final_target_rows) *final_target_rows = swapped_ ? GeodesicRows{} : std::move(rows);
+  to_caller_direction(result);
   result.outlier_factor = options_.outlier_factor;
   result.outliers = mark_outliers(result.matches, options_.outlier_factor);
+  assess_confidence(result);
   result.times.total = since(t0);
   return result;
 }

@@ -413,13 +413,22 @@ TEST(Correspondence, AreaScaleFallsBackToDiametersWhenTheAreasDisagree) {
   }
   ASSERT_LT(kept.size(), pair.target.triangles.size() * 3 / 4);
   pair.target.triangles = kept;
-  auto r = match_meshes(pair.source, pair.target, with_samples(30));
+  // Partial matching off: the areas disagree, and the paper's normalisation is kept.
+  MatchOptions off = with_samples(30);
+  off.partial = PartialMode::kOff;
+  auto r = match_meshes(pair.source, pair.target, off);
   ASSERT_TRUE(r) << r.error().message;
   EXPECT_EQ(r->distance_scale, "diameter");
   EXPECT_EQ(r->distance_scale_ratio, 1.0);
+  EXPECT_EQ(r->partial.part, "none");
   bool said = false;
   for (const auto& w : r->warnings) said = said || w.find("partial") != std::string::npos;
   EXPECT_TRUE(said);
+  // By default the cut target is found to be the part, and distances are compared in mesh units.
+  auto automatic = match_meshes(pair.source, pair.target, with_samples(30));
+  ASSERT_TRUE(automatic) << automatic.error().message;
+  EXPECT_EQ(automatic->partial.part, "target");
+  EXPECT_EQ(automatic->distance_scale, "units");
 }
 
 TEST(Correspondence, AreaScaleCountsOnlyTheMatchedComponent) {
@@ -457,6 +466,7 @@ TEST(Correspondence, AmbiguousChoicesOfPhiAreScreened) {
   options.adaptive = false;
   options.selection.finalist_ratio = 100;     // several finalists
   options.selection.ambiguity_threshold = 100;  // every choice counts as ambiguous
+  options.restarts = 1;                          // the screened choice itself, not restarts
   auto screened = match_meshes(pair.source, pair.target, options);
   ASSERT_TRUE(screened) << screened.error().message;
   ASSERT_GE(screened->alternatives.size(), 2u);

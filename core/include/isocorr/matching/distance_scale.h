@@ -14,9 +14,11 @@ namespace isocorr {
 enum class DistanceScale {
   kDiameter,  // each shape by its own reference diameter (the paper)
   kArea,      // the target's distances rescaled so that both surfaces have the same area
+  kUnits,     // both shapes by the source's diameter: distances compared in mesh units (a part
+              // and its whole, assumed to be in the same units; chosen by partial matching)
 };
 
-// Parses "area" / "diameter"; false for anything else.
+// Parses "area" / "diameter" (kUnits is chosen by partial matching, not asked); false otherwise.
 bool parse_distance_scale(const std::string& name, DistanceScale& out);
 const char* distance_scale_name(DistanceScale scale);
 
@@ -43,5 +45,14 @@ double area_scale_ratio(double source_area, double source_diameter, double targe
 // `warning` says so. kDiameter: ratio 1. O(1).
 ScaleChoice choose_distance_scale(DistanceScale scale, double source_area, double source_diameter,
                                   double target_area, double target_diameter);
+
+// The scale of a part and its whole (kUnits): ratio = source_diameter / target_diameter, so that
+// target distances are divided by the source's diameter too. The units are trusted when the
+// part's area is between kPartAreaMin and 1.25 of the whole's (a part in other units, mm
+// against m, lies far outside); otherwise the area scale is tried as choose_distance_scale
+// does, with a warning. `part_area_ratio` = part area / whole area. O(1).
+inline constexpr double kPartAreaMin = 0.05;
+ScaleChoice choose_partial_scale(double source_area, double source_diameter, double target_area,
+                                 double target_diameter, double part_area_ratio);
 
 }  // namespace isocorr

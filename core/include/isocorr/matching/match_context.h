@@ -3,6 +3,9 @@
 // stage's own options carry a copy that someone must remember to overwrite.
 #pragma once
 
+#include <memory>
+#include <vector>
+
 namespace isocorr {
 
 struct MatchContext {
@@ -18,6 +21,12 @@ struct MatchContext {
   // The factor the target's diameter is multiplied by to compare its distances with the
   // source's (distance_scale.h; 1 under the paper's diameter normalisation). > 0.
   double target_scale = 1.0;
+  // The disk-area profiles (disk_area_profile.h) the stages compare, when not the shapes' own:
+  // for a part and its whole, the target's recomputed with profile_diameter so that the disks
+  // have the same radii in mesh units on both. Null: each shape's own sample_profiles (radii by
+  // its own diameter).
+  std::shared_ptr<const std::vector<float>> target_profiles;
+  double profile_diameter = 0;  // the target diameter new target profiles are computed with
 };
 
 }  // namespace isocorr

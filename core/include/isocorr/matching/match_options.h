@@ -12,6 +12,7 @@
 #include "isocorr/geodesics/distance_solver.h"
 #include "isocorr/matching/genetic_algorithm.h"
 #include "isocorr/matching/initial_bijection.h"
+#include "isocorr/matching/partiality.h"
 #include "isocorr/util/status.h"
 
 namespace isocorr {
@@ -31,6 +32,10 @@ struct MatchOptions {
   // so both surfaces have the same area, for phi, the GA and adaptive sampling (the reported
   // D_iso stays the paper's, each shape by its own diameter); kDiameter is the paper's.
   DistanceScale distance_scale = DistanceScale::kArea;
+  // Partial matching (partiality.h): when one shape is a part of the other, their distances
+  // are compared in mesh units (distance_scale.h kUnits), not by the area or diameter a part
+  // does not share with its whole.
+  PartialMode partial = PartialMode::kAuto;
 
   // The stages, in order, each with its own options.
   InitialBijectionOptions initial;  // phi: the extremities' small GA and its alternatives
@@ -49,6 +54,17 @@ struct MatchOptions {
   std::vector<double> adaptive_stages;
   // Re-assignment then adaptive sampling, this many times (1 to 10).
   std::uint32_t adaptive_cycles = 2;
+  // Restarts: when the choice of phi is ambiguous (its runner-up within the selection's
+  // ambiguity threshold), the GA runs from each of up to `restarts` starts — the chosen phi,
+  // then the other finalists in rank order, then the chosen phi again — each from its own
+  // derived seed, followed by re-assignment and `restart_sweeps` sweeps of adaptive sampling;
+  // the start with the lowest objective (the locality-weighted D_iso plus the selection's area
+  // term) is kept and completed, and how far the runs agree goes into the result's confidence.
+  // restart_always: every pair, not only ambiguous ones. restarts 1 to 16 (1: a single run);
+  // restart_sweeps 1 to 100.
+  std::uint32_t restarts = 3;
+  std::uint32_t restart_sweeps = 5;
+  bool restart_always = false;
   double outlier_factor = 0;       // > 0: mark matches with d_iso above this x the mean (3 in the
                                    // author's code); 0 keeps every match unmarked
 

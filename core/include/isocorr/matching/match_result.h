@@ -44,6 +44,34 @@ struct ScreenedAlternative {
   std::vector<std::uint32_t> target_vertices;  // screened map, one per source sample (may be empty)
 };
 
+// Whether the pair was matched as a part and its whole (partiality.h).
+struct PartialReport {
+  std::string mode = "auto";    // as asked: auto, on, off
+  std::string part = "none";    // which shape is the part: none, source, target
+  double source_openness = 0, target_openness = 0;  // boundary length / sqrt(area)
+  double area_ratio = 1;        // part area / whole area, mesh units
+  std::string reason;           // one sentence
+  // Samples of the whole (the full shape's own, vertex ids) that no match lies near: the
+  // region the part does not cover. Empty unless part != none and the map was completed.
+  std::vector<std::uint32_t> uncovered_vertices;
+};
+
+// One run of the GA and adaptive sampling among the restarts (MatchOptions::restarts).
+struct RestartRun {
+  std::size_t alternative = 0;  // the alternative of phi it started from
+  std::uint64_t ga_seed = 0;    // the seed of its GA (derived from the match's seed)
+  double objective = 0;         // locality-weighted D_iso + area term of its final map; lower wins
+  double d_iso = 0;             // Eq. 1 over its final map
+  double agreement = 1;         // share of its matches within 0.05 (normalised) of the kept run's
+};
+
+// Whether the result can be relied on (confidence.h), from what the matcher knows.
+struct Confidence {
+  bool reliable = true;
+  double score = 1;                  // in [0, 1]
+  std::vector<std::string> reasons;  // one sentence per signal against the map
+};
+
 struct MatchResult {
   std::vector<Match> matches;        // one per source sample, in sampling order
   // The GA's (refined) map before adaptive sampling: target sample index of each match.
@@ -88,6 +116,12 @@ struct MatchResult {
   std::size_t samples = 0;
   double outlier_factor = 0;         // as asked; 0 = no outlier marking
   std::size_t outliers = 0;          // matches marked as outliers
+  PartialReport partial;
+  // The runs made (one unless restarted) and which was kept; objective of the kept run.
+  std::vector<RestartRun> restarts;
+  std::size_t kept_restart = 0;
+  double objective = 0;
+  Confidence confidence;
   PhaseTimes times;
 };
 

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <vector>
 
@@ -23,6 +24,7 @@
 #include "isocorr/matching/match_context.h"
 #include "isocorr/matching/match_options.h"
 #include "isocorr/matching/match_result.h"
+#include "isocorr/matching/partiality.h"
 #include "isocorr/util/progress.h"
 #include "isocorr/sampling/sample_set.h"
 #include "isocorr/sampling/shape_preparation.h"
@@ -55,6 +57,12 @@ class MatchSpace {
   // A shape is a coarse copy: its vertex ids map to the mesh's own through original_vertex.
   bool coarse() const { return coarse_; }
   const ScaleChoice& scale() const { return scale_; }
+  // Whether one shape is a part of the other (partiality.h; shapes only, else none).
+  const Partiality& partiality() const { return partiality_; }
+  // The target samples' disk-area profiles when not the shape's own (match_context.h; partial
+  // pairs), else null, and the diameter their radii are fractions of.
+  const std::shared_ptr<const std::vector<float>>& target_profiles() const { return target_profiles_; }
+  double profile_diameter() const { return profile_diameter_; }
 
   const SampleSet& source() const { return *source_; }
   const SampleSet& target() const { return scaled_target_ ? *scaled_target_ : *target_; }
@@ -88,6 +96,9 @@ class MatchSpace {
   std::optional<SampleSet> scaled_target_, scaled_ga_target_;
   bool refined_ = false, coarse_ = false;
   ScaleChoice scale_;
+  Partiality partiality_;
+  std::shared_ptr<const std::vector<float>> target_profiles_;
+  double profile_diameter_ = 0;
   double match_diameter_ = 0;
 };
 
@@ -105,13 +116,22 @@ class Matcher {
   static Result<Matcher> create(const PreparedShape& source, const PreparedShape& target, MatchOptions options);
   static Result<Matcher> create(const SampleSet& source, const SampleSet& target, MatchOptions options);
 
+  // The space the match runs in. When swapped(), the target was found to be a part of the
+  // source (partiality.h) and the match runs from it onto the source: the space's source is the
+  // caller's target. Results are always in the caller's direction.
   const MatchSpace& space() const { return space_; }
+  bool swapped() const { return swapped_; }
+  // Whether a dense map (dense_map.h) can follow this match: kInvalidArgument, saying why and
+  // what to do, when swapped() (a dense map from a whole onto its part). O(1).
+  Status dense_supported() const;
   const MatchOptions& options() const { return options_; }
   const MatchContext& context() const { return context_; }
 
   // Every stage, in order, then orientation check and outlier marking. `final_target_rows`
   // (optional, shapes only) receives the rows of the final target vertices of the GA's
-  // distances, in match order, for an evaluation without further distance runs. Vertex ids in
+  // distances, in match order, for an evaluation without further distance runs (left empty
+  // when swapped(): then the matches are one per sample of the target, the part, and their
+  // source vertices are the ones adaptive sampling moved). Vertex ids in
   // the result are always the original meshes'. kCancelled / kDeadlineExceeded on a stop
   // request; kInvalidArgument from a stage's checks.
   Result<MatchResult> run(ProgressSink* progress = nullptr, const CancelToken* cancel = nullptr,
@@ -135,15 +155,40 @@ class Matcher {
   // matches' targets and d_iso. Shapes only. O(cycles (rounds N^2 C + sweeps N (C N + N^2))).
   Result<GeodesicRows> adaptive(GeodesicRows rows, MatchResult& result, ProgressSink* progress,
                                 const CancelToken* cancel) const;
+  // The same with `cycles` cycles and at most `max_sweeps` sweeps per run (0: as the options say).
+  Result<GeodesicRows> adaptive(GeodesicRows rows, MatchResult& result, ProgressSink* progress,
+                                const CancelToken* cancel, std::uint32_t cycles, std::uint32_t max_sweeps) const;
 
  private:
   Matcher(MatchSpace space, MatchOptions options);
   // Vertex ids of coarse copies replaced by the meshes' own, everywhere in the result.
   void to_original_ids(MatchResult& result) const;
+  // When swapped(): the result's sides exchanged back to the caller's source -> target.
+  void to_caller_direction(MatchResult& result) const;
+  // The GA stage from an explicit seed (restarts).
+  Result<std::vector<std::uint32_t>> genetic_algorithm(const InitialStage& initial, MatchResult& result,
+                                                       ProgressSink* progress, const CancelToken* cancel,
+                                                       std::uint64_t seed) const;
+  // The alternatives of phi the runs start from: the chosen one, then (restarts) the others.
+  std::vector<std::size_t> restart_starts(const InitialStage& initial, bool ambiguous) const;
+  // The result's phi fields set to initial's chosen alternative.
+  void select_alternative(const InitialStage& initial, MatchResult& result) const;
+  // After phi and the GA (or landmarks): shapes and scale into the result, then adaptive
+  // sampling and the orientation check; `rows` receives the final target rows in match order
+  // when adaptive sampling ran or keep_rows.
+  // `ranking`: the short run restarts are ranked by (one cycle, restart_sweeps sweeps).
+  Status complete(std::vector<std::uint32_t> pi, MatchResult& result, bool keep_rows, GeodesicRows& rows,
+                  ProgressSink* progress, const CancelToken* cancel, bool ranking = false) const;
+  // What restarts are ranked by: the locality-weighted D_iso of the final map (from `rows`
+  // after adaptive sampling, else on the samples: the same whether or not the caller asked for
+  // rows) plus the selection's area term. O(N^2), plus O(N V) for the profiles from rows.
+  double objective(const MatchResult& result, const GeodesicRows& rows) const;
 
   MatchSpace space_;
   MatchOptions options_;
   MatchContext context_;
+  bool swapped_ = false;
+  Partiality caller_partiality_;  // when swapped_: the partiality as the caller's pair has it
 };
 
 }  // namespace isocorr

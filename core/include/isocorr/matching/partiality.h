@@ -1,0 +1,56 @@
+// Whether one shape of a pair is (likely) only part of the other: a range view, a plane cut,
+// a scan with holes, matched against a complete template (the paper's Sec. 7.5.2 setting).
+//
+// A complete surface has no boundary, or only the small holes of a real mesh (eye sockets, a
+// mouth); a part has a boundary as long as its cuts and holes. Boundary length over the square
+// root of the area is independent of the scale and of the resolution, so one threshold serves
+// every pair: closed meshes of the benchmark sets lie below 0.16, every partial source above
+// 3 (the measurements are in docs/algorithm.md).
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "isocorr/mesh/edge_graph.h"
+#include "isocorr/mesh/mesh.h"
+
+namespace isocorr {
+
+struct SurfaceOpenness {
+  double area = 0;             // of the largest component, mesh units squared
+  double boundary_length = 0;  // total length of its boundary edges (one face), mesh units
+  double openness = 0;         // boundary_length / sqrt(area); 0 for a closed surface
+  std::vector<std::uint32_t> boundary_vertices;  // of the largest component, ascending
+};
+
+// Boundary and area of the largest component (graph.component_labels() == 0). O(F log F).
+SurfaceOpenness surface_openness(const TriangleMesh& mesh, const EdgeGraph& graph);
+
+// A surface at least this open is treated as a part (a cut, a range view, large holes).
+inline constexpr double kOpenSurface = 0.5;
+
+enum class PartialMode {
+  kAuto,  // partial matching when exactly one shape is open (or both, one much smaller)
+  kOn,    // always: the more open shape (ties: the smaller) is the part
+  kOff,   // never: the complete-pair pipeline
+};
+// Parses "auto" / "on" / "off"; false for anything else.
+bool parse_partial_mode(const std::string& name, PartialMode& out);
+const char* partial_mode_name(PartialMode mode);
+
+enum class PartSide { kNone, kSource, kTarget };
+const char* part_side_name(PartSide side);  // "none" / "source" / "target"
+
+struct Partiality {
+  PartSide part = PartSide::kNone;
+  double source_openness = 0, target_openness = 0;
+  double area_ratio = 1;  // part area / whole area in mesh units (source / target when none)
+  std::string reason;     // one sentence: why the pair is, or is not, partial
+};
+
+// Decides from the two surfaces' openness and areas. Under kAuto both shapes open means two
+// scans: partial only when one has under 0.8 of the other's area. O(1).
+Partiality detect_partiality(const SurfaceOpenness& source, const SurfaceOpenness& target, PartialMode mode);
+
+}  // namespace isocorr

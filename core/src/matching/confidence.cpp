@@ -1,0 +1,84 @@
+#include "isocorr/matching/confidence.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace isocorr {
+namespace {
+
+double clamp01(double x) { return std::clamp(x, 0.0, 1.0); }
+
+std::string format(const char* pattern, double a, double b = 0) {
+  char text[240];
+  std::snprintf(text, sizeof text, pattern, a, b);
+  return text;
+}
+
+}  // namespace
+
+void assess_confidence(MatchResult& r) {
+  Confidence c;
+  // Orientation: 1 at 0.9 and above, 0 at 0.5 (as likely mirrored as not).
+  if (!r.orientation_used || std::isnan(r.orientation_score)) {
+    c.score *= 0.8;
+    c.reasons.push_back("orientation unknown (a mesh without a trusted inside and outside): a left-right mirrored map "
+                        "cannot be ruled out");
+  } else {
+    const double o = r.orientation_score;
+    const double f = clamp01((o - 0.5) / 0.4);
+    if (f < 1) {
+      c.score *= f;
+      c.reasons.push_back(format("orientation kept by %.0f%% of neighbour triples (correct maps keep 80%% and more)",
+                                 100 * o));
+    }
+    if (o < kReliableOrientation) c.reliable = false;
+  }
+  // Distortion: 1 up to 0.03, 0 at 2 x kReliableDistortion.
+  {
+    const double f = clamp01((2 * kReliableDistortion - r.d_iso) / (2 * kReliableDistortion - 0.03));
+    if (f < 1) {
+      c.score *= f;
+      c.reasons.push_back(format("distortion D_iso %.3f (correct maps stay below 0.03, of a part below 0.055)", r.d_iso));
+    }
+    if (r.d_iso > kReliableDistortion) c.reliable = false;
+  }
+  // Restarts: every other run that came near the kept one's objective and ended elsewhere.
+  if (r.restarts.size() > 1) {
+    const double kept = r.restarts[r.kept_restart].objective;
+    double worst = 1;
+    const RestartRun* tie = nullptr;
+    for (std::size_t k = 0; k < r.restarts.size(); ++k) {
+      const RestartRun& run = r.restarts[k];
+      if (k == r.kept_restart || !(kept > 0)) continue;
+      const double gap = (run.objective - kept) / kept;
+      if (!(gap <= kNearObjective)) continue;
+      const double closeness = 1 - std::max(0.0, gap) / kNearObjective;
+      worst = std::min(worst, 1 - (1 - run.agreement) * closeness);
+      if (gap <= kTiedObjective && run.agreement < kRestartAgreement && (!tie || run.agreement < tie->agreement)) {
+        tie = &run;
+      }
+    }
+    if (worst < 1) {
+      c.score *= worst;
+      if (!tie) {
+        c.reasons.push_back("a restart from another initial bijection came within 5% of the kept map's objective with "
+                            "a different map");
+      }
+    }
+    if (tie) {
+      c.reliable = false;
+      c.reasons.push_back(format("a restart from another initial bijection ties with the kept map (objective within "
+                                 "%.1f%%) but agrees with it on only %.0f%% of the matches",
+                                 100 * (tie->objective - kept) / kept, 100 * tie->agreement));
+    }
+  } else if (r.ambiguous_symmetry) {
+    c.score *= 0.5;
+    c.reliable = false;
+    c.reasons.push_back("the choice of the initial bijection was ambiguous and no restarts settled it (restarts 1)");
+  }
+  c.score = clamp01(c.score);
+  r.confidence = std::move(c);
+}
+
+}  // namespace isocorr

@@ -1,0 +1,122 @@
+#include "isocorr/matching/partiality.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <utility>
+
+#include "isocorr/util/vec3.h"
+
+namespace isocorr {
+
+SurfaceOpenness surface_openness(const TriangleMesh& mesh, const EdgeGraph& graph) {
+  SurfaceOpenness out;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
+  edges.reserve(3 * mesh.n_faces());
+  for (const Triangle& t : mesh.triangles) {
+    if (!graph.in_largest_component(t[0])) continue;
+    const Vec3 n = cross(sub(mesh.positions[t[1]], mesh.positions[t[0]]), sub(mesh.positions[t[2]], mesh.positions[t[0]]));
+    out.area += 0.5 * std::sqrt(dot(n, n));
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::uint32_t a = t[c], b = t[(c + 1) % 3];
+      if (a != b) edges.emplace_back(std::min(a, b), std::max(a, b));
+    }
+  }
+  std::sort(edges.begin(), edges.end());
+  for (std::size_t k = 0; k < edges.size();) {
+    std::size_t e = k + 1;
+    while (e < edges.size() && edges[e] == edges[k]) ++e;
+    if (e - k == 1) {
+      const auto [a, b] = edges[k];
+      const Vec3 d = sub(mesh.positions[a], mesh.positions[b]);
+      out.boundary_length += std::sqrt(dot(d, d));
+      out.boundary_vertices.push_back(a);
+      out.boundary_vertices.push_back(b);
+    }
+    k = e;
+  }
+  std::sort(out.boundary_vertices.begin(), out.boundary_vertices.end());
+  out.boundary_vertices.erase(std::unique(out.boundary_vertices.begin(), out.boundary_vertices.end()),
+                              out.boundary_vertices.end());
+  out.openness = out.area > 0 ? out.boundary_length / std::sqrt(out.area) : 0.0;
+  return out;
+}
+
+bool parse_partial_mode(const std::string& name, PartialMode& out) {
+  if (name == "auto") {
+    out = PartialMode::kAuto;
+  } else if (name == "on") {
+    out = PartialMode::kOn;
+  } else if (name == "off") {
+    out = PartialMode::kOff;
+  } else {
+    return false;
+  }
+  return true;
+}
+
+const char* partial_mode_name(PartialMode mode) {
+  switch (mode) {
+    case PartialMode::kAuto: return "auto";
+    case PartialMode::kOn: return "on";
+    case PartialMode::kOff: return "off";
+  }
+  return "auto";
+}
+
+const char* part_side_name(PartSide side) {
+  switch (side) {
+    case PartSide::kNone: return "none";
+    case PartSide::kSource: return "source";
+    case PartSide::kTarget: return "target";
+  }
+  return "none";
+}
+
+Partiality detect_partiality(const SurfaceOpenness& source, const SurfaceOpenness& target, PartialMode mode) {
+  Partiality p;
+  p.source_openness = source.openness;
+  p.target_openness = target.openness;
+  p.area_ratio = target.area > 0 ? source.area / target.area : 1.0;
+  const bool source_open = source.openness >= kOpenSurface, target_open = target.openness >= kOpenSurface;
+  // The more open shape is the part; on a tie the smaller one.
+  const bool source_more = source.openness != target.openness ? source.openness > target.openness
+                                                              : source.area < target.area;
+  char text[240];
+  auto describe = [&](PartSide side, const char* why) {
+    p.part = side;
+    if (side != PartSide::kNone) {
+      const SurfaceOpenness& part = side == PartSide::kSource ? source : target;
+      const SurfaceOpenness& whole = side == PartSide::kSource ? target : source;
+      p.area_ratio = whole.area > 0 ? part.area / whole.area : 1.0;
+    }
+    std::snprintf(text, sizeof text, "%s (boundary / sqrt(area): source %.2f, target %.2f; open above %.2f)", why,
+                  source.openness, target.openness, kOpenSurface);
+    p.reason = text;
+  };
+  if (mode == PartialMode::kOff) {
+    describe(PartSide::kNone, "partial matching off");
+  } else if (mode == PartialMode::kOn) {
+    describe(source_more ? PartSide::kSource : PartSide::kTarget,
+             source_more ? "partial matching on: the source is the part" : "partial matching on: the target is the part");
+  } else if (source_open != target_open) {
+    describe(source_open ? PartSide::kSource : PartSide::kTarget,
+             source_open ? "the source is open, the target closed: the source is likely a part of the target"
+                         : "the target is open, the source closed: the target is likely a part of the source");
+  } else if (source_open && target_open) {
+    const double smaller = std::min(source.area, target.area), larger = std::max(source.area, target.area);
+    if (larger > 0 && smaller < 0.8 * larger) {
+      const bool source_smaller = source.area < target.area;
+      describe(source_smaller ? PartSide::kSource : PartSide::kTarget,
+               source_smaller ? "both shapes are open and the source has under 0.8 of the target's area: the source is the part"
+                              : "both shapes are open and the target has under 0.8 of the source's area: the target is the part");
+    } else {
+      describe(PartSide::kNone, "both shapes are open and of similar area: matched as a complete pair");
+    }
+  } else {
+    describe(PartSide::kNone, "both shapes are closed or nearly so");
+  }
+  return p;
+}
+
+}  // namespace isocorr
