@@ -26,6 +26,9 @@ add_executable(isocorr_core_tests
   core/util/parallel_test.cpp
   core/matching/distance_scale_test.cpp
   core/matching/locality_weights_test.cpp
+  core/matching/partiality_test.cpp
+  core/matching/confidence_test.cpp
+  core/matching/partial_matching_test.cpp
   core/mesh/vertex_clustering_test.cpp
   core/real_data_test.cpp
   core/regression_corpus_test.cpp

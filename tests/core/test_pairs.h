@@ -4,6 +4,10 @@
 #include "isocorr/evaluation/evaluation.h"
 #include "isocorr/mesh/procedural_shapes.h"
 
+#include <algorithm>
+#include <cstdint>
+#include <vector>
+
 namespace isocorr::testing {
 
 struct ShapePair {
@@ -28,6 +32,42 @@ inline ShapePair posed_creatures(unsigned level = 4, double pose_a = 0.0, double
   p.target = make_creature({.subdivisions = level, .pose = pose_b});
   p.gt = identity_ground_truth(p.source.n_vertices());
   return p;
+}
+
+// The faces of `whole` whose vertices all lie below `fraction` of its extent along `axis`,
+// unreferenced vertices dropped: a plane cut like a scanner's field of view. new_of_old[v] is
+// the part's id of the whole's vertex v (-1 when cut away); old_of_new the way back.
+struct CutMesh {
+  TriangleMesh part;
+  std::vector<std::int64_t> new_of_old;
+  std::vector<std::uint32_t> old_of_new;
+};
+inline CutMesh cut_mesh(const TriangleMesh& whole, std::size_t axis, double fraction) {
+  double lo = 1e300, hi = -1e300;
+  for (const auto& p : whole.positions) {
+    lo = std::min(lo, p[axis]);
+    hi = std::max(hi, p[axis]);
+  }
+  const double limit = lo + fraction * (hi - lo);
+  CutMesh out;
+  out.new_of_old.assign(whole.n_vertices(), -1);
+  for (const auto& t : whole.triangles) {
+    bool keep = true;
+    for (std::uint32_t v : t) keep = keep && whole.positions[v][axis] < limit;
+    if (!keep) continue;
+    Triangle nt{};
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::uint32_t v = t[c];
+      if (out.new_of_old[v] < 0) {
+        out.new_of_old[v] = static_cast<std::int64_t>(out.part.positions.size());
+        out.part.positions.push_back(whole.positions[v]);
+        out.old_of_new.push_back(v);
+      }
+      nt[c] = static_cast<std::uint32_t>(out.new_of_old[v]);
+    }
+    out.part.triangles.push_back(nt);
+  }
+  return out;
 }
 
 }  // namespace isocorr::testing

@@ -1,0 +1,134 @@
+// The pipeline on a part and its whole (matcher.h, partiality.h): found either way round, matched
+// from the part, reported in the caller's direction; restarts; a dense map refused when the
+// target is the part.
+#include <gtest/gtest.h>
+
+#include "isocorr/evaluation/evaluation.h"
+#include "isocorr/matching/correspondence.h"
+#include "isocorr/matching/matcher.h"
+#include "isocorr/mesh/procedural_shapes.h"
+#include "test_pairs.h"
+
+namespace isocorr {
+namespace {
+
+// A creature cut to 75% of its extent along z (the part, with exact ground truth into the
+// other pose: the creature's poses share vertex ids) and the whole creature in another pose.
+struct PartAndWhole {
+  TriangleMesh part, whole;
+  GroundTruth part_to_whole, whole_to_part;
+};
+
+PartAndWhole part_and_whole() {
+  PartAndWhole p;
+  const TriangleMesh posed = make_creature({.subdivisions = 4, .pose = 0.0});
+  p.whole = make_creature({.subdivisions = 4, .pose = 0.6});
+  const auto cut = testing::cut_mesh(posed, 2, 0.75);
+  p.part = cut.part;
+  p.part_to_whole.target_of_source.assign(cut.old_of_new.begin(), cut.old_of_new.end());
+  p.whole_to_part.target_of_source.assign(cut.new_of_old.begin(), cut.new_of_old.end());
+  return p;
+}
+
+MatchOptions options(std::size_t samples = 60) {
+  MatchOptions o;
+  o.samples = samples;
+  return o;
+}
+
+VertexPairs pairs_of(const MatchResult& r) {
+  VertexPairs out;
+  for (const Match& m : r.matches) {
+    out.source.push_back(m.source_vertex);
+    out.target.push_back(m.target_vertex);
+  }
+  return out;
+}
+
+TEST(PartialMatching, APartMatchesOntoItsWholeEitherWayRound) {
+  const PartAndWhole p = part_and_whole();
+  auto forward = match_meshes(p.part, p.whole, options());
+  ASSERT_TRUE(forward) << forward.error().message;
+  EXPECT_EQ(forward->partial.part, "source");
+  EXPECT_EQ(forward->distance_scale, "units");
+  EXPECT_GT(forward->partial.source_openness, kOpenSurface);
+  EXPECT_LT(forward->partial.area_ratio, 0.9);
+  // The whole's samples the part does not cover are named, and they are a real share.
+  EXPECT_FALSE(forward->partial.uncovered_vertices.empty());
+  auto e = evaluate_map_on_meshes(p.part, p.whole, pairs_of(*forward), &p.part_to_whole);
+  ASSERT_TRUE(e) << e.error().message;
+  EXPECT_LT(e->frac_err_above_0_1, 0.1) << "D_grd " << e->D_grd;
+
+  // The whole onto the part: the same match, run from the part, reported source -> target.
+  auto backward = match_meshes(p.whole, p.part, options());
+  ASSERT_TRUE(backward) << backward.error().message;
+  EXPECT_EQ(backward->partial.part, "target");
+  ASSERT_EQ(backward->matches.size(), forward->matches.size());
+  for (std::size_t i = 0; i < forward->matches.size(); ++i) {
+    EXPECT_EQ(backward->matches[i].source_vertex, forward->matches[i].target_vertex);
+    EXPECT_EQ(backward->matches[i].target_vertex, forward->matches[i].source_vertex);
+  }
+  EXPECT_EQ(backward->source_shape.report.n_vertices, p.whole.n_vertices());
+  EXPECT_EQ(backward->target_shape.report.n_vertices, p.part.n_vertices());
+  EXPECT_EQ(backward->source_extremities, forward->target_extremities);
+  auto b = evaluate_map_on_meshes(p.whole, p.part, pairs_of(*backward), &p.whole_to_part);
+  ASSERT_TRUE(b) << b.error().message;
+  EXPECT_LT(b->frac_err_above_0_1, 0.1);
+
+  // Partial matching off: the complete-pair pipeline, as before.
+  MatchOptions off = options();
+  off.partial = PartialMode::kOff;
+  auto plain = match_meshes(p.whole, p.part, off);
+  ASSERT_TRUE(plain) << plain.error().message;
+  EXPECT_EQ(plain->partial.part, "none");
+  EXPECT_NE(plain->distance_scale, "units");
+}
+
+TEST(PartialMatching, ADenseMapOfAWholeOntoItsPartIsRefusedUpFront) {
+  const PartAndWhole p = part_and_whole();
+  auto pair = prepare_pair(p.whole, p.part, 30, 0, nullptr, nullptr, GeodesicMethod::kHybrid, false);
+  ASSERT_TRUE(pair) << pair.error().message;
+  auto matcher = Matcher::create(pair->first, pair->second, options(30));
+  ASSERT_TRUE(matcher) << matcher.error().message;
+  EXPECT_TRUE(matcher->swapped());
+  const Status s = matcher->dense_supported();
+  ASSERT_FALSE(s);
+  EXPECT_NE(s.error().message.find("swap"), std::string::npos);
+  auto forward = Matcher::create(pair->second, pair->first, options(30));
+  ASSERT_TRUE(forward) << forward.error().message;
+  EXPECT_FALSE(forward->swapped());
+  EXPECT_TRUE(forward->dense_supported());
+}
+
+TEST(PartialMatching, RestartsRunFromTheFinalistsAndTheBestIsKept) {
+  // A torus and a shuffled copy: several distinct, equally good maps make every choice ambiguous.
+  const TriangleMesh a = torus(1.0, 0.4, 48, 24);
+  const TriangleMesh b = permute_vertices(a, 5).mesh;
+  MatchOptions o = options(30);
+  o.selection.finalist_ratio = 100;
+  o.selection.ambiguity_threshold = 100;
+  o.adaptive_cycles = 1;
+  auto r = match_meshes(a, b, o);
+  ASSERT_TRUE(r) << r.error().message;
+  ASSERT_EQ(r->restarts.size(), 3u);
+  double lowest = 1e9;
+  for (const RestartRun& run : r->restarts) lowest = std::min(lowest, run.objective);
+  EXPECT_EQ(r->restarts[r->kept_restart].objective, lowest);
+  EXPECT_EQ(r->restarts[r->kept_restart].agreement, 1.0);
+  EXPECT_EQ(r->chosen_alternative, r->restarts[r->kept_restart].alternative);
+  // Each restart has its own seed, and the whole is deterministic.
+  EXPECT_NE(r->restarts[0].ga_seed, r->restarts[1].ga_seed);
+  auto again = match_meshes(a, b, o);
+  ASSERT_TRUE(again);
+  ASSERT_EQ(again->matches.size(), r->matches.size());
+  for (std::size_t i = 0; i < r->matches.size(); ++i) EXPECT_EQ(again->matches[i].target_vertex, r->matches[i].target_vertex);
+  // One start only: a single run, and the ambiguity is reported as such.
+  o.restarts = 1;
+  auto single = match_meshes(a, b, o);
+  ASSERT_TRUE(single);
+  EXPECT_EQ(single->restarts.size(), 1u);
+  EXPECT_FALSE(single->confidence.reliable);
+}
+
+}  // namespace
+}  // namespace isocorr

@@ -1,0 +1,70 @@
+#include "isocorr/matching/partiality.h"
+
+#include <gtest/gtest.h>
+
+#include "isocorr/mesh/edge_graph.h"
+#include "isocorr/mesh/procedural_shapes.h"
+#include "test_pairs.h"
+
+namespace isocorr {
+namespace {
+
+SurfaceOpenness openness_of(const TriangleMesh& mesh) { return surface_openness(mesh, EdgeGraph::build(mesh)); }
+
+TEST(Partiality, AClosedSurfaceHasNoBoundary) {
+  const SurfaceOpenness s = openness_of(icosphere(3));
+  EXPECT_GT(s.area, 12.0);  // a unit sphere: 4 pi, a little less as a polyhedron
+  EXPECT_LT(s.area, 4 * 3.1416);
+  EXPECT_EQ(s.boundary_length, 0.0);
+  EXPECT_EQ(s.openness, 0.0);
+  EXPECT_TRUE(s.boundary_vertices.empty());
+}
+
+TEST(Partiality, AHemisphereIsOpenAndItsRimIsMeasured) {
+  const auto cut = testing::cut_mesh(icosphere(4), 2, 0.5);
+  const SurfaceOpenness s = openness_of(cut.part);
+  // Rim of a unit hemisphere: a circle of length 2 pi, longer as the faces' zigzag; area about 2 pi.
+  EXPECT_GT(s.boundary_length, 0.95 * 2 * 3.1416);
+  EXPECT_LT(s.boundary_length, 1.3 * 2 * 3.1416);
+  EXPECT_NEAR(s.area, 2 * 3.1416, 0.4);
+  EXPECT_GT(s.openness, kOpenSurface);
+  EXPECT_FALSE(s.boundary_vertices.empty());
+  // Scale-invariant: the same hemisphere ten times larger.
+  auto large = cut.part;
+  for (auto& p : large.positions) p = {p[0] * 10, p[1] * 10, p[2] * 10};
+  EXPECT_NEAR(openness_of(large).openness, s.openness, 1e-6);
+}
+
+TEST(Partiality, TheOpenShapeIsThePartEitherWay) {
+  const SurfaceOpenness whole = openness_of(icosphere(3));
+  const SurfaceOpenness part = openness_of(testing::cut_mesh(icosphere(3), 0, 0.6).part);
+  const Partiality a = detect_partiality(part, whole, PartialMode::kAuto);
+  EXPECT_EQ(a.part, PartSide::kSource);
+  EXPECT_GT(a.area_ratio, 0.3);
+  EXPECT_LT(a.area_ratio, 0.8);
+  EXPECT_NE(a.reason.find("source"), std::string::npos);
+  EXPECT_EQ(detect_partiality(whole, part, PartialMode::kAuto).part, PartSide::kTarget);
+  EXPECT_EQ(detect_partiality(part, whole, PartialMode::kOff).part, PartSide::kNone);
+  EXPECT_EQ(detect_partiality(whole, whole, PartialMode::kAuto).part, PartSide::kNone);
+  // On: the more open shape, even when neither passes the threshold.
+  const SurfaceOpenness small_whole = openness_of(icosphere(2));
+  EXPECT_EQ(detect_partiality(whole, small_whole, PartialMode::kOn).part, PartSide::kTarget);
+  // Two open shapes of similar area (two scans): a complete pair; one much smaller: the part.
+  EXPECT_EQ(detect_partiality(part, part, PartialMode::kAuto).part, PartSide::kNone);
+  const SurfaceOpenness small = openness_of(testing::cut_mesh(icosphere(3), 0, 0.25).part);
+  EXPECT_EQ(detect_partiality(part, small, PartialMode::kAuto).part, PartSide::kTarget);
+}
+
+TEST(Partiality, ModesParseAndPrint) {
+  for (const PartialMode m : {PartialMode::kAuto, PartialMode::kOn, PartialMode::kOff}) {
+    PartialMode back = PartialMode::kOff;
+    ASSERT_TRUE(parse_partial_mode(partial_mode_name(m), back));
+    EXPECT_EQ(back, m);
+  }
+  PartialMode unused = PartialMode::kAuto;
+  EXPECT_FALSE(parse_partial_mode("maybe", unused));
+  EXPECT_STREQ(part_side_name(PartSide::kTarget), "target");
+}
+
+}  // namespace
+}  // namespace isocorr
