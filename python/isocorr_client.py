@@ -42,6 +42,7 @@ _CHUNK = 1 << 20
 _FORMATS = {".off": pb.MESH_FORMAT_OFF, ".obj": pb.MESH_FORMAT_OBJ, ".ply": pb.MESH_FORMAT_PLY, ".stl": pb.MESH_FORMAT_STL}
 _GEODESICS = {"hybrid": pb.GEODESICS_HYBRID, "dijkstra": pb.GEODESICS_DIJKSTRA, "heat": pb.GEODESICS_HEAT}
 _SCALES = {"area": pb.DISTANCE_SCALE_AREA, "diameter": pb.DISTANCE_SCALE_DIAMETER}
+_PARTIAL = {"auto": pb.PARTIAL_MODE_AUTO, "on": pb.PARTIAL_MODE_ON, "off": pb.PARTIAL_MODE_OFF}
 # The event names of `isocorr watch --events`.
 _EVENT_NAMES = {"adaptive_iteration": "adaptive_sweep"}
 _STATES = {pb.JOB_STATE_QUEUED: "queued", pb.JOB_STATE_RUNNING: "running", pb.JOB_STATE_SUCCEEDED: "succeeded",
@@ -78,6 +79,12 @@ class Result:
         self.target_vertices = np.array([m.target_vertex for m in raw.matches], dtype=np.uint32)
         self.match_d_iso = np.array([m.d_iso for m in raw.matches], dtype=np.float64)
         self.outlier = np.array([m.outlier for m in raw.matches], dtype=bool)
+        # Whether the map can be relied on, from what the matcher knows (no ground truth).
+        self.reliable = raw.confidence.reliable
+        self.confidence = raw.confidence.score
+        self.confidence_reasons = list(raw.confidence.reasons)
+        # Which shape was found to be a part of the other: "none", "source" or "target".
+        self.part = raw.partial.part or "none"
 
     def pairs(self, drop_outliers=False):
         """N x 2 array of (source vertex, target vertex), 0-based ids of the meshes as given."""
@@ -169,7 +176,8 @@ class Client:
             raise _error(e)
 
     def _request(self, source, target, samples=100, seed=1, adaptive=True, max_generations=1000, priority=0,
-                 deadline_seconds=0.0, landmarks=False, outlier_factor=0.0, geodesics="hybrid", distance_scale="area"):
+                 deadline_seconds=0.0, landmarks=False, outlier_factor=0.0, geodesics="hybrid", distance_scale="area",
+                 partial="auto", restarts=0):
         request = pb.SubmitJobRequest()
         for side, given in ((request.source, source), (request.target, target)):
             if isinstance(given, str) and given.startswith("sha256:"):
@@ -193,6 +201,10 @@ class Client:
         o.outlier_factor = outlier_factor
         o.geodesics = _GEODESICS[geodesics]
         o.distance_scale = _SCALES[distance_scale]
+        if partial not in _PARTIAL:
+            raise IsocorrError("INVALID_ARGUMENT", f"partial must be one of {sorted(_PARTIAL)}")
+        o.partial = _PARTIAL[partial]
+        o.restarts = restarts
         return request
 
     def submit(self, source, target, **options):

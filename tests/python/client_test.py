@@ -91,6 +91,10 @@ class ClientAgainstDaemon(unittest.TestCase):
             local = json.load(f)
         self.assertEqual([[m["source_vertex"], m["target_vertex"]] for m in local["matches"]], result.pairs().tolist())
         self.assertAlmostEqual(local["D_iso"], result.d_iso, places=12)
+        self.assertEqual(local["confidence"]["reliable"], result.reliable)
+        self.assertAlmostEqual(local["confidence"]["score"], result.confidence, places=12)
+        self.assertEqual(local["confidence"]["reasons"], result.confidence_reasons)
+        self.assertEqual(local["partial"]["part"], result.part)
 
     def test_match_streams_events_and_landmarks_are_few(self):
         seen = []
