@@ -86,12 +86,16 @@ def main():
         res = dict(pair=name, dataset=r['source'].split('/')[0], v_src=j['source']['vertices'],
                    v_tgt=j['target']['vertices'], d_iso=j['D_iso'], ga_d_iso=j['ga_D_iso'],
                    d_grd=ev['D_grd'], flip=ev['frac_err_gt_0.1'], wall=wall, ambiguous=j['ambiguous_symmetry'],
+                   reliable=j['confidence']['reliable'], confidence=j['confidence']['score'],
+                   part=j['partial']['part'], restarts=len(j['restarts']['runs']),
                    ga_d_grd=ev.get('ga_D_grd', float('nan')), oracle=ev.get('oracle_D_grd', float('nan')),
                    **{k: tm[k] for k in tm})
         line = (f"{name:58s} {res['v_src']:6d} {res['v_tgt']:6d} {res['d_iso']:7.4f} {res['ga_d_iso']:7.4f} "
                 f"{res['d_grd']:7.4f} {res['ga_d_grd']:7.4f} {res['oracle']:7.4f} {100 * res['flip']:6.1f}% {tm['loading']:5.2f} {tm['geodesics']:5.2f} "
                 f"{tm['initial_bijection']:5.2f} {tm['genetic_algorithm']:5.2f} {tm['adaptive_sampling']:5.2f} "
-                f"{tm['total']:6.2f} {wall:6.2f}" + ('  ambiguous' if res['ambiguous'] else ''))
+                f"{tm['total']:6.2f} {wall:6.2f}  {'reliable' if res['reliable'] else 'NOT-RELIABLE'} "
+                f"{res['confidence']:.2f}" + (f"  part:{res['part']}" if res['part'] != 'none' else '') +
+                (f"  restarts:{res['restarts']}" if res['restarts'] > 1 else '') + ('  ambiguous' if res['ambiguous'] else ''))
         if a.check:
             q = subprocess.run(['/usr/bin/python3', os.path.join(a.data, '..', 'evaluator', 'evaluate.py'),
                                 src, tgt, pairs] + gt_args, capture_output=True, text=True)
@@ -120,6 +124,13 @@ def main():
     bad = [x for x in results if x['flip'] > 0.05]
     print(f"pairs with > 5% of matches off by more than 0.1: {len(bad)}; of those flagged ambiguous by isocorr: "
           f"{sum(1 for x in bad if x['ambiguous'])}; flagged in all: {len(flagged)}")
+    # The confidence check of issue 15: every pair with 10% or more of its matches off by more
+    # than 0.1 must be marked not reliable; good pairs (under 5%) marked not reliable are false alarms.
+    failed = [x for x in results if x['flip'] >= 0.1]
+    good = [x for x in results if x['flip'] < 0.05]
+    print(f"confidence: pairs with >= 10% off by more than 0.1: {len(failed)}, of those marked not reliable: "
+          f"{sum(1 for x in failed if not x['reliable'])}; good pairs (< 5%) marked not reliable: "
+          f"{sum(1 for x in good if not x['reliable'])} of {len(good)}")
     gaps = [x['ga_d_grd'] / x['oracle'] - 1 for x in results if x['oracle'] > 0]
     if gaps:
         print(f"GA alone above the best map onto the same target samples: mean {100 * sum(gaps) / len(gaps):.1f}%, "

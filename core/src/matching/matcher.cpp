@@ -91,11 +91,14 @@ Result<MatchSpace> MatchSpace::of_shapes(const PreparedShape& source, const Prep
   // The distance scale (distance_scale.h), decided on the shapes' own diameters and applied to
   // the refinement's as well (both diameters change with the pose alike).
   const double source_area = matched_area(source), target_area = matched_area(target);
-  SurfaceOpenness source_open, target_open;
-  if (options.partial != PartialMode::kOff) {
-    source_open = surface_openness(source.mesh, source.graph);
-    target_open = surface_openness(target.mesh, target.graph);
-  }
+  // A coarse copy (landmarks of a large mesh) may open small holes the mesh does not have: a
+  // shape whose own mesh has no boundary (its report) is closed.
+  const auto openness = [&](const PreparedShape& shape) {
+    if (options.partial == PartialMode::kOff) return SurfaceOpenness{};
+    if (!shape.original_vertex.empty() && shape.report.boundary_edges == 0) return SurfaceOpenness{};
+    return surface_openness(shape.mesh, shape.graph);
+  };
+  const SurfaceOpenness source_open = openness(source), target_open = openness(target);
   s.partiality_ = detect_partiality(source_open, target_open, options.partial);
   if (s.partiality_.part == PartSide::kNone) {
     s.scale_ = choose_distance_scale(options.distance_scale, source_area, source.diameter, target_area, target.diameter);

@@ -77,7 +77,7 @@ Partiality detect_partiality(const SurfaceOpenness& source, const SurfaceOpennes
   Partiality p;
   p.source_openness = source.openness;
   p.target_openness = target.openness;
-  p.area_ratio = target.area > 0 ? source.area / target.area : 1.0;
+  p.area_ratio = source.area > 0 && target.area > 0 ? source.area / target.area : 1.0;
   const bool source_open = source.openness >= kOpenSurface, target_open = target.openness >= kOpenSurface;
   // The more open shape is the part; on a tie the smaller one.
   const bool source_more = source.openness != target.openness ? source.openness > target.openness
