@@ -44,20 +44,20 @@ std::vector<double> mismatch_cost(const PreparedShape& source, const PreparedSha
   }
   const auto ss = orientation_signatures_from_gradients(source.normals, ls, source.samples.vertices());
   const auto st = orientation_signatures_from_gradients(target.normals, lt, target.samples.vertices());
-  const std::size_t n = source.samples.size(), pairs = phi.size() * (phi.size() - 1) / 2;
-  std::vector<double> cost(n * n, 0.0);
+  const std::size_t n = source.samples.size(), m = target.samples.size(), pairs = phi.size() * (phi.size() - 1) / 2;
+  std::vector<double> cost(n * m, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     const float* a = ss.data() + i * pairs;
-    for (std::size_t j = 0; j < n; ++j) {
+    for (std::size_t j = 0; j < m; ++j) {
       const float* b = st.data() + j * pairs;
       // Signs differ exactly when a b <= 0 with one of them positive; branch-free so that
       // the loop vectorises (the signatures are never NaN).
-      float m = 0;
+      float mismatch = 0;
       for (std::size_t p = 0; p < pairs; ++p) {
         const bool differ = (a[p] > 0) != (b[p] > 0);
-        m += differ ? std::min(std::abs(a[p]), std::abs(b[p])) : 0.0f;
+        mismatch += differ ? std::min(std::abs(a[p]), std::abs(b[p])) : 0.0f;
       }
-      cost[i * n + j] = weight * m / static_cast<double>(pairs);
+      cost[i * m + j] = weight * mismatch / static_cast<double>(pairs);
     }
   }
   return cost;
@@ -104,8 +104,8 @@ std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const Samp
                                              std::vector<std::uint32_t> pi,
                                              std::span<const double> extra, std::uint32_t rounds,
                                              std::span<const float> weights) {
-  const std::size_t n = source.size();
-  std::vector<double> cost(n * n);
+  const std::size_t n = source.size(), m = std::max(source.size(), target.size());
+  std::vector<double> cost(n * m);
   std::vector<float> mapped(n);
   // Normaliser of each source sample's weighted sum (n - 1 when uniform).
   std::vector<double> weight_sum(n, static_cast<double>(n - 1));
@@ -117,7 +117,7 @@ std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const Samp
     }
   }
   for (std::uint32_t r = 0; r < rounds; ++r) {
-    for (std::size_t j = 0; j < n; ++j) {
+    for (std::size_t j = 0; j < m; ++j) {
       // Row j of the target matrix, reordered by the map: mapped[l] = D_t(j, pi[l]).
       const auto rt = target.row(j);
       for (std::size_t l = 0; l < n; ++l) mapped[l] = rt[pi[l]];
@@ -132,10 +132,10 @@ std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const Samp
           // w[i] = 0 excludes the match itself.
           sum = abs_difference_sum(rs.data(), mapped.data(), weights.data() + i * n, n);
         }
-        cost[i * n + j] = sum / weight_sum[i] + (extra.empty() ? 0.0 : extra[i * n + j]);
+        cost[i * m + j] = sum / weight_sum[i] + (extra.empty() ? 0.0 : extra[i * m + j]);
       }
     }
-    auto next = linear_assignment(cost, n);
+    auto next = m == n ? linear_assignment(cost, n) : linear_assignment(cost, n, m);
     if (next == pi) break;
     pi = std::move(next);
   }
@@ -198,16 +198,17 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   maps.resize(m);
   choice.weighted_maps.resize(m);
   parallel_for(m, context.threads, [&](std::size_t b, std::size_t e) {
-    std::vector<double> cost(n * n);
+    const std::size_t targets = target.size();
+    std::vector<double> cost(n * targets);
     for (std::size_t k = b; k < e; ++k) {
       const auto extra = orient && candidates[k].pairs.size() >= 2 ? mismatch_cost(*source_shape, *target_shape, candidates[k].pairs,
                                                 options.orientation_weight, *gradients[0], *gradients[1])
                                 : std::vector<double>{};
       CorrespondenceProblem problem(source, target, candidates[k].pairs, context.tau, extra);
       for (std::uint32_t i = 0; i < n; ++i) {
-        for (std::uint32_t j = 0; j < n; ++j) cost[i * n + j] = problem.cost(i, j);
+        for (std::uint32_t j = 0; j < targets; ++j) cost[i * targets + j] = problem.cost(i, j);
       }
-      const auto start = linear_assignment(cost, n);
+      const auto start = targets == n ? linear_assignment(cost, n) : linear_assignment(cost, n, targets);
       auto pi = refine_assignment(source, target, start, extra, options.refinement_rounds);
       CandidateScore& score = choice.scores[k];
       score.pairs_d_iso = candidates[k].d_iso;
@@ -225,7 +226,7 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
       score.score = score.weighted_d_iso;
       if (!extra.empty()) {
         double o = 0;
-        for (std::size_t i = 0; i < n; ++i) o += extra[i * n + pi[i]];
+        for (std::size_t i = 0; i < n; ++i) o += extra[i * target.size() + pi[i]];
         score.score += o / static_cast<double>(n);
         std::vector<std::uint32_t> target_of(n);
         for (std::size_t i = 0; i < n; ++i) target_of[i] = target.vertex(pi[i]);

@@ -39,7 +39,7 @@ void assess_confidence(MatchResult& r) {
     const double f = clamp01((2 * kReliableDistortion - r.d_iso) / (2 * kReliableDistortion - 0.03));
     if (f < 1) {
       c.score *= f;
-      c.reasons.push_back(format("distortion D_iso %.3f (correct maps stay below 0.03, of a part below 0.055)", r.d_iso));
+      c.reasons.push_back(format("distortion D_iso %.3f (correct maps stay below 0.04)", r.d_iso));
     }
     if (r.d_iso > kReliableDistortion) c.reliable = false;
   }

@@ -9,15 +9,16 @@ namespace isocorr {
 CorrespondenceProblem::CorrespondenceProblem(const SampleSet& source, const SampleSet& target,
                                              std::vector<SamplePair> phi, double tau,
                                              std::span<const double> extra_cost)
-    : source_(source), target_(target), n_(source.size()), phi_(std::move(phi)) {
+    : source_(source), target_(target), n_(source.size()), m_(std::max(source.size(), target.size())),
+      phi_(std::move(phi)) {
   const std::size_t k = phi_.size();
-  cost_.assign(n_ * n_, 0.0);
-  compatible_.assign(n_ * n_, 0);
+  cost_.assign(n_ * m_, 0.0);
+  compatible_.assign(n_ * m_, 0);
   candidates_.assign(n_, {});
   std::vector<double> gs(k), gt(k);
   for (std::uint32_t i = 0; i < n_; ++i) {
     for (std::size_t q = 0; q < k; ++q) gs[q] = source.distance(phi_[q].source, i);
-    for (std::uint32_t j = 0; j < n_; ++j) {
+    for (std::uint32_t j = 0; j < m_; ++j) {
       double sum = 0, worst = 0;
       std::size_t terms = 0;
       for (std::size_t q = 0; q < k; ++q) {
@@ -28,10 +29,10 @@ CorrespondenceProblem::CorrespondenceProblem(const SampleSet& source, const Samp
         sum += diff;
         ++terms;
       }
-      cost_[i * n_ + j] = (terms ? sum / static_cast<double>(terms) : 0.0) +
-                          (extra_cost.empty() ? 0.0 : extra_cost[i * n_ + j]);
+      cost_[i * m_ + j] = (terms ? sum / static_cast<double>(terms) : 0.0) +
+                          (extra_cost.empty() ? 0.0 : extra_cost[i * m_ + j]);
       if (worst <= tau) {
-        compatible_[i * n_ + j] = 1;
+        compatible_[i * m_ + j] = 1;
         candidates_[i].push_back(j);
       }
     }
@@ -40,12 +41,12 @@ CorrespondenceProblem::CorrespondenceProblem(const SampleSet& source, const Samp
 
 double CorrespondenceProblem::fitness(std::span<const std::uint32_t> c) const {
   double sum = 0;
-  for (std::size_t i = 0; i < n_; ++i) sum += cost_[i * n_ + c[i]];
+  for (std::size_t i = 0; i < n_; ++i) sum += cost_[i * m_ + c[i]];
   return 1.0 - sum / static_cast<double>(n_);
 }
 
 void CorrespondenceProblem::random_chromosome(std::span<std::uint32_t> c, Rng& rng) const {
-  std::vector<std::uint8_t> taken_source(n_, 0), taken_target(n_, 0);
+  std::vector<std::uint8_t> taken_source(n_, 0), taken_target(m_, 0);
   for (const SamplePair& p : phi_) {
     if (taken_source[p.source] || taken_target[p.target]) continue;
     c[p.source] = p.target;
@@ -73,16 +74,23 @@ void CorrespondenceProblem::random_chromosome(std::span<std::uint32_t> c, Rng& r
     c[i] = pick;
     taken_target[pick] = 1;
   }
+  if (m_ == n_) return;
+  std::vector<std::uint32_t> rest;
+  for (std::uint32_t j = 0; j < m_; ++j) {
+    if (!taken_target[j]) rest.push_back(j);
+  }
+  for (std::size_t i = rest.size(); i > 1; --i) std::swap(rest[i - 1], rest[rng.below(static_cast<std::uint32_t>(i))]);
+  std::copy(rest.begin(), rest.end(), c.begin() + static_cast<std::ptrdiff_t>(n_));
 }
 
 std::uint32_t CorrespondenceProblem::mutate(std::span<std::uint32_t> c, Rng& rng) const {
   // position[v]: where target sample v sits in the chromosome, kept up to date across swaps
   // so the compatible genes to the right are found from the candidate list, not by a scan.
-  std::vector<std::uint32_t> position(n_);
-  for (std::uint32_t i = 0; i < n_; ++i) position[c[i]] = i;
+  std::vector<std::uint32_t> position(m_);
+  for (std::uint32_t i = 0; i < m_; ++i) position[c[i]] = i;
   std::uint32_t swaps = 0;
   std::vector<std::uint32_t> options;
-  for (std::uint32_t i = 0; i + 1 < n_; ++i) {
+  for (std::uint32_t i = 0; i < n_ && i + 1 < m_; ++i) {
     if (compatible(i, c[i])) continue;
     options.clear();
     for (std::uint32_t v : candidates_[i]) {
@@ -99,7 +107,7 @@ std::uint32_t CorrespondenceProblem::mutate(std::span<std::uint32_t> c, Rng& rng
 }
 
 double CorrespondenceProblem::map_d_iso(std::span<const std::uint32_t> c) const {
-  const auto d = per_match_d_iso(source_, target_, c);
+  const auto d = per_match_d_iso(source_, target_, c.first(n_));
   return d.empty() ? 0.0 : std::accumulate(d.begin(), d.end(), 0.0) / static_cast<double>(d.size());
 }
 

@@ -72,7 +72,7 @@ Error stop_error(const CancelToken& cancel, const char* where) {
 
 Result<MatchSpace> MatchSpace::of_shapes(const PreparedShape& source, const PreparedShape& target,
                                          const MatchOptions& options) {
-  if (source.samples.size() != target.samples.size()) {
+  if (source.samples.size() > target.samples.size()) {
     return invalid_argument("source has " + std::to_string(source.samples.size()) + " samples, target " +
                             std::to_string(target.samples.size()));
   }
@@ -100,6 +100,10 @@ Result<MatchSpace> MatchSpace::of_shapes(const PreparedShape& source, const Prep
   };
   const SurfaceOpenness source_open = openness(source), target_open = openness(target);
   s.partiality_ = detect_partiality(source_open, target_open, options.partial);
+  if (source.samples.size() != target.samples.size() && s.partiality_.part != PartSide::kSource) {
+    return invalid_argument("source has " + std::to_string(source.samples.size()) + " samples, target " +
+                            std::to_string(target.samples.size()) + " (more only for a part onto its whole)");
+  }
   if (s.partiality_.part == PartSide::kNone) {
     s.scale_ = choose_distance_scale(options.distance_scale, source_area, source.diameter, target_area, target.diameter);
   } else {
@@ -173,18 +177,44 @@ Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape
   if (Status s = validate_options(options); !s) return s.error();
   auto space = MatchSpace::of_shapes(source, target, options);
   if (!space) return space.error();
-  if (space->partiality().part != PartSide::kTarget) {
-    return Matcher(std::move(*space), std::move(options));
-  }
-  // The target is the part: the match runs from the part onto the whole, and the result is
-  // turned back to the caller's direction (to_caller_direction).
   const Partiality as_asked = space->partiality();
-  auto swapped = MatchSpace::of_shapes(target, source, options);
-  if (!swapped) return swapped.error();
-  Matcher matcher(std::move(*swapped), std::move(options));
-  matcher.swapped_ = true;
+  const bool swap = as_asked.part == PartSide::kTarget;
+  if (swap) {
+    // The target is the part: the match runs from the part onto the whole, and the result is
+    // turned back to the caller's direction (to_caller_direction).
+    auto swapped = MatchSpace::of_shapes(target, source, options);
+    if (!swapped) return swapped.error();
+    space = std::move(swapped);
+  }
+  // A part onto its whole: the whole sampled at the part's spacing (paper Sec. 7.5.2), so that
+  // the part's N samples have their images among its M samples and the rest stay unmatched.
+  std::shared_ptr<const PreparedShape> whole;
+  double seconds = 0;
+  const std::size_t n = space->source().size();
+  const std::size_t m = whole_samples_for(space->partiality(), n);
+  if (m > n && !options.landmarks_only && space->target_shape()) {
+    const auto t = Clock::now();
+    auto prepared = prepare_shape(space->target_shape()->mesh, m, nullptr, options.geodesics);
+    if (!prepared) return prepared.error();
+    whole = std::make_shared<const PreparedShape>(std::move(*prepared));
+    seconds = since(t);
+    auto resampled = MatchSpace::of_shapes(*space->source_shape(), *whole, options);
+    if (!resampled) return resampled.error();
+    space = std::move(resampled);
+  }
+  Matcher matcher(std::move(*space), std::move(options));
+  matcher.swapped_ = swap;
   matcher.caller_partiality_ = as_asked;
+  matcher.whole_ = std::move(whole);
+  matcher.resample_seconds_ = seconds;
   return matcher;
+}
+
+std::size_t whole_samples_for(const Partiality& partiality, std::size_t n) {
+  if (partiality.part == PartSide::kNone || !(partiality.area_ratio > 0)) return n;
+  if (partiality.area_ratio >= kResampleAbove) return n;
+  const double m = std::round(static_cast<double>(n) / partiality.area_ratio);
+  return static_cast<std::size_t>(std::clamp(m, static_cast<double>(n), static_cast<double>(kMaxWholeSamples * n)));
 }
 
 Result<Matcher> Matcher::create(const SampleSet& source, const SampleSet& target, MatchOptions options) {
@@ -310,7 +340,10 @@ Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage
                                                           options_.selection.orientation_weight)
                               : std::vector<double>{};
   CorrespondenceProblem problem(ga_source, ga_target, chosen.pairs, context_.tau, orientation_cost);
-  auto run = run_genetic_algorithm(problem, options_.ga, seed, context_.threads,
+  // A larger whole adds dummy genes, not chromosomes: the population stays 10 N.
+  GaOptions ga = options_.ga;
+  if (ga.population == 0 && problem.size() > problem.matches()) ga.population = 10 * problem.matches();
+  auto run = run_genetic_algorithm(problem, ga, seed, context_.threads,
                                    Phase::kGeneticAlgorithm, progress, cancel);
   if (!run) return run.error();
   result.times.genetic_algorithm = since(t);
@@ -318,8 +351,8 @@ Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage
   result.generations = run->generations;
   result.ga_stop = ga_stop_name(run->stop);
   result.ga_fitness = run->best_fitness;
-  std::vector<std::uint32_t> pi = run->best;
-  result.paper_ga_d_iso = weighted_map_d_iso(ga_source, space_.plain_ga_target(), pi, {});
+  std::vector<std::uint32_t> pi(run->best.begin(), run->best.begin() + static_cast<std::ptrdiff_t>(problem.matches()));
+  result.paper_ga_d_iso = weighted_map_d_iso(ga_source, space_.reported_ga_target(), pi, {});
   // The GA's fitness sees distances to phi only; a few assignment rounds against the whole
   // map (Eq. 2 with phi' = all matches) polish its elite (docs/algorithm.md).
   if (options_.refinement_rounds > 0) {
@@ -327,7 +360,7 @@ Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage
     auto refined = refine_assignment(ga_source, ga_target, pi, orientation_cost, options_.refinement_rounds, weights);
     if (!weights.empty() || problem.map_d_iso(refined) < problem.map_d_iso(pi)) pi = std::move(refined);
   }
-  const auto d = per_match_d_iso(ga_source, space_.plain_ga_target(), pi);
+  const auto d = per_match_d_iso(ga_source, space_.reported_ga_target(), pi);
   result.ga_target_samples = pi;
   result.matches.resize(pi.size());
   for (std::size_t i = 0; i < pi.size(); ++i) {
@@ -394,7 +427,7 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, P
   result.adaptive = true;
   // Per-match d_iso over the final map, from the source sample matrix and the new rows, each
   // shape by its own diameter (the paper's D_iso).
-  const double inv = 1.0 / space_.ga_target_diameter();
+  const double inv = 1.0 / space_.reported_ga_target().diameter();
   double total = 0;
   for (std::size_t i = 0; i < n; ++i) {
     double sum = 0;
@@ -635,10 +668,12 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   }
   if (final_target_rows) *final_target_rows = swapped_ ? GeodesicRows{} : std::move(rows);
   to_caller_direction(result);
+  // Indices into the re-sampled whole's samples, not the target's as prepared: not reported.
+  if (whole_) result.ga_target_samples.clear();
   result.outlier_factor = options_.outlier_factor;
   result.outliers = mark_outliers(result.matches, options_.outlier_factor);
   assess_confidence(result);
-  result.times.total = since(t0);
+  result.times.total = since(t0) + resample_seconds_;
   return result;
 }
 

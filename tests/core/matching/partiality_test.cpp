@@ -1,5 +1,7 @@
 #include "isocorr/matching/partiality.h"
 
+#include "isocorr/matching/matcher.h"
+
 #include <gtest/gtest.h>
 
 #include "isocorr/mesh/edge_graph.h"
@@ -53,6 +55,18 @@ TEST(Partiality, TheOpenShapeIsThePartEitherWay) {
   EXPECT_EQ(detect_partiality(part, part, PartialMode::kAuto).part, PartSide::kNone);
   const SurfaceOpenness small = openness_of(testing::cut_mesh(icosphere(3), 0, 0.25).part);
   EXPECT_EQ(detect_partiality(part, small, PartialMode::kAuto).part, PartSide::kTarget);
+}
+
+TEST(Partiality, OnlyASmallPartHasItsWholeResampled) {
+  Partiality p;
+  EXPECT_EQ(whole_samples_for(p, 100), 100u);  // no part
+  p.part = PartSide::kSource;
+  p.area_ratio = 0.6;
+  EXPECT_EQ(whole_samples_for(p, 100), 100u);  // a range view, a cut of most of the body
+  p.area_ratio = 0.3;
+  EXPECT_EQ(whole_samples_for(p, 100), 333u);  // the whole at the part's spacing
+  p.area_ratio = 0.01;
+  EXPECT_EQ(whole_samples_for(p, 100), kMaxWholeSamples * 100);
 }
 
 TEST(Partiality, ModesParseAndPrint) {

@@ -79,12 +79,14 @@ struct BijectionChoice {
 
 // Orientation mismatch between every source and target sample for landmarks phi:
 // lambda * mean over landmark pairs of min(|sigma_s|, |sigma_t|) [signs differ] (see
-// orientation_signature.h). N x N row-major; empty when either orientation is not trusted.
+// orientation_signature.h). N x M row-major (M target samples); empty when either
+// orientation is not trusted.
 std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const PreparedShape& target,
                                               const std::vector<SamplePair>& phi, double weight);
 
 // Rounds of: cost(i, j) = mean_l |D_s(i, l) - D_t(j, pi[l])| + extra(i, j), pi = optimal
-// assignment of that cost. Stops early when pi no longer changes. O(rounds N^3).
+// assignment of that cost (one-to-one into the M >= N target samples; extra_cost N x M). Stops
+// early when pi no longer changes. O(rounds N^2 M).
 // `weights` (locality_weights.h; empty: uniform) makes the mean a weighted one.
 std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
                                              std::vector<std::uint32_t> pi,

@@ -20,8 +20,8 @@ namespace isocorr {
 // A map whose neighbour triples keep their turning sense less often than this is not reliable
 // (correct maps: 0.8 and more; mirrored ones: below 0.5).
 inline constexpr double kReliableOrientation = 0.7;
-// Final D_iso (Eq. 1, each shape by its own diameter) above which a map is not reliable:
-// correct maps of complete pairs stay below 0.03, of parts onto wholes below 0.055.
+// Final D_iso (Eq. 1; each shape by its own diameter, a part and its whole both by the part's)
+// above which a map is not reliable: correct maps of the benchmark pairs stay below 0.04.
 inline constexpr double kReliableDistortion = 0.08;
 // A restart (MatchOptions::restarts) whose objective is within kNearObjective of the kept
 // run's and that ends in another map lowers the score the more, the closer it came; within

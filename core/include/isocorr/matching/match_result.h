@@ -74,7 +74,8 @@ struct Confidence {
 
 struct MatchResult {
   std::vector<Match> matches;        // one per source sample, in sampling order
-  // The GA's (refined) map before adaptive sampling: target sample index of each match.
+  // The GA's (refined) map before adaptive sampling: target sample index of each match (empty
+  // for a part onto its whole, matched on the whole re-sampled: partiality.h).
   std::vector<std::uint32_t> ga_target_samples;
   double d_iso = 0;                  // Eq. 1 over the final map
   double ga_d_iso = 0;               // Eq. 1 over the GA's (refined) map, before adaptive sampling

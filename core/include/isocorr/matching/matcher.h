@@ -70,6 +70,12 @@ class MatchSpace {
   const SampleSet& ga_source() const { return *ga_source_; }
   const SampleSet& ga_target() const { return scaled_ga_target_ ? *scaled_ga_target_ : *ga_target_; }
   const SampleSet& plain_ga_target() const { return *ga_target_; }
+  // The target set a result's D_iso is reported on: the paper's (plain_ga_target(), each shape
+  // by its own diameter), except for a part and its whole (kUnits), whose diameters differ:
+  // ga_target(), both by the part's diameter.
+  const SampleSet& reported_ga_target() const {
+    return scale_.used == DistanceScale::kUnits ? ga_target() : plain_ga_target();
+  }
 
   // Shapes only. Full rows at the samples of the GA's distances (the refinement's under
   // refined(), else the shapes' own), raw mesh units, sample order; and their diameters.
@@ -108,6 +114,15 @@ struct InitialStage {
   BijectionChoice choice;
   const BijectionCandidate& chosen() const { return phi.alternatives[choice.chosen]; }
 };
+
+// A small part onto its whole is matched with the whole sampled at the part's spacing: N /
+// (part area / whole area) samples, at most kMaxWholeSamples x N (the paper's dummy genes, Sec.
+// 7.5.2). A part covering at least kResampleAbove of the whole keeps N on both: a range view
+// spans the whole body, and N samples on the whole make its map cover both sides rather than
+// fold onto one (docs/algorithm.md has the measurements). N itself when there is no part. O(1).
+inline constexpr double kResampleAbove = 0.4;
+inline constexpr std::size_t kMaxWholeSamples = 4;
+std::size_t whole_samples_for(const Partiality& partiality, std::size_t n);
 
 class Matcher {
  public:
@@ -188,6 +203,8 @@ class Matcher {
   MatchOptions options_;
   MatchContext context_;
   bool swapped_ = false;
+  std::shared_ptr<const PreparedShape> whole_;  // the whole re-sampled at the part's spacing
+  double resample_seconds_ = 0;
   Partiality caller_partiality_;  // when swapped_: the partiality as the caller's pair has it
 };
 
