@@ -127,6 +127,10 @@ std::size_t whole_samples_for(const Partiality& partiality, std::size_t n);
 class Matcher {
  public:
   // Validates the options (validate_options) and resolves the space (MatchSpace::of_shapes).
+  // A target found to be a part of the source: the space is built the other way round
+  // (swapped()). A small part (whole_samples_for > N): the whole is prepared again with M
+  // samples, owned by the matcher — M distance runs on it, O(M (V + E) log V), not cancellable,
+  // its time counted in the result's total; failures as prepare_shape's.
   // Sample sets: options.adaptive must be off (adaptive sampling needs meshes).
   static Result<Matcher> create(const PreparedShape& source, const PreparedShape& target, MatchOptions options);
   static Result<Matcher> create(const SampleSet& source, const SampleSet& target, MatchOptions options);
