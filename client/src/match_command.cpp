@@ -299,9 +299,7 @@ v1::JobOptions to_job_options(const MatchArgs& a) {
   o.set_geodesics(to_proto_geodesics(a.geodesics));
   o.set_distance_scale(to_proto_distance_scale(a.scale));
   o.set_dense(!a.dense_path.empty());
-  o.set_partial(a.options.partial == PartialMode::kOn    ? v1::PARTIAL_MODE_ON
-                : a.options.partial == PartialMode::kOff ? v1::PARTIAL_MODE_OFF
-                                                         : v1::PARTIAL_MODE_AUTO);
+  o.set_partial(to_proto_partial_mode(a.partial));
   o.set_restarts(a.options.restarts);
   return o;
 }
@@ -311,8 +309,6 @@ int run_remote_match(MatchArgs& a, const Connection& connection) {
     return report_error(invalid_argument("--dense with --drop-outliers is not available with --server (the server's "
                                          "dense map uses every match)"));
   }
-  // CLI11 checked the name already; the same parse as the local path.
-  parse_partial_mode(a.partial, a.options.partial);
   const std::string& server = connection.address;
   RemoteClient client(connection);
   v1::MeshRef source, target;  // sizes known when uploaded (one server)

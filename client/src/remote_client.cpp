@@ -416,6 +416,12 @@ v1::DistanceScale to_proto_distance_scale(const std::string& name) {
   return name == "diameter" ? v1::DISTANCE_SCALE_DIAMETER : v1::DISTANCE_SCALE_AREA;
 }
 
+v1::PartialMode to_proto_partial_mode(const std::string& name) {
+  if (name == "on") return v1::PARTIAL_MODE_ON;
+  if (name == "off") return v1::PARTIAL_MODE_OFF;
+  return v1::PARTIAL_MODE_AUTO;
+}
+
 void show_job_event(ProgressSink& progress, const v1::JobEvent& e) {
   const auto phase = [](v1::Phase p) {
     switch (p) {

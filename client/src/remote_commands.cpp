@@ -125,7 +125,8 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       int priority = 0;
       double deadline = 0;
       bool no_adaptive = false, landmarks = false;
-      std::string geodesics = "hybrid", scale = "area";
+      std::string geodesics = "hybrid", scale = "area", partial = "auto";
+      unsigned restarts = 3;
       bool watch = false, events = false, quiet = false;
       std::string pairs, json;
     };
@@ -144,6 +145,11 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
         ->capture_default_str();
     cmd->add_option("--scale", a->scale, "area or diameter (see match --help)")
         ->check(CLI::IsMember({"area", "diameter"}))
+        ->capture_default_str();
+    cmd->add_option("--partial", a->partial, "auto, on or off (see match --help)")
+        ->check(CLI::IsMember({"auto", "on", "off"}))
+        ->capture_default_str();
+    cmd->add_option("--restarts", a->restarts, "Starts when the initial bijection is ambiguous (see match --help)")
         ->capture_default_str();
     cmd->add_option("--deadline", a->deadline, "Seconds the job may take from now (0: none)");
     cmd->add_flag("--watch", a->watch, "Then follow it as watch does (prints the id first, then as watch)");
@@ -172,6 +178,8 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
       o->set_deadline_seconds(a->deadline);
       o->set_geodesics(to_proto_geodesics(a->geodesics));
       o->set_distance_scale(to_proto_distance_scale(a->scale));
+      o->set_partial(to_proto_partial_mode(a->partial));
+      o->set_restarts(a->restarts);
       if ((a->events || !a->pairs.empty() || !a->json.empty()) && !a->watch) {
         return report_error(invalid_argument("--events, --pairs and --json of submit go with --watch"));
       }
