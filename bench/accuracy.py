@@ -8,10 +8,11 @@ independent evaluator (../shared/evaluator/evaluate.py) and the two D_grd must a
 
     bench/accuracy.py [--binary build/client/isocorr] [--data ../shared/data] [--samples 100]
                       [--seed 1] [--no-adaptive] [--only SUBSTRING] [--check] [--out DIR]
-                      [--pairs bench/heldout_pairs.tsv]
+                      [--pairs bench/heldout_pairs.tsv] [--reverse]
 
 --pairs takes another list in pairs.tsv's form (paths relative to --data): bench/heldout_pairs.tsv
-holds pairs of the same meshes' other poses that no default was tuned on.
+holds pairs of the same meshes' other poses that no default was tuned on. --reverse matches every
+pair target -> source (e.g. a complete template onto a partial scan).
 """
 
 import argparse
@@ -27,6 +28,26 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 
 
+def reversed_pair(r, data, out_dir):
+    """Row r of a pairs list with source and target exchanged; a dense ground truth (line k: target
+    vertex of source vertex k) is inverted into out_dir: line j the first source vertex mapped to j."""
+    if r['gt_kind'] not in ('identity', 'dense'):
+        raise SystemExit(f"accuracy.py --reverse: {r['source']}: ground truth '{r['gt_kind']}' cannot be inverted")
+    out = dict(r, source=r['target'], target=r['source'], n_src=r['n_tgt'], n_tgt=r['n_src'])
+    if r['gt_kind'] == 'dense':
+        with open(os.path.join(data, r['gt_file'])) as f:
+            forward = [int(line) for line in f if line.strip() and not line.startswith('#')]
+        inverse = [-1] * int(r['n_tgt'])
+        for s, t in enumerate(forward):
+            if t >= 0 and inverse[t] < 0:
+                inverse[t] = s
+        path = os.path.join(out_dir, r['gt_file'].replace('/', '-') + '.inverse.txt')
+        with open(path, 'w') as f:
+            f.write('\n'.join(map(str, inverse)) + '\n')
+        out['gt_file'] = os.path.abspath(path)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('--binary', default=os.path.join(ROOT, 'build', 'client', 'isocorr'))
@@ -39,6 +60,9 @@ def main():
     ap.add_argument('--extra', default='', help='extra arguments for isocorr match (one string)')
     ap.add_argument('--out', default='', help='keep JSON and pairs files here')
     ap.add_argument('--pairs', default='', help='pair list (default: DATA/pairs.tsv)')
+    ap.add_argument('--reverse', action='store_true',
+                    help='match each pair target -> source (identity or dense ground truth only; a dense one is '
+                         'inverted: -1 where no source vertex maps to the target vertex)')
     a = ap.parse_args()
 
     pairs_tsv = a.pairs or os.path.join(a.data, 'pairs.tsv')
@@ -50,6 +74,8 @@ def main():
     with open(pairs_tsv) as f:
         rows = [r for r in csv.DictReader(f, delimiter='\t')]
     rows = [r for r in rows if a.only in r['source'] or a.only in r['target']]
+    if a.reverse:
+        rows = [reversed_pair(r, a.data, out_dir) for r in rows]
 
     header = (f"{'pair':58s} {'V_src':>6s} {'V_tgt':>6s} {'D_iso':>7s} {'GA_Diso':>7s} {'D_grd':>7s} "
               f"{'GA_grd':>7s} {'oracle':>7s} {'err>0.1':>7s} {'load':>5s} {'geod':>5s} {'phi':>5s} {'GA':>5s} {'AS':>5s} {'total':>6s} {'wall':>6s}"
@@ -72,7 +98,7 @@ def main():
         if r['gt_kind'] == 'identity':
             cmd.append('--gt-identity')
         else:
-            gt_file = os.path.join(a.data, r['gt_file'])
+            gt_file = os.path.join(a.data, r['gt_file'])  # an absolute path (--reverse) stays as it is
             cmd += ['--gt', gt_file]
             gt_args = ['--gt', gt_file]
         t0 = time.perf_counter()

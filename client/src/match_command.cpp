@@ -198,17 +198,17 @@ int run_match(MatchArgs& a) {
   const MatchSpace& space = matcher->space();
   // Coarse copies (landmarks of large meshes) and a match run from the target (the part) onto
   // the source have no source sample rows for the matches: those are evaluated from scratch.
-  const bool coarse = space.coarse() || matcher->swapped();
+  const bool no_sample_rows = space.coarse() || matcher->swapped();
   const GeodesicRows& sample_rows = space.ga_source_rows();
   VertexPairs pairs;
-  // Rows of the kept matches, in the same order as `pairs` (none for coarse copies).
+  // Rows of the kept matches, in the same order as `pairs` (none without sample rows).
   GeodesicRows source_rows(prepared->first.rows.n_vertices()), target_rows(final_rows.n_vertices());
   for (std::size_t i = 0; i < result->matches.size(); ++i) {
     const Match& m = result->matches[i];
     if (a.drop_outliers && m.outlier) continue;
     pairs.source.push_back(m.source_vertex);
     pairs.target.push_back(m.target_vertex);
-    if (coarse) continue;
+    if (no_sample_rows) continue;
     const auto sr = sample_rows.row(m.sample);
     std::copy(sr.begin(), sr.end(), source_rows.append(sample_rows.source(m.sample)).begin());
     const auto tr = final_rows.row(i);
@@ -216,7 +216,7 @@ int run_match(MatchArgs& a) {
   }
   std::optional<MapEvaluation> ev, ga_ev;
   std::optional<OracleMap> oracle;
-  if (gt && (a.options.geodesics != GeodesicMethod::kDijkstra || coarse)) {
+  if (gt && (a.options.geodesics != GeodesicMethod::kDijkstra || no_sample_rows)) {
     // The yardstick is edge-path distances on the meshes themselves (as ../shared/evaluator):
     // evaluate from scratch.
     auto e = evaluate_map_on_meshes(meshes->source, meshes->target, pairs, &*gt, a.options.threads);

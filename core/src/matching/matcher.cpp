@@ -242,15 +242,10 @@ Result<InitialStage> Matcher::initial_bijection(MatchResult& result, ProgressSin
   const BijectionCandidate& chosen = stage.chosen();
   result.times.initial_bijection = since(t);
   if (progress) progress->phase_finished(Phase::kInitialBijection, result.times.initial_bijection);
-  for (const SamplePair& p : chosen.pairs) {
-    result.initial_bijection.emplace_back(source.vertex(p.source), target.vertex(p.target));
-  }
-  result.initial_bijection_d_iso = chosen.d_iso;
   result.initial_generations = stage.phi.generations;
   result.source_extremities = static_cast<std::uint32_t>(stage.phi.source_extremities.size());
   result.target_extremities = static_cast<std::uint32_t>(stage.phi.target_extremities.size());
   result.initial_alternatives = stage.phi.alternatives.size();
-  result.chosen_alternative = choice.chosen;
   result.orientation_used = choice.orientation_used;
   result.runner_up_gap = choice.runner_up_gap;
   result.screened_because_ambiguous = choice.screened_because_ambiguous;
@@ -264,10 +259,10 @@ Result<InitialStage> Matcher::initial_bijection(MatchResult& result, ProgressSin
     a.screened_d_iso = sc.screened_d_iso;
     a.orientation = std::isnan(sc.screened_orientation) ? sc.orientation : sc.screened_orientation;
     a.area_mismatch = std::isnan(sc.screened_area_mismatch) ? sc.area_mismatch : sc.screened_area_mismatch;
-    a.chosen = k == choice.chosen;
     if (f < choice.finalist_targets.size()) a.target_vertices = choice.finalist_targets[f];
     result.alternatives.push_back(std::move(a));
   }
+  select_alternative(stage, result);
   result.ambiguous_symmetry = choice.runner_up_gap < options_.selection.ambiguity_threshold;
   if (result.ambiguous_symmetry) {
     result.warnings.push_back("ambiguous: a distinct alternative map (a symmetric flip) fits almost as well "

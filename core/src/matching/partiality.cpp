@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <utility>
 
 #include "isocorr/util/vec3.h"
 
@@ -11,29 +10,17 @@ namespace isocorr {
 
 SurfaceOpenness surface_openness(const TriangleMesh& mesh, const EdgeGraph& graph) {
   SurfaceOpenness out;
-  std::vector<std::pair<std::uint32_t, std::uint32_t>> edges;
-  edges.reserve(3 * mesh.n_faces());
   for (const Triangle& t : mesh.triangles) {
     if (!graph.in_largest_component(t[0])) continue;
     const Vec3 n = cross(sub(mesh.positions[t[1]], mesh.positions[t[0]]), sub(mesh.positions[t[2]], mesh.positions[t[0]]));
     out.area += 0.5 * std::sqrt(dot(n, n));
-    for (std::size_t c = 0; c < 3; ++c) {
-      const std::uint32_t a = t[c], b = t[(c + 1) % 3];
-      if (a != b) edges.emplace_back(std::min(a, b), std::max(a, b));
-    }
   }
-  std::sort(edges.begin(), edges.end());
-  for (std::size_t k = 0; k < edges.size();) {
-    std::size_t e = k + 1;
-    while (e < edges.size() && edges[e] == edges[k]) ++e;
-    if (e - k == 1) {
-      const auto [a, b] = edges[k];
-      const Vec3 d = sub(mesh.positions[a], mesh.positions[b]);
-      out.boundary_length += std::sqrt(dot(d, d));
-      out.boundary_vertices.push_back(a);
-      out.boundary_vertices.push_back(b);
-    }
-    k = e;
+  for (const auto& [a, b] : graph.boundary_edges()) {
+    if (!graph.in_largest_component(a)) continue;
+    const Vec3 d = sub(mesh.positions[a], mesh.positions[b]);
+    out.boundary_length += std::sqrt(dot(d, d));
+    out.boundary_vertices.push_back(a);
+    out.boundary_vertices.push_back(b);
   }
   std::sort(out.boundary_vertices.begin(), out.boundary_vertices.end());
   out.boundary_vertices.erase(std::unique(out.boundary_vertices.begin(), out.boundary_vertices.end()),

@@ -37,10 +37,10 @@ EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
     std::size_t j = i;
     while (j < keys.size() && keys[j] == keys[i]) ++j;
     const std::size_t faces = j - i;
-    if (faces == 1) ++g.boundary_edges_;
-    if (faces >= 3) ++g.nonmanifold_edges_;
     const auto a = static_cast<std::uint32_t>(keys[i] >> 32);
     const auto b = static_cast<std::uint32_t>(keys[i] & 0xffffffffu);
+    if (faces == 1) g.boundary_edges_.emplace_back(a, b);
+    if (faces >= 3) ++g.nonmanifold_edges_;
     edges.emplace_back(a, b);
     ++degree[a];
     ++degree[b];

@@ -46,6 +46,9 @@ TEST(EdgeGraph, ComponentsAreLabelledLargestFirst) {
   EXPECT_TRUE(g.in_largest_component(0));
   EXPECT_FALSE(g.in_largest_component(5));
   EXPECT_EQ(g.n_boundary_edges(), 3u);
+  // The lone triangle's three sides, as (low id, high id) in ascending order.
+  const std::vector<std::pair<std::uint32_t, std::uint32_t>> sides = {{4, 5}, {4, 6}, {5, 6}};
+  EXPECT_EQ(g.boundary_edges(), sides);
 }
 
 TEST(EdgeGraph, AnEdgeOfThreeFacesIsNonManifold) {

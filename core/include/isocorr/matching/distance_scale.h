@@ -31,7 +31,10 @@ struct ScaleChoice {
   // they are compared with the source's (1: the paper's normalisation).
   double ratio = 1.0;
   DistanceScale used = DistanceScale::kDiameter;  // kArea only when asked and not fallen back
-  bool fell_back = false;  // kArea asked, but the ratio was beyond kAreaScaleLimit
+  // The scale asked (kArea), or mesh units for a part, could not be used: beyond
+  // kAreaScaleLimit, a part in other units, a non-positive area or diameter. `warning` says
+  // what was used instead.
+  bool fell_back = false;
   std::string warning;     // one sentence when fell_back
 };
 

@@ -174,14 +174,15 @@ class Matcher {
   // matches' targets and d_iso. Shapes only. O(cycles (rounds N^2 C + sweeps N (C N + N^2))).
   Result<GeodesicRows> adaptive(GeodesicRows rows, MatchResult& result, ProgressSink* progress,
                                 const CancelToken* cancel) const;
-  // The same with `cycles` cycles and at most `max_sweeps` sweeps per run (0: as the options say).
-  Result<GeodesicRows> adaptive(GeodesicRows rows, MatchResult& result, ProgressSink* progress,
-                                const CancelToken* cancel, std::uint32_t cycles, std::uint32_t max_sweeps) const;
 
  private:
   Matcher(MatchSpace space, MatchOptions options);
   // Vertex ids of coarse copies replaced by the meshes' own, everywhere in the result.
   void to_original_ids(MatchResult& result) const;
+  // adaptive() with `cycles` cycles and at most `max_sweeps` sweeps per run (0: as the options
+  // say): the short run restarts are ranked by.
+  Result<GeodesicRows> adaptive(GeodesicRows rows, MatchResult& result, ProgressSink* progress,
+                                const CancelToken* cancel, std::uint32_t cycles, std::uint32_t max_sweeps) const;
   // When swapped(): the result's sides exchanged back to the caller's source -> target.
   void to_caller_direction(MatchResult& result) const;
   // The GA stage from an explicit seed (restarts).

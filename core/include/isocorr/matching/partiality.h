@@ -24,7 +24,8 @@ struct SurfaceOpenness {
   std::vector<std::uint32_t> boundary_vertices;  // of the largest component, ascending
 };
 
-// Boundary and area of the largest component (graph.component_labels() == 0). O(F log F).
+// Boundary (the graph's boundary edges) and area of the largest component
+// (graph.component_labels() == 0). O(F + B log B) for B boundary edges.
 SurfaceOpenness surface_openness(const TriangleMesh& mesh, const EdgeGraph& graph);
 
 // A surface at least this open is treated as a part (a cut, a range view, large holes).

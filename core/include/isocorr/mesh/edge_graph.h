@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <span>
+#include <utility>
 #include <vector>
 
 #include "isocorr/mesh/mesh.h"
@@ -37,7 +38,9 @@ class EdgeGraph {
   bool in_largest_component(std::uint32_t v) const { return component_[v] == 0; }
 
   // Edges with exactly one incident face (hole boundaries) and with three or more.
-  std::size_t n_boundary_edges() const { return boundary_edges_; }
+  std::size_t n_boundary_edges() const { return boundary_edges_.size(); }
+  // The boundary edges themselves, (low id, high id), ascending.
+  const std::vector<std::pair<std::uint32_t, std::uint32_t>>& boundary_edges() const { return boundary_edges_; }
   std::size_t n_nonmanifold_edges() const { return nonmanifold_edges_; }
 
  private:
@@ -45,7 +48,7 @@ class EdgeGraph {
   std::vector<Neighbor> adjacency_;   // 2 #E entries
   std::vector<std::uint32_t> component_;
   std::vector<std::size_t> component_sizes_;
-  std::size_t boundary_edges_ = 0;
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> boundary_edges_;
   std::size_t nonmanifold_edges_ = 0;
 };
 
