@@ -1,13 +1,15 @@
 // Single-source Dijkstra throughput on one mesh: the pipeline's dominant cost (one run per
 // sample for sampling, one per adaptive-sampling move).
 //
-//   isocorr_bench_geodesics MESH [--runs K] [--method dijkstra|heat]
-//       prints the set-up time (heat: factorisation), ms per run and vertices per second
+//   isocorr_bench_geodesics MESH [--runs K] [--method dijkstra|heat] [--block B]
+//       prints the set-up time (heat: factorisation), ms per run and vertices per second;
+//       heat with --block B solves B sources per call (HeatGeodesics' blocked solve)
 #include <CLI/CLI.hpp>
 
 #include <chrono>
 #include <cstdio>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "isocorr/mesh/edge_graph.h"
@@ -23,6 +25,8 @@ int main(int argc, char** argv) {
   app.add_option("--runs", runs, "Number of single-source runs")->check(CLI::Range(1u, 100000u));
   std::string method = "dijkstra";
   app.add_option("--method", method, "dijkstra or heat")->check(CLI::IsMember({"dijkstra", "heat"}));
+  unsigned block = 1;
+  app.add_option("--block", block, "Heat: sources per call")->check(CLI::Range(1u, 64u));
   CLI11_PARSE(app, argc, argv);
   auto mesh = isocorr::read_mesh(path);
   if (!mesh) {
@@ -30,7 +34,11 @@ int main(int argc, char** argv) {
     return 3;
   }
   const auto graph = isocorr::EdgeGraph::build(*mesh);
-  std::vector<float> row(graph.n_vertices());
+  std::vector<float> rows(std::size_t{block} * graph.n_vertices());
+  std::vector<std::span<float>> outs;
+  for (unsigned b = 0; b < block; ++b) outs.emplace_back(rows.data() + std::size_t{b} * graph.n_vertices(), graph.n_vertices());
+  const std::span<float> row = outs[0];
+  std::vector<std::uint32_t> sources(block);
   isocorr::DijkstraWorkspace work;
   const auto setup0 = std::chrono::steady_clock::now();
   std::shared_ptr<const isocorr::HeatGeodesics> heat;
@@ -45,10 +53,13 @@ int main(int argc, char** argv) {
   const double setup = std::chrono::duration<double>(std::chrono::steady_clock::now() - setup0).count();
   double checksum = 0;
   const auto t0 = std::chrono::steady_clock::now();
-  for (unsigned r = 0; r < runs; ++r) {
+  for (unsigned r = 0; r < runs; r += heat ? block : 1) {
     const auto source = static_cast<std::uint32_t>((static_cast<std::uint64_t>(r) * 7919u) % graph.n_vertices());
     if (heat) {
-      heat->distances(graph, source, row);
+      for (unsigned b = 0; b < block; ++b) {
+        sources[b] = static_cast<std::uint32_t>((static_cast<std::uint64_t>(r + b) * 7919u) % graph.n_vertices());
+      }
+      heat->distances(graph, sources, outs);
     } else {
       isocorr::dijkstra(graph, source, row, work);
     }

@@ -41,4 +41,13 @@ void DistanceSolver::distances(const EdgeGraph& graph, std::uint32_t source, std
   dijkstra(graph, source, out, work);
 }
 
+void DistanceSolver::distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
+                               std::span<const std::span<float>> out) const {
+  if (heat_) {
+    heat_->distances(graph, sources, out);
+    return;
+  }
+  for (std::size_t r = 0; r < sources.size(); ++r) distances(graph, sources[r], out[r]);
+}
+
 }  // namespace isocorr

@@ -96,6 +96,28 @@ void GeodesicRows::recompute(std::size_t r, const EdgeGraph& graph, const Distan
   solver.distances(graph, source, mutable_row(r));
 }
 
+void GeodesicRows::compute(const EdgeGraph& graph, const DistanceSolver& solver,
+                           std::span<const std::uint32_t> sources) {
+  const std::size_t first = sources_.size();
+  sources_.insert(sources_.end(), sources.begin(), sources.end());
+  data_.resize(sources_.size() * n_vertices_);
+  std::vector<std::span<float>> out;
+  out.reserve(sources.size());
+  for (std::size_t k = 0; k < sources.size(); ++k) out.push_back(mutable_row(first + k));
+  solver.distances(graph, sources, out);
+}
+
+void GeodesicRows::recompute(std::span<const std::size_t> rows, const EdgeGraph& graph, const DistanceSolver& solver,
+                             std::span<const std::uint32_t> sources) {
+  std::vector<std::span<float>> out;
+  out.reserve(rows.size());
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    sources_[rows[k]] = sources[k];
+    out.push_back(mutable_row(rows[k]));
+  }
+  solver.distances(graph, sources, out);
+}
+
 void GeodesicRows::truncate(std::size_t k) {
   if (k >= sources_.size()) return;
   sources_.resize(k);

@@ -12,25 +12,75 @@
 #include "isocorr/geodesics/geodesics.h"
 
 namespace isocorr {
+namespace {
 
 using SparseMatrix = Eigen::SparseMatrix<double>;
-using Solver = Eigen::SimplicialLDLT<SparseMatrix>;
 
-struct HeatGeodesics::Impl {
-  std::vector<Triangle> faces;
-  std::vector<Eigen::Vector3d> positions;
-  // Per face: unit normal, twice the area, and the cotangents of its angles at corners 0, 1, 2.
-  std::vector<Eigen::Vector3d> normal;
-  std::vector<double> double_area;
-  std::vector<std::array<double, 3>> cot;
-  std::vector<double> mass;
-  Solver heat, poisson;
+// L D L^T of a symmetric positive definite matrix in a fill-reducing vertex order (A = P^T L D
+// L^T P), kept as plain arrays so that one pass over L serves a block of right-hand sides.
+struct LdltFactor {
+  std::vector<std::int32_t> start;  // column j of L: entries start[j] .. start[j + 1] - 1
+  std::vector<std::int32_t> row;    // their rows (all below the unit diagonal)
+  std::vector<float> value;         // float: 8 bytes an entry with its row (the passes stream L)
+  std::vector<double> inv_diag;     // 1 / D
+
+  // Copies the factor out of Eigen's solver (its own order; the permutation is kept by the
+  // caller, shared by the two systems).
+  template <class Solver>
+  static LdltFactor from(const Solver& solver) {
+    LdltFactor f;
+    const SparseMatrix& l = solver.matrixL().nestedExpression();
+    const auto n = static_cast<std::size_t>(l.cols());
+    f.start.assign(n + 1, 0);
+    f.row.reserve(static_cast<std::size_t>(l.nonZeros()));
+    f.value.reserve(static_cast<std::size_t>(l.nonZeros()));
+    for (Eigen::Index j = 0; j < l.outerSize(); ++j) {
+      for (SparseMatrix::InnerIterator it(l, j); it; ++it) {
+        if (it.row() <= j) continue;  // unit diagonal, implicit
+        f.row.push_back(static_cast<std::int32_t>(it.row()));
+        f.value.push_back(static_cast<float>(it.value()));
+      }
+      f.start[static_cast<std::size_t>(j) + 1] = static_cast<std::int32_t>(f.row.size());
+    }
+    const Eigen::VectorXd d = solver.vectorD();  // a copy: vectorD() returns by value
+    f.inv_diag.resize(n);
+    for (std::size_t j = 0; j < n; ++j) f.inv_diag[j] = 1.0 / d[static_cast<Eigen::Index>(j)];
+    return f;
+  }
+
+  // Solves A X = B in place for K right-hand sides: x is n x K, row-major, in the factor's
+  // order. Two passes over L whatever K is.
+  template <int K>
+  void solve(double* x) const {
+    const std::size_t n = inv_diag.size();
+    for (std::size_t j = 0; j < n; ++j) {
+      const double* xj = x + j * K;
+      for (std::int32_t p = start[j]; p < start[j + 1]; ++p) {
+        double* xi = x + static_cast<std::size_t>(row[static_cast<std::size_t>(p)]) * K;
+        const double l = value[static_cast<std::size_t>(p)];
+        for (int r = 0; r < K; ++r) xi[r] -= l * xj[r];
+      }
+    }
+    for (std::size_t j = 0; j < n; ++j) {
+      for (int r = 0; r < K; ++r) x[j * K + r] *= inv_diag[j];
+    }
+    for (std::size_t j = n; j-- > 0;) {
+      double acc[K];
+      for (int r = 0; r < K; ++r) acc[r] = x[j * K + r];
+      for (std::int32_t p = start[j]; p < start[j + 1]; ++p) {
+        const double* xi = x + static_cast<std::size_t>(row[static_cast<std::size_t>(p)]) * K;
+        const double l = value[static_cast<std::size_t>(p)];
+        for (int r = 0; r < K; ++r) acc[r] -= l * xi[r];
+      }
+      for (int r = 0; r < K; ++r) x[j * K + r] = acc[r];
+    }
+  }
+
+  std::size_t bytes() const {
+    return start.size() * sizeof(std::int32_t) + row.size() * sizeof(std::int32_t) +
+           value.size() * sizeof(float) + inv_diag.size() * sizeof(double);
+  }
 };
-
-HeatGeodesics::HeatGeodesics() : impl_(std::make_unique<Impl>()) {}
-HeatGeodesics::~HeatGeodesics() = default;
-
-namespace {
 
 // Cotangent of the angle between a and b, clamped so that needle triangles cannot blow up.
 double cotangent(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -42,38 +92,58 @@ double cotangent(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 
 }  // namespace
 
+struct HeatGeodesics::Impl {
+  std::size_t n = 0;
+  std::vector<std::uint32_t> order;  // order[v]: position of vertex v in the factors' order
+  // Faces of positive area, corners in the factors' order, and per corner c: the vector whose
+  // dot product with the heat gives the face's gradient (n x the edge opposite c), and the
+  // vector whose dot product with the unit field gives c's share of the divergence.
+  // Float: 72 bytes a face, precise far beyond what the heat method resolves.
+  std::vector<std::array<std::uint32_t, 3>> faces;
+  std::vector<std::array<float, 9>> gradient, divergence;
+  LdltFactor heat, poisson;
+
+  template <int K>
+  void block(const EdgeGraph& graph, std::span<const std::uint32_t> sources, std::span<const std::span<float>> out,
+             std::vector<double>& x, std::vector<double>& div) const;
+};
+
+HeatGeodesics::HeatGeodesics() : impl_(std::make_unique<Impl>()) {}
+HeatGeodesics::~HeatGeodesics() = default;
+
 Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const TriangleMesh& mesh, double time_factor) {
   std::shared_ptr<HeatGeodesics> out(new HeatGeodesics());
   Impl& m = *out->impl_;
   const std::size_t n = mesh.n_vertices();
-  m.faces = mesh.triangles;
-  m.positions.reserve(n);
-  for (const Vec3& p : mesh.positions) m.positions.emplace_back(p[0], p[1], p[2]);
-  m.normal.resize(m.faces.size());
-  m.double_area.resize(m.faces.size());
-  m.cot.resize(m.faces.size());
-  m.mass.assign(n, 0.0);
+  m.n = n;
+  std::vector<Eigen::Vector3d> positions;
+  positions.reserve(n);
+  for (const Vec3& p : mesh.positions) positions.emplace_back(p[0], p[1], p[2]);
+  std::vector<double> mass(n, 0.0);
   std::vector<Eigen::Triplet<double>> k_entries;
-  k_entries.reserve(m.faces.size() * 12);
+  k_entries.reserve(mesh.triangles.size() * 12);
+  std::vector<std::array<double, 3>> cot(mesh.triangles.size());
+  std::vector<Eigen::Vector3d> normal(mesh.triangles.size());
+  std::vector<double> double_area(mesh.triangles.size());
   double edge_sum = 0;
   std::size_t edge_count = 0;
-  for (std::size_t f = 0; f < m.faces.size(); ++f) {
-    const Triangle& t = m.faces[f];
-    const Eigen::Vector3d& p0 = m.positions[t[0]];
-    const Eigen::Vector3d& p1 = m.positions[t[1]];
-    const Eigen::Vector3d& p2 = m.positions[t[2]];
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Triangle& t = mesh.triangles[f];
+    const Eigen::Vector3d& p0 = positions[t[0]];
+    const Eigen::Vector3d& p1 = positions[t[1]];
+    const Eigen::Vector3d& p2 = positions[t[2]];
     const Eigen::Vector3d nrm = (p1 - p0).cross(p2 - p0);
     const double a2 = nrm.norm();
-    m.double_area[f] = a2;
-    m.normal[f] = a2 > 0 ? Eigen::Vector3d(nrm / a2) : Eigen::Vector3d::Zero();
-    m.cot[f] = {cotangent(p1 - p0, p2 - p0), cotangent(p2 - p1, p0 - p1), cotangent(p0 - p2, p1 - p2)};
-    for (std::uint32_t v : t) m.mass[v] += a2 / 6.0;
+    double_area[f] = a2;
+    normal[f] = a2 > 0 ? Eigen::Vector3d(nrm / a2) : Eigen::Vector3d::Zero();
+    cot[f] = {cotangent(p1 - p0, p2 - p0), cotangent(p2 - p1, p0 - p1), cotangent(p0 - p2, p1 - p2)};
+    for (std::uint32_t v : t) mass[v] += a2 / 6.0;
     edge_sum += (p1 - p0).norm() + (p2 - p1).norm() + (p0 - p2).norm();
     edge_count += 3;
     // The edge opposite corner c joins corners c+1 and c+2; its weight is cot(angle at c) / 2.
     for (int c = 0; c < 3; ++c) {
       const std::uint32_t i = t[static_cast<std::size_t>((c + 1) % 3)], j = t[static_cast<std::size_t>((c + 2) % 3)];
-      const double w = 0.5 * m.cot[f][static_cast<std::size_t>(c)];
+      const double w = 0.5 * cot[f][static_cast<std::size_t>(c)];
       k_entries.emplace_back(i, j, -w);
       k_entries.emplace_back(j, i, -w);
       k_entries.emplace_back(i, i, w);
@@ -84,66 +154,148 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
   if (!(h > 0)) return invalid_argument("heat geodesics: the mesh has no edges of positive length");
   // Isolated vertices (in no face) get a tiny mass so that both systems stay definite.
   double mean_mass = 0;
-  for (double x : m.mass) mean_mass += x;
+  for (double x : mass) mean_mass += x;
   mean_mass /= static_cast<double>(std::max<std::size_t>(1, n));
-  for (double& x : m.mass) x = std::max(x, 1e-9 * mean_mass);
+  for (double& x : mass) x = std::max(x, 1e-9 * mean_mass);
   SparseMatrix k(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
   k.setFromTriplets(k_entries.begin(), k_entries.end());
-  SparseMatrix mass(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  k_entries = {};
+  SparseMatrix mass_matrix(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
   std::vector<Eigen::Triplet<double>> m_entries;
   m_entries.reserve(n);
-  for (std::size_t v = 0; v < n; ++v) m_entries.emplace_back(v, v, m.mass[v]);
-  mass.setFromTriplets(m_entries.begin(), m_entries.end());
+  for (std::size_t v = 0; v < n; ++v) m_entries.emplace_back(v, v, mass[v]);
+  mass_matrix.setFromTriplets(m_entries.begin(), m_entries.end());
   const double t = time_factor * h * h;
-  m.heat.compute(mass + t * k);
-  if (m.heat.info() != Eigen::Success) return invalid_argument("heat geodesics: the heat system cannot be factored");
+  // The two systems have the same pattern (K's plus the diagonal): one ordering and symbolic
+  // analysis serve both factorisations.
+  const SparseMatrix heat_matrix = mass_matrix + t * k;
   // K is singular (constants); a small multiple of M makes it definite without visible bias.
-  m.poisson.compute(k + 1e-8 * mass / t);
-  if (m.poisson.info() != Eigen::Success) return invalid_argument("heat geodesics: the Poisson system cannot be factored");
+  const SparseMatrix poisson_matrix = k + 1e-8 * mass_matrix / t;
+  {
+    Eigen::SimplicialLDLT<SparseMatrix> ldlt;
+    ldlt.analyzePattern(heat_matrix);
+    ldlt.factorize(heat_matrix);
+    if (ldlt.info() != Eigen::Success) return invalid_argument("heat geodesics: the heat system cannot be factored");
+    m.heat = LdltFactor::from(ldlt);
+    ldlt.factorize(poisson_matrix);
+    if (ldlt.info() != Eigen::Success) return invalid_argument("heat geodesics: the Poisson system cannot be factored");
+    m.poisson = LdltFactor::from(ldlt);
+    const auto& p = ldlt.permutationP().indices();
+    m.order.resize(n);
+    for (std::size_t v = 0; v < n; ++v) m.order[v] = static_cast<std::uint32_t>(p[static_cast<Eigen::Index>(v)]);
+  }
+  m.faces.reserve(mesh.triangles.size());
+  m.gradient.reserve(mesh.triangles.size());
+  m.divergence.reserve(mesh.triangles.size());
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    if (double_area[f] <= 0) continue;
+    const Triangle& tri = mesh.triangles[f];
+    std::array<std::uint32_t, 3> corners{};
+    std::array<float, 9> g{}, d{};
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::size_t c1 = (c + 1) % 3, c2 = (c + 2) % 3;
+      corners[c] = m.order[tri[c]];
+      const Eigen::Vector3d gc = normal[f].cross(positions[tri[c2]] - positions[tri[c1]]);
+      const Eigen::Vector3d dc = 0.5 * (cot[f][c2] * (positions[tri[c1]] - positions[tri[c]]) +
+                                        cot[f][c1] * (positions[tri[c2]] - positions[tri[c]]));
+      for (std::size_t a = 0; a < 3; ++a) {
+        g[3 * c + a] = static_cast<float>(gc[static_cast<Eigen::Index>(a)]);
+        d[3 * c + a] = static_cast<float>(dc[static_cast<Eigen::Index>(a)]);
+      }
+    }
+    m.faces.push_back(corners);
+    m.gradient.push_back(g);
+    m.divergence.push_back(d);
+  }
   return std::shared_ptr<const HeatGeodesics>(std::move(out));
 }
 
-void HeatGeodesics::distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const {
-  const Impl& m = *impl_;
-  const std::size_t n = m.positions.size();
-  Eigen::VectorXd delta = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
-  delta[source] = 1.0;
-  const Eigen::VectorXd u = m.heat.solve(delta);
+template <int K>
+void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
+                                std::span<const std::span<float>> out, std::vector<double>& x,
+                                std::vector<double>& div) const {
+  const std::size_t k = sources.size();  // <= K; the other columns solve for zero
+  x.assign(n * K, 0.0);
+  for (std::size_t r = 0; r < k; ++r) x[order[sources[r]] * K + r] = 1.0;
+  heat.solve<K>(x.data());
   // Divergence of X = -grad u / |grad u|, face by face.
-  Eigen::VectorXd div = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n));
-  for (std::size_t f = 0; f < m.faces.size(); ++f) {
-    if (m.double_area[f] <= 0) continue;
-    const Triangle& t = m.faces[f];
-    Eigen::Vector3d grad = Eigen::Vector3d::Zero();
-    for (int c = 0; c < 3; ++c) {
-      // Edge opposite corner c, oriented with the face.
-      const Eigen::Vector3d e = m.positions[t[static_cast<std::size_t>((c + 2) % 3)]] -
-                                m.positions[t[static_cast<std::size_t>((c + 1) % 3)]];
-      grad += u[t[static_cast<std::size_t>(c)]] * m.normal[f].cross(e);
+  div.assign(n * K, 0.0);
+  for (std::size_t f = 0; f < faces.size(); ++f) {
+    const auto& c = faces[f];
+    const auto& g = gradient[f];
+    const auto& d = divergence[f];
+    const double* u0 = x.data() + std::size_t{c[0]} * K;
+    const double* u1 = x.data() + std::size_t{c[1]} * K;
+    const double* u2 = x.data() + std::size_t{c[2]} * K;
+    double* d0 = div.data() + std::size_t{c[0]} * K;
+    double* d1 = div.data() + std::size_t{c[1]} * K;
+    double* d2 = div.data() + std::size_t{c[2]} * K;
+    double gv[9], dv[9];
+    for (int a = 0; a < 9; ++a) {
+      gv[a] = g[static_cast<std::size_t>(a)];
+      dv[a] = d[static_cast<std::size_t>(a)];
     }
-    const double len = grad.norm();
-    if (len <= 0) continue;
-    const Eigen::Vector3d x = -grad / len;
-    for (int c = 0; c < 3; ++c) {
-      const std::size_t c1 = static_cast<std::size_t>((c + 1) % 3), c2 = static_cast<std::size_t>((c + 2) % 3);
-      const Eigen::Vector3d& pi = m.positions[t[static_cast<std::size_t>(c)]];
-      const Eigen::Vector3d e1 = m.positions[t[c1]] - pi, e2 = m.positions[t[c2]] - pi;
-      div[t[static_cast<std::size_t>(c)]] += 0.5 * (m.cot[f][c2] * e1.dot(x) + m.cot[f][c1] * e2.dot(x));
+    for (int r = 0; r < K; ++r) {
+      const double gx = u0[r] * gv[0] + u1[r] * gv[3] + u2[r] * gv[6];
+      const double gy = u0[r] * gv[1] + u1[r] * gv[4] + u2[r] * gv[7];
+      const double gz = u0[r] * gv[2] + u1[r] * gv[5] + u2[r] * gv[8];
+      const double len2 = gx * gx + gy * gy + gz * gz;
+      if (!(len2 > 0)) continue;
+      const double s = -1.0 / std::sqrt(len2);
+      const double xx = gx * s, xy = gy * s, xz = gz * s;
+      d0[r] += dv[0] * xx + dv[1] * xy + dv[2] * xz;
+      d1[r] += dv[3] * xx + dv[4] * xy + dv[5] * xz;
+      d2[r] += dv[6] * xx + dv[7] * xy + dv[8] * xz;
     }
   }
   // K phi = -div (K = -Laplacian), then shift so that the source is at 0.
-  const Eigen::VectorXd phi = m.poisson.solve(-div);
-  const double base = phi[source];
+  for (double& v : div) v = -v;
+  poisson.solve<K>(div.data());
   const auto& labels = graph.component_labels();
-  const std::uint32_t own = labels.empty() ? 0 : labels[source];
-  for (std::size_t v = 0; v < n; ++v) {
-    if (!labels.empty() && labels[v] != own) {
-      out[v] = kUnreachable;
+  for (std::size_t r = 0; r < k; ++r) {
+    const std::uint32_t source = sources[r];
+    const double base = div[order[source] * K + r];
+    const std::uint32_t own = labels.empty() ? 0 : labels[source];
+    const std::span<float> row = out[r];
+    for (std::size_t v = 0; v < n; ++v) {
+      if (!labels.empty() && labels[v] != own) {
+        row[v] = kUnreachable;
+      } else {
+        row[v] = static_cast<float>(std::max(0.0, div[order[v] * K + r] - base));
+      }
+    }
+    row[source] = 0.0f;
+  }
+}
+
+void HeatGeodesics::distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const {
+  const std::span<float> rows[1] = {out};
+  distances(graph, std::span<const std::uint32_t>(&source, 1), rows);
+}
+
+void HeatGeodesics::distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
+                              std::span<const std::span<float>> out) const {
+  thread_local std::vector<double> x, div;
+  for (std::size_t b = 0; b < sources.size(); b += kBlock) {
+    const std::size_t k = std::min(kBlock, sources.size() - b);
+    const auto s = sources.subspan(b, k);
+    const auto o = out.subspan(b, k);
+    if (k == 1) {
+      impl_->block<1>(graph, s, o, x, div);
+    } else if (k == 2) {
+      impl_->block<2>(graph, s, o, x, div);
+    } else if (k <= 4) {
+      impl_->block<4>(graph, s, o, x, div);
     } else {
-      out[v] = static_cast<float>(std::max(0.0, phi[static_cast<Eigen::Index>(v)] - base));
+      impl_->block<8>(graph, s, o, x, div);
     }
   }
-  out[source] = 0.0f;
+}
+
+std::size_t HeatGeodesics::bytes() const {
+  const Impl& m = *impl_;
+  return m.heat.bytes() + m.poisson.bytes() + m.order.size() * sizeof(std::uint32_t) +
+         m.faces.size() * (sizeof(m.faces[0]) + sizeof(m.gradient[0]) + sizeof(m.divergence[0]));
 }
 
 }  // namespace isocorr

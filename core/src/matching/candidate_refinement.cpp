@@ -88,15 +88,16 @@ Result<CandidateRefinementStats> refine_on_candidates(const SampleSet& source, c
     }
     std::vector<std::uint32_t> old_vertex(moved.size());
     for (std::size_t k = 0; k < moved.size(); ++k) old_vertex[k] = rows.source(moved[k]);
+    std::vector<std::uint32_t> targets(moved.size());
+    for (std::size_t k = 0; k < moved.size(); ++k) targets[k] = vertex[moved[k]];
     parallel_for(moved.size(), n_threads, [&](std::size_t b, std::size_t e) {
-      DijkstraWorkspace work;
-      for (std::size_t k = b; k < e; ++k) {
-        if (solver) {
-          rows.recompute(moved[k], graph, *solver, vertex[moved[k]]);
-        } else {
-          rows.recompute(moved[k], graph, vertex[moved[k]], work);
-        }
+      if (solver) {  // the solver's batch call: heat rows in blocks
+        rows.recompute(std::span<const std::size_t>(moved).subspan(b, e - b), graph, *solver,
+                       std::span<const std::uint32_t>(targets).subspan(b, e - b));
+        return;
       }
+      DijkstraWorkspace work;
+      for (std::size_t k = b; k < e; ++k) rows.recompute(moved[k], graph, targets[k], work);
     });
     const double next = energy();
     if (!(next < current)) {

@@ -47,14 +47,17 @@ Result<std::shared_ptr<const RefinementDistances>> heat_refinement(const Triangl
   out->solver = std::move(*solver);
   out->rows = GeodesicRows(graph.n_vertices());
   out->rows.reserve(samples.size());
-  double largest = 0;
-  for (std::uint32_t s : samples) {
+  // One block of sources per call (heat_geodesics.h: a block shares each pass over the factors).
+  const std::span<const std::uint32_t> all(samples);
+  for (std::size_t b = 0; b < all.size(); b += HeatGeodesics::kBlock) {
     if (cancel && cancel->stop_requested()) {
       return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded, "preparation stopped"};
     }
-    auto row = out->rows.append(s);
-    out->solver.distances(graph, s, row);
-    for (float d : row) {
+    out->rows.compute(graph, out->solver, all.subspan(b, std::min(HeatGeodesics::kBlock, all.size() - b)));
+  }
+  double largest = 0;
+  for (std::size_t r = 0; r < out->rows.n_rows(); ++r) {
+    for (float d : out->rows.row(r)) {
       if (std::isfinite(d) && d != kUnreachable) largest = std::max(largest, static_cast<double>(d));
     }
   }

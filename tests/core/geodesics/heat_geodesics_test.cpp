@@ -2,7 +2,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <span>
 #include <vector>
 
 #include "isocorr/geodesics/geodesics.h"
@@ -64,6 +66,31 @@ TEST(HeatGeodesics, IsSymmetricEnoughAndKeepsComponentsApart) {
   EXPECT_NEAR(a[200], b[3], 0.03 * a[200]);
   EXPECT_EQ(a[n + 1], kUnreachable);
   for (std::size_t v = 0; v < n; ++v) EXPECT_GE(a[v], 0.0f);
+}
+
+TEST(HeatGeodesics, ABlockOfSourcesGivesEachSourcesOwnRow) {
+  // Each source's row is the same bit for bit whether it is solved alone or in a block, and
+  // whichever block it shares: what makes batched callers independent of how they group.
+  const TriangleMesh sphere = icosphere(3);
+  const EdgeGraph graph = EdgeGraph::build(sphere);
+  auto heat = HeatGeodesics::build(sphere);
+  ASSERT_TRUE(heat);
+  const std::size_t n = sphere.n_vertices();
+  const std::vector<std::uint32_t> sources = {5, 0, 77, 300, 12, 9, 640, 41, 100, 2, 3};  // > kBlock
+  std::vector<float> block(sources.size() * n);
+  std::vector<std::span<float>> rows;
+  for (std::size_t r = 0; r < sources.size(); ++r) rows.emplace_back(block.data() + r * n, n);
+  (*heat)->distances(graph, sources, rows);
+  std::vector<float> single(n);
+  for (std::size_t r = 0; r < sources.size(); ++r) {
+    (*heat)->distances(graph, sources[r], single);
+    EXPECT_TRUE(std::equal(single.begin(), single.end(), rows[r].begin())) << "source " << sources[r];
+  }
+  // A shorter block (another width of the solve) gives the same rows again.
+  (*heat)->distances(graph, std::span<const std::uint32_t>(sources).subspan(1, 3),
+                     std::span<const std::span<float>>(rows).subspan(0, 3));
+  (*heat)->distances(graph, sources[2], single);
+  EXPECT_TRUE(std::equal(single.begin(), single.end(), rows[1].begin()));
 }
 
 TEST(HybridGeodesics, HeatRowsAtTheEdgePathSamplesWhereTheTwoAgree) {

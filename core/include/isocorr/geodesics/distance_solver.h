@@ -40,6 +40,13 @@ class DistanceSolver {
   // outside its component), written to `out`. Thread-safe.
   void distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const;
 
+  // The distances from each of `sources` into the matching row of `out` (each #V long): the
+  // heat method solves them in blocks (heat_geodesics.h, several times cheaper per source than
+  // one at a time), Dijkstra one after the other. Results equal the single-source call's up to
+  // float rounding. Thread-safe.
+  void distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
+                 std::span<const std::span<float>> out) const;
+
  private:
   std::shared_ptr<const HeatGeodesics> heat_;
 };

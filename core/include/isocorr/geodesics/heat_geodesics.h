@@ -2,7 +2,8 @@
 // from the source for a short time t, normalise the negated gradient of the heat to a unit
 // field, and recover the distance whose gradient best fits it (a Poisson equation). Both
 // linear systems use the cotangent Laplacian and the lumped mass matrix and are factored once
-// per mesh (Eigen's sparse Cholesky); each source then costs two back-substitutions.
+// per mesh (Eigen's sparse LDL^T, one ordering for both); each source then costs two
+// back-substitutions, and a block of up to kBlock sources shares each pass over the factors.
 // Unlike edge paths (Dijkstra), the result does not depend much on the triangulation.
 #pragma once
 
@@ -31,6 +32,16 @@ class HeatGeodesics {
   // source is 0, vertices outside its connected component (per `graph`) are kUnreachable.
   // Thread-safe. O(fill-in of the factors + F).
   void distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const;
+
+  // The same for several sources at once: row r of `out` (size #V each) gets the distances from
+  // sources[r]. Sources are solved in blocks of kBlock, each block one pass over the factors, so
+  // a block costs far less than kBlock single runs (the passes are memory-bound). Thread-safe.
+  static constexpr std::size_t kBlock = 8;
+  void distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
+                 std::span<const std::span<float>> out) const;
+
+  // Memory held: the two factors and the per-face operators.
+  std::size_t bytes() const;
 
   ~HeatGeodesics();
   HeatGeodesics(const HeatGeodesics&) = delete;
