@@ -421,14 +421,17 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, P
   if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result.times.adaptive_sampling);
   result.adaptive = true;
   // Per-match d_iso over the final map, from the source sample matrix and the new rows, each
-  // shape by its own diameter (the paper's D_iso).
-  const double inv = 1.0 / space_.reported_ga_target().diameter();
+  // shape by its own diameter (the paper's D_iso); the target's distance between two matches is
+  // the mean of the two rows' entries, as the source matrix's (SampleSet::from_rows) and
+  // adaptive sampling's are (heat-method rows are not exactly symmetric).
+  const double half_inv = 0.5 / space_.reported_ga_target().diameter();
   double total = 0;
   for (std::size_t i = 0; i < n; ++i) {
     double sum = 0;
     for (std::size_t l = 0; l < n; ++l) {
       if (l == i) continue;
-      sum += std::abs(ga_source.distance(i, l) - rows.row(i)[rows.source(l)] * inv);
+      sum += std::abs(ga_source.distance(i, l) -
+                      (rows.row(i)[rows.source(l)] + rows.row(l)[rows.source(i)]) * half_inv);
     }
     result.matches[i].target_vertex = rows.source(i);
     result.matches[i].d_iso = sum / static_cast<double>(n - 1);
