@@ -96,7 +96,8 @@ TEST(Recovery, KillNineLosesNoJobAndResultsMatchAnUninterruptedRun) {
   auto source = read_mesh_from_memory(a, MeshFormat::kOff);
   auto target = read_mesh_from_memory(b, MeshFormat::kOff);
   ASSERT_TRUE(source && target);
-  auto prepared = prepare_pair(*source, *target, 30, 0, nullptr, nullptr);
+  // Prepared as the daemon prepares a job with default options (their geodesic method).
+  auto prepared = prepare_pair(*source, *target, 30, 0, nullptr, nullptr, MatchOptions{}.geodesics);
   ASSERT_TRUE(prepared);
   for (int j = 0; j < 40; ++j) {
     MatchOptions o;

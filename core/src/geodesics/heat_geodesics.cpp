@@ -120,8 +120,9 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
   positions.reserve(n);
   for (const Vec3& p : mesh.positions) positions.emplace_back(p[0], p[1], p[2]);
   std::vector<double> mass(n, 0.0);
-  std::vector<Eigen::Triplet<double>> k_entries;
+  std::vector<Eigen::Triplet<double>> k_entries, h_entries;
   k_entries.reserve(mesh.triangles.size() * 12);
+  h_entries.reserve(mesh.triangles.size() * 12);
   std::vector<std::array<double, 3>> cot(mesh.triangles.size());
   std::vector<Eigen::Vector3d> normal(mesh.triangles.size());
   std::vector<double> double_area(mesh.triangles.size());
@@ -148,6 +149,13 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
       k_entries.emplace_back(j, i, -w);
       k_entries.emplace_back(i, i, w);
       k_entries.emplace_back(j, j, w);
+      // The heat step's weights: negative ones set to zero (kept as entries, so that the two
+      // systems share one pattern).
+      const double wh = std::max(w, 0.0);
+      h_entries.emplace_back(i, j, -wh);
+      h_entries.emplace_back(j, i, -wh);
+      h_entries.emplace_back(i, i, wh);
+      h_entries.emplace_back(j, j, wh);
     }
   }
   const double h = edge_count ? edge_sum / static_cast<double>(edge_count) : 0.0;
@@ -160,6 +168,9 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
   SparseMatrix k(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
   k.setFromTriplets(k_entries.begin(), k_entries.end());
   k_entries = {};
+  SparseMatrix k_heat(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+  k_heat.setFromTriplets(h_entries.begin(), h_entries.end());
+  h_entries = {};
   SparseMatrix mass_matrix(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
   std::vector<Eigen::Triplet<double>> m_entries;
   m_entries.reserve(n);
@@ -168,7 +179,7 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
   const double t = time_factor * h * h;
   // The two systems have the same pattern (K's plus the diagonal): one ordering and symbolic
   // analysis serve both factorisations.
-  const SparseMatrix heat_matrix = mass_matrix + t * k;
+  const SparseMatrix heat_matrix = mass_matrix + t * k_heat;
   // K is singular (constants); a small multiple of M makes it definite without visible bias.
   const SparseMatrix poisson_matrix = k + 1e-8 * mass_matrix / t;
   {

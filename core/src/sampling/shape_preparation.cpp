@@ -15,9 +15,10 @@ namespace {
 
 // Above this share of obtuse slivers the heat method is not trusted.
 constexpr double kSliverShareLimit = 0.005;
-// Nor when its normalised distance between two samples differs from the edge paths' by more
-// than this (what the meshes measured: docs/algorithm.md).
-constexpr double kHeatDisagreementLimit = 0.15;
+// Nor when its distance from sample i to sample j and from j to i differ by more than this
+// share of the diameter on some pair: a true distance is symmetric, a failed solve is not (what
+// the meshes measured: docs/algorithm.md).
+constexpr double kHeatAsymmetryLimit = 0.2;
 
 // Share of faces with an angle above 150 degrees. O(F).
 double sliver_share(const TriangleMesh& mesh) {
@@ -132,17 +133,18 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
   if (method == GeodesicMethod::kHybrid && !heat_unreliable) {
     auto refinement = heat_refinement(mesh, out.graph, out.rows.sources(), cancel);
     if (!refinement) return refinement.error();
-    double disagreement = 0;
+    const RefinementDistances& heat = **refinement;
+    double asymmetry = 0;
     for (std::size_t i = 0; i < n_samples; ++i) {
-      for (std::size_t j = 0; j < n_samples; ++j) {
-        disagreement = std::max(disagreement, std::abs(static_cast<double>(out.samples.distance(i, j)) -
-                                                       (*refinement)->samples.distance(i, j)));
+      for (std::size_t j = 0; j < i; ++j) {
+        asymmetry = std::max(asymmetry, std::abs(static_cast<double>(heat.rows.row(i)[heat.rows.source(j)]) -
+                                                 heat.rows.row(j)[heat.rows.source(i)]) / heat.diameter);
       }
     }
-    if (disagreement > kHeatDisagreementLimit) {
-      out.report.warnings.push_back("heat-method and edge-path distances disagree by up to " +
-                                    std::to_string(static_cast<int>(disagreement * 100 + 0.5)) +
-                                    "% of the diameter, so this mesh uses edge paths throughout");
+    if (asymmetry > kHeatAsymmetryLimit) {
+      out.report.warnings.push_back("heat-method distances are not symmetric (up to " +
+                                    std::to_string(static_cast<int>(asymmetry * 100 + 0.5)) +
+                                    "% of the diameter apart), so this mesh uses edge paths throughout");
     } else {
       out.refinement = std::move(*refinement);
     }

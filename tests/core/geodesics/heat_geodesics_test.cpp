@@ -107,13 +107,21 @@ TEST(HybridGeodesics, HeatRowsAtTheEdgePathSamplesWhereTheTwoAgree) {
   EXPECT_LT(sphere->refinement->diameter, sphere->diameter);
   EXPECT_NEAR(sphere->refinement->diameter, M_PI, 0.05);
   for (std::size_t i = 0; i < 40; ++i) EXPECT_LE(sphere->refinement->samples.distance(0, i), 1.0f + 1e-6f);
-  // The creature's thin limb triangles: the two disagree, so edge paths stay, and it is said.
+  // The creature's long limbs of obtuse triangles: with the cotangent weights in the heat step
+  // its far field was rounding noise (distances up to 0.9 of the diameter apart from i to j
+  // and from j to i); with non-negative ones the rows are symmetric and trusted.
   auto creature = prepare_shape(make_creature({.subdivisions = 4}), 40, nullptr, GeodesicMethod::kHybrid);
   ASSERT_TRUE(creature) << creature.error().message;
-  EXPECT_FALSE(creature->refinement);
-  bool said = false;
-  for (const auto& w : creature->report.warnings) said = said || w.find("disagree") != std::string::npos;
-  EXPECT_TRUE(said);
+  ASSERT_TRUE(creature->refinement);
+  EXPECT_TRUE(creature->report.warnings.empty()) << creature->report.warnings.front();
+  const GeodesicRows& heat_rows = creature->refinement->rows;
+  for (std::size_t i = 0; i < 40; ++i) {
+    for (std::size_t j = 0; j < i; ++j) {
+      EXPECT_NEAR(heat_rows.row(i)[heat_rows.source(j)], heat_rows.row(j)[heat_rows.source(i)],
+                  0.08 * creature->refinement->diameter)
+          << i << " " << j;
+    }
+  }
   // Plain edge paths never carry heat rows.
   auto plain = prepare_shape(icosphere(3), 20, nullptr, GeodesicMethod::kDijkstra);
   ASSERT_TRUE(plain);

@@ -19,9 +19,12 @@ namespace isocorr {
 
 class HeatGeodesics {
  public:
-  // Factors (M + t K) and (K + eps M) for the mesh, K the cotangent stiffness matrix, M the
-  // barycentric mass matrix, t = time_factor x (mean edge length)^2 (the paper's 1). On meshes
-  // with obtuse slivers factor 1 underestimates long distances (docs/algorithm.md).
+  // Factors (M + t K+) and (K + eps M) for the mesh, K the cotangent stiffness matrix, K+ the
+  // same with its negative edge weights set to zero, M the barycentric mass matrix, t =
+  // time_factor x (mean edge length)^2 (the paper's 1). With K+ the heat system is an M-matrix,
+  // so the heat far from the source (1e-30 of the peak and less) keeps its relative precision;
+  // with K's negative weights (obtuse triangles) rounding swamps it, and distances beyond a few
+  // dozen edges come out wrong and asymmetric (docs/algorithm.md).
   // Fails with kInvalidArgument when a factorisation fails (degenerate mesh). O(V^1.5) time
   // and memory typical for surface meshes.
   static constexpr double kDefaultTimeFactor = 1.0;
