@@ -11,12 +11,14 @@
 
 namespace isocorr {
 
-void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
-              DijkstraWorkspace& work) {
+namespace {
+
+// Dijkstra over `out`, which holds an upper bound of every distance on entry (kUnreachable:
+// none); only vertices the source brings below their bound are settled.
+void dijkstra_below(const EdgeGraph& graph, std::uint32_t source, std::span<float> out, DijkstraWorkspace& work) {
   // The row itself holds the tentative distances (float, mesh units): float sums over a few
   // hundred edges stay within ~1e-5 relative, far below what any result can notice, and half
   // the memory traffic of doubles.
-  std::fill(out.begin(), out.end(), kUnreachable);
   auto& buckets = work.buckets;
   for (auto& b : buckets) b.clear();
   // Monotone radix heap on the float bits: for non-negative floats the bits order like the
@@ -61,6 +63,19 @@ void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out
       }
     }
   }
+}
+
+}  // namespace
+
+void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
+              DijkstraWorkspace& work) {
+  std::fill(out.begin(), out.end(), kUnreachable);
+  dijkstra_below(graph, source, out, work);
+}
+
+void dijkstra_lower(const EdgeGraph& graph, std::uint32_t source, std::span<float> bound, DijkstraWorkspace& work) {
+  if (!(bound[source] > 0.0f)) return;
+  dijkstra_below(graph, source, bound, work);
 }
 
 std::span<float> GeodesicRows::append(std::uint32_t source) {

@@ -1,6 +1,9 @@
 #include "isocorr/sampling/farthest_point_sampling.h"
 
 #include <algorithm>
+#include <atomic>
+
+#include "isocorr/util/parallel.h"
 
 namespace isocorr {
 
@@ -62,24 +65,52 @@ Result<FarthestPointSamples> farthest_point_sampling(const EdgeGraph& graph, std
   for (std::size_t v = 0; v < n; ++v) {
     min_dist[v] = graph.in_largest_component(static_cast<std::uint32_t>(v)) ? out.start_row[v] : -1.0f;
   }
-  for (std::size_t s = 0; s < count; ++s) {
-    if (cancel && cancel->stop_requested()) {
-      return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded,
-                   "sampling stopped"};
+  const auto stopped = [&] { return cancel && cancel->stop_requested(); };
+  const auto stop_error = [&] {
+    return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded, "sampling stopped"};
+  };
+  const auto farthest = [&] {
+    return static_cast<std::uint32_t>(std::max_element(min_dist.begin(), min_dist.end()) - min_dist.begin());
+  };
+  if (solver && solver->method() != GeodesicMethod::kDijkstra) {
+    // Any solver: one full row per sample, each lowering min_dist.
+    for (std::size_t s = 0; s < count; ++s) {
+      if (stopped()) return stop_error();
+      out.rows.compute(graph, *solver, farthest());
+      const auto row = out.rows.row(s);
+      for (std::size_t v = 0; v < n; ++v) {
+        // The probe is not a sample: after the first pick, distances are to samples only.
+        if (min_dist[v] >= 0.0f) min_dist[v] = s == 0 ? row[v] : std::min(min_dist[v], row[v]);
+      }
     }
-    const auto next = static_cast<std::uint32_t>(
-        std::max_element(min_dist.begin(), min_dist.end()) - min_dist.begin());
-    if (solver) {
-      out.rows.compute(graph, *solver, next);
-    } else {
-      out.rows.compute(graph, next, work);
-    }
-    const auto row = out.rows.row(s);
-    for (std::size_t v = 0; v < n; ++v) {
-      // The probe is not a sample: after the first pick, distances are to samples only.
-      if (min_dist[v] >= 0.0f) min_dist[v] = s == 0 ? row[v] : std::min(min_dist[v], row[v]);
-    }
+    return out;
   }
+  // Dijkstra: the first sample's full row replaces the probe's; each next sample only lowers
+  // min_dist where it is nearer (dijkstra_lower, a small region once samples are dense), and the
+  // full rows of samples 1.. are computed afterwards, in parallel (each row on its own, so the
+  // result does not depend on the thread count).
+  std::vector<std::uint32_t> chosen{farthest()};
+  out.rows.compute(graph, chosen[0], work);
+  const auto first = out.rows.row(0);
+  for (std::size_t v = 0; v < n; ++v) {
+    if (min_dist[v] >= 0.0f) min_dist[v] = first[v];
+  }
+  while (chosen.size() < count) {
+    if (stopped()) return stop_error();
+    chosen.push_back(farthest());
+    dijkstra_lower(graph, chosen.back(), min_dist, work);
+  }
+  for (std::size_t s = 1; s < count; ++s) out.rows.append(chosen[s]);
+  std::atomic<std::size_t> next{1};
+  const unsigned threads = default_thread_count();
+  parallel_for(threads, threads, [&](std::size_t, std::size_t) {
+    DijkstraWorkspace own;
+    for (std::size_t s = next++; s < count; s = next++) {
+      if (stopped()) return;
+      dijkstra(graph, chosen[s], out.rows.mutable_row(s), own);
+    }
+  });
+  if (stopped()) return stop_error();
   return out;
 }
 

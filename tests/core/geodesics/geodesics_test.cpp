@@ -76,6 +76,30 @@ TEST(Geodesics, EdgeDijkstraStaysCloseToGreatCirclesOnASphere) {
   EXPECT_LE(diameter, pi * 1.10);
 }
 
+TEST(Geodesics, LoweringABoundGivesTheMinimumOfFullRows) {
+  // What farthest point sampling does per sample: the running minimum over several sources,
+  // each lowering only where it is nearer, equals the minimum of their full rows bit for bit.
+  for (const TriangleMesh& m : family()) {
+    const EdgeGraph g = EdgeGraph::build(m);
+    DijkstraWorkspace work;
+    std::vector<float> full(g.n_vertices()), expected(g.n_vertices()), bound(g.n_vertices());
+    const std::uint32_t sources[] = {0, static_cast<std::uint32_t>(g.n_vertices() / 2),
+                                     static_cast<std::uint32_t>(g.n_vertices() - 1), 7};
+    dijkstra(g, sources[0], expected, work);
+    bound = expected;
+    for (std::size_t k = 1; k < std::size(sources); ++k) {
+      dijkstra(g, sources[k], full, work);
+      for (std::size_t v = 0; v < full.size(); ++v) expected[v] = std::min(expected[v], full[v]);
+      dijkstra_lower(g, sources[k], bound, work);
+      EXPECT_EQ(bound, expected) << "after source " << k;
+    }
+    // A vertex whose bound is already 0 (a chosen sample) lowers nothing.
+    std::vector<float> before = bound;
+    dijkstra_lower(g, sources[1], bound, work);
+    EXPECT_EQ(bound, before);
+  }
+}
+
 TEST(Geodesics, OtherComponentsAreUnreachable) {
   TriangleMesh a = icosphere(1), b = icosphere(1);
   const auto offset = static_cast<std::uint32_t>(a.n_vertices());

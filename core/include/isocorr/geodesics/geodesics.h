@@ -31,6 +31,14 @@ struct DijkstraWorkspace {
 void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
               DijkstraWorkspace& work);
 
+// Lowers `bound` (size #V, one upper bound per vertex, e.g. the distance to the nearest of some
+// chosen vertices) to the distance from `source` wherever that is smaller, settling only those
+// vertices. Exact: a shortest path to a vertex it lowers runs through lowered vertices only
+// (when `bound` is itself a distance function, 1-Lipschitz along edges). Negative bounds are
+// never lowered. What farthest point sampling needs per new sample: O(R log R) for the R
+// vertices lowered, not O(V).
+void dijkstra_lower(const EdgeGraph& graph, std::uint32_t source, std::span<float> bound, DijkstraWorkspace& work);
+
 // Rows of geodesic distances from a list of source vertices, #sources x #V floats, raw
 // (mesh units). Memory: 4 * #sources * #V bytes.
 class GeodesicRows {
