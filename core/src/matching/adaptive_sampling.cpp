@@ -120,8 +120,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
 
   // The best vertex for match i given the current state (vertex[i] when no candidate gains
   // more than min_gain). Reads shared state only.
-  std::vector<std::uint32_t> candidates;
-  auto best_move = [&](std::size_t i) {
+  auto best_move = [&](std::size_t i, std::vector<std::uint32_t>& candidates) {
     candidates.clear();
     if (options.search_radius > 0) {
       const auto row = rows.row(i);
@@ -167,27 +166,33 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
     return best_vertex;
   };
 
-  // Matches are visited in pairs (i, i + ceil(N/2)), far apart in sampling order: each
-  // member's move is chosen against the state before the pair (their mutual term is one of
-  // N - 1 in each local energy), then the moved members' geodesic rows are recomputed at once,
-  // one Dijkstra per thread. The pairing is fixed, so results do not depend on the thread count.
-  constexpr std::size_t kBatch = 2;
+  // Matches are visited in groups of kGroup, i0 + g ceil(N / kGroup), far apart in sampling
+  // order: each member's move is chosen against the state before the group (their mutual
+  // terms are kGroup - 1 of N - 1 in each local energy), then the moved members' geodesic rows
+  // are recomputed together (the solver's batch call, split over the threads). The grouping is
+  // fixed, so results do not depend on the thread count.
+  constexpr std::size_t kGroup = 8;
   const unsigned threads = threads_asked == 0 ? default_thread_count() : threads_asked;
-  std::vector<DijkstraWorkspace> work(kBatch);
+  std::vector<std::vector<std::uint32_t>> candidates(kGroup);
   std::vector<std::size_t> movers;
+  std::vector<std::uint32_t> mover_vertices;
+  const std::size_t stride = (n + kGroup - 1) / kGroup;
   for (std::uint32_t sweep = 1; sweep <= options.max_sweeps; ++sweep) {
     std::uint32_t moved = 0;
-    const std::size_t half = (n + 1) / 2;
-    for (std::size_t i0 = 0; i0 < half; ++i0) {
+    for (std::size_t i0 = 0; i0 < stride; ++i0) {
       if (cancel && cancel->stop_requested()) {
         return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded,
                      "adaptive sampling stopped"};
       }
-      std::size_t members[kBatch] = {i0, i0 + half};
-      const std::size_t count = i0 + half < n ? 2 : 1;
-      std::uint32_t chosen[kBatch];
-      for (std::size_t m = 0; m < count; ++m) chosen[m] = best_move(members[m]);
+      std::size_t members[kGroup];
+      std::size_t count = 0;
+      for (std::size_t g = 0; g < kGroup && i0 + g * stride < n; ++g) members[count++] = i0 + g * stride;
+      std::uint32_t chosen[kGroup];
+      parallel_for(count, threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t m = b; m < e; ++m) chosen[m] = best_move(members[m], candidates[m]);
+      });
       movers.clear();
+      mover_vertices.clear();
       for (std::size_t m = 0; m < count; ++m) {
         const std::size_t i = members[m];
         const std::uint32_t v = chosen[m];
@@ -196,16 +201,17 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
         occupied[v] = 1;
         vertex[i] = v;
         movers.push_back(i);
+        mover_vertices.push_back(v);
       }
       if (movers.empty()) continue;
       parallel_for(movers.size(), threads, [&](std::size_t b, std::size_t e) {
-        for (std::size_t k = b; k < e; ++k) {
-          if (solver) {
-            rows.recompute(movers[k], graph, *solver, vertex[movers[k]]);
-          } else {
-            rows.recompute(movers[k], graph, vertex[movers[k]], work[k]);
-          }
+        if (solver) {
+          rows.recompute(std::span<const std::size_t>(movers).subspan(b, e - b), graph, *solver,
+                         std::span<const std::uint32_t>(mover_vertices).subspan(b, e - b));
+          return;
         }
+        thread_local DijkstraWorkspace work;
+        for (std::size_t k = b; k < e; ++k) rows.recompute(movers[k], graph, mover_vertices[k], work);
       });
       for (std::size_t i : movers) {
         for (std::size_t l = 0; l < n; ++l) {
