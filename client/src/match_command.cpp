@@ -185,8 +185,11 @@ int run_match(MatchArgs& a) {
   if (!a.dense_path.empty()) {
     if (Status s = matcher->dense_supported(); !s) return report_error(s.error());
   }
+  // The final target rows, kept only for what reads them: a dense map, or an evaluation on
+  // edge-path rows (below).
   GeodesicRows final_rows;
-  auto result = matcher->run(&progress, nullptr, &final_rows);
+  const bool keep_final_rows = !a.dense_path.empty() || (gt && a.options.geodesics == GeodesicMethod::kDijkstra);
+  auto result = matcher->run(&progress, nullptr, keep_final_rows ? &final_rows : nullptr);
   if (!result) return report_error(result.error());
   result->times.loading = meshes->seconds;
   result->times.geodesics = std::max(prepared->first.seconds, prepared->second.seconds);
@@ -200,15 +203,19 @@ int run_match(MatchArgs& a) {
   // the source have no source sample rows for the matches: those are evaluated from scratch.
   const bool no_sample_rows = space.coarse() || matcher->swapped();
   const GeodesicRows& sample_rows = space.ga_source_rows();
+  // The yardstick is edge-path distances on the meshes themselves (as ../shared/evaluator):
+  // the rows at hand serve only when they are edge paths of these very vertices.
+  const bool evaluate_from_scratch = a.options.geodesics != GeodesicMethod::kDijkstra || no_sample_rows;
   VertexPairs pairs;
-  // Rows of the kept matches, in the same order as `pairs` (none without sample rows).
+  // Rows of the kept matches, in the same order as `pairs`: only to evaluate with (N full rows
+  // a side, 80 MB each on a 200K-vertex mesh).
   GeodesicRows source_rows(prepared->first.rows.n_vertices()), target_rows(final_rows.n_vertices());
   for (std::size_t i = 0; i < result->matches.size(); ++i) {
     const Match& m = result->matches[i];
     if (a.drop_outliers && m.outlier) continue;
     pairs.source.push_back(m.source_vertex);
     pairs.target.push_back(m.target_vertex);
-    if (no_sample_rows) continue;
+    if (!gt || evaluate_from_scratch) continue;
     const auto sr = sample_rows.row(m.sample);
     std::copy(sr.begin(), sr.end(), source_rows.append(sample_rows.source(m.sample)).begin());
     const auto tr = final_rows.row(i);
@@ -216,9 +223,7 @@ int run_match(MatchArgs& a) {
   }
   std::optional<MapEvaluation> ev, ga_ev;
   std::optional<OracleMap> oracle;
-  if (gt && (a.options.geodesics != GeodesicMethod::kDijkstra || no_sample_rows)) {
-    // The yardstick is edge-path distances on the meshes themselves (as ../shared/evaluator):
-    // evaluate from scratch.
+  if (gt && evaluate_from_scratch) {
     auto e = evaluate_map_on_meshes(meshes->source, meshes->target, pairs, &*gt, a.options.threads);
     if (!e) return report_error(e.error());
     ev = std::move(*e);
