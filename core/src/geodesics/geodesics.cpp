@@ -14,8 +14,10 @@ namespace isocorr {
 namespace {
 
 // Dijkstra over `out`, which holds an upper bound of every distance on entry (kUnreachable:
-// none); only vertices the source brings below their bound are settled.
-void dijkstra_below(const EdgeGraph& graph, std::uint32_t source, std::span<float> out, DijkstraWorkspace& work) {
+// none); only vertices the source brings below their bound are settled. `neighbors(v)` gives
+// v's adjacency in the numbering of `out`.
+template <class Neighbors>
+void dijkstra_below(const Neighbors& neighbors, std::uint32_t source, std::span<float> out, DijkstraWorkspace& work) {
   // The row itself holds the tentative distances (float, mesh units): float sums over a few
   // hundred edges stay within ~1e-5 relative, far below what any result can notice, and half
   // the memory traffic of doubles.
@@ -53,7 +55,7 @@ void dijkstra_below(const EdgeGraph& graph, std::uint32_t source, std::span<floa
     --size;
     const float d = out[v];
     if (k != bits_of(d)) continue;  // stale entry: v was improved after this push
-    for (const auto& nb : graph.neighbors(v)) {
+    for (const auto& nb : neighbors(v)) {
       const float nd = d + nb.length;
       if (nd < out[nb.vertex]) {
         out[nb.vertex] = nd;
@@ -69,13 +71,21 @@ void dijkstra_below(const EdgeGraph& graph, std::uint32_t source, std::span<floa
 
 void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
               DijkstraWorkspace& work) {
+  if (graph.has_search_order()) {
+    std::vector<float>& ranked = work.ranked;
+    ranked.assign(graph.n_vertices(), kUnreachable);
+    dijkstra_below([&graph](std::uint32_t r) { return graph.search_neighbors(r); }, graph.search_rank(source),
+                   ranked, work);
+    for (std::uint32_t r = 0; r < ranked.size(); ++r) out[graph.search_vertex(r)] = ranked[r];
+    return;
+  }
   std::fill(out.begin(), out.end(), kUnreachable);
-  dijkstra_below(graph, source, out, work);
+  dijkstra_below([&graph](std::uint32_t v) { return graph.neighbors(v); }, source, out, work);
 }
 
 void dijkstra_lower(const EdgeGraph& graph, std::uint32_t source, std::span<float> bound, DijkstraWorkspace& work) {
   if (!(bound[source] > 0.0f)) return;
-  dijkstra_below(graph, source, bound, work);
+  dijkstra_below([&graph](std::uint32_t v) { return graph.neighbors(v); }, source, bound, work);
 }
 
 std::span<float> GeodesicRows::append(std::uint32_t source) {

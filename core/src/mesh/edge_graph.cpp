@@ -71,15 +71,16 @@ EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
   constexpr std::uint32_t kNone = ~std::uint32_t{0};
   std::vector<std::uint32_t> raw(n, kNone);
   std::vector<std::size_t> sizes;
+  // One queue for all components: together, the vertices in breadth-first order.
   std::vector<std::uint32_t> queue;
   queue.reserve(n);
   for (std::uint32_t s = 0; s < n; ++s) {
     if (raw[s] != kNone) continue;
     const auto label = static_cast<std::uint32_t>(sizes.size());
-    queue.clear();
+    const std::size_t first = queue.size();
     queue.push_back(s);
     raw[s] = label;
-    for (std::size_t q = 0; q < queue.size(); ++q) {
+    for (std::size_t q = first; q < queue.size(); ++q) {
       for (const Neighbor& nb : g.neighbors(queue[q])) {
         if (raw[nb.vertex] == kNone) {
           raw[nb.vertex] = label;
@@ -87,7 +88,22 @@ EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
         }
       }
     }
-    sizes.push_back(queue.size());
+    sizes.push_back(queue.size() - first);
+  }
+  std::size_t far = 0;
+  for (const auto& [a, b] : edges) far += b - a > kFarIds ? 1 : 0;
+  if (2 * far > edges.size()) {
+    g.search_vertex_ = queue;
+    g.search_rank_.resize(n);
+    for (std::uint32_t r = 0; r < n; ++r) g.search_rank_[queue[r]] = r;
+    g.search_offsets_.assign(n + 1, 0);
+    g.search_adjacency_.reserve(g.adjacency_.size());
+    for (std::uint32_t r = 0; r < n; ++r) {
+      for (const Neighbor& nb : g.neighbors(queue[r])) g.search_adjacency_.push_back({g.search_rank_[nb.vertex], nb.length});
+      g.search_offsets_[r + 1] = g.search_adjacency_.size();
+      std::sort(g.search_adjacency_.begin() + static_cast<std::ptrdiff_t>(g.search_offsets_[r]), g.search_adjacency_.end(),
+                [](const Neighbor& x, const Neighbor& y) { return x.vertex < y.vertex; });
+    }
   }
   // Relabel: largest first; stable, so equal sizes keep lowest-id order.
   std::vector<std::uint32_t> order(sizes.size());

@@ -100,6 +100,25 @@ TEST(Geodesics, LoweringABoundGivesTheMinimumOfFullRows) {
   }
 }
 
+TEST(Geodesics, AShuffledMeshIsSearchedInBreadthFirstOrderWithTheSameDistances) {
+  // A mesh whose numbering scatters neighbours (a shuffled copy, as some scanners write) keeps
+  // a search order; its rows are those of the original, vertex for vertex.
+  const TriangleMesh mesh = icosphere(6);
+  const auto shuffled = permute_vertices(mesh, 3);
+  const EdgeGraph g = EdgeGraph::build(mesh), h = EdgeGraph::build(shuffled.mesh);
+  ASSERT_TRUE(h.has_search_order());
+  for (std::uint32_t r = 0; r < h.n_vertices(); ++r) ASSERT_EQ(h.search_rank(h.search_vertex(r)), r);
+  DijkstraWorkspace work;
+  std::vector<float> a(g.n_vertices()), b(h.n_vertices());
+  for (std::uint32_t source : {0u, 12345u, 40000u}) {
+    dijkstra(g, source, a, work);
+    dijkstra(h, shuffled.new_id[source], b, work);
+    for (std::uint32_t v = 0; v < g.n_vertices(); ++v) ASSERT_NEAR(a[v], b[shuffled.new_id[v]], 1e-5f * a[v]) << v;
+  }
+  // The generated shapes are numbered with locality: no second copy.
+  EXPECT_FALSE(EdgeGraph::build(make_creature({.subdivisions = 4})).has_search_order());
+}
+
 TEST(Geodesics, OtherComponentsAreUnreachable) {
   TriangleMesh a = icosphere(1), b = icosphere(1);
   const auto offset = static_cast<std::uint32_t>(a.n_vertices());

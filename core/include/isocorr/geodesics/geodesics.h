@@ -22,12 +22,13 @@ struct DijkstraWorkspace {
   // Radix heap buckets of (float distance bits, vertex); bucket b > 0 holds keys whose highest
   // bit differing from the last popped key is bit b - 1.
   std::array<std::vector<std::pair<std::uint32_t, std::uint32_t>>, 33> buckets;
+  std::vector<float> ranked;  // distances in the graph's search order (when it has one)
 };
 
 // Shortest-path distances from `source` to every vertex, written to `out` (size #V, mesh
 // units; kUnreachable for vertices in other components). Monotone radix heap on the float
 // bits of the distances: O(E + V log C) with C the float key range, several times faster
-// than a binary heap on meshes.
+// than a binary heap on meshes. Searches in the graph's search order when it has one.
 void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
               DijkstraWorkspace& work);
 

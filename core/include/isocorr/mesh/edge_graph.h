@@ -20,7 +20,8 @@ class EdgeGraph {
                    // Dijkstra's inner loop in cache
   };
 
-  // Builds the graph and its per-edge face counts. O(F log F) time, O(V + E) memory.
+  // Builds the graph and its per-edge face counts. O(F log F) time, O(V + E) memory (twice the
+  // adjacency when it keeps a search order).
   // Precondition: check_mesh(mesh) passed.
   static EdgeGraph build(const TriangleMesh& mesh);
 
@@ -43,6 +44,19 @@ class EdgeGraph {
   const std::vector<std::pair<std::uint32_t, std::uint32_t>>& boundary_edges() const { return boundary_edges_; }
   std::size_t n_nonmanifold_edges() const { return nonmanifold_edges_; }
 
+  // A second copy of the adjacency in breadth-first order, kept only when the mesh's own
+  // numbering scatters neighbours across memory (most edges join ids more than kFarIds apart,
+  // as in a shuffled scan): dijkstra() then searches in that order, where neighbours sit close
+  // together. Rank r is the r-th vertex of the breadth-first traversal; search_neighbors(r)
+  // lists ranks. Empty (has_search_order() false) for meshes numbered with locality.
+  static constexpr std::uint32_t kFarIds = 4096;
+  bool has_search_order() const { return !search_vertex_.empty(); }
+  std::uint32_t search_rank(std::uint32_t v) const { return search_rank_[v]; }
+  std::uint32_t search_vertex(std::uint32_t r) const { return search_vertex_[r]; }
+  std::span<const Neighbor> search_neighbors(std::uint32_t r) const {
+    return {search_adjacency_.data() + search_offsets_[r], search_adjacency_.data() + search_offsets_[r + 1]};
+  }
+
  private:
   std::vector<std::size_t> offsets_;  // #V + 1
   std::vector<Neighbor> adjacency_;   // 2 #E entries
@@ -50,6 +64,9 @@ class EdgeGraph {
   std::vector<std::size_t> component_sizes_;
   std::vector<std::pair<std::uint32_t, std::uint32_t>> boundary_edges_;
   std::size_t nonmanifold_edges_ = 0;
+  std::vector<std::uint32_t> search_rank_, search_vertex_;
+  std::vector<std::size_t> search_offsets_;
+  std::vector<Neighbor> search_adjacency_;
 };
 
 // Summary of a mesh for people and results: counts, components, holes, degenerate faces,
