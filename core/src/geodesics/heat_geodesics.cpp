@@ -120,9 +120,6 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
   positions.reserve(n);
   for (const Vec3& p : mesh.positions) positions.emplace_back(p[0], p[1], p[2]);
   std::vector<double> mass(n, 0.0);
-  std::vector<Eigen::Triplet<double>> k_entries, h_entries;
-  k_entries.reserve(mesh.triangles.size() * 12);
-  h_entries.reserve(mesh.triangles.size() * 12);
   std::vector<std::array<double, 3>> cot(mesh.triangles.size());
   std::vector<Eigen::Vector3d> normal(mesh.triangles.size());
   std::vector<double> double_area(mesh.triangles.size());
@@ -141,22 +138,6 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
     for (std::uint32_t v : t) mass[v] += a2 / 6.0;
     edge_sum += (p1 - p0).norm() + (p2 - p1).norm() + (p0 - p2).norm();
     edge_count += 3;
-    // The edge opposite corner c joins corners c+1 and c+2; its weight is cot(angle at c) / 2.
-    for (int c = 0; c < 3; ++c) {
-      const std::uint32_t i = t[static_cast<std::size_t>((c + 1) % 3)], j = t[static_cast<std::size_t>((c + 2) % 3)];
-      const double w = 0.5 * cot[f][static_cast<std::size_t>(c)];
-      k_entries.emplace_back(i, j, -w);
-      k_entries.emplace_back(j, i, -w);
-      k_entries.emplace_back(i, i, w);
-      k_entries.emplace_back(j, j, w);
-      // The heat step's weights: negative ones set to zero (kept as entries, so that the two
-      // systems share one pattern).
-      const double wh = std::max(w, 0.0);
-      h_entries.emplace_back(i, j, -wh);
-      h_entries.emplace_back(j, i, -wh);
-      h_entries.emplace_back(i, i, wh);
-      h_entries.emplace_back(j, j, wh);
-    }
   }
   const double h = edge_count ? edge_sum / static_cast<double>(edge_count) : 0.0;
   if (!(h > 0)) return invalid_argument("heat geodesics: the mesh has no edges of positive length");
@@ -165,23 +146,70 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
   for (double x : mass) mean_mass += x;
   mean_mass /= static_cast<double>(std::max<std::size_t>(1, n));
   for (double& x : mass) x = std::max(x, 1e-9 * mean_mass);
-  SparseMatrix k(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-  k.setFromTriplets(k_entries.begin(), k_entries.end());
-  k_entries = {};
-  SparseMatrix k_heat(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-  k_heat.setFromTriplets(h_entries.begin(), h_entries.end());
-  h_entries = {};
-  SparseMatrix mass_matrix(static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
-  std::vector<Eigen::Triplet<double>> m_entries;
-  m_entries.reserve(n);
-  for (std::size_t v = 0; v < n; ++v) m_entries.emplace_back(v, v, mass[v]);
-  mass_matrix.setFromTriplets(m_entries.begin(), m_entries.end());
   const double t = time_factor * h * h;
-  // The two systems have the same pattern (K's plus the diagonal): one ordering and symbolic
-  // analysis serve both factorisations.
-  const SparseMatrix heat_matrix = mass_matrix + t * k_heat;
-  // K is singular (constants); a small multiple of M makes it definite without visible bias.
-  const SparseMatrix poisson_matrix = k + 1e-8 * mass_matrix / t;
+
+  // Both systems' lower triangles on one pattern (the diagonal and every edge, column = the
+  // lower id), assembled in place: one ordering and symbolic analysis serve both
+  // factorisations. The heat system is M + t K+, K+ the cotangent stiffness with its negative
+  // edge weights set to zero; the Poisson system K + eps M (K is singular: constants; a small
+  // multiple of M makes it definite without visible bias).
+  std::vector<std::uint64_t> keys;  // column << 32 | row, row >= column
+  keys.reserve(mesh.triangles.size() * 3 + n);
+  for (std::uint32_t v = 0; v < n; ++v) keys.push_back((std::uint64_t{v} << 32) | v);
+  for (const Triangle& tri : mesh.triangles) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::uint32_t a = tri[c], b = tri[(c + 1) % 3];
+      if (a != b) keys.push_back((std::uint64_t{std::min(a, b)} << 32) | std::max(a, b));
+    }
+  }
+  std::sort(keys.begin(), keys.end());
+  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  const auto size = static_cast<Eigen::Index>(n);
+  SparseMatrix heat_matrix(size, size), poisson_matrix(size, size);
+  for (SparseMatrix* a : {&heat_matrix, &poisson_matrix}) {
+    a->makeCompressed();
+    a->resizeNonZeros(static_cast<Eigen::Index>(keys.size()));
+    int* outer = a->outerIndexPtr();
+    int* inner = a->innerIndexPtr();
+    std::fill(outer, outer + n + 1, 0);
+    for (std::size_t e = 0; e < keys.size(); ++e) {
+      ++outer[(keys[e] >> 32) + 1];
+      inner[e] = static_cast<int>(keys[e] & 0xffffffffu);
+    }
+    for (std::size_t v = 0; v < n; ++v) outer[v + 1] += outer[v];
+    std::fill(a->valuePtr(), a->valuePtr() + keys.size(), 0.0);
+  }
+  // Entry (row, column) of the lower triangle: a binary search in the column's rows.
+  const int* outer = heat_matrix.outerIndexPtr();
+  const int* inner = heat_matrix.innerIndexPtr();
+  const auto entry = [&](std::uint32_t row, std::uint32_t col) {
+    const int* first = inner + outer[col];
+    return static_cast<std::size_t>(std::lower_bound(first, inner + outer[col + 1], static_cast<int>(row)) - inner);
+  };
+  double* heat = heat_matrix.valuePtr();
+  double* poisson = poisson_matrix.valuePtr();
+  for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
+    const Triangle& tri = mesh.triangles[f];
+    // The edge opposite corner c joins corners c+1 and c+2; its weight is cot(angle at c) / 2.
+    for (std::size_t c = 0; c < 3; ++c) {
+      const std::uint32_t i = tri[(c + 1) % 3], j = tri[(c + 2) % 3];
+      if (i == j) continue;
+      const double w = 0.5 * cot[f][c], w_heat = t * std::max(w, 0.0);
+      const std::size_t off = entry(std::max(i, j), std::min(i, j)), ii = entry(i, i), jj = entry(j, j);
+      poisson[off] -= w;
+      poisson[ii] += w;
+      poisson[jj] += w;
+      heat[off] -= w_heat;
+      heat[ii] += w_heat;
+      heat[jj] += w_heat;
+    }
+  }
+  for (std::uint32_t v = 0; v < n; ++v) {
+    const std::size_t vv = entry(v, v);
+    heat[vv] += mass[v];
+    poisson[vv] += 1e-8 * mass[v] / t;
+  }
+  keys = {};
   {
     Eigen::SimplicialLDLT<SparseMatrix> ldlt;
     ldlt.analyzePattern(heat_matrix);
