@@ -1,6 +1,11 @@
 #include "isocorr/geodesics/distance_solver.h"
 
+#include <algorithm>
+#include <list>
+#include <mutex>
 #include <string>
+#include <unordered_map>
+#include <vector>
 
 #include "isocorr/geodesics/geodesics.h"
 
@@ -32,22 +37,96 @@ Result<DistanceSolver> DistanceSolver::create(const TriangleMesh& mesh, Geodesic
   return solver;
 }
 
-void DistanceSolver::distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const {
-  if (heat_) {
-    heat_->distances(graph, source, out);
-    return;
-  }
-  thread_local DijkstraWorkspace work;
-  dijkstra(graph, source, out, work);
+// Rows by source vertex, most recently used first.
+struct DistanceSolver::RowCache {
+  struct Entry {
+    std::uint32_t source;
+    std::vector<float> row;
+  };
+  std::size_t capacity = 0;
+  std::mutex mutex;  // guards everything below
+  std::list<Entry> entries;
+  std::unordered_map<std::uint32_t, std::list<Entry>::iterator> index;
+  std::size_t hits = 0, misses = 0;
+};
+
+DistanceSolver DistanceSolver::cached(std::size_t rows) const {
+  DistanceSolver out = *this;
+  out.cache_ = std::make_shared<RowCache>();
+  out.cache_->capacity = rows;
+  out.cache_->index.reserve(rows + 1);
+  return out;
 }
 
-void DistanceSolver::distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
-                               std::span<const std::span<float>> out) const {
+std::size_t DistanceSolver::cache_hits() const {
+  if (!cache_) return 0;
+  const std::lock_guard<std::mutex> lock(cache_->mutex);
+  return cache_->hits;
+}
+
+std::size_t DistanceSolver::cache_misses() const {
+  if (!cache_) return 0;
+  const std::lock_guard<std::mutex> lock(cache_->mutex);
+  return cache_->misses;
+}
+
+void DistanceSolver::compute(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
+                             std::span<const std::span<float>> out) const {
   if (heat_) {
     heat_->distances(graph, sources, out);
     return;
   }
-  for (std::size_t r = 0; r < sources.size(); ++r) distances(graph, sources[r], out[r]);
+  thread_local DijkstraWorkspace work;
+  for (std::size_t r = 0; r < sources.size(); ++r) dijkstra(graph, sources[r], out[r], work);
+}
+
+void DistanceSolver::distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const {
+  const std::span<float> rows[1] = {out};
+  distances(graph, std::span<const std::uint32_t>(&source, 1), rows);
+}
+
+void DistanceSolver::distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
+                               std::span<const std::span<float>> out) const {
+  if (!cache_ || cache_->capacity == 0) {
+    compute(graph, sources, out);
+    return;
+  }
+  RowCache& c = *cache_;
+  std::vector<std::uint32_t> missing;
+  std::vector<std::span<float>> missing_out;
+  {
+    const std::lock_guard<std::mutex> lock(c.mutex);
+    for (std::size_t r = 0; r < sources.size(); ++r) {
+      const auto it = c.index.find(sources[r]);
+      if (it == c.index.end()) {
+        missing.push_back(sources[r]);
+        missing_out.push_back(out[r]);
+        continue;
+      }
+      c.entries.splice(c.entries.begin(), c.entries, it->second);
+      std::copy(it->second->row.begin(), it->second->row.end(), out[r].begin());
+      ++c.hits;
+    }
+    c.misses += missing.size();
+  }
+  if (missing.empty()) return;
+  compute(graph, missing, missing_out);
+  const std::lock_guard<std::mutex> lock(c.mutex);
+  for (std::size_t k = 0; k < missing.size(); ++k) {
+    if (c.index.count(missing[k])) continue;  // another thread computed it meanwhile
+    if (c.entries.size() >= c.capacity) {
+      // Reuse the least recently used entry's memory.
+      auto last = std::prev(c.entries.end());
+      c.index.erase(last->source);
+      c.entries.splice(c.entries.begin(), c.entries, last);
+    } else {
+      c.entries.emplace_front();
+    }
+    RowCache::Entry& e = c.entries.front();
+    e.source = missing[k];
+    e.row.assign(missing_out[k].begin(), missing_out[k].end());
+    c.index[missing[k]] = c.entries.begin();
+  }
 }
 
 }  // namespace isocorr

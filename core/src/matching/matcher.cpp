@@ -396,12 +396,16 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, P
     candidates = std::move(clusters->original_vertex);
   }
   const auto local_weights = locality_weights(ga_source, context_.locality);
+  // Re-assignment and adaptive sampling come back to vertices they left (a fifth to a quarter
+  // of their rows on the benchmark pairs): rows kept by vertex, up to N of them (one row set
+  // more).
+  const DistanceSolver solver = space_.target_solver().cached(n);
   std::vector<double> stages = options_.adaptive_stages;
   stages.push_back(context_.locality);
   for (std::uint32_t cycle = 0; cycle < cycles; ++cycle) {
     if (options_.candidate_factor > 0) {
       auto refined = refine_on_candidates(ga_source, target.graph, match_diameter, rows, candidates, local_weights,
-                                          options_.candidate_rounds, &space_.target_solver(), context_.threads, cancel);
+                                          options_.candidate_rounds, &solver, context_.threads, cancel);
       if (!refined) return refined.error();
       result.candidate_rounds += refined->rounds;
       result.candidate_moves += refined->moves;
@@ -410,7 +414,7 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, P
       as_options.first_sweep = result.adaptive_sweeps;
       const auto weights = sigma == context_.locality ? local_weights : locality_weights(ga_source, sigma);
       auto as = adaptive_sampling(ga_source, target.graph, match_diameter, std::move(rows), as_options,
-                                  context_.threads, progress, cancel, &space_.target_solver(), weights);
+                                  context_.threads, progress, cancel, &solver, weights);
       if (!as) return as.error();
       result.adaptive_sweeps += as->sweeps;
       result.adaptive_moves += as->moves;

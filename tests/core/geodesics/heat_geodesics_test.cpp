@@ -7,6 +7,7 @@
 #include <span>
 #include <vector>
 
+#include "isocorr/geodesics/distance_solver.h"
 #include "isocorr/geodesics/geodesics.h"
 #include "isocorr/mesh/procedural_shapes.h"
 #include "isocorr/sampling/shape_preparation.h"
@@ -91,6 +92,35 @@ TEST(HeatGeodesics, ABlockOfSourcesGivesEachSourcesOwnRow) {
                      std::span<const std::span<float>>(rows).subspan(0, 3));
   (*heat)->distances(graph, sources[2], single);
   EXPECT_TRUE(std::equal(single.begin(), single.end(), rows[1].begin()));
+}
+
+TEST(DistanceSolver, ACachedCopyServesRowsItHasSeenAndDropsTheLeastRecentlyUsed) {
+  const TriangleMesh sphere = icosphere(3);
+  const EdgeGraph graph = EdgeGraph::build(sphere);
+  for (GeodesicMethod method : {GeodesicMethod::kHeat, GeodesicMethod::kDijkstra}) {
+    auto plain = DistanceSolver::create(sphere, method);
+    ASSERT_TRUE(plain);
+    const DistanceSolver cached = plain->cached(2);
+    const std::size_t n = sphere.n_vertices();
+    std::vector<float> want(n), got(n);
+    const auto same = [&](std::uint32_t source) {
+      plain->distances(graph, source, want);
+      cached.distances(graph, source, got);
+      return want == got;
+    };
+    EXPECT_TRUE(same(4));
+    EXPECT_TRUE(same(9));
+    EXPECT_TRUE(same(4));  // served
+    EXPECT_EQ(cached.cache_hits(), 1u);
+    EXPECT_TRUE(same(30));  // drops 9, the least recently used
+    EXPECT_TRUE(same(4));   // still there
+    EXPECT_EQ(cached.cache_hits(), 2u);
+    EXPECT_TRUE(same(9));
+    EXPECT_EQ(cached.cache_misses(), 4u);
+    // Copies share one cache; the plain solver has none.
+    const DistanceSolver copy = cached;
+    EXPECT_TRUE(copy.cache_misses() == 4u && plain->cache_hits() == 0u);
+  }
 }
 
 TEST(HybridGeodesics, HeatRowsAtTheEdgePathSamplesWhereTheTwoAgree) {

@@ -34,6 +34,15 @@ class DistanceSolver {
   // kHybrid gives Dijkstra (the heat part is the shape's refinement distances).
   static Result<DistanceSolver> create(const TriangleMesh& mesh, GeodesicMethod method);
 
+  // The same solver with a cache of up to `rows` rows, kept by source vertex (least recently
+  // used dropped first) and shared by the copies of the result: a search that comes back to a
+  // vertex (adaptive sampling, re-assignment) computes its row once. The rows are the solver's
+  // own, so results do not change. Memory: up to 4 rows #V bytes. Thread-safe.
+  DistanceSolver cached(std::size_t rows) const;
+  // Rows the cache served and rows it had to compute (0 without a cache).
+  std::size_t cache_hits() const;
+  std::size_t cache_misses() const;
+
   GeodesicMethod method() const { return heat_ ? GeodesicMethod::kHeat : GeodesicMethod::kDijkstra; }
 
   // Distances from `source` to every vertex of `graph`'s mesh (mesh units, kUnreachable
@@ -48,7 +57,12 @@ class DistanceSolver {
                  std::span<const std::span<float>> out) const;
 
  private:
+  // The distances themselves, uncached.
+  void compute(const EdgeGraph& graph, std::span<const std::uint32_t> sources, std::span<const std::span<float>> out) const;
+
+  struct RowCache;
   std::shared_ptr<const HeatGeodesics> heat_;
+  std::shared_ptr<RowCache> cache_;
 };
 
 }  // namespace isocorr
