@@ -23,6 +23,9 @@ struct LdltFactor {
   std::vector<std::int32_t> row;    // their rows (all below the unit diagonal)
   std::vector<float> value;         // float: 8 bytes an entry with its row (the passes stream L)
   std::vector<double> inv_diag;     // 1 / D
+  // parent[j]: column j's parent in the elimination tree (its first row below the diagonal),
+  // -1 for a root. The forward pass only changes x at the ancestors of its nonzero entries.
+  std::vector<std::int32_t> parent;
 
   // Copies the factor out of Eigen's solver (its own order; the permutation is kept by the
   // caller, shared by the two systems).
@@ -42,24 +45,48 @@ struct LdltFactor {
       }
       f.start[static_cast<std::size_t>(j) + 1] = static_cast<std::int32_t>(f.row.size());
     }
+    f.parent.assign(n, -1);
+    for (std::size_t j = 0; j < n; ++j) {
+      if (f.start[j] < f.start[j + 1]) f.parent[j] = f.row[static_cast<std::size_t>(f.start[j])];
+    }
     const Eigen::VectorXd d = solver.vectorD();  // a copy: vectorD() returns by value
     f.inv_diag.resize(n);
     for (std::size_t j = 0; j < n; ++j) f.inv_diag[j] = 1.0 / d[static_cast<Eigen::Index>(j)];
     return f;
   }
 
+  // Columns whose x the forward pass can change when the right-hand side is nonzero only at
+  // `nonzero` (factor order): their ancestors in the elimination tree, ascending. O(their count
+  // log).
+  std::vector<std::int32_t> reach(std::span<const std::uint32_t> nonzero) const {
+    std::vector<std::int32_t> out;
+    for (std::uint32_t c : nonzero) {
+      for (auto j = static_cast<std::int32_t>(c); j >= 0; j = parent[static_cast<std::size_t>(j)]) out.push_back(j);
+    }
+    std::sort(out.begin(), out.end());
+    out.erase(std::unique(out.begin(), out.end()), out.end());
+    return out;
+  }
+
   // Solves A X = B in place for K right-hand sides: x is n x K, row-major, in the factor's
-  // order. Two passes over L whatever K is.
+  // order. Two passes over L whatever K is. `columns` (optional, ascending): the forward pass
+  // visits only these, which must hold every column where x can become nonzero (reach() of
+  // B's nonzero rows); the others hold +0 and would leave x exactly as it is.
   template <int K>
-  void solve(double* x) const {
+  void solve(double* x, std::span<const std::int32_t> columns = {}) const {
     const std::size_t n = inv_diag.size();
-    for (std::size_t j = 0; j < n; ++j) {
+    const auto forward = [&](std::size_t j) {
       const double* xj = x + j * K;
       for (std::int32_t p = start[j]; p < start[j + 1]; ++p) {
         double* xi = x + static_cast<std::size_t>(row[static_cast<std::size_t>(p)]) * K;
         const double l = value[static_cast<std::size_t>(p)];
         for (int r = 0; r < K; ++r) xi[r] -= l * xj[r];
       }
+    };
+    if (columns.empty()) {
+      for (std::size_t j = 0; j < n; ++j) forward(j);
+    } else {
+      for (std::int32_t j : columns) forward(static_cast<std::size_t>(j));
     }
     for (std::size_t j = 0; j < n; ++j) {
       for (int r = 0; r < K; ++r) x[j * K + r] *= inv_diag[j];
@@ -255,8 +282,14 @@ void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uin
                                 std::vector<double>& div) const {
   const std::size_t k = sources.size();  // <= K; the other columns solve for zero
   x.assign(n * K, 0.0);
-  for (std::size_t r = 0; r < k; ++r) x[order[sources[r]] * K + r] = 1.0;
-  heat.solve<K>(x.data());
+  std::uint32_t at[K];
+  for (std::size_t r = 0; r < k; ++r) {
+    at[r] = order[sources[r]];
+    x[at[r] * K + r] = 1.0;
+  }
+  // The right-hand side is nonzero at the sources only: the forward pass walks their paths to
+  // the elimination tree's root (a few percent of the factor), with the same result.
+  heat.solve<K>(x.data(), heat.reach(std::span<const std::uint32_t>(at, k)));
   // Divergence of X = -grad u / |grad u|, face by face.
   div.assign(n * K, 0.0);
   for (std::size_t f = 0; f < faces.size(); ++f) {
