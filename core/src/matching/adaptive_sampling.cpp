@@ -120,7 +120,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
 
   // The best vertex for match i given the current state (vertex[i] when no candidate gains
   // more than min_gain). Reads shared state only.
-  auto best_move = [&](std::size_t i, std::vector<std::uint32_t>& candidates) {
+  auto best_move = [&](std::size_t i, std::vector<std::uint32_t>& candidates, std::vector<double>& sums) {
     candidates.clear();
     if (options.search_radius > 0) {
       const auto row = rows.row(i);
@@ -145,22 +145,35 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
 
     double best_local = local_now - std::max(1e-12, options.min_gain);
     std::uint32_t best_vertex = vertex[i];
-    for (std::uint32_t v : candidates) {
-      double pair_new = 0, radius_new = 0, nearest_i = std::numeric_limits<double>::infinity();
-      for (std::size_t l = 0; l < n; ++l) {
-        if (l == i) continue;
-        const double dv = rows.row(l)[v] * inv;
-        pair_new += pair_weight(weights, n, i, l) * std::abs(source.distance(i, l) - dv);
-        nearest_i = std::min(nearest_i, dv);
-        const NearestTwo& t = state.nearest(l);
-        const double without_i = t.i1 == i ? t.d2 : t.d1;
-        radius_new += std::min(without_i, dv);
+    // Each candidate's terms summed over l in ascending order, one row l at a time: the row is
+    // read at the candidates only (nearby ids, few cache lines), not across N rows per candidate.
+    const std::size_t c_count = candidates.size();
+    sums.assign(3 * c_count, 0.0);
+    double* pair_new = sums.data();
+    double* radius_new = pair_new + c_count;
+    double* nearest_i = radius_new + c_count;
+    std::fill(nearest_i, nearest_i + c_count, std::numeric_limits<double>::infinity());
+    const std::uint32_t* cand = candidates.data();
+    for (std::size_t l = 0; l < n; ++l) {
+      if (l == i) continue;
+      const float* row = rows.row(l).data();
+      const double w = pair_weight(weights, n, i, l);
+      const double s_il = source.distance(i, l);
+      const NearestTwo& t = state.nearest(l);
+      const double without_i = t.i1 == i ? t.d2 : t.d1;
+      for (std::size_t c = 0; c < c_count; ++c) {
+        const double dv = row[cand[c]] * inv;
+        pair_new[c] += w * std::abs(s_il - dv);
+        nearest_i[c] = std::min(nearest_i[c], dv);
+        radius_new[c] += std::min(without_i, dv);
       }
-      radius_new = (radius_new + nearest_i) / static_cast<double>(n);
-      const double local = 2 * pair_norm * pair_new + options.alpha * std::abs(radius_new - r_s);
+    }
+    for (std::size_t c = 0; c < c_count; ++c) {
+      const double radius = (radius_new[c] + nearest_i[c]) / static_cast<double>(n);
+      const double local = 2 * pair_norm * pair_new[c] + options.alpha * std::abs(radius - r_s);
       if (local < best_local) {
         best_local = local;
-        best_vertex = v;
+        best_vertex = cand[c];
       }
     }
     return best_vertex;
@@ -174,6 +187,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
   constexpr std::size_t kGroup = 8;
   const unsigned threads = threads_asked == 0 ? default_thread_count() : threads_asked;
   std::vector<std::vector<std::uint32_t>> candidates(kGroup);
+  std::vector<std::vector<double>> sums(kGroup);
   std::vector<std::size_t> movers;
   std::vector<std::uint32_t> mover_vertices;
   const std::size_t stride = (n + kGroup - 1) / kGroup;
@@ -189,7 +203,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
       for (std::size_t g = 0; g < kGroup && i0 + g * stride < n; ++g) members[count++] = i0 + g * stride;
       std::uint32_t chosen[kGroup];
       parallel_for(count, threads, [&](std::size_t b, std::size_t e) {
-        for (std::size_t m = b; m < e; ++m) chosen[m] = best_move(members[m], candidates[m]);
+        for (std::size_t m = b; m < e; ++m) chosen[m] = best_move(members[m], candidates[m], sums[m]);
       });
       movers.clear();
       mover_vertices.clear();
