@@ -16,6 +16,9 @@ namespace {
 // Dijkstra over `out`, which holds an upper bound of every distance on entry (kUnreachable:
 // none); only vertices the source brings below their bound are settled. `neighbors(v)` gives
 // v's adjacency in the numbering of `out`.
+// Neighbours staged per settled vertex without a branch (more: the plain loop).
+constexpr std::size_t kMaxStaged = 16;
+
 template <class Neighbors>
 void dijkstra_below(const Neighbors& neighbors, std::uint32_t source, std::span<float> out, DijkstraWorkspace& work) {
   // The row itself holds the tentative distances (float, mesh units): float sums over a few
@@ -55,15 +58,37 @@ void dijkstra_below(const Neighbors& neighbors, std::uint32_t source, std::span<
     --size;
     const float d = out[v];
     if (k != bits_of(d)) continue;  // stale entry: v was improved after this push
-    for (const auto& nb : neighbors(v)) {
-      const float nd = d + nb.length;
-      if (nd < out[nb.vertex]) {
-        out[nb.vertex] = nd;
-        const std::uint32_t key = bits_of(nd);
-        buckets[bucket_of(key)].emplace_back(key, nb.vertex);
-        ++size;
+    // Relax without a branch per edge (whether an edge improves is unpredictable): improved
+    // neighbours are staged, then pushed in the same order.
+    std::uint32_t staged[kMaxStaged];
+    std::size_t count = 0;
+    const auto adjacent = neighbors(v);
+    if (adjacent.size() > kMaxStaged) {
+      for (const auto& nb : adjacent) {
+        const float nd = d + nb.length;
+        if (nd < out[nb.vertex]) {
+          out[nb.vertex] = nd;
+          const std::uint32_t key = bits_of(nd);
+          buckets[bucket_of(key)].emplace_back(key, nb.vertex);
+          ++size;
+        }
       }
+      continue;
     }
+    for (const auto& nb : adjacent) {
+      const float nd = d + nb.length;
+      const float old = out[nb.vertex];
+      const bool better = nd < old;
+      out[nb.vertex] = better ? nd : old;
+      staged[count] = nb.vertex;
+      count += better;
+    }
+    for (std::size_t s = 0; s < count; ++s) {
+      const std::uint32_t u = staged[s];
+      const std::uint32_t key = bits_of(out[u]);
+      buckets[bucket_of(key)].emplace_back(key, u);
+    }
+    size += count;
   }
 }
 
