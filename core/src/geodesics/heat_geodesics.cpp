@@ -18,11 +18,19 @@ using SparseMatrix = Eigen::SparseMatrix<double>;
 
 // L D L^T of a symmetric positive definite matrix in a fill-reducing vertex order (A = P^T L D
 // L^T P), kept as plain arrays so that one pass over L serves a block of right-hand sides.
+// Columns are grouped into supernodes: runs of consecutive columns j, j + 1, .. where each
+// column's rows are the next column and that column's rows. A supernode keeps its rows below
+// its last column once (`pattern`); its columns' rows inside it are implicit. The passes then
+// stream the values and a third of the row indices (TOSCA david: 1.30 M entries, 0.38 M kept
+// rows), in the same order of operations as column by column.
 struct LdltFactor {
-  std::vector<std::int32_t> start;  // column j of L: entries start[j] .. start[j + 1] - 1
-  std::vector<std::int32_t> row;    // their rows (all below the unit diagonal)
-  std::vector<float> value;         // float: 8 bytes an entry with its row (the passes stream L)
+  std::vector<std::int32_t> start;  // column j of L: values start[j] .. start[j + 1] - 1, by row
+  std::vector<float> value;         // float: the passes stream L
   std::vector<double> inv_diag;     // 1 / D
+  std::vector<std::int32_t> first;          // supernode s: columns first[s] .. first[s + 1] - 1
+  std::vector<std::int32_t> pattern_start;  // its rows below them: pattern[pattern_start[s] ..]
+  std::vector<std::int32_t> pattern;
+  std::vector<std::int32_t> super_of;       // supernode of each column
   // parent[j]: column j's parent in the elimination tree (its first row below the diagonal),
   // -1 for a root. The forward pass only changes x at the ancestors of its nonzero entries.
   std::vector<std::int32_t> parent;
@@ -34,21 +42,43 @@ struct LdltFactor {
     LdltFactor f;
     const SparseMatrix& l = solver.matrixL().nestedExpression();
     const auto n = static_cast<std::size_t>(l.cols());
+    std::vector<std::int32_t> rows;
     f.start.assign(n + 1, 0);
-    f.row.reserve(static_cast<std::size_t>(l.nonZeros()));
+    rows.reserve(static_cast<std::size_t>(l.nonZeros()));
     f.value.reserve(static_cast<std::size_t>(l.nonZeros()));
     for (Eigen::Index j = 0; j < l.outerSize(); ++j) {
       for (SparseMatrix::InnerIterator it(l, j); it; ++it) {
         if (it.row() <= j) continue;  // unit diagonal, implicit
-        f.row.push_back(static_cast<std::int32_t>(it.row()));
+        rows.push_back(static_cast<std::int32_t>(it.row()));
         f.value.push_back(static_cast<float>(it.value()));
       }
-      f.start[static_cast<std::size_t>(j) + 1] = static_cast<std::int32_t>(f.row.size());
+      f.start[static_cast<std::size_t>(j) + 1] = static_cast<std::int32_t>(rows.size());
     }
+    const auto count = [&](std::size_t j) { return f.start[j + 1] - f.start[j]; };
     f.parent.assign(n, -1);
     for (std::size_t j = 0; j < n; ++j) {
-      if (f.start[j] < f.start[j + 1]) f.parent[j] = f.row[static_cast<std::size_t>(f.start[j])];
+      if (count(j) > 0) f.parent[j] = rows[static_cast<std::size_t>(f.start[j])];
     }
+    // Column j + 1 joins j's supernode when it is j's parent and holds all of j's other rows
+    // (rows(j) minus the parent lie in rows(parent) for any Cholesky factor; equal counts
+    // make them equal, checked entry by entry).
+    const auto joins = [&](std::size_t j) {
+      if (f.parent[j] != static_cast<std::int32_t>(j + 1) || count(j) != count(j + 1) + 1) return false;
+      return std::equal(rows.begin() + f.start[j] + 1, rows.begin() + f.start[j + 1], rows.begin() + f.start[j + 1]);
+    };
+    f.super_of.resize(n);
+    f.pattern_start.push_back(0);
+    for (std::size_t j = 0; j < n;) {
+      std::size_t e = j + 1;
+      while (e < n && joins(e - 1)) ++e;
+      const auto s = static_cast<std::int32_t>(f.first.size());
+      f.first.push_back(static_cast<std::int32_t>(j));
+      for (std::size_t c = j; c < e; ++c) f.super_of[c] = s;
+      f.pattern.insert(f.pattern.end(), rows.begin() + f.start[e - 1], rows.begin() + f.start[e]);
+      f.pattern_start.push_back(static_cast<std::int32_t>(f.pattern.size()));
+      j = e;
+    }
+    f.first.push_back(static_cast<std::int32_t>(n));
     const Eigen::VectorXd d = solver.vectorD();  // a copy: vectorD() returns by value
     f.inv_diag.resize(n);
     for (std::size_t j = 0; j < n; ++j) f.inv_diag[j] = 1.0 / d[static_cast<Eigen::Index>(j)];
@@ -75,36 +105,63 @@ struct LdltFactor {
   template <int K>
   void solve(double* x, std::span<const std::int32_t> columns = {}) const {
     const std::size_t n = inv_diag.size();
-    const auto forward = [&](std::size_t j) {
+    // Column j of supernode s: x[i] -= L(i, j) x[j] for its rows, ascending.
+    const auto forward = [&](std::size_t j, std::size_t s) {
       const double* xj = x + j * K;
-      for (std::int32_t p = start[j]; p < start[j + 1]; ++p) {
-        double* xi = x + static_cast<std::size_t>(row[static_cast<std::size_t>(p)]) * K;
-        const double l = value[static_cast<std::size_t>(p)];
+      const float* lv = value.data() + start[j];
+      const auto last = static_cast<std::size_t>(first[s + 1]);
+      for (std::size_t i = j + 1; i < last; ++i, ++lv) {
+        double* xi = x + i * K;
+        const double l = *lv;
+        for (int r = 0; r < K; ++r) xi[r] -= l * xj[r];
+      }
+      const std::int32_t* pr = pattern.data() + pattern_start[s];
+      const std::int32_t* pe = pattern.data() + pattern_start[s + 1];
+      for (; pr < pe; ++pr, ++lv) {
+        double* xi = x + static_cast<std::size_t>(*pr) * K;
+        const double l = *lv;
         for (int r = 0; r < K; ++r) xi[r] -= l * xj[r];
       }
     };
     if (columns.empty()) {
-      for (std::size_t j = 0; j < n; ++j) forward(j);
+      for (std::size_t s = 0; s + 1 < first.size(); ++s) {
+        for (auto j = static_cast<std::size_t>(first[s]); j < static_cast<std::size_t>(first[s + 1]); ++j) forward(j, s);
+      }
     } else {
-      for (std::int32_t j : columns) forward(static_cast<std::size_t>(j));
+      for (std::int32_t j : columns) {
+        forward(static_cast<std::size_t>(j), static_cast<std::size_t>(super_of[static_cast<std::size_t>(j)]));
+      }
     }
     for (std::size_t j = 0; j < n; ++j) {
       for (int r = 0; r < K; ++r) x[j * K + r] *= inv_diag[j];
     }
-    for (std::size_t j = n; j-- > 0;) {
-      double acc[K];
-      for (int r = 0; r < K; ++r) acc[r] = x[j * K + r];
-      for (std::int32_t p = start[j]; p < start[j + 1]; ++p) {
-        const double* xi = x + static_cast<std::size_t>(row[static_cast<std::size_t>(p)]) * K;
-        const double l = value[static_cast<std::size_t>(p)];
-        for (int r = 0; r < K; ++r) acc[r] -= l * xi[r];
+    // x[j] -= L(i, j) x[i] over column j's rows, ascending, columns last to first.
+    for (std::size_t s = first.size() - 1; s-- > 0;) {
+      const std::int32_t* pb = pattern.data() + pattern_start[s];
+      const std::int32_t* pe = pattern.data() + pattern_start[s + 1];
+      const auto last = static_cast<std::size_t>(first[s + 1]);
+      for (std::size_t j = last; j-- > static_cast<std::size_t>(first[s]);) {
+        double acc[K];
+        for (int r = 0; r < K; ++r) acc[r] = x[j * K + r];
+        const float* lv = value.data() + start[j];
+        for (std::size_t i = j + 1; i < last; ++i, ++lv) {
+          const double* xi = x + i * K;
+          const double l = *lv;
+          for (int r = 0; r < K; ++r) acc[r] -= l * xi[r];
+        }
+        for (const std::int32_t* pr = pb; pr < pe; ++pr, ++lv) {
+          const double* xi = x + static_cast<std::size_t>(*pr) * K;
+          const double l = *lv;
+          for (int r = 0; r < K; ++r) acc[r] -= l * xi[r];
+        }
+        for (int r = 0; r < K; ++r) x[j * K + r] = acc[r];
       }
-      for (int r = 0; r < K; ++r) x[j * K + r] = acc[r];
     }
   }
 
   std::size_t bytes() const {
-    return start.size() * sizeof(std::int32_t) + row.size() * sizeof(std::int32_t) +
+    return (start.size() + first.size() + pattern_start.size() + pattern.size() + super_of.size() + parent.size()) *
+               sizeof(std::int32_t) +
            value.size() * sizeof(float) + inv_diag.size() * sizeof(double);
   }
 };
