@@ -92,6 +92,57 @@ void dijkstra_below(const Neighbors& neighbors, std::uint32_t source, std::span<
   }
 }
 
+// Dijkstra with a bucket queue of width `width` (Dial's algorithm, label-correcting inside a
+// bucket): keys in [k w, (k + 1) w) share bucket k mod B. A vertex improved by another of its
+// own bucket is processed again. Every vertex ends at min over neighbours u of fl(d(u) + w),
+// the same fixed point as the heap's order gives, so the rows are the same bit for bit.
+// Needs B > longest edge / width + 1.
+template <class Neighbors>
+void dial_below(const Neighbors& neighbors, std::uint32_t source, std::span<float> out, DijkstraWorkspace& work,
+                float width, std::size_t n_buckets) {
+  auto& buckets = work.dial;
+  if (buckets.size() < n_buckets) buckets.resize(n_buckets);
+  const auto bits_of = [](float f) {
+    std::uint32_t b;
+    std::memcpy(&b, &f, sizeof b);
+    return b;
+  };
+  const float inv = 1.0f / width;
+  out[source] = 0.0f;
+  buckets[0].emplace_back(0u, source);
+  std::size_t size = 1;
+  for (std::size_t k = 0; size > 0; ++k) {
+    auto& bucket = buckets[k % n_buckets];
+    while (!bucket.empty()) {
+      const auto [key, v] = bucket.back();
+      bucket.pop_back();
+      --size;
+      const float d = out[v];
+      if (key != bits_of(d)) continue;  // stale entry: v was improved after this push
+      for (const auto& nb : neighbors(v)) {
+        const float nd = d + nb.length;
+        if (nd < out[nb.vertex]) {
+          out[nb.vertex] = nd;
+          const auto b = static_cast<std::size_t>(nd * inv);
+          buckets[(b < k ? k : b) % n_buckets].emplace_back(bits_of(nd), nb.vertex);
+          ++size;
+        }
+      }
+    }
+  }
+}
+
+// The bucket queue when the graph has a width for it, else the heap.
+template <class Neighbors>
+void search_below(const EdgeGraph& graph, const Neighbors& neighbors, std::uint32_t source, std::span<float> out,
+                  DijkstraWorkspace& work) {
+  if (graph.dijkstra_buckets() > 0) {
+    dial_below(neighbors, source, out, work, graph.dijkstra_bucket_width(), graph.dijkstra_buckets());
+  } else {
+    dijkstra_below(neighbors, source, out, work);
+  }
+}
+
 }  // namespace
 
 void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
@@ -99,18 +150,18 @@ void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out
   if (graph.has_search_order()) {
     std::vector<float>& ranked = work.ranked;
     ranked.assign(graph.n_vertices(), kUnreachable);
-    dijkstra_below([&graph](std::uint32_t r) { return graph.search_neighbors(r); }, graph.search_rank(source),
-                   ranked, work);
+    search_below(graph, [&graph](std::uint32_t r) { return graph.search_neighbors(r); }, graph.search_rank(source),
+                 ranked, work);
     for (std::uint32_t r = 0; r < ranked.size(); ++r) out[graph.search_vertex(r)] = ranked[r];
     return;
   }
   std::fill(out.begin(), out.end(), kUnreachable);
-  dijkstra_below([&graph](std::uint32_t v) { return graph.neighbors(v); }, source, out, work);
+  search_below(graph, [&graph](std::uint32_t v) { return graph.neighbors(v); }, source, out, work);
 }
 
 void dijkstra_lower(const EdgeGraph& graph, std::uint32_t source, std::span<float> bound, DijkstraWorkspace& work) {
   if (!(bound[source] > 0.0f)) return;
-  dijkstra_below([&graph](std::uint32_t v) { return graph.neighbors(v); }, source, bound, work);
+  search_below(graph, [&graph](std::uint32_t v) { return graph.neighbors(v); }, source, bound, work);
 }
 
 std::span<float> GeodesicRows::append(std::uint32_t source) {

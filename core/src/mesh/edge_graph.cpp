@@ -7,6 +7,13 @@
 namespace isocorr {
 namespace {
 
+// Dijkstra's bucket width, as a fraction of the mean edge length: narrower buckets mean fewer
+// vertices processed twice and more empty buckets passed (TOSCA david, one row: 1/4 2.8 ms,
+// 1/8 to 1/10 2.4-2.6 ms, 1/20 2.9 ms; the heap 3.8-4.9 ms).
+constexpr double kBucketsPerMeanEdge = 8;
+// Above this many buckets (a few very long edges) the heap is used instead.
+constexpr std::size_t kMaxBuckets = 1 << 16;
+
 double distance(const Vec3& a, const Vec3& b) {
   const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
   return std::sqrt(dx * dx + dy * dy + dz * dz);
@@ -65,6 +72,21 @@ EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
     std::sort(g.adjacency_.begin() + static_cast<std::ptrdiff_t>(g.offsets_[v]),
               g.adjacency_.begin() + static_cast<std::ptrdiff_t>(g.offsets_[v + 1]),
               [](const Neighbor& x, const Neighbor& y) { return x.vertex < y.vertex; });
+  }
+
+  {
+    double sum = 0;
+    float longest = 0;
+    for (const Neighbor& nb : g.adjacency_) {
+      sum += nb.length;
+      longest = std::max(longest, nb.length);
+    }
+    const double mean = g.adjacency_.empty() ? 0.0 : sum / static_cast<double>(g.adjacency_.size());
+    const auto width = static_cast<float>(mean / kBucketsPerMeanEdge);
+    if (width > 0 && longest / width < static_cast<float>(kMaxBuckets)) {
+      g.bucket_width_ = width;
+      g.buckets_ = static_cast<std::size_t>(longest / width) + 2;
+    }
   }
 
   // Components by breadth-first search, in order of their lowest vertex id.

@@ -100,6 +100,39 @@ TEST(Geodesics, LoweringABoundGivesTheMinimumOfFullRows) {
   }
 }
 
+TEST(Geodesics, TheBucketQueueAndTheHeapGiveTheSameRowsBitForBit) {
+  // The same shape with one more, far too long triangle of its own (another component): its
+  // edges would need too many buckets, so that graph searches with the heap. Distances within
+  // the shape must not change by one bit.
+  for (const TriangleMesh& m : {torus(1.0, 0.3, 200, 100), make_creature({.subdivisions = 5, .pose = 0.7})}) {
+    TriangleMesh with_far = m;
+    const auto base = static_cast<std::uint32_t>(m.n_vertices());
+    with_far.positions.push_back({1e10, 0, 0});
+    with_far.positions.push_back({1e10 + 1e9, 0, 0});
+    with_far.positions.push_back({1e10, 1e9, 0});
+    with_far.triangles.push_back({base, base + 1, base + 2});
+    const EdgeGraph bucketed = EdgeGraph::build(m), heap = EdgeGraph::build(with_far);
+    ASSERT_GT(bucketed.dijkstra_buckets(), 0u);
+    ASSERT_EQ(heap.dijkstra_buckets(), 0u);
+    DijkstraWorkspace work;
+    std::vector<float> a(m.n_vertices()), b(with_far.n_vertices()), bound_a, bound_b;
+    for (std::uint32_t source : {0u, base / 3, base - 1}) {
+      dijkstra(bucketed, source, a, work);
+      dijkstra(heap, source, b, work);
+      for (std::uint32_t v = 0; v < base; ++v) ASSERT_EQ(a[v], b[v]) << "source " << source << ", vertex " << v;
+      // And lowering a bound, as farthest point sampling does.
+      if (bound_a.empty()) {
+        bound_a = a;
+        bound_b = b;
+        continue;
+      }
+      dijkstra_lower(bucketed, (source + 17) % base, bound_a, work);
+      dijkstra_lower(heap, (source + 17) % base, bound_b, work);
+      for (std::uint32_t v = 0; v < base; ++v) ASSERT_EQ(bound_a[v], bound_b[v]) << v;
+    }
+  }
+}
+
 TEST(Geodesics, AShuffledMeshIsSearchedInBreadthFirstOrderWithTheSameDistances) {
   // A mesh whose numbering scatters neighbours (a shuffled copy, as some scanners write) keeps
   // a search order; its rows are those of the original, vertex for vertex.

@@ -22,13 +22,18 @@ struct DijkstraWorkspace {
   // Radix heap buckets of (float distance bits, vertex); bucket b > 0 holds keys whose highest
   // bit differing from the last popped key is bit b - 1.
   std::array<std::vector<std::pair<std::uint32_t, std::uint32_t>>, 33> buckets;
+  // Bucket queue (EdgeGraph::dijkstra_buckets() of them, used in a ring): same entries.
+  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> dial;
   std::vector<float> ranked;  // distances in the graph's search order (when it has one)
 };
 
 // Shortest-path distances from `source` to every vertex, written to `out` (size #V, mesh
-// units; kUnreachable for vertices in other components). Monotone radix heap on the float
-// bits of the distances: O(E + V log C) with C the float key range, several times faster
-// than a binary heap on meshes. Searches in the graph's search order when it has one.
+// units; kUnreachable for vertices in other components). A bucket queue of the graph's
+// bucket width (Dial's algorithm; a vertex improved inside its own bucket is processed again):
+// O(E + V + D / width) for a row reaching distance D, about twice as fast as the monotone radix
+// heap on the float bits, which serves graphs without a bucket width. Both give the same row
+// bit for bit: each distance is the least float sum, taken edge by edge, over the paths to
+// it. Searches in the graph's search order when it has one.
 void dijkstra(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
               DijkstraWorkspace& work);
 

@@ -51,6 +51,14 @@ class EdgeGraph {
   // lists ranks. Empty (has_search_order() false) for meshes numbered with locality.
   static constexpr std::uint32_t kFarIds = 4096;
   bool has_search_order() const { return !search_vertex_.empty(); }
+
+  // Dijkstra's bucket queue (geodesics.h): keys fall into buckets of this width (mesh units;
+  // an eighth of the mean edge length), and at most dijkstra_buckets() of them are ever
+  // occupied at once (longest edge / width + 2). 0 buckets: a width cannot be used (no edge
+  // of positive length, or an edge so long that the buckets would not pay); Dijkstra then
+  // uses its heap.
+  float dijkstra_bucket_width() const { return bucket_width_; }
+  std::size_t dijkstra_buckets() const { return buckets_; }
   std::uint32_t search_rank(std::uint32_t v) const { return search_rank_[v]; }
   std::uint32_t search_vertex(std::uint32_t r) const { return search_vertex_[r]; }
   std::span<const Neighbor> search_neighbors(std::uint32_t r) const {
@@ -67,6 +75,8 @@ class EdgeGraph {
   std::vector<std::uint32_t> search_rank_, search_vertex_;
   std::vector<std::size_t> search_offsets_;
   std::vector<Neighbor> search_adjacency_;
+  float bucket_width_ = 0;
+  std::size_t buckets_ = 0;
 };
 
 // Summary of a mesh for people and results: counts, components, holes, degenerate faces,
