@@ -29,6 +29,7 @@ add_library(isocorr_core
   src/matching/outliers.cpp
   src/matching/distance_scale.cpp
   src/descriptors/orientation_signature.cpp
+  src/util/bulk_allocator.cpp
   src/util/parallel.cpp
   src/mesh/procedural_shapes.cpp
   src/render/render.cpp

@@ -170,6 +170,11 @@ std::span<float> GeodesicRows::append(std::uint32_t source) {
   return mutable_row(sources_.size() - 1);
 }
 
+void GeodesicRows::append(std::uint32_t source, std::span<const float> distances) {
+  sources_.push_back(source);
+  data_.insert(data_.end(), distances.begin(), distances.end());
+}
+
 void GeodesicRows::compute(const EdgeGraph& graph, std::uint32_t source, DijkstraWorkspace& work) {
   auto row = append(source);
   dijkstra(graph, source, row, work);

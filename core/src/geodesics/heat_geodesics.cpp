@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "isocorr/geodesics/geodesics.h"
+#include "isocorr/util/bulk_allocator.h"
 
 namespace isocorr {
 namespace {
@@ -25,7 +26,7 @@ using SparseMatrix = Eigen::SparseMatrix<double>;
 // rows), in the same order of operations as column by column.
 struct LdltFactor {
   std::vector<std::int32_t> start;  // column j of L: values start[j] .. start[j + 1] - 1, by row
-  std::vector<float> value;         // float: the passes stream L
+  std::vector<float, BulkAllocator<float>> value;  // float: the passes stream L
   std::vector<double> inv_diag;     // 1 / D
   std::vector<std::int32_t> first;          // supernode s: columns first[s] .. first[s + 1] - 1
   std::vector<std::int32_t> pattern_start;  // its rows below them: pattern[pattern_start[s] ..]
@@ -189,7 +190,7 @@ struct HeatGeodesics::Impl {
 
   template <int K>
   void block(const EdgeGraph& graph, std::span<const std::uint32_t> sources, std::span<const std::span<float>> out,
-             std::vector<double>& x, std::vector<double>& div) const;
+             std::vector<double, BulkAllocator<double>>& x, std::vector<double, BulkAllocator<double>>& div) const;
 };
 
 HeatGeodesics::HeatGeodesics() : impl_(std::make_unique<Impl>()) {}
@@ -335,8 +336,8 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
 
 template <int K>
 void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
-                                std::span<const std::span<float>> out, std::vector<double>& x,
-                                std::vector<double>& div) const {
+                                std::span<const std::span<float>> out, std::vector<double, BulkAllocator<double>>& x,
+                                std::vector<double, BulkAllocator<double>>& div) const {
   const std::size_t k = sources.size();  // <= K; the other columns solve for zero
   x.assign(n * K, 0.0);
   std::uint32_t at[K];
@@ -404,7 +405,7 @@ void HeatGeodesics::distances(const EdgeGraph& graph, std::uint32_t source, std:
 
 void HeatGeodesics::distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
                               std::span<const std::span<float>> out) const {
-  thread_local std::vector<double> x, div;
+  thread_local std::vector<double, BulkAllocator<double>> x, div;
   for (std::size_t b = 0; b < sources.size(); b += kBlock) {
     const std::size_t k = std::min(kBlock, sources.size() - b);
     const auto s = sources.subspan(b, k);

@@ -301,11 +301,8 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
     for (std::size_t f = b; f < e; ++f) {
       const std::size_t k = finalists[f];
       GeodesicRows rows(target_shape->rows.n_vertices());
-      for (std::size_t i = 0; i < n; ++i) {
-        const auto src = target_shape->rows.row(maps[k][i]);
-        auto dst = rows.append(target_shape->rows.source(maps[k][i]));
-        std::copy(src.begin(), src.end(), dst.begin());
-      }
+      rows.reserve(n);
+      for (std::size_t i = 0; i < n; ++i) rows.append(target_shape->rows.source(maps[k][i]), target_shape->rows.row(maps[k][i]));
       // One thread each: the finalists are screened in parallel already.
       auto run = adaptive_sampling(source, target_shape->graph, target_shape->diameter * context.target_scale,
                                    std::move(rows), as, 1, nullptr, cancel, &target_shape->solver, weights);

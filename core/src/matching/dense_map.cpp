@@ -99,13 +99,13 @@ Result<std::vector<std::int64_t>> dense_map_of_match(const MatchSpace& space, co
   // Rows of the kept matches, row i of both sides belonging to the same match.
   const GeodesicRows& sample_rows = space.ga_source_rows();
   GeodesicRows source_rows(sample_rows.n_vertices()), target_rows(final_target_rows.n_vertices());
+  source_rows.reserve(result.matches.size());
+  target_rows.reserve(result.matches.size());
   for (std::size_t i = 0; i < result.matches.size(); ++i) {
     const Match& m = result.matches[i];
     if (drop_outliers && m.outlier) continue;
-    const auto sr = sample_rows.row(m.sample);
-    std::copy(sr.begin(), sr.end(), source_rows.append(sample_rows.source(m.sample)).begin());
-    const auto tr = final_target_rows.row(i);
-    std::copy(tr.begin(), tr.end(), target_rows.append(final_target_rows.source(i)).begin());
+    source_rows.append(sample_rows.source(m.sample), sample_rows.row(m.sample));
+    target_rows.append(final_target_rows.source(i), final_target_rows.row(i));
   }
   return dense_map(source_rows, space.ga_source_diameter(), space.target_shape()->graph, target_rows,
                    space.ga_target_diameter(), options, cancel);

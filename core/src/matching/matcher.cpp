@@ -522,10 +522,9 @@ Status Matcher::complete(std::vector<std::uint32_t> pi, MatchResult& result, boo
   const GeodesicRows& target_rows = space_.ga_target_rows();
   rows = GeodesicRows(target_rows.n_vertices());
   const bool adapt = options_.adaptive && !options_.landmarks_only && !(ranking && options_.restart_sweeps == 0);
-  for (std::size_t i = 0; (adapt || keep_rows) && i < pi.size(); ++i) {
-    const auto src = target_rows.row(pi[i]);
-    auto dst = rows.append(target_rows.source(pi[i]));
-    std::copy(src.begin(), src.end(), dst.begin());
+  if (adapt || keep_rows) {
+    rows.reserve(pi.size());
+    for (std::size_t i = 0; i < pi.size(); ++i) rows.append(target_rows.source(pi[i]), target_rows.row(pi[i]));
   }
   if (adapt) {
     auto adapted = ranking ? adaptive(std::move(rows), result, nullptr, cancel, 1, options_.restart_sweeps)

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "isocorr/mesh/edge_graph.h"
+#include "isocorr/util/bulk_allocator.h"
 
 namespace isocorr {
 
@@ -69,6 +70,8 @@ class GeodesicRows {
   }
   // Appends an uninitialised row for `source` and returns it for filling.
   std::span<float> append(std::uint32_t source);
+  // Appends a copy of `distances` (#V entries) as the row of `source`.
+  void append(std::uint32_t source, std::span<const float> distances);
   // Computes and appends the row of `source`.
   void compute(const EdgeGraph& graph, std::uint32_t source, DijkstraWorkspace& work);
   // Replaces row r with the row of a new source vertex.
@@ -91,7 +94,7 @@ class GeodesicRows {
  private:
   std::size_t n_vertices_ = 0;
   std::vector<std::uint32_t> sources_;
-  std::vector<float> data_;
+  std::vector<float, BulkAllocator<float>> data_;  // huge pages, not zeroed (bulk_allocator.h)
 };
 
 // Number of farthest-point samples whose rows define the reference maximum geodesic distance.

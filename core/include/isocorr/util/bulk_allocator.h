@@ -1,0 +1,48 @@
+// An allocator for the large numeric arrays (geodesic rows, factor entries, solve work vectors)
+// that the distance runs overwrite anyway.
+#pragma once
+
+#include <cstddef>
+#include <memory>
+#include <new>
+#include <utility>
+
+namespace isocorr {
+
+// Blocks of at least kBulkHugePageThreshold bytes are aligned to whole 2 MiB pages and marked
+// for transparent huge pages (madvise MADV_HUGEPAGE; a no-op where the kernel has them off): a
+// 21 MB row set then costs about ten page faults instead of five thousand. Smaller blocks come
+// from operator new, so small meshes keep their footprint (a huge page is only partly used at
+// the end of a block). Value initialisation (vector::resize) leaves the memory as it is: what
+// is read must have been written. Throws std::bad_alloc like std::allocator.
+void* bulk_allocate(std::size_t bytes);
+void bulk_deallocate(void* p, std::size_t bytes) noexcept;
+inline constexpr std::size_t kBulkHugePageBytes = std::size_t{2} << 20;
+inline constexpr std::size_t kBulkHugePageThreshold = std::size_t{8} << 20;
+
+template <class T>
+struct BulkAllocator {
+  using value_type = T;
+  BulkAllocator() = default;
+  template <class U>
+  BulkAllocator(const BulkAllocator<U>&) noexcept {}
+  T* allocate(std::size_t n) {
+    if (n > static_cast<std::size_t>(-1) / sizeof(T)) throw std::bad_array_new_length();
+    return static_cast<T*>(bulk_allocate(n * sizeof(T)));
+  }
+  void deallocate(T* p, std::size_t n) noexcept { bulk_deallocate(p, n * sizeof(T)); }
+  template <class U>
+  void construct(U* p) noexcept {
+    ::new (static_cast<void*>(p)) U;
+  }
+  template <class U, class... Args>
+  void construct(U* p, Args&&... args) {
+    ::new (static_cast<void*>(p)) U(std::forward<Args>(args)...);
+  }
+  template <class U>
+  bool operator==(const BulkAllocator<U>&) const noexcept {
+    return true;
+  }
+};
+
+}  // namespace isocorr
