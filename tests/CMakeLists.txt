@@ -24,6 +24,7 @@ add_executable(isocorr_core_tests
   core/descriptors/orientation_test.cpp
   core/matching/outliers_test.cpp
   core/util/parallel_test.cpp
+  core/util/bulk_allocator_test.cpp
   core/matching/distance_scale_test.cpp
   core/matching/locality_weights_test.cpp
   core/matching/partiality_test.cpp

@@ -1,0 +1,45 @@
+#include "isocorr/util/bulk_allocator.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdint>
+#include <vector>
+
+namespace isocorr {
+namespace {
+
+TEST(BulkAllocator, SmallAndHugeBlocksHoldWhatIsWrittenAcrossGrowth) {
+  // Grows from a few bytes to past the huge-page threshold: every reallocation keeps the
+  // values written before it, whichever kind of block holds them.
+  std::vector<std::uint32_t, BulkAllocator<std::uint32_t>> v;
+  const std::size_t count = 3 * kBulkHugePageThreshold / sizeof(std::uint32_t);
+  for (std::size_t i = 0; i < count; ++i) v.push_back(static_cast<std::uint32_t>(i * 2654435761u));
+  for (std::size_t i = 0; i < count; i += 4093) ASSERT_EQ(v[i], static_cast<std::uint32_t>(i * 2654435761u)) << i;
+  ASSERT_EQ(v.size(), count);
+  v.resize(10);
+  v.shrink_to_fit();
+  EXPECT_EQ(v[9], static_cast<std::uint32_t>(9 * 2654435761u));
+}
+
+TEST(BulkAllocator, HugeBlocksStartOnAHugePageBoundary) {
+  BulkAllocator<float> a;
+  const std::size_t n = kBulkHugePageThreshold / sizeof(float) + 1;
+  float* p = a.allocate(n);
+  EXPECT_EQ(reinterpret_cast<std::uintptr_t>(p) % kBulkHugePageBytes, 0u);
+  p[0] = 1.0f;
+  p[n - 1] = 2.0f;
+  EXPECT_EQ(p[0] + p[n - 1], 3.0f);
+  a.deallocate(p, n);
+}
+
+TEST(BulkAllocator, ResizeLeavesValuesToTheWriterButFillStillFills) {
+  // resize() leaves new entries unset (the rows are written by the distance runs); an
+  // explicit value is still written.
+  std::vector<double, BulkAllocator<double>> v(4, 1.5);
+  for (double x : v) EXPECT_EQ(x, 1.5);
+  v.assign(1000, 0.0);
+  for (double x : v) ASSERT_EQ(x, 0.0);
+}
+
+}  // namespace
+}  // namespace isocorr
