@@ -43,17 +43,35 @@ struct LdltFactor {
     LdltFactor f;
     const SparseMatrix& l = solver.matrixL().nestedExpression();
     const auto n = static_cast<std::size_t>(l.cols());
-    std::vector<std::int32_t> rows;
-    f.start.assign(n + 1, 0);
-    rows.reserve(static_cast<std::size_t>(l.nonZeros()));
-    f.value.reserve(static_cast<std::size_t>(l.nonZeros()));
-    for (Eigen::Index j = 0; j < l.outerSize(); ++j) {
-      for (SparseMatrix::InnerIterator it(l, j); it; ++it) {
-        if (it.row() <= j) continue;  // unit diagonal, implicit
-        rows.push_back(static_cast<std::int32_t>(it.row()));
-        f.value.push_back(static_cast<float>(it.value()));
+    // Eigen's LDLT keeps L compressed and without its unit diagonal: its arrays are read in
+    // place. Otherwise the entries below the diagonal are copied out first.
+    std::vector<std::int32_t> copied;
+    const int* rows = nullptr;
+    const auto nnz = static_cast<std::size_t>(l.nonZeros());
+    bool in_place = l.isCompressed();
+    for (std::size_t j = 0; in_place && j < n; ++j) {
+      const int first = l.outerIndexPtr()[j];
+      in_place = first == l.outerIndexPtr()[j + 1] || l.innerIndexPtr()[first] > static_cast<int>(j);
+    }
+    if (in_place) {
+      f.start.assign(l.outerIndexPtr(), l.outerIndexPtr() + n + 1);
+      rows = l.innerIndexPtr();
+      f.value.resize(nnz);
+      const double* v = l.valuePtr();
+      for (std::size_t p = 0; p < nnz; ++p) f.value[p] = static_cast<float>(v[p]);
+    } else {
+      f.start.assign(n + 1, 0);
+      copied.reserve(nnz);
+      f.value.reserve(nnz);
+      for (Eigen::Index j = 0; j < l.outerSize(); ++j) {
+        for (SparseMatrix::InnerIterator it(l, j); it; ++it) {
+          if (it.row() <= j) continue;  // unit diagonal, implicit
+          copied.push_back(static_cast<std::int32_t>(it.row()));
+          f.value.push_back(static_cast<float>(it.value()));
+        }
+        f.start[static_cast<std::size_t>(j) + 1] = static_cast<std::int32_t>(copied.size());
       }
-      f.start[static_cast<std::size_t>(j) + 1] = static_cast<std::int32_t>(rows.size());
+      rows = copied.data();
     }
     const auto count = [&](std::size_t j) { return f.start[j + 1] - f.start[j]; };
     f.parent.assign(n, -1);
@@ -65,7 +83,7 @@ struct LdltFactor {
     // make them equal, checked entry by entry).
     const auto joins = [&](std::size_t j) {
       if (f.parent[j] != static_cast<std::int32_t>(j + 1) || count(j) != count(j + 1) + 1) return false;
-      return std::equal(rows.begin() + f.start[j] + 1, rows.begin() + f.start[j + 1], rows.begin() + f.start[j + 1]);
+      return std::equal(rows + f.start[j] + 1, rows + f.start[j + 1], rows + f.start[j + 1]);
     };
     f.super_of.resize(n);
     f.pattern_start.push_back(0);
@@ -75,7 +93,7 @@ struct LdltFactor {
       const auto s = static_cast<std::int32_t>(f.first.size());
       f.first.push_back(static_cast<std::int32_t>(j));
       for (std::size_t c = j; c < e; ++c) f.super_of[c] = s;
-      f.pattern.insert(f.pattern.end(), rows.begin() + f.start[e - 1], rows.begin() + f.start[e]);
+      f.pattern.insert(f.pattern.end(), rows + f.start[e - 1], rows + f.start[e]);
       f.pattern_start.push_back(static_cast<std::int32_t>(f.pattern.size()));
       j = e;
     }
@@ -238,32 +256,56 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
   // factorisations. The heat system is M + t K+, K+ the cotangent stiffness with its negative
   // edge weights set to zero; the Poisson system K + eps M (K is singular: constants; a small
   // multiple of M makes it definite without visible bias).
-  std::vector<std::uint64_t> keys;  // column << 32 | row, row >= column
-  keys.reserve(mesh.triangles.size() * 3 + n);
-  for (std::uint32_t v = 0; v < n; ++v) keys.push_back((std::uint64_t{v} << 32) | v);
+  // The pattern by column (the lower id), rows ascending and unique: the diagonal, then each
+  // face side once per face, bucketed by column and sorted within (a few rows each).
+  std::vector<int> column_start(n + 1, 0), column_rows;
+  for (std::uint32_t v = 0; v < n; ++v) ++column_start[v + 1];
   for (const Triangle& tri : mesh.triangles) {
     for (std::size_t c = 0; c < 3; ++c) {
       const std::uint32_t a = tri[c], b = tri[(c + 1) % 3];
-      if (a != b) keys.push_back((std::uint64_t{std::min(a, b)} << 32) | std::max(a, b));
+      if (a != b) ++column_start[std::min(a, b) + 1];
     }
   }
-  std::sort(keys.begin(), keys.end());
-  keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+  for (std::size_t v = 0; v < n; ++v) column_start[v + 1] += column_start[v];
+  column_rows.resize(static_cast<std::size_t>(column_start[n]));
+  {
+    std::vector<int> fill(column_start.begin(), column_start.end() - 1);
+    for (std::uint32_t v = 0; v < n; ++v) column_rows[static_cast<std::size_t>(fill[v]++)] = static_cast<int>(v);
+    for (const Triangle& tri : mesh.triangles) {
+      for (std::size_t c = 0; c < 3; ++c) {
+        const std::uint32_t a = tri[c], b = tri[(c + 1) % 3];
+        if (a != b) column_rows[static_cast<std::size_t>(fill[std::min(a, b)]++)] = static_cast<int>(std::max(a, b));
+      }
+    }
+  }
   const auto size = static_cast<Eigen::Index>(n);
   SparseMatrix heat_matrix(size, size), poisson_matrix(size, size);
+  {
+    // Sort and deduplicate each column in place, compacting the columns to the front.
+    std::size_t kept = 0;
+    int begin = 0;
+    for (std::size_t v = 0; v < n; ++v) {
+      const int end = column_start[v + 1];
+      std::sort(column_rows.begin() + begin, column_rows.begin() + end);
+      const std::size_t first_kept = kept;
+      for (int p = begin; p < end; ++p) {
+        const int r = column_rows[static_cast<std::size_t>(p)];
+        if (kept == first_kept || column_rows[kept - 1] != r) column_rows[kept++] = r;
+      }
+      begin = end;
+      column_start[v + 1] = static_cast<int>(kept);
+    }
+    column_rows.resize(kept);
+  }
   for (SparseMatrix* a : {&heat_matrix, &poisson_matrix}) {
     a->makeCompressed();
-    a->resizeNonZeros(static_cast<Eigen::Index>(keys.size()));
-    int* outer = a->outerIndexPtr();
-    int* inner = a->innerIndexPtr();
-    std::fill(outer, outer + n + 1, 0);
-    for (std::size_t e = 0; e < keys.size(); ++e) {
-      ++outer[(keys[e] >> 32) + 1];
-      inner[e] = static_cast<int>(keys[e] & 0xffffffffu);
-    }
-    for (std::size_t v = 0; v < n; ++v) outer[v + 1] += outer[v];
-    std::fill(a->valuePtr(), a->valuePtr() + keys.size(), 0.0);
+    a->resizeNonZeros(static_cast<Eigen::Index>(column_rows.size()));
+    std::copy(column_start.begin(), column_start.end(), a->outerIndexPtr());
+    std::copy(column_rows.begin(), column_rows.end(), a->innerIndexPtr());
+    std::fill(a->valuePtr(), a->valuePtr() + column_rows.size(), 0.0);
   }
+  column_start = {};
+  column_rows = {};
   // Entry (row, column) of the lower triangle: a binary search in the column's rows.
   const int* outer = heat_matrix.outerIndexPtr();
   const int* inner = heat_matrix.innerIndexPtr();
@@ -294,7 +336,6 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
     heat[vv] += mass[v];
     poisson[vv] += 1e-8 * mass[v] / t;
   }
-  keys = {};
   {
     Eigen::SimplicialLDLT<SparseMatrix> ldlt;
     ldlt.analyzePattern(heat_matrix);
