@@ -17,5 +17,5 @@ if [ "$what" = tsan ] || [ "$what" = all ]; then
   cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DISOCORR_TSAN=ON
   cmake --build build-tsan -j"$(nproc)"
   TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1:suppressions="$PWD/scripts/tsan.supp" \
-    ctest --test-dir build-tsan --output-on-failure -j"$(nproc)" -R 'Server|ClientCli|Recovery|Correspondence|GeneticAlgorithm|MeshLayout|MeshStore|RequestCorpus|Metrics'
+    ctest --test-dir build-tsan --output-on-failure -j"$(nproc)" -R 'Server|ClientCli|Recovery|Correspondence|GeneticAlgorithm|MeshIo|MeshLayout|MeshStore|RequestCorpus|Metrics'
 fi

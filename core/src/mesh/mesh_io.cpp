@@ -5,6 +5,7 @@
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/MeshIO.hh>
 #include <OpenMesh/Core/IO/importer/BaseImporter.hh>
+#include <OpenMesh/Core/IO/reader/OFFReader.hh>
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
 #include <algorithm>
@@ -17,6 +18,7 @@
 #include <mutex>
 #include <optional>
 #include <sstream>
+#include <streambuf>
 #include <system_error>
 
 namespace isocorr {
@@ -137,6 +139,51 @@ void silence_openmesh() {
 std::mutex& openmesh_io_mutex() {
   static std::mutex m;
   return m;
+}
+
+// OFF files, the common case, need not wait for each other: the OFF reader keeps its per-file
+// state in its own members, so each parse takes a reader instance of its own from this pool.
+// Instances are made on demand (as many as parses ever ran at once) and never destroyed:
+// OpenMesh's manager keeps a pointer to every reader it registered. A new instance registers
+// itself with that manager, so it is made under the lock above; the pooled instances are never
+// reached through the manager (OFF is read only here), whose other reads only ask each module
+// for its extensions.
+class OffReaderPool {
+ public:
+  OpenMesh::IO::_OFFReader_* acquire() {
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      if (!free_.empty()) {
+        auto* r = free_.back();
+        free_.pop_back();
+        return r;
+      }
+    }
+    const std::lock_guard<std::mutex> lock(openmesh_io_mutex());
+    return new OpenMesh::IO::_OFFReader_();  // registered for good: see above
+  }
+  void release(OpenMesh::IO::_OFFReader_* r) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    free_.push_back(r);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::vector<OpenMesh::IO::_OFFReader_*> free_;
+};
+
+// A read-only stream buffer over bytes held elsewhere (no copy). Forward reading only.
+class ViewStreamBuffer : public std::streambuf {
+ public:
+  explicit ViewStreamBuffer(std::string_view bytes) {
+    char* p = const_cast<char*>(bytes.data());  // never written through: get area only
+    setg(p, p, p + bytes.size());
+  }
+};
+
+OffReaderPool& off_readers() {
+  static OffReaderPool* pool = new OffReaderPool();  // never destroyed, like its readers
+  return *pool;
 }
 
 std::string lower(std::string_view s) {
@@ -276,11 +323,26 @@ Result<TriangleMesh> read_mesh_from_memory(std::string_view bytes, MeshFormat fo
                               " has a non-finite coordinate (nan or inf)");
     }
   }
-  std::istringstream in(std::string(bytes), std::ios::in | std::ios::binary);
   bool ok = false;
   try {
-    const std::lock_guard<std::mutex> lock(openmesh_io_mutex());
-    ok = OpenMesh::IO::IOManager().read(in, extension, soup, opt);
+    if (format == MeshFormat::kOff) {
+      // What the manager does around a module's read, on a reader of this parse's own, from
+      // the bytes in place (the ASCII reader only reads forward).
+      ViewStreamBuffer view(bytes);
+      std::istream in(&view);
+      auto* reader = off_readers().acquire();
+      struct Release {
+        OpenMesh::IO::_OFFReader_* r;
+        ~Release() { off_readers().release(r); }
+      } release{reader};
+      soup.prepare();
+      ok = reader->read(in, soup, opt);
+      soup.finish();
+    } else {
+      std::istringstream in(std::string(bytes), std::ios::in | std::ios::binary);
+      const std::lock_guard<std::mutex> lock(openmesh_io_mutex());
+      ok = OpenMesh::IO::IOManager().read(in, extension, soup, opt);
+    }
   } catch (const TooManyElements& e) {
     return invalid_argument(std::string(source_name) + ": corrupt header: " + e.what);
   } catch (const std::bad_alloc&) {

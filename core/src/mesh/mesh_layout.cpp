@@ -41,7 +41,7 @@ std::optional<std::size_t> line_with_non_finite_number(std::string_view text) {
           for (const char* c = first; c != last; ++c) {
             if (*c == 'e' || *c == 'E') {
               exponent = true;
-            } else if (std::isalpha(static_cast<unsigned char>(*c))) {
+            } else if (static_cast<unsigned char>((*c | 0x20) - 'a') < 26) {  // an ASCII letter
               letters = true;
             }
           }

@@ -2,9 +2,12 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <thread>
+#include <vector>
 
 #include "isocorr/mesh/procedural_shapes.h"
 
@@ -57,6 +60,39 @@ TEST_F(MeshIo, ReadsFromMemory) {
   EXPECT_EQ(m->n_vertices(), 4u);
   EXPECT_EQ(m->n_faces(), 2u);
   EXPECT_EQ(m->triangles[1], (Triangle{1, 3, 2}));
+}
+
+TEST_F(MeshIo, OffFilesParsedAtOnceComeOutAsParsedAlone) {
+  // OFF parses do not wait for each other (each takes a reader of its own): several threads
+  // parsing different files, while other formats go through the shared readers, must each get
+  // exactly what a parse on its own gives.
+  const std::string texts[] = {mesh_to_off_text(icosphere(4)), mesh_to_off_text(torus(1.0, 0.3, 60, 20)),
+                               mesh_to_off_text(make_creature({.subdivisions = 3}))};
+  std::vector<TriangleMesh> alone;
+  for (const std::string& t : texts) {
+    auto m = read_mesh_from_memory(t, MeshFormat::kOff, "alone");
+    ASSERT_TRUE(m) << m.error().message;
+    alone.push_back(std::move(*m));
+  }
+  const fs::path ply = dir_ / "sphere.ply";
+  ASSERT_TRUE(write_mesh(icosphere(2), ply, true));
+  std::atomic<int> mismatches{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 6; ++t) {
+    threads.emplace_back([&, t] {
+      for (int round = 0; round < 8; ++round) {
+        if (t == 5) {  // a PLY reader alongside, through the shared ones
+          if (!read_mesh(ply)) ++mismatches;
+          continue;
+        }
+        const std::size_t k = static_cast<std::size_t>(t + round) % std::size(texts);
+        auto m = read_mesh_from_memory(texts[k], MeshFormat::kOff, "concurrent");
+        if (!m || m->positions != alone[k].positions || m->triangles != alone[k].triangles) ++mismatches;
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(mismatches.load(), 0);
 }
 
 void expect_invalid(const Result<TriangleMesh>& r, const std::string& fragment) {
