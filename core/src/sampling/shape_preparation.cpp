@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <string>
 
 #include "isocorr/descriptors/disk_area_profile.h"
 #include "isocorr/sampling/farthest_point_sampling.h"
+#include "isocorr/util/parallel.h"
 #include "isocorr/util/vec3.h"
 #include "isocorr/mesh/vertex_clustering.h"
 
@@ -39,13 +41,11 @@ double sliver_share(const TriangleMesh& mesh) {
 }
 
 // Heat-method rows at `samples`, normalised by their largest finite entry.
-Result<std::shared_ptr<const RefinementDistances>> heat_refinement(const TriangleMesh& mesh, const EdgeGraph& graph,
+Result<std::shared_ptr<const RefinementDistances>> heat_refinement(DistanceSolver solver, const EdgeGraph& graph,
                                                                    const std::vector<std::uint32_t>& samples,
                                                                    const CancelToken* cancel) {
-  auto solver = DistanceSolver::create(mesh, GeodesicMethod::kHeat);
-  if (!solver) return solver.error();
   auto out = std::make_shared<RefinementDistances>();
-  out->solver = std::move(*solver);
+  out->solver = std::move(solver);
   out->rows = GeodesicRows(graph.n_vertices());
   out->rows.reserve(samples.size());
   // One block of sources per call (heat_geodesics.h: a block shares each pass over the factors).
@@ -91,14 +91,32 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
     return invalid_argument("need at least 3 samples, got " + std::to_string(n_samples));
   }
   PreparedShape out;
-  out.graph = EdgeGraph::build(mesh);
-  out.report = analyze_mesh(mesh, out.graph);
-  out.normals = compute_vertex_normals(mesh);
-  if (!out.normals.note.empty()) out.report.warnings.push_back(out.normals.note);
-  const std::size_t count = std::max(n_samples, std::min(kReferenceSamples, out.graph.component_size(0)));
   // The cotangent Laplacian misbehaves around obtuse slivers (negative weights).
   const double slivers = method == GeodesicMethod::kDijkstra ? 0.0 : sliver_share(mesh);
   const bool heat_unreliable = slivers > kSliverShareLimit;
+  const bool refine = method == GeodesicMethod::kHybrid && !heat_unreliable;
+  // Two independent halves, the second on an idle core if there is one (else after the first,
+  // on this thread; the results are the same either way): the edge graph and farthest point
+  // sampling; the normals, vertex areas and the hybrid's heat factorisation.
+  std::optional<Result<DistanceSolver>> solver, heat_solver;
+  std::optional<Result<FarthestPointSamples>> fps;
+  std::size_t count = 0;
+  parallel_for(2, 2, [&](std::size_t b, std::size_t e) {
+    for (std::size_t half = b; half < e; ++half) {
+      if (half == 0) {
+        out.graph = EdgeGraph::build(mesh);
+        count = std::max(n_samples, std::min(kReferenceSamples, out.graph.component_size(0)));
+        solver.emplace(DistanceSolver::create(mesh, method));
+        if (*solver) fps.emplace(farthest_point_sampling(out.graph, count, cancel, mesh.positions, &**solver));
+      } else {
+        out.normals = compute_vertex_normals(mesh);
+        out.vertex_areas = barycentric_vertex_areas(mesh);
+        if (refine) heat_solver.emplace(DistanceSolver::create(mesh, GeodesicMethod::kHeat));
+      }
+    }
+  });
+  out.report = analyze_mesh(mesh, out.graph);
+  if (!out.normals.note.empty()) out.report.warnings.push_back(out.normals.note);
   const std::string sliver_note = std::to_string(static_cast<int>(slivers * 1000 + 0.5) / 10.0).substr(0, 4) +
                                   "% of faces have an angle above 150 degrees: heat-method distances are unreliable";
   if (method == GeodesicMethod::kHeat && heat_unreliable) {
@@ -107,15 +125,14 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
   if (method == GeodesicMethod::kHybrid && heat_unreliable) {
     out.report.warnings.push_back(sliver_note + ", so this mesh uses edge paths throughout");
   }
-  auto solver = DistanceSolver::create(mesh, method);
-  if (!solver) return solver.error();
-  out.solver = std::move(*solver);
-  auto fps = farthest_point_sampling(out.graph, count, cancel, mesh.positions, &out.solver);
-  if (!fps) return fps.error();
+  if (!*solver) return solver->error();
+  out.solver = std::move(**solver);
+  if (!*fps) return fps->error();
+  FarthestPointSamples& sampled = **fps;
   DijkstraWorkspace work;
-  out.diameter = reference_diameter(out.graph, fps->start_row, fps->rows, work, &out.solver);
+  out.diameter = reference_diameter(out.graph, sampled.start_row, sampled.rows, work, &out.solver);
   if (!(out.diameter > 0)) return invalid_argument("mesh has zero extent (all sampled vertices coincide)");
-  out.rows = std::move(fps->rows);
+  out.rows = std::move(sampled.rows);
   out.rows.truncate(n_samples);
   out.samples = SampleSet::from_rows(out.rows, n_samples, out.diameter);
   // Farthest point sampling only returns two samples at distance zero once every vertex is
@@ -128,10 +145,10 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
       }
     }
   }
-  out.vertex_areas = barycentric_vertex_areas(mesh);
   out.sample_profiles = disk_area_profiles(out.vertex_areas, out.rows, out.diameter);
-  if (method == GeodesicMethod::kHybrid && !heat_unreliable) {
-    auto refinement = heat_refinement(mesh, out.graph, out.rows.sources(), cancel);
+  if (refine) {
+    if (!*heat_solver) return heat_solver->error();
+    auto refinement = heat_refinement(std::move(**heat_solver), out.graph, out.rows.sources(), cancel);
     if (!refinement) return refinement.error();
     const RefinementDistances& heat = **refinement;
     double asymmetry = 0;
