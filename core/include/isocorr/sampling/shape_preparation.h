@@ -57,6 +57,8 @@ struct PreparedShape {
 // `method` chooses the distances (distance_solver.h); with kHeat the diameter is the heat
 // method's too; kHybrid prepares as kDijkstra and adds `refinement` (N heat rows) when at most
 // 0.5% of the faces have an angle above 150 degrees, else says in the report that it fell back.
+// Uses an idle core of the process's pool when there is one (util/parallel.h); the result does
+// not depend on it.
 Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
                                     const CancelToken* cancel = nullptr,
                                     GeodesicMethod method = GeodesicMethod::kDijkstra);
