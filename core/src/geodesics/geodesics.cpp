@@ -13,12 +13,12 @@ namespace isocorr {
 
 namespace {
 
-// Dijkstra over `out`, which holds an upper bound of every distance on entry (kUnreachable:
-// none); only vertices the source brings below their bound are settled. `neighbors(v)` gives
-// v's adjacency in the numbering of `out`.
 // Neighbours staged per settled vertex without a branch (more: the plain loop).
 constexpr std::size_t kMaxStaged = 16;
 
+// Dijkstra over `out`, which holds an upper bound of every distance on entry (kUnreachable:
+// none); only vertices the source brings below their bound are settled. `neighbors(v)` gives
+// v's adjacency in the numbering of `out`.
 template <class Neighbors>
 void dijkstra_below(const Neighbors& neighbors, std::uint32_t source, std::span<float> out, DijkstraWorkspace& work) {
   // The row itself holds the tentative distances (float, mesh units): float sums over a few

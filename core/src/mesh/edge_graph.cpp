@@ -8,8 +8,8 @@ namespace isocorr {
 namespace {
 
 // Dijkstra's bucket width, as a fraction of the mean edge length: narrower buckets mean fewer
-// vertices processed twice and more empty buckets passed (TOSCA david, one row: 1/4 2.8 ms,
-// 1/8 to 1/10 2.4-2.6 ms, 1/20 2.9 ms; the heap 3.8-4.9 ms).
+// vertices processed twice and more empty buckets passed (the widths measured: docs/algorithm.md,
+// Speed).
 constexpr double kBucketsPerMeanEdge = 8;
 // Above this many buckets (a few very long edges) the heap is used instead.
 constexpr std::size_t kMaxBuckets = 1 << 16;
