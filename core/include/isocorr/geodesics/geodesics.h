@@ -23,7 +23,7 @@ struct DijkstraWorkspace {
   // Radix heap buckets of (float distance bits, vertex); bucket b > 0 holds keys whose highest
   // bit differing from the last popped key is bit b - 1.
   std::array<std::vector<std::pair<std::uint32_t, std::uint32_t>>, 33> buckets;
-  // Bucket queue (EdgeGraph::dijkstra_buckets() of them, used in a ring): same entries.
+  // Bucket queue: EdgeGraph::dijkstra_buckets() buckets used as a ring, entries as above.
   std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> dial;
   std::vector<float> ranked;  // distances in the graph's search order (when it has one)
 };

@@ -51,6 +51,11 @@ class EdgeGraph {
   // lists ranks. Empty (has_search_order() false) for meshes numbered with locality.
   static constexpr std::uint32_t kFarIds = 4096;
   bool has_search_order() const { return !search_vertex_.empty(); }
+  std::uint32_t search_rank(std::uint32_t v) const { return search_rank_[v]; }
+  std::uint32_t search_vertex(std::uint32_t r) const { return search_vertex_[r]; }
+  std::span<const Neighbor> search_neighbors(std::uint32_t r) const {
+    return {search_adjacency_.data() + search_offsets_[r], search_adjacency_.data() + search_offsets_[r + 1]};
+  }
 
   // Dijkstra's bucket queue (geodesics.h): keys fall into buckets of this width (mesh units;
   // an eighth of the mean edge length), and at most dijkstra_buckets() of them are ever
@@ -59,11 +64,6 @@ class EdgeGraph {
   // uses its heap.
   float dijkstra_bucket_width() const { return bucket_width_; }
   std::size_t dijkstra_buckets() const { return buckets_; }
-  std::uint32_t search_rank(std::uint32_t v) const { return search_rank_[v]; }
-  std::uint32_t search_vertex(std::uint32_t r) const { return search_vertex_[r]; }
-  std::span<const Neighbor> search_neighbors(std::uint32_t r) const {
-    return {search_adjacency_.data() + search_offsets_[r], search_adjacency_.data() + search_offsets_[r + 1]};
-  }
 
  private:
   std::vector<std::size_t> offsets_;  // #V + 1
