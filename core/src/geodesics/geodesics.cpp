@@ -13,8 +13,12 @@ namespace isocorr {
 
 namespace {
 
-// Neighbours staged per settled vertex without a branch (more: the plain loop).
-constexpr std::size_t kMaxStaged = 16;
+// The bits of a non-negative float, which order like its value: the queues' keys.
+std::uint32_t bits_of(float f) {
+  std::uint32_t b;
+  std::memcpy(&b, &f, sizeof b);
+  return b;
+}
 
 // Dijkstra over `out`, which holds an upper bound of every distance on entry (kUnreachable:
 // none); only vertices the source brings below their bound are settled. `neighbors(v)` gives
@@ -29,11 +33,6 @@ void dijkstra_below(const Neighbors& neighbors, std::uint32_t source, std::span<
   // Monotone radix heap on the float bits: for non-negative floats the bits order like the
   // values, and every pushed key is at least the last popped one (a relaxation adds a
   // non-negative length). Entries whose key no longer equals the vertex's distance are stale.
-  const auto bits_of = [](float f) {
-    std::uint32_t b;
-    std::memcpy(&b, &f, sizeof b);
-    return b;
-  };
   std::uint32_t last = 0;
   std::size_t size = 1;
   const auto bucket_of = [&last](std::uint32_t k) {
@@ -58,37 +57,15 @@ void dijkstra_below(const Neighbors& neighbors, std::uint32_t source, std::span<
     --size;
     const float d = out[v];
     if (k != bits_of(d)) continue;  // stale entry: v was improved after this push
-    // Relax without a branch per edge (whether an edge improves is unpredictable): improved
-    // neighbours are staged, then pushed in the same order.
-    std::uint32_t staged[kMaxStaged];
-    std::size_t count = 0;
-    const auto adjacent = neighbors(v);
-    if (adjacent.size() > kMaxStaged) {
-      for (const auto& nb : adjacent) {
-        const float nd = d + nb.length;
-        if (nd < out[nb.vertex]) {
-          out[nb.vertex] = nd;
-          const std::uint32_t key = bits_of(nd);
-          buckets[bucket_of(key)].emplace_back(key, nb.vertex);
-          ++size;
-        }
-      }
-      continue;
-    }
-    for (const auto& nb : adjacent) {
+    for (const auto& nb : neighbors(v)) {
       const float nd = d + nb.length;
-      const float old = out[nb.vertex];
-      const bool better = nd < old;
-      out[nb.vertex] = better ? nd : old;
-      staged[count] = nb.vertex;
-      count += better;
+      if (nd < out[nb.vertex]) {
+        out[nb.vertex] = nd;
+        const std::uint32_t key = bits_of(nd);
+        buckets[bucket_of(key)].emplace_back(key, nb.vertex);
+        ++size;
+      }
     }
-    for (std::size_t s = 0; s < count; ++s) {
-      const std::uint32_t u = staged[s];
-      const std::uint32_t key = bits_of(out[u]);
-      buckets[bucket_of(key)].emplace_back(key, u);
-    }
-    size += count;
   }
 }
 
@@ -102,11 +79,6 @@ void dial_below(const Neighbors& neighbors, std::uint32_t source, std::span<floa
                 float width, std::size_t n_buckets) {
   auto& buckets = work.dial;
   if (buckets.size() < n_buckets) buckets.resize(n_buckets);
-  const auto bits_of = [](float f) {
-    std::uint32_t b;
-    std::memcpy(&b, &f, sizeof b);
-    return b;
-  };
   const float inv = 1.0f / width;
   out[source] = 0.0f;
   buckets[0].emplace_back(0u, source);

@@ -32,13 +32,14 @@ TEST(BulkAllocator, HugeBlocksStartOnAHugePageBoundary) {
   a.deallocate(p, n);
 }
 
-TEST(BulkAllocator, ResizeLeavesValuesToTheWriterButFillStillFills) {
-  // resize() leaves new entries unset (the rows are written by the distance runs); an
-  // explicit value is still written.
+TEST(BulkAllocator, AnExplicitValueIsStillWritten) {
+  // Only value initialisation is skipped: a vector filled with a value holds it, in small
+  // blocks and in huge ones.
   std::vector<double, BulkAllocator<double>> v(4, 1.5);
   for (double x : v) EXPECT_EQ(x, 1.5);
-  v.assign(1000, 0.0);
-  for (double x : v) ASSERT_EQ(x, 0.0);
+  v.assign(kBulkHugePageThreshold / sizeof(double) + 7, -2.0);
+  for (std::size_t i = 0; i < v.size(); i += 997) ASSERT_EQ(v[i], -2.0) << i;
+  EXPECT_EQ(v.back(), -2.0);
 }
 
 }  // namespace
