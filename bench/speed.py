@@ -2,8 +2,12 @@
 """Speed of `isocorr match` on the pairs of issue 16: whole-process wall time (median of --runs),
 the per-phase times of the median run, and peak RSS.
 
-    bench/speed.py [--binary build/client/isocorr] [--data ../shared/data] [--runs 3]
+    bench/speed.py [--binary build/client/isocorr[,OTHER,...]] [--data ../shared/data] [--runs 3]
                    [--only SUBSTRING] [--extra "ARGS"]
+
+With several binaries (a comma-separated list, e.g. an older build and this one), each case's
+runs alternate between them (A B A B ...), so that both see the same machine state: compare
+their lines with each other, not with another invocation's.
 
 Each case runs `isocorr match SRC TGT --seed 1 --quiet --json FILE` (plus its own arguments) as a
 child process; wall time is measured around the process (parsing and start-up included), peak RSS
@@ -50,9 +54,19 @@ def run_once(binary, src, tgt, extra, out):
     return wall, times, usage.ru_maxrss
 
 
+def build_label(binary):
+    """The tree a binary was built in (/tmp/old/build/client/isocorr: 'old'), else its path."""
+    suffix = os.path.join('build', 'client', 'isocorr')
+    path = os.path.abspath(binary)
+    if path.endswith(os.sep + suffix):
+        return os.path.basename(path[:-len(suffix) - 1])
+    return binary
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--binary', default=os.path.join(ROOT, 'build', 'client', 'isocorr'))
+    ap.add_argument('--binary', default=os.path.join(ROOT, 'build', 'client', 'isocorr'),
+                    help='an isocorr binary, or several separated by commas (runs interleaved)')
     ap.add_argument('--data', default=os.path.join(ROOT, '..', 'shared', 'data'))
     ap.add_argument('--runs', type=int, default=3)
     ap.add_argument('--only', default='')
@@ -62,23 +76,28 @@ def main():
         print(f'speed.py: {a.data} not found (the benchmark data lives in ../shared/data)', file=sys.stderr)
         return 2
     out = os.path.join(tempfile.mkdtemp(prefix='isocorr-speed-'), 'r.json')
-    header = (f"{'case':26s} {'wall':>6s} {'min':>6s} {'max':>6s} | {'load':>5s} {'geod':>5s} {'phi':>5s} {'GA':>5s} "
+    binaries = a.binary.split(',')
+    label_width = max(len(build_label(b)) for b in binaries)
+    header = (f"{'case':26s} {'build':{label_width}s} {'wall':>6s} {'min':>6s} {'max':>6s} | {'load':>5s} {'geod':>5s} {'phi':>5s} {'GA':>5s} "
               f"{'AS':>5s} {'total':>6s} | {'peak RSS':>9s}")
     print(header)
     print('-' * len(header))
     for name, src, tgt, extra in CASES:
         if a.only and a.only not in name:
             continue
-        runs = []
+        runs = {b: [] for b in binaries}
         for _ in range(a.runs):
-            runs.append(run_once(a.binary, os.path.join(a.data, src), os.path.join(a.data, tgt),
-                                 extra + a.extra.split(), out))
-        walls = [r[0] for r in runs]
-        median = statistics.median(walls)
-        wall, tm, rss = min(runs, key=lambda r: abs(r[0] - median))
-        print(f"{name:26s} {median:6.2f} {min(walls):6.2f} {max(walls):6.2f} | {tm['loading']:5.2f} "
-              f"{tm['geodesics']:5.2f} {tm['initial_bijection']:5.2f} {tm['genetic_algorithm']:5.2f} "
-              f"{tm['adaptive_sampling']:5.2f} {tm['total']:6.2f} | {rss / 1024:6.0f} MiB", flush=True)
+            for b in binaries:
+                runs[b].append(run_once(b, os.path.join(a.data, src), os.path.join(a.data, tgt),
+                                        extra + a.extra.split(), out))
+        for b in binaries:
+            walls = [r[0] for r in runs[b]]
+            median = statistics.median(walls)
+            wall, tm, rss = min(runs[b], key=lambda r: abs(r[0] - median))
+            print(f"{name:26s} {build_label(b):{label_width}s} {median:6.2f} {min(walls):6.2f} {max(walls):6.2f} | "
+                  f"{tm['loading']:5.2f} "
+                  f"{tm['geodesics']:5.2f} {tm['initial_bijection']:5.2f} {tm['genetic_algorithm']:5.2f} "
+                  f"{tm['adaptive_sampling']:5.2f} {tm['total']:6.2f} | {rss / 1024:6.0f} MiB", flush=True)
     return 0
 
 
