@@ -1,7 +1,7 @@
 // Single-source Dijkstra throughput on one mesh: the pipeline's dominant cost (one run per
 // sample for sampling, one per adaptive-sampling move).
 //
-//   isocorr_bench_geodesics MESH [--runs K] [--method dijkstra|heat] [--block B]
+//   isocorr_bench_geodesics MESH [--runs K] [--method dijkstra|heat] [--block B] [--threads T]
 //       prints the set-up time (heat: factorisation), ms per run and vertices per second;
 //       heat with --block B solves B sources per call (HeatGeodesics' blocked solve)
 #include <CLI/CLI.hpp>
@@ -27,6 +27,8 @@ int main(int argc, char** argv) {
   app.add_option("--method", method, "dijkstra or heat")->check(CLI::IsMember({"dijkstra", "heat"}));
   unsigned block = 1;
   app.add_option("--block", block, "Heat: sources per call")->check(CLI::Range(1u, 64u));
+  unsigned threads = 1;
+  app.add_option("--threads", threads, "Heat: threads of each solve (0: one per core)");
   CLI11_PARSE(app, argc, argv);
   auto mesh = isocorr::read_mesh(path);
   if (!mesh) {
@@ -59,7 +61,7 @@ int main(int argc, char** argv) {
       for (unsigned b = 0; b < block; ++b) {
         sources[b] = static_cast<std::uint32_t>((static_cast<std::uint64_t>(r + b) * 7919u) % graph.n_vertices());
       }
-      heat->distances(graph, sources, outs);
+      heat->distances(graph, sources, outs, threads);
     } else {
       isocorr::dijkstra(graph, source, row, work);
     }

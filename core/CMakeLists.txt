@@ -49,3 +49,6 @@ target_link_libraries(isocorr_core
 get_target_property(_om_inc OpenMeshCore INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(isocorr_core SYSTEM PRIVATE ${_om_inc})
 target_compile_definitions(isocorr_core PRIVATE _USE_MATH_DEFINES)
+# The heat solve's per-face loops take square roots of positive numbers only: without errno
+# handling they vectorise (the results are the same: sqrt is correctly rounded either way).
+set_source_files_properties(src/geodesics/heat_geodesics.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)

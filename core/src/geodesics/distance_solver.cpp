@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "isocorr/geodesics/geodesics.h"
+#include "isocorr/util/parallel.h"
 
 namespace isocorr {
 
@@ -71,24 +72,26 @@ std::size_t DistanceSolver::cache_misses() const {
 }
 
 void DistanceSolver::compute(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
-                             std::span<const std::span<float>> out) const {
+                             std::span<const std::span<float>> out, unsigned threads) const {
   if (heat_) {
-    heat_->distances(graph, sources, out);
+    heat_->distances(graph, sources, out, threads);
     return;
   }
-  thread_local DijkstraWorkspace work;
-  for (std::size_t r = 0; r < sources.size(); ++r) dijkstra(graph, sources[r], out[r], work);
+  parallel_for(sources.size(), threads, [&](std::size_t b, std::size_t e) {
+    thread_local DijkstraWorkspace work;
+    for (std::size_t r = b; r < e; ++r) dijkstra(graph, sources[r], out[r], work);
+  });
 }
 
 void DistanceSolver::distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const {
   const std::span<float> rows[1] = {out};
-  distances(graph, std::span<const std::uint32_t>(&source, 1), rows);
+  distances(graph, std::span<const std::uint32_t>(&source, 1), rows, 1);
 }
 
 void DistanceSolver::distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
-                               std::span<const std::span<float>> out) const {
+                               std::span<const std::span<float>> out, unsigned threads) const {
   if (!cache_ || cache_->capacity == 0) {
-    compute(graph, sources, out);
+    compute(graph, sources, out, threads);
     return;
   }
   RowCache& c = *cache_;
@@ -110,7 +113,7 @@ void DistanceSolver::distances(const EdgeGraph& graph, std::span<const std::uint
     c.misses += missing.size();
   }
   if (missing.empty()) return;
-  compute(graph, missing, missing_out);
+  compute(graph, missing, missing_out, threads);
   const std::lock_guard<std::mutex> lock(c.mutex);
   for (std::size_t k = 0; k < missing.size(); ++k) {
     if (c.index.count(missing[k])) continue;  // another thread computed it meanwhile

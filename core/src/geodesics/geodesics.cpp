@@ -175,25 +175,25 @@ void GeodesicRows::recompute(std::size_t r, const EdgeGraph& graph, const Distan
 }
 
 void GeodesicRows::compute(const EdgeGraph& graph, const DistanceSolver& solver,
-                           std::span<const std::uint32_t> sources) {
+                           std::span<const std::uint32_t> sources, unsigned threads) {
   const std::size_t first = sources_.size();
   sources_.insert(sources_.end(), sources.begin(), sources.end());
   data_.resize(sources_.size() * n_vertices_);
   std::vector<std::span<float>> out;
   out.reserve(sources.size());
   for (std::size_t k = 0; k < sources.size(); ++k) out.push_back(mutable_row(first + k));
-  solver.distances(graph, sources, out);
+  solver.distances(graph, sources, out, threads);
 }
 
 void GeodesicRows::recompute(std::span<const std::size_t> rows, const EdgeGraph& graph, const DistanceSolver& solver,
-                             std::span<const std::uint32_t> sources) {
+                             std::span<const std::uint32_t> sources, unsigned threads) {
   std::vector<std::span<float>> out;
   out.reserve(rows.size());
   for (std::size_t k = 0; k < rows.size(); ++k) {
     sources_[rows[k]] = sources[k];
     out.push_back(mutable_row(rows[k]));
   }
-  solver.distances(graph, sources, out);
+  solver.distances(graph, sources, out, threads);
 }
 
 void GeodesicRows::truncate(std::size_t k) {

@@ -7,10 +7,16 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <numeric>
 #include <vector>
+
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "isocorr/geodesics/geodesics.h"
 #include "isocorr/util/bulk_allocator.h"
+#include "isocorr/util/parallel.h"
 
 namespace isocorr {
 namespace {
@@ -35,6 +41,13 @@ struct LdltFactor {
   // parent[j]: column j's parent in the elimination tree (its first row below the diagonal),
   // -1 for a root. The forward pass only changes x at the ancestors of its nonzero entries.
   std::vector<std::int32_t> parent;
+  // The passes on two threads (split_tree()): disjoint subtrees of the elimination tree in two
+  // parts, each part's columns ascending, and the columns above them (`top`, ascending). Column
+  // j's entries below tail[j] have rows in its own part, the others rows in `top` (rows ascend
+  // and a subtree's columns come before its ancestors). `top_pass`: the columns with entries in
+  // `top` rows, ascending.
+  std::array<std::vector<std::int32_t>, 2> part;
+  std::vector<std::int32_t> top, top_pass, tail;
 
   // Copies the factor out of Eigen's solver (its own order; the permutation is kept by the
   // caller, shared by the two systems).
@@ -101,7 +114,118 @@ struct LdltFactor {
     const Eigen::VectorXd d = solver.vectorD();  // a copy: vectorD() returns by value
     f.inv_diag.resize(n);
     for (std::size_t j = 0; j < n; ++j) f.inv_diag[j] = 1.0 / d[static_cast<Eigen::Index>(j)];
+    f.split_tree();
     return f;
+  }
+
+  std::int32_t count(std::size_t j) const { return start[j + 1] - start[j]; }
+
+  // Splits the elimination tree for solve(): moves roots of the heaviest subtrees (work: a
+  // column's entries + 1) into `top` while that shortens top + the heavier part, the subtrees
+  // packed into the two parts largest first. O(n + pops x frontier log frontier).
+  void split_tree() {
+    const std::size_t n = inv_diag.size();
+    std::vector<std::int64_t> weight(n);
+    for (std::size_t j = 0; j < n; ++j) weight[j] = count(j) + 1;
+    std::vector<std::int32_t> child_start(n + 1, 0), children(n);
+    std::vector<std::int32_t> frontier;
+    for (std::size_t j = 0; j < n; ++j) {
+      if (parent[j] >= 0) {
+        weight[static_cast<std::size_t>(parent[j])] += weight[j];
+        ++child_start[static_cast<std::size_t>(parent[j]) + 1];
+      } else {
+        frontier.push_back(static_cast<std::int32_t>(j));
+      }
+    }
+    for (std::size_t j = 0; j < n; ++j) child_start[j + 1] += child_start[j];
+    {
+      std::vector<std::int32_t> fill(child_start.begin(), child_start.end() - 1);
+      for (std::size_t j = 0; j < n; ++j) {
+        if (parent[j] >= 0) children[static_cast<std::size_t>(fill[static_cast<std::size_t>(parent[j])]++)] = static_cast<std::int32_t>(j);
+      }
+    }
+    // Longest part when the frontier's subtrees are packed largest first (ties: lower column).
+    const auto heavier_first = [&](std::int32_t a, std::int32_t b) {
+      const auto wa = weight[static_cast<std::size_t>(a)], wb = weight[static_cast<std::size_t>(b)];
+      return wa != wb ? wa > wb : a < b;
+    };
+    std::vector<std::int32_t> bin_of;
+    const auto pack = [&](std::vector<std::int32_t>& roots) {
+      std::sort(roots.begin(), roots.end(), heavier_first);
+      std::int64_t load[2] = {0, 0};
+      bin_of.assign(roots.size(), 0);
+      for (std::size_t r = 0; r < roots.size(); ++r) {
+        const int b = load[1] < load[0] ? 1 : 0;
+        bin_of[r] = b;
+        load[b] += weight[static_cast<std::size_t>(roots[r])];
+      }
+      return std::max(load[0], load[1]);
+    };
+    std::int64_t top_weight = 0;
+    std::int64_t best = pack(frontier);
+    std::vector<std::int32_t> best_frontier = frontier;
+    std::size_t best_pops = 0;
+    std::vector<std::int32_t> popped;
+    // Pops stop once top alone would hold a quarter of the work: no split gains by then.
+    const std::int64_t total = std::accumulate(frontier.begin(), frontier.end(), std::int64_t{0},
+                                               [&](std::int64_t a, std::int32_t r) { return a + weight[static_cast<std::size_t>(r)]; });
+    while (!frontier.empty() && 4 * top_weight < total) {
+      // frontier is sorted heaviest first by pack().
+      const std::int32_t r = frontier.front();
+      frontier.erase(frontier.begin());
+      popped.push_back(r);
+      top_weight += count(static_cast<std::size_t>(r)) + 1;
+      frontier.insert(frontier.end(), children.begin() + child_start[static_cast<std::size_t>(r)],
+                      children.begin() + child_start[static_cast<std::size_t>(r) + 1]);
+      const std::int64_t cost = top_weight + pack(frontier);
+      if (cost < best) {
+        best = cost;
+        best_frontier = frontier;
+        best_pops = popped.size();
+      }
+    }
+    // Labels: -1 top, else the part; root_of: the frontier subtree's root.
+    std::vector<std::int32_t> label(n, -1), root_of(n, -1);
+    pack(best_frontier);
+    for (std::size_t r = 0; r < best_frontier.size(); ++r) {
+      const auto c = static_cast<std::size_t>(best_frontier[r]);
+      label[c] = bin_of[r];
+      root_of[c] = best_frontier[r];
+    }
+    std::vector<std::uint8_t> is_top(n, 0);
+    for (std::size_t k = 0; k < best_pops; ++k) is_top[static_cast<std::size_t>(popped[k])] = 1;
+    for (std::size_t j = n; j-- > 0;) {
+      if (is_top[j] || root_of[j] >= 0) continue;
+      const auto p = static_cast<std::size_t>(parent[j]);  // not a root: roots are top or frontier
+      label[j] = label[p];
+      root_of[j] = root_of[p];
+    }
+    tail.assign(n, 0);
+    part[0].clear();
+    part[1].clear();
+    top.clear();
+    top_pass.clear();
+    for (std::size_t j = 0; j < n; ++j) {
+      if (label[j] < 0) {
+        top.push_back(static_cast<std::int32_t>(j));
+        if (count(j) > 0) top_pass.push_back(static_cast<std::int32_t>(j));
+        continue;
+      }
+      part[static_cast<std::size_t>(label[j])].push_back(static_cast<std::int32_t>(j));
+      // Entries with rows up to the subtree's root: the implicit rows inside the supernode,
+      // then the supernode's pattern (both ascending).
+      const auto root = root_of[j];
+      const auto s = static_cast<std::size_t>(super_of[j]);
+      const std::int32_t inside = first[s + 1] - static_cast<std::int32_t>(j) - 1;
+      const std::int32_t inside_own = std::min(inside, root - static_cast<std::int32_t>(j));
+      std::int32_t own = inside_own;
+      if (inside_own == inside) {
+        own += static_cast<std::int32_t>(std::upper_bound(pattern.begin() + pattern_start[s], pattern.begin() + pattern_start[s + 1], root) -
+                                         (pattern.begin() + pattern_start[s]));
+      }
+      tail[j] = own;
+      if (own < count(j)) top_pass.push_back(static_cast<std::int32_t>(j));
+    }
   }
 
   // Columns whose x the forward pass can change when the right-hand side is nonzero only at
@@ -117,69 +241,107 @@ struct LdltFactor {
     return out;
   }
 
+  // Column j (supernode s) in the forward pass: x[i] -= L(i, j) x[j] for its entries e0 .. e1 - 1
+  // (implicit rows inside the supernode, then its pattern), ascending.
+  template <int K>
+  void forward(double* x, std::size_t j, std::size_t s, std::int32_t e0, std::int32_t e1) const {
+    double xj[K];
+    for (int r = 0; r < K; ++r) xj[r] = x[j * K + r];
+    const float* lv = value.data() + start[j];
+    const std::int32_t inside = first[s + 1] - static_cast<std::int32_t>(j) - 1;
+    std::int32_t e = e0;
+    for (const std::int32_t inside_end = std::min(e1, inside); e < inside_end; ++e) {
+      double* xi = x + (j + 1 + static_cast<std::size_t>(e)) * K;
+      const double l = lv[e];
+      for (int r = 0; r < K; ++r) xi[r] -= l * xj[r];
+    }
+    const std::int32_t* pr = pattern.data() + pattern_start[s] - inside;
+    for (; e < e1; ++e) {
+      double* xi = x + static_cast<std::size_t>(pr[e]) * K;
+      const double l = lv[e];
+      for (int r = 0; r < K; ++r) xi[r] -= l * xj[r];
+    }
+  }
+
+  // Column j in the backward pass: x[j] -= L(i, j) x[i] over its rows, ascending.
+  template <int K>
+  void backward(double* x, std::size_t j) const {
+    const auto s = static_cast<std::size_t>(super_of[j]);
+    double acc[K];
+    for (int r = 0; r < K; ++r) acc[r] = x[j * K + r];
+    const float* lv = value.data() + start[j];
+    const auto last = static_cast<std::size_t>(first[s + 1]);
+    for (std::size_t i = j + 1; i < last; ++i, ++lv) {
+      const double* xi = x + i * K;
+      const double l = *lv;
+      for (int r = 0; r < K; ++r) acc[r] -= l * xi[r];
+    }
+    for (const std::int32_t *pr = pattern.data() + pattern_start[s], *pe = pattern.data() + pattern_start[s + 1]; pr < pe;
+         ++pr, ++lv) {
+      const double* xi = x + static_cast<std::size_t>(*pr) * K;
+      const double l = *lv;
+      for (int r = 0; r < K; ++r) acc[r] -= l * xi[r];
+    }
+    for (int r = 0; r < K; ++r) x[j * K + r] = acc[r];
+  }
+
   // Solves A X = B in place for K right-hand sides: x is n x K, row-major, in the factor's
   // order. Two passes over L whatever K is. `columns` (optional, ascending): the forward pass
   // visits only these, which must hold every column where x can become nonzero (reach() of
   // B's nonzero rows); the others hold +0 and would leave x exactly as it is.
+  // The two parts of the tree (split_tree()) run on up to `threads` threads (0: all cores): each
+  // x entry sees the same operations in the same order as in a column-by-column pass (an
+  // entry's updates come from its descendants, ascending forward, its ancestors backward), so
+  // the result is the same bit for bit on any number of threads.
   template <int K>
-  void solve(double* x, std::span<const std::int32_t> columns = {}) const {
+  void solve(double* x, std::span<const std::int32_t> columns = {}, unsigned threads = 1) const {
     const std::size_t n = inv_diag.size();
-    // Column j of supernode s: x[i] -= L(i, j) x[j] for its rows, ascending.
-    const auto forward = [&](std::size_t j, std::size_t s) {
-      const double* xj = x + j * K;
-      const float* lv = value.data() + start[j];
-      const auto last = static_cast<std::size_t>(first[s + 1]);
-      for (std::size_t i = j + 1; i < last; ++i, ++lv) {
-        double* xi = x + i * K;
-        const double l = *lv;
-        for (int r = 0; r < K; ++r) xi[r] -= l * xj[r];
+    const bool split = threads != 1;  // one thread: column by column, without the second visit
+    if (!columns.empty()) {
+      for (std::int32_t c : columns) {
+        const auto j = static_cast<std::size_t>(c);
+        forward<K>(x, j, static_cast<std::size_t>(super_of[j]), 0, count(j));
       }
-      const std::int32_t* pr = pattern.data() + pattern_start[s];
-      const std::int32_t* pe = pattern.data() + pattern_start[s + 1];
-      for (; pr < pe; ++pr, ++lv) {
-        double* xi = x + static_cast<std::size_t>(*pr) * K;
-        const double l = *lv;
-        for (int r = 0; r < K; ++r) xi[r] -= l * xj[r];
-      }
-    };
-    if (columns.empty()) {
+    } else if (!split) {
       for (std::size_t s = 0; s + 1 < first.size(); ++s) {
-        for (auto j = static_cast<std::size_t>(first[s]); j < static_cast<std::size_t>(first[s + 1]); ++j) forward(j, s);
+        for (auto j = static_cast<std::size_t>(first[s]); j < static_cast<std::size_t>(first[s + 1]); ++j) {
+          forward<K>(x, j, s, 0, count(j));
+        }
       }
     } else {
-      for (std::int32_t j : columns) {
-        forward(static_cast<std::size_t>(j), static_cast<std::size_t>(super_of[static_cast<std::size_t>(j)]));
+      // Each part's own rows, then every update of a top row in column order.
+      parallel_for(2, threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t p = b; p < e; ++p) {
+          for (std::int32_t c : part[p]) {
+            const auto j = static_cast<std::size_t>(c);
+            forward<K>(x, j, static_cast<std::size_t>(super_of[j]), 0, tail[j]);
+          }
+        }
+      });
+      for (std::int32_t c : top_pass) {
+        const auto j = static_cast<std::size_t>(c);
+        forward<K>(x, j, static_cast<std::size_t>(super_of[j]), tail[j], count(j));
       }
     }
     for (std::size_t j = 0; j < n; ++j) {
       for (int r = 0; r < K; ++r) x[j * K + r] *= inv_diag[j];
     }
-    // x[j] -= L(i, j) x[i] over column j's rows, ascending, columns last to first.
-    for (std::size_t s = first.size() - 1; s-- > 0;) {
-      const std::int32_t* pb = pattern.data() + pattern_start[s];
-      const std::int32_t* pe = pattern.data() + pattern_start[s + 1];
-      const auto last = static_cast<std::size_t>(first[s + 1]);
-      for (std::size_t j = last; j-- > static_cast<std::size_t>(first[s]);) {
-        double acc[K];
-        for (int r = 0; r < K; ++r) acc[r] = x[j * K + r];
-        const float* lv = value.data() + start[j];
-        for (std::size_t i = j + 1; i < last; ++i, ++lv) {
-          const double* xi = x + i * K;
-          const double l = *lv;
-          for (int r = 0; r < K; ++r) acc[r] -= l * xi[r];
-        }
-        for (const std::int32_t* pr = pb; pr < pe; ++pr, ++lv) {
-          const double* xi = x + static_cast<std::size_t>(*pr) * K;
-          const double l = *lv;
-          for (int r = 0; r < K; ++r) acc[r] -= l * xi[r];
-        }
-        for (int r = 0; r < K; ++r) x[j * K + r] = acc[r];
-      }
+    // Columns last to first: the top, then each part (reading the top's final x).
+    if (!split) {
+      for (std::size_t j = n; j-- > 0;) backward<K>(x, j);
+      return;
     }
+    for (std::size_t k = top.size(); k-- > 0;) backward<K>(x, static_cast<std::size_t>(top[k]));
+    parallel_for(2, threads, [&](std::size_t b, std::size_t e) {
+      for (std::size_t p = b; p < e; ++p) {
+        for (std::size_t k = part[p].size(); k-- > 0;) backward<K>(x, static_cast<std::size_t>(part[p][k]));
+      }
+    });
   }
 
   std::size_t bytes() const {
-    return (start.size() + first.size() + pattern_start.size() + pattern.size() + super_of.size() + parent.size()) *
+    return (start.size() + first.size() + pattern_start.size() + pattern.size() + super_of.size() + parent.size() +
+            part[0].size() + part[1].size() + top.size() + top_pass.size() + tail.size()) *
                sizeof(std::int32_t) +
            value.size() * sizeof(float) + inv_diag.size() * sizeof(double);
   }
@@ -191,6 +353,53 @@ double cotangent(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const double c = a.dot(b);
   if (s <= 1e-300) return 0.0;
   return std::clamp(c / s, -1e5, 1e5);
+}
+
+// One face's share of the divergence of X = -grad u / |grad u| for K right-hand sides: the
+// gradient from the corners' u (gv: the corners' gradient vectors), normalised, dotted with
+// the corners' divergence vectors (dv) and added to d0, d1, d2. A face whose gradient vanishes
+// (or is not a number) adds nothing. Pairs of right-hand sides share SSE2 instructions, with
+// the same IEEE operations in the same order as one at a time.
+template <int K>
+inline void face_divergence(const double* gv, const double* dv, const double* u0, const double* u1, const double* u2,
+                            double* d0, double* d1, double* d2) {
+  int r = 0;
+#if defined(__SSE2__)
+  for (; r + 2 <= K; r += 2) {
+    const __m128d a0 = _mm_loadu_pd(u0 + r), a1 = _mm_loadu_pd(u1 + r), a2 = _mm_loadu_pd(u2 + r);
+    const auto dot3 = [&](int c) {  // u0 gv[c] + u1 gv[3 + c] + u2 gv[6 + c], left to right
+      return _mm_add_pd(_mm_add_pd(_mm_mul_pd(a0, _mm_set1_pd(gv[c])), _mm_mul_pd(a1, _mm_set1_pd(gv[3 + c]))),
+                        _mm_mul_pd(a2, _mm_set1_pd(gv[6 + c])));
+    };
+    const __m128d gx = dot3(0), gy = dot3(1), gz = dot3(2);
+    const __m128d len2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(gx, gx), _mm_mul_pd(gy, gy)), _mm_mul_pd(gz, gz));
+    const __m128d ok = _mm_cmpgt_pd(len2, _mm_setzero_pd());  // false for zero and NaN
+    const __m128d one = _mm_set1_pd(1.0);
+    const __m128d safe = _mm_or_pd(_mm_and_pd(ok, len2), _mm_andnot_pd(ok, one));
+    const __m128d s = _mm_div_pd(_mm_set1_pd(-1.0), _mm_sqrt_pd(safe));
+    const __m128d xx = _mm_mul_pd(gx, s), xy = _mm_mul_pd(gy, s), xz = _mm_mul_pd(gz, s);
+    const auto share = [&](int c, double* d) {  // d += ok ? dv[c] xx + dv[c + 1] xy + dv[c + 2] xz : +0
+      const __m128d v = _mm_add_pd(_mm_add_pd(_mm_mul_pd(_mm_set1_pd(dv[c]), xx), _mm_mul_pd(_mm_set1_pd(dv[c + 1]), xy)),
+                                   _mm_mul_pd(_mm_set1_pd(dv[c + 2]), xz));
+      _mm_storeu_pd(d + r, _mm_add_pd(_mm_loadu_pd(d + r), _mm_and_pd(ok, v)));
+    };
+    share(0, d0);
+    share(3, d1);
+    share(6, d2);
+  }
+#endif
+  for (; r < K; ++r) {
+    const double gx = u0[r] * gv[0] + u1[r] * gv[3] + u2[r] * gv[6];
+    const double gy = u0[r] * gv[1] + u1[r] * gv[4] + u2[r] * gv[7];
+    const double gz = u0[r] * gv[2] + u1[r] * gv[5] + u2[r] * gv[8];
+    const double len2 = gx * gx + gy * gy + gz * gz;
+    if (!(len2 > 0)) continue;
+    const double s = -1.0 / std::sqrt(len2);
+    const double xx = gx * s, xy = gy * s, xz = gz * s;
+    d0[r] += dv[0] * xx + dv[1] * xy + dv[2] * xz;
+    d1[r] += dv[3] * xx + dv[4] * xy + dv[5] * xz;
+    d2[r] += dv[6] * xx + dv[7] * xy + dv[8] * xz;
+  }
 }
 
 }  // namespace
@@ -208,7 +417,8 @@ struct HeatGeodesics::Impl {
 
   template <int K>
   void block(const EdgeGraph& graph, std::span<const std::uint32_t> sources, std::span<const std::span<float>> out,
-             std::vector<double, BulkAllocator<double>>& x, std::vector<double, BulkAllocator<double>>& div) const;
+             std::vector<double, BulkAllocator<double>>& x, std::vector<double, BulkAllocator<double>>& div,
+             unsigned threads) const;
 };
 
 HeatGeodesics::HeatGeodesics() : impl_(std::make_unique<Impl>()) {}
@@ -378,7 +588,7 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
 template <int K>
 void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
                                 std::span<const std::span<float>> out, std::vector<double, BulkAllocator<double>>& x,
-                                std::vector<double, BulkAllocator<double>>& div) const {
+                                std::vector<double, BulkAllocator<double>>& div, unsigned threads) const {
   const std::size_t k = sources.size();  // <= K; the other columns solve for zero
   x.assign(n * K, 0.0);
   std::uint32_t at[K];
@@ -388,7 +598,7 @@ void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uin
   }
   // The right-hand side is nonzero at the sources only: the forward pass walks their paths to
   // the elimination tree's root (a few percent of the factor), with the same result.
-  heat.solve<K>(x.data(), heat.reach(std::span<const std::uint32_t>(at, k)));
+  heat.solve<K>(x.data(), heat.reach(std::span<const std::uint32_t>(at, k)), threads);
   // Divergence of X = -grad u / |grad u|, face by face.
   div.assign(n * K, 0.0);
   for (std::size_t f = 0; f < faces.size(); ++f) {
@@ -406,59 +616,52 @@ void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uin
       gv[a] = g[static_cast<std::size_t>(a)];
       dv[a] = d[static_cast<std::size_t>(a)];
     }
-    for (int r = 0; r < K; ++r) {
-      const double gx = u0[r] * gv[0] + u1[r] * gv[3] + u2[r] * gv[6];
-      const double gy = u0[r] * gv[1] + u1[r] * gv[4] + u2[r] * gv[7];
-      const double gz = u0[r] * gv[2] + u1[r] * gv[5] + u2[r] * gv[8];
-      const double len2 = gx * gx + gy * gy + gz * gz;
-      if (!(len2 > 0)) continue;
-      const double s = -1.0 / std::sqrt(len2);
-      const double xx = gx * s, xy = gy * s, xz = gz * s;
-      d0[r] += dv[0] * xx + dv[1] * xy + dv[2] * xz;
-      d1[r] += dv[3] * xx + dv[4] * xy + dv[5] * xz;
-      d2[r] += dv[6] * xx + dv[7] * xy + dv[8] * xz;
-    }
+    face_divergence<K>(gv, dv, u0, u1, u2, d0, d1, d2);
   }
-  // K phi = -div (K = -Laplacian), then shift so that the source is at 0.
+  // K phi = -div (K = -Laplacian), then shift so that the source is at 0 (each vertex's K
+  // values read once: they share a cache line).
   for (double& v : div) v = -v;
-  poisson.solve<K>(div.data());
+  poisson.solve<K>(div.data(), {}, threads);
   const auto& labels = graph.component_labels();
+  double base[K];
+  std::uint32_t own[K];
+  float* row[K];
   for (std::size_t r = 0; r < k; ++r) {
-    const std::uint32_t source = sources[r];
-    const double base = div[order[source] * K + r];
-    const std::uint32_t own = labels.empty() ? 0 : labels[source];
-    const std::span<float> row = out[r];
-    for (std::size_t v = 0; v < n; ++v) {
-      if (!labels.empty() && labels[v] != own) {
-        row[v] = kUnreachable;
-      } else {
-        row[v] = static_cast<float>(std::max(0.0, div[order[v] * K + r] - base));
-      }
-    }
-    row[source] = 0.0f;
+    base[r] = div[order[sources[r]] * K + r];
+    own[r] = labels.empty() ? 0 : labels[sources[r]];
+    row[r] = out[r].data();
   }
+  for (std::size_t v = 0; v < n; ++v) {
+    const double* phi = div.data() + std::size_t{order[v]} * K;
+    for (std::size_t r = 0; r < k; ++r) {
+      row[r][v] = !labels.empty() && labels[v] != own[r] ? kUnreachable
+                                                          : static_cast<float>(std::max(0.0, phi[r] - base[r]));
+    }
+  }
+  for (std::size_t r = 0; r < k; ++r) row[r][sources[r]] = 0.0f;
 }
 
-void HeatGeodesics::distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const {
+void HeatGeodesics::distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out,
+                              unsigned threads) const {
   const std::span<float> rows[1] = {out};
-  distances(graph, std::span<const std::uint32_t>(&source, 1), rows);
+  distances(graph, std::span<const std::uint32_t>(&source, 1), rows, threads);
 }
 
 void HeatGeodesics::distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
-                              std::span<const std::span<float>> out) const {
+                              std::span<const std::span<float>> out, unsigned threads) const {
   thread_local std::vector<double, BulkAllocator<double>> x, div;
   for (std::size_t b = 0; b < sources.size(); b += kBlock) {
     const std::size_t k = std::min(kBlock, sources.size() - b);
     const auto s = sources.subspan(b, k);
     const auto o = out.subspan(b, k);
     if (k == 1) {
-      impl_->block<1>(graph, s, o, x, div);
+      impl_->block<1>(graph, s, o, x, div, threads);
     } else if (k == 2) {
-      impl_->block<2>(graph, s, o, x, div);
+      impl_->block<2>(graph, s, o, x, div, threads);
     } else if (k <= 4) {
-      impl_->block<4>(graph, s, o, x, div);
+      impl_->block<4>(graph, s, o, x, div, threads);
     } else {
-      impl_->block<8>(graph, s, o, x, div);
+      impl_->block<8>(graph, s, o, x, div, threads);
     }
   }
 }

@@ -218,7 +218,11 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
         mover_vertices.push_back(v);
       }
       if (movers.empty()) continue;
-      parallel_for(movers.size(), threads, [&](std::size_t b, std::size_t e) {
+      // Fewer movers than threads: one call, whose solves share the threads; else the movers
+      // are spread over the threads. The rows are the same either way.
+      if (solver && movers.size() < threads) {
+        rows.recompute(movers, graph, *solver, mover_vertices, threads);
+      } else parallel_for(movers.size(), threads, [&](std::size_t b, std::size_t e) {
         if (solver) {
           rows.recompute(std::span<const std::size_t>(movers).subspan(b, e - b), graph, *solver,
                          std::span<const std::uint32_t>(mover_vertices).subspan(b, e - b));

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <span>
 #include <vector>
 
@@ -92,6 +93,43 @@ TEST(HeatGeodesics, ABlockOfSourcesGivesEachSourcesOwnRow) {
                      std::span<const std::span<float>>(rows).subspan(0, 3));
   (*heat)->distances(graph, sources[2], single);
   EXPECT_TRUE(std::equal(single.begin(), single.end(), rows[1].begin()));
+}
+
+TEST(HeatGeodesics, SolvesSplitOverThreadsGiveTheSameRowsBitForBit) {
+  // The passes over the factors split the elimination tree between two threads; every entry
+  // sees the same operations in the same order, so rows are identical for any thread count,
+  // on one component and on several (a forest of elimination trees), alone and in blocks.
+  TriangleMesh two = icosphere(4);
+  const std::size_t n0 = two.n_vertices();
+  const TriangleMesh other = icosphere(3);
+  for (Vec3 p : other.positions) two.positions.push_back({p[0] + 5, p[1], p[2]});
+  for (Triangle t : other.triangles) {
+    two.triangles.push_back({t[0] + static_cast<std::uint32_t>(n0), t[1] + static_cast<std::uint32_t>(n0),
+                             t[2] + static_cast<std::uint32_t>(n0)});
+  }
+  for (const TriangleMesh* mesh : std::vector<const TriangleMesh*>{&other, &two}) {
+    const EdgeGraph graph = EdgeGraph::build(*mesh);
+    auto heat = HeatGeodesics::build(*mesh);
+    ASSERT_TRUE(heat);
+    const std::size_t n = mesh->n_vertices();
+    const std::vector<std::uint32_t> sources = {7, 0, 311, 640, 12, 99, 5, 41, 400};
+    for (std::size_t width : {std::size_t{1}, std::size_t{3}, sources.size()}) {
+      const auto some = std::span<const std::uint32_t>(sources).first(width);
+      std::vector<float> one(width * n), many(width * n);
+      std::vector<std::span<float>> rows_one, rows_many;
+      for (std::size_t r = 0; r < width; ++r) {
+        rows_one.emplace_back(one.data() + r * n, n);
+        rows_many.emplace_back(many.data() + r * n, n);
+      }
+      (*heat)->distances(graph, some, rows_one, 1);
+      for (unsigned threads : {2u, 0u}) {
+        std::fill(many.begin(), many.end(), -1.0f);
+        (*heat)->distances(graph, some, rows_many, threads);
+        EXPECT_EQ(std::memcmp(one.data(), many.data(), one.size() * sizeof(float)), 0)
+            << n << " vertices, " << width << " sources, " << threads << " threads";
+      }
+    }
+  }
 }
 
 TEST(DistanceSolver, ACachedCopyServesRowsItHasSeenAndDropsTheLeastRecentlyUsed) {

@@ -80,11 +80,13 @@ class GeodesicRows {
   // The same with the distances of `solver` (distance_solver.h).
   void compute(const EdgeGraph& graph, const DistanceSolver& solver, std::uint32_t source);
   void recompute(std::size_t r, const EdgeGraph& graph, const DistanceSolver& solver, std::uint32_t source);
-  // Appends the rows of several sources, computed together (DistanceSolver's batch call).
-  void compute(const EdgeGraph& graph, const DistanceSolver& solver, std::span<const std::uint32_t> sources);
-  // Replaces rows[k] with the row of sources[k] for each k, computed together.
+  // Appends the rows of several sources, computed together (DistanceSolver's batch call, on up
+  // to `threads` threads; the rows do not depend on it).
+  void compute(const EdgeGraph& graph, const DistanceSolver& solver, std::span<const std::uint32_t> sources,
+               unsigned threads = 1);
+  // Replaces rows[k] with the row of sources[k] for each k, computed together (the same).
   void recompute(std::span<const std::size_t> rows, const EdgeGraph& graph, const DistanceSolver& solver,
-                 std::span<const std::uint32_t> sources);
+                 std::span<const std::uint32_t> sources, unsigned threads = 1);
   // Puts back row r as it was for `source` (a copy kept from before a recompute). O(#V).
   void restore(std::size_t r, std::uint32_t source, std::span<const float> distances);
   // Keeps only the first k rows.

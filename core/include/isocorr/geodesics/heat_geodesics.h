@@ -33,15 +33,16 @@ class HeatGeodesics {
 
   // Distances (mesh units) from `source` to every vertex, written to `out` (size #V); the
   // source is 0, vertices outside its connected component (per `graph`) are kUnreachable.
-  // Thread-safe. O(fill-in of the factors + F).
-  void distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out) const;
+  // Thread-safe. O(fill-in of the factors + F). Each solve's passes over the factors run on
+  // up to `threads` threads (0: one per core), with the same result on any number.
+  void distances(const EdgeGraph& graph, std::uint32_t source, std::span<float> out, unsigned threads = 1) const;
 
   // The same for several sources at once: row r of `out` (size #V each) gets the distances from
   // sources[r]. Sources are solved in blocks of kBlock, each block one pass over the factors, so
   // a block costs far less than kBlock single runs (the passes are memory-bound). Thread-safe.
   static constexpr std::size_t kBlock = 8;
   void distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
-                 std::span<const std::span<float>> out) const;
+                 std::span<const std::span<float>> out, unsigned threads = 1) const;
 
   // Memory held: the two factors and the per-face operators.
   std::size_t bytes() const;
