@@ -86,10 +86,11 @@ void CorrespondenceProblem::random_chromosome(std::span<std::uint32_t> c, Rng& r
 std::uint32_t CorrespondenceProblem::mutate(std::span<std::uint32_t> c, Rng& rng) const {
   // position[v]: where target sample v sits in the chromosome, kept up to date across swaps
   // so the compatible genes to the right are found from the candidate list, not by a scan.
-  std::vector<std::uint32_t> position(m_);
+  // Per-thread scratch: the GA mutates every chromosome of every generation.
+  thread_local std::vector<std::uint32_t> position, options;
+  position.resize(m_);
   for (std::uint32_t i = 0; i < m_; ++i) position[c[i]] = i;
   std::uint32_t swaps = 0;
-  std::vector<std::uint32_t> options;
   for (std::uint32_t i = 0; i < n_ && i + 1 < m_; ++i) {
     if (compatible(i, c[i])) continue;
     options.clear();

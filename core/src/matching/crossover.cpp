@@ -30,30 +30,51 @@ void crossover(std::span<const std::uint32_t> winner, std::span<const std::uint3
   s.in_transfer.assign(n, 0);
   s.in_delete.assign(n, 0);
   s.position.resize(n);
-  s.transfer.clear();
-  s.remove.clear();
-  s.marked.clear();
-  for (std::size_t j = 0; j < n; ++j) s.position[loser[j]] = static_cast<std::uint32_t>(j);
+  s.transfer.resize(n);
+  s.remove.resize(n);
+  s.marked.assign(n + 1, 0);  // one slot more: a position to write back to when none is left
+  // Raw pointers: the loops below store through them, and vectors' own pointers would be
+  // reloaded after every store.
+  std::uint8_t* const in_transfer = s.in_transfer.data();
+  std::uint8_t* const in_delete = s.in_delete.data();
+  std::uint32_t* const position = s.position.data();
+  std::uint32_t* const transfer = s.transfer.data();
+  std::uint32_t* const remove = s.remove.data();
+  std::uint32_t* const marked = s.marked.data();
+  std::uint32_t* const out = child.data();
+  for (std::size_t j = 0; j < n; ++j) position[loser[j]] = static_cast<std::uint32_t>(j);
   // T (transfer) and D (delete), in substring order.
+  std::size_t count = 0;
   for (const Substring& sub : substrings) {
-    for (std::uint32_t j = sub.start; j <= sub.end; ++j) {
-      s.transfer.push_back(winner[j]);
-      s.remove.push_back(loser[j]);
-      s.in_transfer[winner[j]] = 1;
-      s.in_delete[loser[j]] = 1;
+    for (std::uint32_t j = sub.start; j <= sub.end; ++j, ++count) {
+      transfer[count] = winner[j];
+      remove[count] = loser[j];
+      in_transfer[winner[j]] = 1;
+      in_delete[loser[j]] = 1;
     }
   }
-  // M: positions (outside the substrings) that would hold a duplicate.
-  for (std::uint32_t t : s.transfer) {
-    if (!s.in_delete[t]) s.marked.push_back(s.position[t]);
-  }
-  // Each marked position takes the next deleted value that is not transferred.
+  // M: positions (outside the substrings) that would hold a duplicate. Without branches (the
+  // flags are as good as random): every position is written, the count only moves past kept ones.
   std::size_t m = 0;
-  for (std::uint32_t d : s.remove) {
-    if (!s.in_transfer[d]) child[s.marked[m++]] = d;
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::uint32_t t = transfer[k];
+    marked[m] = position[t];
+    m += in_delete[t] ? 0 : 1;
+  }
+  marked[m] = 0;
+  // Each marked position takes the next deleted value that is not transferred (there are as
+  // many of those as marked positions). A transferred one writes the position's own value
+  // back instead, which changes nothing.
+  std::size_t next = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    const std::uint32_t d = remove[k];
+    const bool take = !in_transfer[d];
+    const std::uint32_t at = marked[next];
+    out[at] = take ? d : out[at];
+    next += take ? 1 : 0;
   }
   for (const Substring& sub : substrings) {
-    for (std::uint32_t j = sub.start; j <= sub.end; ++j) child[j] = winner[j];
+    for (std::uint32_t j = sub.start; j <= sub.end; ++j) out[j] = winner[j];
   }
 }
 
