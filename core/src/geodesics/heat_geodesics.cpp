@@ -549,6 +549,13 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
   {
     Eigen::SimplicialLDLT<SparseMatrix> ldlt;
     ldlt.analyzePattern(heat_matrix);
+    {
+      // The factor's storage, allocated by the analysis and written by the factorisations: on
+      // huge pages, a few faults instead of thousands (bulk_allocator.h).
+      const SparseMatrix& l = ldlt.matrixL().nestedExpression();
+      advise_huge_pages(const_cast<double*>(l.valuePtr()), static_cast<std::size_t>(l.nonZeros()) * sizeof(double));
+      advise_huge_pages(const_cast<int*>(l.innerIndexPtr()), static_cast<std::size_t>(l.nonZeros()) * sizeof(int));
+    }
     ldlt.factorize(heat_matrix);
     if (ldlt.info() != Eigen::Success) return invalid_argument("heat geodesics: the heat system cannot be factored");
     m.heat = LdltFactor::from(ldlt);

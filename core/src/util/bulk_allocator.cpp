@@ -2,17 +2,39 @@
 
 #include <sys/mman.h>
 
-#include <cstdlib>
+#include <cstdint>
+#include <new>
 
 namespace isocorr {
 
+namespace {
+
+constexpr std::size_t kPage = 4096;
+
+std::size_t mapped_bytes(std::size_t bytes) { return (bytes + kPage - 1) / kPage * kPage; }
+
+}  // namespace
+
+void advise_huge_pages(void* p, std::size_t bytes) noexcept {
+  const auto begin = reinterpret_cast<std::uintptr_t>(p);
+  const std::uintptr_t first = (begin + kBulkHugePageBytes - 1) / kBulkHugePageBytes * kBulkHugePageBytes;
+  const std::uintptr_t last = (begin + bytes) / kBulkHugePageBytes * kBulkHugePageBytes;
+  if (last > first) madvise(reinterpret_cast<void*>(first), last - first, MADV_HUGEPAGE);
+}
+
 void* bulk_allocate(std::size_t bytes) {
   if (bytes < kBulkHugePageThreshold) return ::operator new(bytes);
-  // Whole huge pages, so that the block shares none with other data.
-  const std::size_t rounded = (bytes + kBulkHugePageBytes - 1) / kBulkHugePageBytes * kBulkHugePageBytes;
-  void* p = std::aligned_alloc(kBulkHugePageBytes, rounded);
-  if (!p) throw std::bad_alloc();
-  madvise(p, rounded, MADV_HUGEPAGE);  // advice only: where it fails, normal pages
+  // Map a huge page more than needed, keep the part that starts on a huge-page boundary.
+  const std::size_t size = mapped_bytes(bytes);
+  const std::size_t span = size + kBulkHugePageBytes;
+  void* raw = mmap(nullptr, span, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (raw == MAP_FAILED) throw std::bad_alloc();
+  const auto base = reinterpret_cast<std::uintptr_t>(raw);
+  const std::uintptr_t start = (base + kBulkHugePageBytes - 1) / kBulkHugePageBytes * kBulkHugePageBytes;
+  if (start > base) munmap(raw, start - base);
+  if (base + span > start + size) munmap(reinterpret_cast<void*>(start + size), base + span - (start + size));
+  void* p = reinterpret_cast<void*>(start);
+  advise_huge_pages(p, bytes);
   return p;
 }
 
@@ -21,7 +43,7 @@ void bulk_deallocate(void* p, std::size_t bytes) noexcept {
     ::operator delete(p);
     return;
   }
-  std::free(p);
+  munmap(p, mapped_bytes(bytes));
 }
 
 }  // namespace isocorr

@@ -42,5 +42,26 @@ TEST(BulkAllocator, AnExplicitValueIsStillWritten) {
   EXPECT_EQ(v.back(), -2.0);
 }
 
+TEST(BulkAllocator, BlocksOfAnySizeAreWholeAndAdviceLeavesForeignBlocksIntact) {
+  // Sizes around the threshold and off page multiples: every byte is usable and freed again;
+  // huge-page advice on a block from elsewhere changes none of its contents.
+  for (std::size_t bytes : {kBulkHugePageThreshold - 1, kBulkHugePageThreshold, kBulkHugePageThreshold + 4095,
+                            5 * kBulkHugePageThreshold + 12345}) {
+    BulkAllocator<unsigned char> a;
+    unsigned char* p = a.allocate(bytes);
+    for (std::size_t i = 0; i < bytes; i += 509) p[i] = static_cast<unsigned char>(i);
+    p[bytes - 1] = 7;
+    for (std::size_t i = 0; i < bytes - 1; i += 509) ASSERT_EQ(p[i], static_cast<unsigned char>(i)) << bytes;
+    EXPECT_EQ(p[bytes - 1], 7);
+    a.deallocate(p, bytes);
+  }
+  std::vector<int> foreign(3 * kBulkHugePageBytes / sizeof(int) + 3);
+  for (std::size_t i = 0; i < foreign.size(); ++i) foreign[i] = static_cast<int>(i);
+  advise_huge_pages(foreign.data(), foreign.size() * sizeof(int));
+  advise_huge_pages(foreign.data(), 100);  // less than a huge page: nothing to advise
+  for (std::size_t i = 0; i < foreign.size(); i += 1021) ASSERT_EQ(foreign[i], static_cast<int>(i));
+  EXPECT_EQ(foreign.back(), static_cast<int>(foreign.size() - 1));
+}
+
 }  // namespace
 }  // namespace isocorr
