@@ -2,7 +2,8 @@
 // sample for sampling, one per adaptive-sampling move).
 //
 //   isocorr_bench_geodesics MESH [--runs K] [--method dijkstra|heat] [--block B] [--threads T]
-//       prints the set-up time (heat: factorisation), ms per run and vertices per second;
+//       prints the edge graph's build time, the set-up time (heat: factorisation), ms per run
+//       and vertices per second;
 //       heat with --block B solves B sources per call (HeatGeodesics' blocked solve)
 #include <CLI/CLI.hpp>
 
@@ -35,7 +36,9 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "isocorr_bench_geodesics: %s\n", mesh.error().message.c_str());
     return 3;
   }
+  const auto graph0 = std::chrono::steady_clock::now();
   const auto graph = isocorr::EdgeGraph::build(*mesh);
+  const double graph_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - graph0).count();
   std::vector<float> rows(std::size_t{block} * graph.n_vertices());
   std::vector<std::span<float>> outs;
   for (unsigned b = 0; b < block; ++b) outs.emplace_back(rows.data() + std::size_t{b} * graph.n_vertices(), graph.n_vertices());
@@ -68,9 +71,9 @@ int main(int argc, char** argv) {
     checksum += row[(source + 1) % row.size()];
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  std::printf("%s (%s): %zu vertices, %zu edges, set-up %.3f s, %u runs: %.3f ms per run, %.1f M vertices/s "
+  std::printf("%s (%s): %zu vertices, %zu edges, edge graph %.1f ms, set-up %.3f s, %u runs: %.3f ms per run, %.1f M vertices/s "
               "(checksum %.6g)\n",
-              path.c_str(), method.c_str(), graph.n_vertices(), graph.n_edges(), setup, runs, 1e3 * seconds / runs,
+              path.c_str(), method.c_str(), graph.n_vertices(), graph.n_edges(), 1e3 * graph_seconds, setup, runs, 1e3 * seconds / runs,
               static_cast<double>(graph.n_vertices()) * runs / seconds / 1e6, checksum);
   return 0;
 }

@@ -1,6 +1,7 @@
 #include "isocorr/mesh/edge_graph.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <numeric>
 
@@ -14,6 +15,27 @@ constexpr double kBucketsPerMeanEdge = 8;
 // Above this many buckets (a few very long edges) the heap is used instead.
 constexpr std::size_t kMaxBuckets = 1 << 16;
 
+// Sorts keys whose values are below 2^bits, least significant digit first (11 bits a pass):
+// the same order as std::sort, in a few linear passes. O(keys x bits / 11).
+void radix_sort(std::vector<std::uint64_t>& keys, unsigned bits) {
+  constexpr unsigned kDigit = 11;
+  constexpr std::size_t kBins = std::size_t{1} << kDigit;
+  std::vector<std::uint64_t> other(keys.size());
+  std::vector<std::size_t> count(kBins);
+  for (unsigned shift = 0; shift < bits; shift += kDigit) {
+    std::fill(count.begin(), count.end(), 0);
+    for (std::uint64_t k : keys) ++count[(k >> shift) & (kBins - 1)];
+    std::size_t sum = 0;
+    for (std::size_t& c : count) {
+      const std::size_t here = c;
+      c = sum;
+      sum += here;
+    }
+    for (std::uint64_t k : keys) other[count[(k >> shift) & (kBins - 1)]++] = k;
+    keys.swap(other);
+  }
+}
+
 double distance(const Vec3& a, const Vec3& b) {
   const double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
   return std::sqrt(dx * dx + dy * dy + dz * dz);
@@ -23,18 +45,20 @@ double distance(const Vec3& a, const Vec3& b) {
 
 EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
   const std::size_t n = mesh.n_vertices();
-  // Every face side as a key (low id << 32 | high id); sorting groups the sides of one edge,
-  // and the run length is the number of faces that share it.
+  // Every face side as a key (low id << id_bits | high id); sorting groups the sides of one
+  // edge, and the run length is the number of faces that share it.
+  const auto id_bits = static_cast<unsigned>(std::bit_width(n > 1 ? n - 1 : 1));
   std::vector<std::uint64_t> keys;
   keys.reserve(mesh.n_faces() * 3);
   for (const Triangle& t : mesh.triangles) {
     for (int c = 0; c < 3; ++c) {
       std::uint32_t a = t[static_cast<std::size_t>(c)], b = t[static_cast<std::size_t>((c + 1) % 3)];
       if (a > b) std::swap(a, b);
-      keys.push_back((static_cast<std::uint64_t>(a) << 32) | b);
+      keys.push_back((static_cast<std::uint64_t>(a) << id_bits) | b);
     }
   }
-  std::sort(keys.begin(), keys.end());
+  radix_sort(keys, 2 * id_bits);
+  const std::uint64_t low_mask = (std::uint64_t{1} << id_bits) - 1;
 
   EdgeGraph g;
   std::vector<std::uint32_t> degree(n, 0);
@@ -44,8 +68,8 @@ EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
     std::size_t j = i;
     while (j < keys.size() && keys[j] == keys[i]) ++j;
     const std::size_t faces = j - i;
-    const auto a = static_cast<std::uint32_t>(keys[i] >> 32);
-    const auto b = static_cast<std::uint32_t>(keys[i] & 0xffffffffu);
+    const auto a = static_cast<std::uint32_t>(keys[i] >> id_bits);
+    const auto b = static_cast<std::uint32_t>(keys[i] & low_mask);
     if (faces == 1) g.boundary_edges_.emplace_back(a, b);
     if (faces >= 3) ++g.nonmanifold_edges_;
     edges.emplace_back(a, b);
@@ -58,20 +82,16 @@ EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
   for (std::size_t v = 0; v < n; ++v) g.offsets_[v + 1] = g.offsets_[v] + degree[v];
   g.adjacency_.resize(g.offsets_[n]);
   std::vector<std::size_t> fill(g.offsets_.begin(), g.offsets_.end() - 1);
-  // Edges come sorted by (a, b), so each adjacency list ends up sorted by neighbour id:
-  // results never depend on hash or insertion order.
-  for (const auto& [a, b] : edges) {
-    const double len = distance(mesh.positions[a], mesh.positions[b]);
-    g.adjacency_[fill[a]++] = {b, static_cast<float>(len)};
-  }
+  // Edges come sorted by (a, b) with a < b: a vertex's lower neighbours first (edges where it
+  // is b, by ascending a), then its higher ones (where it is a, by ascending b), so each
+  // adjacency list is sorted by neighbour id: results never depend on hash or insertion order.
   for (const auto& [a, b] : edges) {
     const double len = distance(mesh.positions[a], mesh.positions[b]);
     g.adjacency_[fill[b]++] = {a, static_cast<float>(len)};
   }
-  for (std::size_t v = 0; v < n; ++v) {
-    std::sort(g.adjacency_.begin() + static_cast<std::ptrdiff_t>(g.offsets_[v]),
-              g.adjacency_.begin() + static_cast<std::ptrdiff_t>(g.offsets_[v + 1]),
-              [](const Neighbor& x, const Neighbor& y) { return x.vertex < y.vertex; });
+  for (const auto& [a, b] : edges) {
+    const double len = distance(mesh.positions[a], mesh.positions[b]);
+    g.adjacency_[fill[a]++] = {b, static_cast<float>(len)};
   }
 
   {

@@ -5,6 +5,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <set>
+#include <utility>
 
 #include "isocorr/mesh/procedural_shapes.h"
 
@@ -80,6 +82,32 @@ TEST(EdgeGraph, EveryCreatureEdgeIsSharedByTwoFaces) {
   EXPECT_EQ(g.n_boundary_edges(), 0u);
   EXPECT_EQ(g.n_nonmanifold_edges(), 0u);
   EXPECT_EQ(3 * m.n_faces(), 2 * g.n_edges());  // closed: each edge in two faces
+}
+
+TEST(EdgeGraph, NeighbourListsHoldEachFaceSideOnceInAscendingOrder) {
+  // A vertex-permuted creature (ids far apart along every edge): each list is strictly
+  // ascending, and the lists hold exactly the faces' sides, both ways.
+  const TriangleMesh m = permute_vertices(make_creature({.subdivisions = 3}), 11).mesh;
+  const EdgeGraph g = EdgeGraph::build(m);
+  std::set<std::pair<std::uint32_t, std::uint32_t>> sides;
+  for (const Triangle& t : m.triangles) {
+    for (std::size_t c = 0; c < 3; ++c) {
+      sides.insert({t[c], t[(c + 1) % 3]});
+      sides.insert({t[(c + 1) % 3], t[c]});
+    }
+  }
+  std::size_t listed = 0;
+  for (std::uint32_t v = 0; v < m.n_vertices(); ++v) {
+    const auto nbs = g.neighbors(v);
+    for (std::size_t k = 0; k < nbs.size(); ++k) {
+      if (k > 0) {
+        EXPECT_LT(nbs[k - 1].vertex, nbs[k].vertex) << "vertex " << v;
+      }
+      EXPECT_TRUE(sides.count({v, nbs[k].vertex})) << v << " - " << nbs[k].vertex;
+    }
+    listed += nbs.size();
+  }
+  EXPECT_EQ(listed, sides.size());
 }
 
 }  // namespace
