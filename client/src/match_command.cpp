@@ -177,8 +177,13 @@ int run_match(MatchArgs& a) {
   std::optional<GroundTruth> gt = std::move(*truth);
 
   TerminalProgress progress(!a.quiet && stderr_is_terminal());
+  const auto preparation_start = std::chrono::steady_clock::now();
   auto prepared = prepare_pair(meshes->source, meshes->target, a.options.samples, a.options.threads,
                                &progress, nullptr, a.options.geodesics, a.landmarks);
+  // Wall time of both shapes' preparation: the longer one's when they run side by side, their
+  // sum on one thread.
+  const double preparation_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - preparation_start).count();
   if (!prepared) return report_error(prepared.error());
   auto matcher = Matcher::create(prepared->first, prepared->second, a.options);
   if (!matcher) return report_error(matcher.error());
@@ -192,7 +197,7 @@ int run_match(MatchArgs& a) {
   auto result = matcher->run(&progress, nullptr, keep_final_rows ? &final_rows : nullptr);
   if (!result) return report_error(result.error());
   result->times.loading = meshes->seconds;
-  result->times.geodesics = std::max(prepared->first.seconds, prepared->second.seconds);
+  result->times.geodesics = preparation_seconds;
   result->times.total += result->times.loading + result->times.geodesics;
 
   // The final rows are of the GA's distances (the heat method's under --geodesics hybrid): so
