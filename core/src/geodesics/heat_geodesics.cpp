@@ -50,9 +50,10 @@ struct LdltFactor {
   std::vector<std::int32_t> top, top_pass, tail;
 
   // Copies the factor out of Eigen's solver (its own order; the permutation is kept by the
-  // caller, shared by the two systems).
+  // caller, shared by the two systems). `same_pattern`: a factor from the same analysis, whose
+  // tree split is taken over when the columns and rows are indeed the same.
   template <class Solver>
-  static LdltFactor from(const Solver& solver) {
+  static LdltFactor from(const Solver& solver, const LdltFactor* same_pattern = nullptr) {
     LdltFactor f;
     const SparseMatrix& l = solver.matrixL().nestedExpression();
     const auto n = static_cast<std::size_t>(l.cols());
@@ -114,15 +115,24 @@ struct LdltFactor {
     const Eigen::VectorXd d = solver.vectorD();  // a copy: vectorD() returns by value
     f.inv_diag.resize(n);
     for (std::size_t j = 0; j < n; ++j) f.inv_diag[j] = 1.0 / d[static_cast<Eigen::Index>(j)];
-    f.split_tree();
+    if (same_pattern && same_pattern->start == f.start && same_pattern->first == f.first &&
+        same_pattern->pattern == f.pattern) {
+      f.part = same_pattern->part;
+      f.top = same_pattern->top;
+      f.top_pass = same_pattern->top_pass;
+      f.tail = same_pattern->tail;
+    } else {
+      f.split_tree();
+    }
     return f;
   }
 
   std::int32_t count(std::size_t j) const { return start[j + 1] - start[j]; }
 
   // Splits the elimination tree for solve(): moves roots of the heaviest subtrees (work: a
-  // column's entries + 1) into `top` while that shortens top + the heavier part, the subtrees
-  // packed into the two parts largest first. O(n + pops x frontier log frontier).
+  // column's entries + 1) into `top`, the remaining subtrees packed into the two parts largest
+  // first, and keeps the split with the least top + heavier part. O(n + pops x frontier log
+  // frontier); pops stop where no later split can be better.
   void split_tree() {
     const std::size_t n = inv_diag.size();
     std::vector<std::int64_t> weight(n);
@@ -166,10 +176,10 @@ struct LdltFactor {
     std::vector<std::int32_t> best_frontier = frontier;
     std::size_t best_pops = 0;
     std::vector<std::int32_t> popped;
-    // Pops stop once top alone would hold a quarter of the work: no split gains by then.
+    // A split costs at least top + (total - top) / 2: pops stop once that reaches the best.
     const std::int64_t total = std::accumulate(frontier.begin(), frontier.end(), std::int64_t{0},
                                                [&](std::int64_t a, std::int32_t r) { return a + weight[static_cast<std::size_t>(r)]; });
-    while (!frontier.empty() && 4 * top_weight < total) {
+    while (!frontier.empty() && total + top_weight < 2 * best) {
       // frontier is sorted heaviest first by pack().
       const std::int32_t r = frontier.front();
       frontier.erase(frontier.begin());
@@ -561,7 +571,7 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
     m.heat = LdltFactor::from(ldlt);
     ldlt.factorize(poisson_matrix);
     if (ldlt.info() != Eigen::Success) return invalid_argument("heat geodesics: the Poisson system cannot be factored");
-    m.poisson = LdltFactor::from(ldlt);
+    m.poisson = LdltFactor::from(ldlt, &m.heat);
     const auto& p = ldlt.permutationP().indices();
     m.order.resize(n);
     for (std::size_t v = 0; v < n; ++v) m.order[v] = static_cast<std::uint32_t>(p[static_cast<Eigen::Index>(v)]);
