@@ -1,6 +1,7 @@
 #include "isocorr/util/bulk_allocator.h"
 
 #include <sys/mman.h>
+#include <unistd.h>
 
 #include <cstdint>
 #include <new>
@@ -9,9 +10,11 @@ namespace isocorr {
 
 namespace {
 
-constexpr std::size_t kPage = 4096;
-
-std::size_t mapped_bytes(std::size_t bytes) { return (bytes + kPage - 1) / kPage * kPage; }
+// The block's length in whole pages of the system's size.
+std::size_t mapped_bytes(std::size_t bytes) {
+  static const auto page = static_cast<std::size_t>(sysconf(_SC_PAGESIZE));
+  return (bytes + page - 1) / page * page;
+}
 
 }  // namespace
 

@@ -12,9 +12,8 @@ namespace isocorr {
 // Blocks of at least kBulkHugePageThreshold bytes are mappings of their own that start on a
 // 2 MiB boundary, their whole 2 MiB pages marked for transparent huge pages (madvise
 // MADV_HUGEPAGE; a no-op where the kernel has them off) and the rest of the block on normal
-// pages: a 21 MB row set costs about ten page faults instead of five thousand (a fault costs
-// ~14 us on this project's VM, a huge one about the same), and no block holds more memory than
-// it uses. Smaller blocks come from operator new. Value initialisation (vector::resize) leaves
+// pages: a 21 MB row set costs about ten page faults instead of five thousand, and no block
+// holds more memory than it uses. Smaller blocks come from operator new. Value initialisation (vector::resize) leaves
 // the memory as it is: what is read must have been written. Throws std::bad_alloc like
 // std::allocator.
 void* bulk_allocate(std::size_t bytes);
