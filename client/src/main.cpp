@@ -12,11 +12,9 @@
 int main(int argc, char** argv) {
   // A short-lived process that frees and allocates blocks of up to tens of megabytes all the
   // time (mesh parsing, clustering, factorisations, rows): blocks below 32 MiB come from the
-  // heap and are reused there, instead of being mapped afresh and faulted in at ~14 us a page;
-  // the heap's top is still handed back beyond 8 MiB. Measured on this project's VM
-  // (docs/algorithm.md, Speed): the 52K landmarks 15K -> 9K page faults and 0.35 -> 0.29 s at
-  // the same peak memory; a full david match +16 MiB peak, no faster. The daemon keeps glibc's
-  // defaults.
+  // heap and are reused there instead of being mapped afresh and faulted in page by page; the
+  // heap's top is still handed back beyond 8 MiB. What it buys and costs is measured in
+  // docs/algorithm.md (Speed). The daemon keeps glibc's defaults.
   mallopt(M_MMAP_THRESHOLD, 32 << 20);
   mallopt(M_TRIM_THRESHOLD, 8 << 20);
   CLI::App app{"isocorr: sparse isometric correspondence between 3D shapes "

@@ -49,14 +49,14 @@ Result<std::shared_ptr<const RefinementDistances>> heat_refinement(DistanceSolve
   out->rows = GeodesicRows(graph.n_vertices());
   out->rows.reserve(samples.size());
   // One block of sources per call (heat_geodesics.h: a block shares each pass over the factors),
-  // its passes on any core that is idle (the other shape of a pair may be done first; the rows
-  // are the same on any number of threads).
+  // its passes on two threads as the preparation's halves are (the second helps when a core is
+  // idle: the other shape of a pair may be done first; the rows are the same either way).
   const std::span<const std::uint32_t> all(samples);
   for (std::size_t b = 0; b < all.size(); b += HeatGeodesics::kBlock) {
     if (cancel && cancel->stop_requested()) {
       return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded, "preparation stopped"};
     }
-    out->rows.compute(graph, out->solver, all.subspan(b, std::min(HeatGeodesics::kBlock, all.size() - b)), 0);
+    out->rows.compute(graph, out->solver, all.subspan(b, std::min(HeatGeodesics::kBlock, all.size() - b)), 2);
   }
   double largest = 0;
   for (std::size_t r = 0; r < out->rows.n_rows(); ++r) {
