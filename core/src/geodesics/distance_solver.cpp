@@ -73,11 +73,18 @@ std::size_t DistanceSolver::cache_misses() const {
 
 void DistanceSolver::compute(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
                              std::span<const std::span<float>> out, unsigned threads) const {
-  if (heat_) {
-    heat_->distances(graph, sources, out, threads);
+  const unsigned t = threads == 0 ? default_thread_count() : threads;
+  // Fewer heat sources than threads: one call whose solves share the threads; otherwise the
+  // sources are spread over the threads in contiguous runs, each solved in blocks on its own.
+  if (heat_ && sources.size() < t) {
+    heat_->distances(graph, sources, out, t);
     return;
   }
-  parallel_for(sources.size(), threads, [&](std::size_t b, std::size_t e) {
+  parallel_for(sources.size(), t, [&](std::size_t b, std::size_t e) {
+    if (heat_) {
+      heat_->distances(graph, sources.subspan(b, e - b), out.subspan(b, e - b));
+      return;
+    }
     thread_local DijkstraWorkspace work;
     for (std::size_t r = b; r < e; ++r) dijkstra(graph, sources[r], out[r], work);
   });

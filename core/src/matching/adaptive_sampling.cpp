@@ -218,16 +218,10 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
         mover_vertices.push_back(v);
       }
       if (movers.empty()) continue;
-      // Fewer movers than threads: one call, whose solves share the threads; else the movers
-      // are spread over the threads. The rows are the same either way.
-      if (solver && movers.size() < threads) {
+      // The solver spreads the rows over the threads (distance_solver.h).
+      if (solver) {
         rows.recompute(movers, graph, *solver, mover_vertices, threads);
       } else parallel_for(movers.size(), threads, [&](std::size_t b, std::size_t e) {
-        if (solver) {
-          rows.recompute(std::span<const std::size_t>(movers).subspan(b, e - b), graph, *solver,
-                         std::span<const std::uint32_t>(mover_vertices).subspan(b, e - b));
-          return;
-        }
         thread_local DijkstraWorkspace work;
         for (std::size_t k = b; k < e; ++k) rows.recompute(movers[k], graph, mover_vertices[k], work);
       });

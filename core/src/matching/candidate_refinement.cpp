@@ -90,15 +90,10 @@ Result<CandidateRefinementStats> refine_on_candidates(const SampleSet& source, c
     for (std::size_t k = 0; k < moved.size(); ++k) old_vertex[k] = rows.source(moved[k]);
     std::vector<std::uint32_t> targets(moved.size());
     for (std::size_t k = 0; k < moved.size(); ++k) targets[k] = vertex[moved[k]];
-    // Fewer moves than threads: one call, whose solves share the threads (the same rows).
-    if (solver && moved.size() < n_threads) {
+    // The solver spreads the rows over the threads (distance_solver.h).
+    if (solver) {
       rows.recompute(moved, graph, *solver, targets, n_threads);
     } else parallel_for(moved.size(), n_threads, [&](std::size_t b, std::size_t e) {
-      if (solver) {  // the solver's batch call: heat rows in blocks
-        rows.recompute(std::span<const std::size_t>(moved).subspan(b, e - b), graph, *solver,
-                       std::span<const std::uint32_t>(targets).subspan(b, e - b));
-        return;
-      }
       DijkstraWorkspace work;
       for (std::size_t k = b; k < e; ++k) rows.recompute(moved[k], graph, targets[k], work);
     });

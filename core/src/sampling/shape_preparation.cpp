@@ -48,15 +48,16 @@ Result<std::shared_ptr<const RefinementDistances>> heat_refinement(DistanceSolve
   out->solver = std::move(solver);
   out->rows = GeodesicRows(graph.n_vertices());
   out->rows.reserve(samples.size());
-  // One block of sources per call (heat_geodesics.h: a block shares each pass over the factors),
-  // its passes on two threads as the preparation's halves are (the second helps when a core is
-  // idle: the other shape of a pair may be done first; the rows are the same either way).
+  // Two blocks of sources per call (heat_geodesics.h: a block shares each pass over the
+  // factors), one per thread as the preparation's halves are: the second runs on an idle core
+  // when there is one (the other shape of a pair may be done first), else after the first.
   const std::span<const std::uint32_t> all(samples);
-  for (std::size_t b = 0; b < all.size(); b += HeatGeodesics::kBlock) {
+  constexpr std::size_t kCall = 2 * HeatGeodesics::kBlock;
+  for (std::size_t b = 0; b < all.size(); b += kCall) {
     if (cancel && cancel->stop_requested()) {
       return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded, "preparation stopped"};
     }
-    out->rows.compute(graph, out->solver, all.subspan(b, std::min(HeatGeodesics::kBlock, all.size() - b)), 2);
+    out->rows.compute(graph, out->solver, all.subspan(b, std::min(kCall, all.size() - b)), 2);
   }
   double largest = 0;
   for (std::size_t r = 0; r < out->rows.n_rows(); ++r) {

@@ -52,8 +52,9 @@ class DistanceSolver {
   // The distances from each of `sources` into the matching row of `out` (each #V long): the
   // heat method solves them in blocks (heat_geodesics.h, several times cheaper per source than
   // one at a time), Dijkstra one after the other. Results equal the single-source call's.
-  // Thread-safe. `threads` (0: one per core): the heat method's passes over its factors run on
-  // up to that many, Dijkstra's sources are spread over them; the rows do not depend on it.
+  // Thread-safe. `threads` (0: one per core): the sources are spread over that many; fewer heat
+  // sources than threads share them inside each solve (heat_geodesics.h). The rows do not
+  // depend on it.
   void distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
                  std::span<const std::span<float>> out, unsigned threads = 1) const;
 
