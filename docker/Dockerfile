@@ -1,4 +1,5 @@
-# isocorr: the daemon (isocorrd) and the client (isocorr) in a slim Debian 12 image.
+# isocorr: the daemon (isocorrd) and the client (isocorr, with isocorr-remote beside it) in a slim
+# Debian 12 image.
 #
 #   docker build -f docker/Dockerfile -t isocorr .          (from the repository root)
 #   docker run -p 50051:50051 -p 9100:9100 -v isocorr-data:/var/lib/isocorr isocorr
@@ -13,10 +14,10 @@ RUN bash scripts/setup.sh && rm -rf /var/lib/apt/lists/*
 COPY . .
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DISOCORR_BUILD_TESTS=OFF \
  && cmake --build /build --target isocorrd isocorr \
- && mkdir -p /out && cp /build/server/isocorrd /build/client/isocorr /out/
+ && mkdir -p /out && cp /build/server/isocorrd /build/client/isocorr /build/client/isocorr-remote /out/
 
 FROM debian:12-slim AS runtime
-# Exactly the packages of the shared libraries `ldd` reports for isocorrd and isocorr.
+# Exactly the packages of the shared libraries `ldd` reports for isocorrd, isocorr and isocorr-remote.
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libabsl20220623 libc-ares2 libc6 libcivetweb1 libfmt9 libgcc-s1 libgrpc++1.51 libgrpc29 \
@@ -25,7 +26,7 @@ RUN apt-get update \
  && rm -rf /var/lib/apt/lists/*
 RUN useradd --system --uid 10001 --user-group --home-dir /var/lib/isocorr --no-create-home isocorr \
  && mkdir -p /var/lib/isocorr && chown isocorr:isocorr /var/lib/isocorr
-COPY --from=build /out/isocorrd /out/isocorr /usr/local/bin/
+COPY --from=build /out/isocorrd /out/isocorr /out/isocorr-remote /usr/local/bin/
 USER 10001:10001
 VOLUME ["/var/lib/isocorr"]
 # gRPC, then Prometheus metrics (/metrics).

@@ -11,12 +11,15 @@
 namespace isocorr::cli {
 
 using Runner = std::function<int()>;
+struct MatchArgs;
+// Runs a parsed `match --server ...` (null in a binary without the remote commands).
+using RemoteMatch = int (*)(MatchArgs& args, CLI::App& app);
 
-Runner add_match_command(CLI::App& app);
+Runner add_match_command(CLI::App& app, RemoteMatch remote);
 Runner add_eval_command(CLI::App& app);
 Runner add_generate_command(CLI::App& app);
 Runner add_render_command(CLI::App& app);
-// upload, submit, watch, get, cancel, list (need --server) and geodesics.
+// upload, submit, watch, get, cancel, list (need --server) and geodesics (isocorr-remote only).
 void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>>& out);
 
 }  // namespace isocorr::cli

@@ -90,10 +90,7 @@ int write_job_outputs(const v1::Job& job, const std::string& pairs_path, const s
     j["job_id"] = job.job_id();
     j["source"]["description"] = job.source_description();
     j["target"]["description"] = job.target_description();
-    std::ofstream out(json_path);
-    out << j.dump(2) << '\n';
-    out.close();
-    if (!out) return report_error(Error{ErrorCode::kIo, json_path + ": cannot write"});
+    if (Status s = write_json_file(json_path, j); !s) return report_error(s.error());
   }
   return kExitOk;
 }

@@ -162,4 +162,30 @@ TEST_F(Cli, ErrorsAreOneLineOnStderrWithDistinctExitCodes) {
   EXPECT_EQ(r.code, 4);
 }
 
+// isocorr runs the in-process commands itself and hands every other command line to the
+// isocorr-remote beside it (cli.h): a copy alone still matches, and says what is missing for the rest.
+TEST_F(Cli, RemoteCommandLinesGoToIsocorrRemoteBesideIt) {
+  CommandResult r = run({"list"});
+  EXPECT_EQ(r.code, 3) << r.err;  // isocorr-remote's own answer: no --server given
+  EXPECT_NE(r.err.find("--server"), std::string::npos) << r.err;
+  r = run({"--help"});
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.out.find("submit"), std::string::npos) << r.out;  // the remote commands are listed
+
+  const fs::path alone = dir_ / "alone";
+  fs::create_directories(alone);
+  fs::copy_file(ISOCORR_BINARY, alone / "isocorr", fs::copy_options::overwrite_existing);
+  r = isocorr::testing::run_command((alone / "isocorr").string(), {"match", path("a.off"), path("b.ply"), "--landmarks",
+                                                                  "--quiet"}, dir_);
+  EXPECT_EQ(r.code, 0) << r.err;
+  r = isocorr::testing::run_command((alone / "isocorr").string(), {"list"}, dir_);
+  EXPECT_EQ(r.code, 5);
+  EXPECT_EQ(std::count(r.err.begin(), r.err.end(), '\n'), 1) << r.err;
+  EXPECT_NE(r.err.find((alone / "isocorr-remote").string()), std::string::npos) << r.err;
+  r = isocorr::testing::run_command((alone / "isocorr").string(), {"match", path("a.off"), path("b.ply"),
+                                                                  "--server", "127.0.0.1:1"}, dir_);
+  EXPECT_EQ(r.code, 5);
+  EXPECT_NE(r.err.find("isocorr-remote"), std::string::npos) << r.err;
+}
+
 }  // namespace

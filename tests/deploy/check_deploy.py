@@ -5,7 +5,7 @@
 
 - Dockerfile: every file the build stage copies or runs exists in the build context (and is not
   excluded by .dockerignore); the runtime stage installs exactly the Debian packages of the shared
-  libraries `ldd` reports for both binaries; it runs as a non-root user, the data directory is a
+  libraries `ldd` reports for the binaries (isocorrd, isocorr and the isocorr-remote beside it); it runs as a non-root user, the data directory is a
   volume and the ports are exposed; ENTRYPOINT + CMD parse (isocorrd --check-flags); the health
   check's command parses and asks a server.
 - compose.yaml, compose.cluster.yaml: the build points at the Dockerfile; every daemon's command
@@ -157,7 +157,10 @@ def check_dockerfile(root, isocorrd, isocorr):
             after = rest.split('apt-get install', 1)[1].split('&&')[0]
             installed |= {w for w in after.split() if not w.startswith('-')}
     # A sanitizer build (scripts/sanitize.sh) links the sanitizer runtimes; the image is a Release build.
-    needed = {p for p in packages_of_libraries([isocorrd, isocorr]) if not re.fullmatch(r'lib(a|ub|t|l)san\d*', p)}
+    # isocorr hands remote command lines (the health check's among them) to isocorr-remote beside it.
+    remote = os.path.join(os.path.dirname(isocorr), 'isocorr-remote')
+    needed = {p for p in packages_of_libraries([isocorrd, isocorr, remote])
+              if not re.fullmatch(r'lib(a|ub|t|l)san\d*', p)}
     if installed != needed:
         fail(f'runtime packages differ from what ldd reports: missing {sorted(needed - installed)}, '
              f'not needed {sorted(installed - needed)}')
@@ -168,8 +171,8 @@ def check_dockerfile(root, isocorrd, isocorr):
     if not user or user[-1].split(':')[0] in ('root', '0'):
         fail('the runtime stage must run as a non-root user')
     copied = ' '.join(r for w, r in runtime_ins if w == 'COPY')
-    if '/out/isocorrd' not in copied or '/out/isocorr ' not in copied:
-        fail('the runtime stage must copy both binaries from the build stage')
+    if any(f'/out/{b} ' not in copied for b in ('isocorrd', 'isocorr', 'isocorr-remote')):
+        fail('the runtime stage must copy isocorrd, isocorr and isocorr-remote from the build stage')
     entry = exec_form(next(r for w, r in runtime_ins if w == 'ENTRYPOINT'))
     cmd = exec_form(next(r for w, r in runtime_ins if w == 'CMD'))
     if entry != ['isocorrd']:

@@ -1,6 +1,7 @@
 #include "isocorr/evaluation/result_json.h"
 
 #include <cmath>
+#include <fstream>
 
 namespace isocorr {
 
@@ -118,6 +119,14 @@ json to_json(const MapEvaluation& e, bool per_match) {
     }
   }
   return out;
+}
+
+Status write_json_file(const std::string& path, const json& j) {
+  std::ofstream out(path);
+  out << j.dump(2) << '\n';
+  out.close();
+  if (!out) return Error{ErrorCode::kIo, path + ": cannot write"};
+  return Ok{};
 }
 
 }  // namespace isocorr

@@ -2,11 +2,14 @@
 // one writer of the result's JSON schema; field names are stable (scripts read them).
 #pragma once
 
+#include <string>
+
 #include <nlohmann/json.hpp>
 
 #include "isocorr/evaluation/evaluation.h"
 #include "isocorr/matching/match_result.h"
 #include "isocorr/mesh/mesh.h"
+#include "isocorr/util/status.h"
 
 namespace isocorr {
 
@@ -16,5 +19,9 @@ nlohmann::json to_json(const MeshReport& report);
 nlohmann::json to_json(const MatchResult& result);
 // Scalars plus the error-fraction curve; per-match arrays only when `per_match`.
 nlohmann::json to_json(const MapEvaluation& evaluation, bool per_match);
+
+// Writes `j` to `path`, indented by two, with a final newline. Fails with kIo ("PATH: cannot
+// write") when the file cannot be written.
+Status write_json_file(const std::string& path, const nlohmann::json& j);
 
 }  // namespace isocorr
