@@ -175,7 +175,7 @@ class Client:
         except grpc.RpcError as e:
             raise _error(e)
 
-    def _request(self, source, target, samples=100, seed=1, adaptive=True, max_generations=1000, priority=0,
+    def _request(self, source, target, samples=100, seed=1, adaptive=True, max_generations=0, priority=0,
                  deadline_seconds=0.0, landmarks=False, outlier_factor=0.0, geodesics="hybrid", distance_scale="area",
                  partial="auto", restarts=0):
         request = pb.SubmitJobRequest()

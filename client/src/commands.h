@@ -3,14 +3,23 @@
 #pragma once
 
 #include <functional>
+#include <string>
 #include <utility>
 #include <vector>
 
 #include <CLI/CLI.hpp>
 
+#include "isocorr/matching/match_options.h"
+
 namespace isocorr::cli {
 
 using Runner = std::function<int()>;
+
+// --max-generations' help, for match and submit alike (its 0 is ga_generations' choice).
+inline std::string max_generations_help() {
+  return "Upper bound on GA generations (0: " + std::to_string(kGenerationsBeforeAdaptive) +
+         " when adaptive sampling follows, else " + std::to_string(GaOptions{}.max_generations) + ")";
+}
 struct MatchArgs;
 // Runs a parsed `match --server ...` (null in a binary without the remote commands).
 using RemoteMatch = int (*)(MatchArgs& args, CLI::App& app);

@@ -300,7 +300,7 @@ Runner add_match_command(CLI::App& app, RemoteMatch remote) {
   cmd->add_option("--gt", args->gt_path, "Ground truth (line k: target id of source vertex k, -1 unknown); adds D_grd");
   cmd->add_flag("--gt-identity", args->gt_identity, "Ground truth is identity on vertex ids; adds D_grd");
   cmd->add_option("--threads", args->options.threads, "Worker threads (0: one per core); results do not depend on it");
-  cmd->add_option("--max-generations", args->options.ga.max_generations, "Upper bound on GA generations")
+  cmd->add_option("--max-generations", args->options.ga.max_generations, max_generations_help())
       ->capture_default_str();
   cmd->add_option("--geodesics", args->geodesics,
                   "Distances for sampling, fitness and adaptive sampling: dijkstra (edge paths, the paper), "

@@ -117,7 +117,7 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
   {
     struct SubmitArgs {
       std::string source, target;
-      unsigned samples = 100, max_generations = 1000;
+      unsigned samples = 100, max_generations = 0;
       std::uint64_t seed = 1;
       int priority = 0;
       double deadline = 0;
@@ -135,7 +135,7 @@ void add_remote_commands(CLI::App& app, std::vector<std::pair<CLI::App*, Runner>
     cmd->add_option("--seed", a->seed, "Seed of every random choice")->capture_default_str();
     cmd->add_flag("--no-adaptive", a->no_adaptive, "Skip adaptive sampling (needed for geodesic matrices)");
     cmd->add_flag("--landmarks", a->landmarks, "Only the flip-resolved extremity matches");
-    cmd->add_option("--max-generations", a->max_generations, "Upper bound on GA generations")->capture_default_str();
+    cmd->add_option("--max-generations", a->max_generations, max_generations_help())->capture_default_str();
     cmd->add_option("--priority", a->priority, "Higher runs first")->capture_default_str();
     cmd->add_option("--geodesics", a->geodesics, "hybrid, dijkstra (edge paths: faster) or heat (see match --help)")
         ->check(CLI::IsMember({"dijkstra", "heat", "hybrid"}))

@@ -15,7 +15,7 @@ Result<MatchOptions> to_match_options(const v1::JobOptions& o, std::size_t max_s
   }
   m.seed = o.seed() == 0 ? 1 : o.seed();
   m.adaptive = o.has_adaptive_sampling() ? o.adaptive_sampling() : true;
-  m.ga.max_generations = o.max_generations() == 0 ? 1000 : o.max_generations();
+  m.ga.max_generations = o.max_generations();  // 0: ga_generations' choice
   m.landmarks_only = o.landmarks_only();
   if (m.landmarks_only) m.adaptive = false;
   m.outlier_factor = o.outlier_factor();

@@ -16,7 +16,6 @@ Status validate_options(const MatchOptions& o) {
   }
   if (!(o.tau > 0) || !std::isfinite(o.tau)) return invalid_argument("tau must be a positive number");
   if (o.ga.population != 0 && o.ga.population < 4) return invalid_argument("population must be at least 4");
-  if (o.ga.max_generations == 0) return invalid_argument("max generations must be at least 1");
   if (!(o.ga.crossover_rate >= 0 && o.ga.crossover_rate <= 1)) return invalid_argument("crossover rate must be in [0, 1]");
   if (!(o.ga.mutation_rate >= 0 && o.ga.mutation_rate <= 1)) return invalid_argument("mutation rate must be in [0, 1]");
   if (!(o.adaptive_sampling.alpha >= 0) || !std::isfinite(o.adaptive_sampling.alpha)) {
@@ -53,6 +52,11 @@ Status validate_options(const MatchOptions& o) {
     return invalid_argument("ambiguous screening sweeps must be at most 100");
   }
   return Ok{};
+}
+
+std::uint32_t ga_generations(const MatchOptions& options) {
+  if (options.ga.max_generations > 0) return options.ga.max_generations;
+  return options.adaptive && !options.landmarks_only ? kGenerationsBeforeAdaptive : GaOptions{}.max_generations;
 }
 
 }  // namespace isocorr

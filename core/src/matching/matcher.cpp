@@ -337,6 +337,7 @@ Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage
   CorrespondenceProblem problem(ga_source, ga_target, chosen.pairs, context_.tau, orientation_cost);
   // A larger whole adds dummy genes, not chromosomes: the population stays 10 N.
   GaOptions ga = options_.ga;
+  ga.max_generations = ga_generations(options_);
   if (ga.population == 0 && problem.size() > problem.matches()) ga.population = 10 * problem.matches();
   auto run = run_genetic_algorithm(problem, ga, seed, context_.threads,
                                    Phase::kGeneticAlgorithm, progress, cancel);

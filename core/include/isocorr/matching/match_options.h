@@ -40,7 +40,8 @@ struct MatchOptions {
   // The stages, in order, each with its own options.
   InitialBijectionOptions initial;  // phi: the extremities' small GA and its alternatives
   SelectionOptions selection;       // choosing phi among its alternatives
-  GaOptions ga;                     // the GA over all samples; population 0 = 10 N
+  // The GA over all samples; population 0 = 10 N; max_generations 0 = ga_generations' choice.
+  GaOptions ga{.max_generations = 0};
   std::uint32_t refinement_rounds = 5;  // assignment rounds polishing the GA's elite (0: off)
   // Before adaptive sampling, re-assign all matches at once onto about candidate_factor x N
   // evenly spread target vertices (candidate_refinement.h), at most candidate_rounds times.
@@ -79,5 +80,12 @@ struct MatchOptions {
 
 // Checks every option's range; kInvalidArgument naming the option and the range. O(1).
 Status validate_options(const MatchOptions& options);
+
+// Generations the GA over all samples may run: options.ga.max_generations when set, else
+// kGenerationsBeforeAdaptive when adaptive sampling (with its re-assignment onto candidates)
+// follows, and GaOptions{}.max_generations (the paper's rules alone, in practice) when the GA's
+// map is the answer. Why 60: docs/algorithm.md, "GA length".
+inline constexpr std::uint32_t kGenerationsBeforeAdaptive = 60;
+std::uint32_t ga_generations(const MatchOptions& options);
 
 }  // namespace isocorr
