@@ -2,7 +2,8 @@
 // commands (match, eval, generate, render) without loading gRPC, and `isocorr-remote` beside
 // it, which has every command, those that talk to isocorrd included. `isocorr` hands any other
 // command line to `isocorr-remote` (the help and version too), so users only ever type
-// `isocorr`: a local run starts in ~10 ms instead of ~35 ms (docs/algorithm.md, Speed).
+// `isocorr`, whose local runs skip loading gRPC's libraries (what that saves: docs/algorithm.md,
+// Speed).
 #pragma once
 
 #include <utility>

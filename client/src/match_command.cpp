@@ -53,7 +53,6 @@ Status write_dense(const MatchArgs& a, const MatchResult& result, const std::vec
 
 namespace {
 
-
 void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedShape& s,
                    const PreparedShape& t, const MatchResult& r, const MapEvaluation* ev,
                    const MapEvaluation* ga_ev, const OracleMap* oracle) {
