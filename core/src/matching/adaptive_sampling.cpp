@@ -118,15 +118,27 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
   out.energy_before = energy();
   double current_energy = out.energy_before;
 
+  // ball[i]: the vertices match i's row puts within the search radius, ascending; it changes
+  // only when match i moves (its row is recomputed), so it is found once per position instead
+  // of by a scan of the whole row at every visit.
+  std::vector<std::vector<std::uint32_t>> ball(n);
+  std::vector<std::uint8_t> ball_ready(n, 0);
   // The best vertex for match i given the current state (vertex[i] when no candidate gains
-  // more than min_gain). Reads shared state only.
+  // more than min_gain). Reads shared state only, and writes ball[i] (each i on one thread).
   auto best_move = [&](std::size_t i, std::vector<std::uint32_t>& candidates, std::vector<double>& sums) {
     candidates.clear();
     if (options.search_radius > 0) {
-      const auto row = rows.row(i);
-      const auto limit = static_cast<float>(options.search_radius * diameter);
-      for (std::uint32_t v = 0; v < row.size(); ++v) {
-        if (row[v] <= limit && !occupied[v]) candidates.push_back(v);
+      if (!ball_ready[i]) {
+        const auto row = rows.row(i);
+        const auto limit = static_cast<float>(options.search_radius * diameter);
+        ball[i].clear();
+        for (std::uint32_t v = 0; v < row.size(); ++v) {
+          if (row[v] <= limit) ball[i].push_back(v);
+        }
+        ball_ready[i] = 1;
+      }
+      for (std::uint32_t v : ball[i]) {
+        if (!occupied[v]) candidates.push_back(v);
       }
     } else {
       for (const auto& nb : graph.neighbors(vertex[i])) {
@@ -226,6 +238,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
         for (std::size_t k = b; k < e; ++k) rows.recompute(movers[k], graph, mover_vertices[k], work);
       });
       for (std::size_t i : movers) {
+        ball_ready[i] = 0;
         for (std::size_t l = 0; l < n; ++l) {
           if (l != i) state.set(i, l, rows.row(l)[vertex[i]] * inv);
         }
