@@ -214,7 +214,8 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
       std::size_t count = 0;
       for (std::size_t g = 0; g < kGroup && i0 + g * stride < n; ++g) members[count++] = i0 + g * stride;
       std::uint32_t chosen[kGroup];
-      parallel_for(count, threads, [&](std::size_t b, std::size_t e) {
+      // A member at a time to whichever thread is free (their candidate counts differ).
+      parallel_for_dynamic(count, threads, 1, [&](std::size_t b, std::size_t e) {
         for (std::size_t m = b; m < e; ++m) chosen[m] = best_move(members[m], candidates[m], sums[m]);
       });
       movers.clear();

@@ -197,7 +197,9 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   std::vector<std::vector<std::uint32_t>>& maps = choice.maps;
   maps.resize(m);
   choice.weighted_maps.resize(m);
-  parallel_for(m, context.threads, [&](std::size_t b, std::size_t e) {
+  // One alternative at a time to whichever thread is free: their refinements stop after
+  // different numbers of rounds.
+  parallel_for_dynamic(m, context.threads, 1, [&](std::size_t b, std::size_t e) {
     const std::size_t targets = target.size();
     std::vector<double> cost(n * targets);
     for (std::size_t k = b; k < e; ++k) {
@@ -297,7 +299,7 @@ BijectionChoice choose_bijection(const SampleSet& source, const SampleSet& targe
   // Screening: a short adaptive-sampling run per finalist; the lowest D_iso wins.
   AdaptiveSamplingOptions as = screening;
   as.max_sweeps = sweeps;
-  parallel_for(finalists.size(), context.threads, [&](std::size_t b, std::size_t e) {
+  parallel_for_dynamic(finalists.size(), context.threads, 1, [&](std::size_t b, std::size_t e) {
     for (std::size_t f = b; f < e; ++f) {
       const std::size_t k = finalists[f];
       GeodesicRows rows(target_shape->rows.n_vertices());

@@ -14,6 +14,9 @@ namespace {
 constexpr std::uint64_t kInitDomain = 0x1417ULL;
 constexpr std::uint64_t kCrossoverDomain = 0xc405ULL;
 constexpr std::uint64_t kMutationDomain = 0x3070ULL;
+// Chromosomes a thread takes at a time (parallel_for_dynamic): each slot draws from its own
+// stream, so neither the blocks nor the threads change the result.
+constexpr std::size_t kGrain = 16;
 
 }  // namespace
 
@@ -41,7 +44,7 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
   std::vector<double> fit(pop), sorted_fit(pop);
   auto chromosome = [&](std::size_t i) { return std::span<std::uint32_t>(genes.data() + i * n, n); };
 
-  parallel_for(pop, threads, [&](std::size_t b, std::size_t e) {
+  parallel_for_dynamic(pop, threads, kGrain, [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
       Rng rng(derive_seed(seed, kInitDomain, i));
       problem.random_chromosome(chromosome(i), rng);
@@ -85,7 +88,7 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
 
     // Crossover: bad-part slots are replaced by the best of several children of two random
     // good parents. Only the bad part is written, and parents are read from the good part.
-    parallel_for(pop - good, threads, [&](std::size_t b, std::size_t e) {
+    parallel_for_dynamic(pop - good, threads, kGrain, [&](std::size_t b, std::size_t e) {
       CrossoverScratch scratch;
       std::vector<std::uint32_t> child(n), best_child(n);
       for (std::size_t k = b; k < e; ++k) {
@@ -111,8 +114,9 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
       }
     });
 
-    // Mutation of everyone but the elite (index 0).
-    parallel_for(pop - 1, threads, [&](std::size_t b, std::size_t e) {
+    // Mutation of everyone but the elite (index 0): the children in the bad part need far more
+    // swaps than the good part, hence blocks claimed by whichever thread is free.
+    parallel_for_dynamic(pop - 1, threads, kGrain, [&](std::size_t b, std::size_t e) {
       for (std::size_t k = b; k < e; ++k) {
         const std::size_t slot = 1 + k;
         Rng rng(derive_seed(seed, kMutationDomain + (std::uint64_t{gen} << 20), slot));

@@ -136,4 +136,17 @@ void parallel_for(std::size_t n, unsigned threads,
   if (group.error) std::rethrow_exception(group.error);
 }
 
+void parallel_for_dynamic(std::size_t n, unsigned threads, std::size_t grain,
+                          const std::function<void(std::size_t, std::size_t)>& body) {
+  if (threads == 0) threads = default_thread_count();
+  grain = std::max<std::size_t>(1, grain);
+  const std::size_t blocks = (n + grain - 1) / grain;
+  std::atomic<std::size_t> next{0};
+  parallel_for(std::min<std::size_t>(threads, blocks), threads, [&](std::size_t, std::size_t) {
+    for (std::size_t b = next.fetch_add(1); b < blocks; b = next.fetch_add(1)) {
+      body(b * grain, std::min(n, (b + 1) * grain));
+    }
+  });
+}
+
 }  // namespace isocorr

@@ -1,5 +1,6 @@
 // parallel_for: every index once, in the documented chunks, on a pool that does not grow per
 // call; nested calls finish; a body's exception reaches the caller instead of terminating.
+// parallel_for_dynamic: every index once, in the documented blocks, however uneven the work.
 #include <gtest/gtest.h>
 
 #include <atomic>
@@ -34,6 +35,31 @@ TEST(ParallelFor, CoversEveryIndexOnceInTheDocumentedChunks) {
         for (std::size_t b = 0; b < n; b += c) expected.emplace(b, std::min(n, b + c));
       }
       EXPECT_EQ(chunks, expected) << "n " << n << " threads " << threads;
+    }
+  }
+}
+
+TEST(ParallelForDynamic, CoversEveryIndexOnceInBlocksOfTheGrain) {
+  for (const std::size_t n : {0u, 1u, 5u, 100u, 999u}) {
+    for (const unsigned threads : {1u, 2u, 3u}) {
+      for (const std::size_t grain : {0u, 1u, 7u, 64u, 5000u}) {
+        std::vector<std::atomic<int>> hits(n);
+        std::mutex m;
+        std::set<std::pair<std::size_t, std::size_t>> blocks;
+        parallel_for_dynamic(n, threads, grain, [&](std::size_t b, std::size_t e) {
+          // Uneven work: the low indices cost far more than the high ones.
+          volatile double sink = 0;
+          for (std::size_t k = 0; k < (n - b) * 50; ++k) sink = sink + 1.0;
+          for (std::size_t i = b; i < e; ++i) ++hits[i];
+          const std::lock_guard<std::mutex> lock(m);
+          blocks.emplace(b, e);
+        });
+        for (std::size_t i = 0; i < n; ++i) EXPECT_EQ(hits[i].load(), 1) << "n " << n << " grain " << grain;
+        const std::size_t g = std::max<std::size_t>(1, grain);
+        std::set<std::pair<std::size_t, std::size_t>> expected;
+        for (std::size_t b = 0; b < n; b += g) expected.emplace(b, std::min(n, b + g));
+        EXPECT_EQ(blocks, expected) << "n " << n << " threads " << threads << " grain " << grain;
+      }
     }
   }
 }

@@ -19,6 +19,15 @@ unsigned default_thread_count();
 void parallel_for(std::size_t n, unsigned threads,
                   const std::function<void(std::size_t, std::size_t)>& body);
 
+// Calls body(begin, end) on the blocks [k g, min(n, (k + 1) g)) covering [0, n) (g = grain, 0
+// taken as 1), each claimed, in ascending k, by whichever of up to `threads` threads (the calling
+// thread included; 0 = default_thread_count()) is free next: for items of uneven cost, where
+// parallel_for's fixed chunks leave one thread waiting for the other. Which thread runs a block
+// is not fixed, so a body must not depend on it. Returns when all are done; exceptions as
+// parallel_for. O(n / g) claims.
+void parallel_for_dynamic(std::size_t n, unsigned threads, std::size_t grain,
+                          const std::function<void(std::size_t, std::size_t)>& body);
+
 // Threads the pool has started so far (for tests and diagnostics). O(1).
 std::size_t parallel_pool_threads();
 
