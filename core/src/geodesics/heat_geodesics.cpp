@@ -23,6 +23,18 @@ namespace {
 
 using SparseMatrix = Eigen::SparseMatrix<double>;
 
+// Eigen's AMD ordering for a matrix whose pattern is already symmetric. SimplicialLDLT hands
+// its ordering the full matrix of the triangle it was given, columns sorted; Eigen's
+// AMDOrdering would first form that matrix plus its transpose, whose pattern is the same (its
+// values are ignored), at more cost than the ordering itself. The ordering is the same.
+struct SymmetricPatternAmd {
+  using PermutationType = Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, int>;
+  void operator()(const SparseMatrix& symmetric, PermutationType& perm) const {
+    SparseMatrix work = symmetric;  // the ordering uses its argument as workspace
+    Eigen::internal::minimum_degree_ordering(work, perm);
+  }
+};
+
 // L D L^T of a symmetric positive definite matrix in a fill-reducing vertex order (A = P^T L D
 // L^T P), kept as plain arrays so that one pass over L serves a block of right-hand sides.
 // Columns are grouped into supernodes: runs of consecutive columns j, j + 1, .. where each
@@ -557,7 +569,7 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
     poisson[vv] += 1e-8 * mass[v] / t;
   }
   {
-    Eigen::SimplicialLDLT<SparseMatrix> ldlt;
+    Eigen::SimplicialLDLT<SparseMatrix, Eigen::Lower, SymmetricPatternAmd> ldlt;
     ldlt.analyzePattern(heat_matrix);
     {
       // The factor's storage, allocated by the analysis and written by the factorisations: on
