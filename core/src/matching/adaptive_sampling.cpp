@@ -87,6 +87,22 @@ double map_d_iso(const SampleSet& s, const TargetState& t, std::span<const float
   return weight > 0 ? total / weight : 0.0;
 }
 
+// One other match l's terms for every candidate c of a match: its row read at the candidates
+// (times inv), added to the weighted pair term and the radius term, and the candidate's nearest
+// distance lowered. Cloned for AVX2 (picked at run time): four candidates a step instead of two,
+// the same double operations in the same order (AVX2 alone does not fuse multiplies and adds),
+// so the sums are the same bit for bit. O(count).
+__attribute__((target_clones("avx2", "default"))) void add_candidate_terms(
+    const float* row, const std::uint32_t* cand, std::size_t count, double inv, double w, double s_il,
+    double without_i, double* pair_new, double* nearest_i, double* radius_new) {
+  for (std::size_t c = 0; c < count; ++c) {
+    const double dv = row[cand[c]] * inv;
+    pair_new[c] += w * std::abs(s_il - dv);
+    nearest_i[c] = std::min(nearest_i[c], dv);
+    radius_new[c] += std::min(without_i, dv);
+  }
+}
+
 }  // namespace
 
 Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const EdgeGraph& graph,
@@ -173,12 +189,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
       const double s_il = source.distance(i, l);
       const NearestTwo& t = state.nearest(l);
       const double without_i = t.i1 == i ? t.d2 : t.d1;
-      for (std::size_t c = 0; c < c_count; ++c) {
-        const double dv = row[cand[c]] * inv;
-        pair_new[c] += w * std::abs(s_il - dv);
-        nearest_i[c] = std::min(nearest_i[c], dv);
-        radius_new[c] += std::min(without_i, dv);
-      }
+      add_candidate_terms(row, cand, c_count, inv, w, s_il, without_i, pair_new, nearest_i, radius_new);
     }
     for (std::size_t c = 0; c < c_count; ++c) {
       const double radius = (radius_new[c] + nearest_i[c]) / static_cast<double>(n);
