@@ -89,18 +89,37 @@ double map_d_iso(const SampleSet& s, const TargetState& t, std::span<const float
 
 // One other match l's terms for every candidate c of a match: its row read at the candidates
 // (times inv), added to the weighted pair term and the radius term, and the candidate's nearest
-// distance lowered. Cloned for AVX2 (picked at run time): four candidates a step instead of two,
-// the same double operations in the same order (AVX2 alone does not fuse multiplies and adds),
-// so the sums are the same bit for bit. O(count).
-__attribute__((target_clones("avx2", "default"))) void add_candidate_terms(
-    const float* row, const std::uint32_t* cand, std::size_t count, double inv, double w, double s_il,
-    double without_i, double* pair_new, double* nearest_i, double* radius_new) {
+// distance lowered. O(count).
+[[gnu::always_inline]] inline void candidate_terms(const float* row, const std::uint32_t* cand, std::size_t count,
+                                                   double inv, double w, double s_il, double without_i,
+                                                   double* pair_new, double* nearest_i, double* radius_new) {
   for (std::size_t c = 0; c < count; ++c) {
     const double dv = row[cand[c]] * inv;
     pair_new[c] += w * std::abs(s_il - dv);
     nearest_i[c] = std::min(nearest_i[c], dv);
     radius_new[c] += std::min(without_i, dv);
   }
+}
+
+// candidate_terms compiled twice: for AVX2 (four candidates a step) and for the baseline (two).
+// Both make the same double operations in the same order (AVX2 alone does not fuse multiplies
+// and adds), so the sums are the same bit for bit. Picked at run time by candidate_terms_for_cpu,
+// not by an ifunc: a resolver runs before a sanitizer's runtime is up.
+using CandidateTerms = void (*)(const float*, const std::uint32_t*, std::size_t, double, double, double, double,
+                                double*, double*, double*);
+__attribute__((target("avx2"))) void candidate_terms_avx2(const float* row, const std::uint32_t* cand,
+                                                          std::size_t count, double inv, double w, double s_il,
+                                                          double without_i, double* pair_new, double* nearest_i,
+                                                          double* radius_new) {
+  candidate_terms(row, cand, count, inv, w, s_il, without_i, pair_new, nearest_i, radius_new);
+}
+void candidate_terms_baseline(const float* row, const std::uint32_t* cand, std::size_t count, double inv, double w,
+                              double s_il, double without_i, double* pair_new, double* nearest_i,
+                              double* radius_new) {
+  candidate_terms(row, cand, count, inv, w, s_il, without_i, pair_new, nearest_i, radius_new);
+}
+CandidateTerms candidate_terms_for_cpu() {
+  return __builtin_cpu_supports("avx2") ? candidate_terms_avx2 : candidate_terms_baseline;
 }
 
 }  // namespace
@@ -141,6 +160,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
   std::vector<std::uint8_t> ball_ready(n, 0);
   // The best vertex for match i given the current state (vertex[i] when no candidate gains
   // more than min_gain). Reads shared state only, and writes ball[i] (each i on one thread).
+  const CandidateTerms add_terms = candidate_terms_for_cpu();
   auto best_move = [&](std::size_t i, std::vector<std::uint32_t>& candidates, std::vector<double>& sums) {
     candidates.clear();
     if (options.search_radius > 0) {
@@ -189,7 +209,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
       const double s_il = source.distance(i, l);
       const NearestTwo& t = state.nearest(l);
       const double without_i = t.i1 == i ? t.d2 : t.d1;
-      add_candidate_terms(row, cand, c_count, inv, w, s_il, without_i, pair_new, nearest_i, radius_new);
+      add_terms(row, cand, c_count, inv, w, s_il, without_i, pair_new, nearest_i, radius_new);
     }
     for (std::size_t c = 0; c < c_count; ++c) {
       const double radius = (radius_new[c] + nearest_i[c]) / static_cast<double>(n);
