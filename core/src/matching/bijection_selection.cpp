@@ -1,5 +1,7 @@
 #include "isocorr/matching/bijection_selection.h"
 
+#include <immintrin.h>
+
 #include <algorithm>
 #include <cmath>
 #include <map>
@@ -98,6 +100,48 @@ double abs_difference_sum(const float* a, const float* b, const float* w, std::s
   return sum;
 }
 
+// abs_difference_sum in AVX2: the same eight lanes in one register (lane q sums the l = q mod 8
+// terms in order), the same products (AVX2 alone does not fuse them with the adds), then the
+// same tail and the same final sum: the same value bit for bit.
+__attribute__((target("avx2"), always_inline)) inline double abs_difference_sum_avx2(const float* a, const float* b,
+                                                                                     const float* w, std::size_t n) {
+  const __m256 sign = _mm256_set1_ps(-0.0f);
+  __m256 acc = _mm256_setzero_ps();
+  std::size_t l = 0;
+  for (; l + 8 <= n; l += 8) {
+    __m256 d = _mm256_andnot_ps(sign, _mm256_sub_ps(_mm256_loadu_ps(a + l), _mm256_loadu_ps(b + l)));
+    if (w) d = _mm256_mul_ps(_mm256_loadu_ps(w + l), d);
+    acc = _mm256_add_ps(acc, d);
+  }
+  float lanes[8];
+  _mm256_storeu_ps(lanes, acc);
+  double sum = 0;
+  for (; l < n; ++l) sum += (w ? w[l] : 1.0f) * std::abs(a[l] - b[l]);
+  for (float x : lanes) sum += x;
+  return sum;
+}
+
+// sums[i] = abs_difference_sum(row i of the n x n matrix s, mapped, row i of w or null), every i:
+// the baseline and the AVX2 build (picked by row_sums_for_cpu, the same values).
+using RowSums = void (*)(const float* s, const float* mapped, const float* w, std::size_t n, double* sums);
+// (Separate loops with and without weights, so that each inlined sum knows which it is.)
+void row_sums_baseline(const float* s, const float* mapped, const float* w, std::size_t n, double* sums) {
+  if (!w) {
+    for (std::size_t i = 0; i < n; ++i) sums[i] = abs_difference_sum(s + i * n, mapped, nullptr, n);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) sums[i] = abs_difference_sum(s + i * n, mapped, w + i * n, n);
+  }
+}
+__attribute__((target("avx2"))) void row_sums_avx2(const float* s, const float* mapped, const float* w, std::size_t n,
+                                                   double* sums) {
+  if (!w) {
+    for (std::size_t i = 0; i < n; ++i) sums[i] = abs_difference_sum_avx2(s + i * n, mapped, nullptr, n);
+  } else {
+    for (std::size_t i = 0; i < n; ++i) sums[i] = abs_difference_sum_avx2(s + i * n, mapped, w + i * n, n);
+  }
+}
+RowSums row_sums_for_cpu() { return __builtin_cpu_supports("avx2") ? row_sums_avx2 : row_sums_baseline; }
+
 }  // namespace
 
 std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
@@ -116,22 +160,19 @@ std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const Samp
       weight_sum[i] = s > 0 ? s : 1.0;
     }
   }
+  static const RowSums row_sums = row_sums_for_cpu();
+  std::vector<double> sums(n);
   for (std::uint32_t r = 0; r < rounds; ++r) {
     for (std::size_t j = 0; j < m; ++j) {
       // Row j of the target matrix, reordered by the map: mapped[l] = D_t(j, pi[l]).
       const auto rt = target.row(j);
       for (std::size_t l = 0; l < n; ++l) mapped[l] = rt[pi[l]];
+      // With weights, w[i] = 0 excludes the match itself.
+      row_sums(source.row(0).data(), mapped.data(), weights.empty() ? nullptr : weights.data(), n, sums.data());
       for (std::size_t i = 0; i < n; ++i) {
-        const auto rs = source.row(i);
-        double sum = 0;
-        if (weights.empty()) {
-          sum = abs_difference_sum(rs.data(), mapped.data(), nullptr, n);
-          // l = i contributes |0 - D_t(j, pi[i])|: excluded, as Eq. 2 excludes the match itself.
-          sum -= std::abs(rs[i] - mapped[i]);
-        } else {
-          // w[i] = 0 excludes the match itself.
-          sum = abs_difference_sum(rs.data(), mapped.data(), weights.data() + i * n, n);
-        }
+        double sum = sums[i];
+        // Uniform: l = i contributes |0 - D_t(j, pi[i])|: excluded, as Eq. 2 excludes the match itself.
+        if (weights.empty()) sum -= std::abs(source.row(i)[i] - mapped[i]);
         cost[i * m + j] = sum / weight_sum[i] + (extra.empty() ? 0.0 : extra[i * m + j]);
       }
     }
