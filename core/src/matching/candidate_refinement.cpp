@@ -47,12 +47,21 @@ Result<CandidateRefinementStats> refine_on_candidates(const SampleSet& source, c
   double current = energy();
   std::vector<float> saved;
   std::vector<double> cost(n * m, 0.0);
+  // at[l * m + c]: match l's row at candidate c, normalised; read by every i's costs.
+  std::vector<double> at(n * m);
   std::vector<std::uint32_t> vertex(rows.sources());
   for (std::uint32_t round = 0; round < max_rounds; ++round) {
     if (cancel && cancel->stop_requested()) {
       return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded,
                    "candidate refinement stopped"};
     }
+    parallel_for(n, n_threads, [&](std::size_t b, std::size_t e) {
+      for (std::size_t l = b; l < e; ++l) {
+        const auto row = rows.row(l);
+        double* out = at.data() + l * m;
+        for (std::size_t c = 0; c < m; ++c) out[c] = row[pool[c]] * inv;
+      }
+    });
     parallel_for(n, n_threads, [&](std::size_t b, std::size_t e) {
       for (std::size_t i = b; i < e; ++i) {
         double* out = cost.data() + i * m;
@@ -62,8 +71,8 @@ Result<CandidateRefinementStats> refine_on_candidates(const SampleSet& source, c
           const double w = pair_weight(weights, n, i, l);
           if (w <= 0) continue;
           const double ds = source.distance(i, l);
-          const auto row = rows.row(l);
-          for (std::size_t c = 0; c < m; ++c) out[c] += w * std::abs(ds - row[pool[c]] * inv);
+          const double* d = at.data() + l * m;
+          for (std::size_t c = 0; c < m; ++c) out[c] += w * std::abs(ds - d[c]);
         }
       }
     });
