@@ -1,5 +1,6 @@
 #include "isocorr/descriptors/disk_area_profile.h"
 
+#include "isocorr/util/parallel.h"
 #include "isocorr/util/vec3.h"
 
 #include <cmath>
@@ -23,24 +24,26 @@ std::vector<double> barycentric_vertex_areas(const TriangleMesh& mesh) {
 }
 
 std::vector<float> disk_area_profiles(std::span<const double> vertex_areas, const GeodesicRows& rows,
-                                      double diameter) {
+                                      double diameter, unsigned threads) {
   std::vector<float> out(rows.n_rows() * kRadii, 0.0f);
   double limit[kRadii];
   for (std::size_t k = 0; k < kRadii; ++k) limit[k] = kDiskProfileRadii[k] * diameter;
-  for (std::size_t r = 0; r < rows.n_rows(); ++r) {
-    const auto row = rows.row(r);
-    double sum[kRadii] = {};
-    for (std::size_t v = 0; v < row.size() && v < vertex_areas.size(); ++v) {
-      const double d = row[v];
-      if (d >= limit[kRadii - 1]) continue;
+  parallel_for(rows.n_rows(), threads, [&](std::size_t first, std::size_t last) {
+    for (std::size_t r = first; r < last; ++r) {
+      const auto row = rows.row(r);
+      double sum[kRadii] = {};
+      for (std::size_t v = 0; v < row.size() && v < vertex_areas.size(); ++v) {
+        const double d = row[v];
+        if (d >= limit[kRadii - 1]) continue;
+        for (std::size_t k = 0; k < kRadii; ++k) {
+          if (d < limit[k]) sum[k] += vertex_areas[v];
+        }
+      }
       for (std::size_t k = 0; k < kRadii; ++k) {
-        if (d < limit[k]) sum[k] += vertex_areas[v];
+        out[r * kRadii + k] = static_cast<float>(sum[k] / (std::numbers::pi * limit[k] * limit[k]));
       }
     }
-    for (std::size_t k = 0; k < kRadii; ++k) {
-      out[r * kRadii + k] = static_cast<float>(sum[k] / (std::numbers::pi * limit[k] * limit[k]));
-    }
-  }
+  });
   return out;
 }
 

@@ -13,6 +13,7 @@
 #include "isocorr/matching/locality_weights.h"
 #include "isocorr/descriptors/orientation.h"
 #include "isocorr/matching/outliers.h"
+#include "isocorr/util/parallel.h"
 #include "isocorr/util/random.h"
 #include "isocorr/mesh/vertex_clustering.h"
 
@@ -524,8 +525,15 @@ Status Matcher::complete(std::vector<std::uint32_t> pi, MatchResult& result, boo
   rows = GeodesicRows(target_rows.n_vertices());
   const bool adapt = options_.adaptive && !options_.landmarks_only && !(ranking && options_.restart_sweeps == 0);
   if (adapt || keep_rows) {
+    // The rows' copies on all threads (megabytes of fresh pages).
     rows.reserve(pi.size());
-    for (std::size_t i = 0; i < pi.size(); ++i) rows.append(target_rows.source(pi[i]), target_rows.row(pi[i]));
+    for (std::size_t i = 0; i < pi.size(); ++i) rows.append(target_rows.source(pi[i]));
+    parallel_for(pi.size(), context_.threads, [&](std::size_t b, std::size_t e) {
+      for (std::size_t i = b; i < e; ++i) {
+        const auto from = target_rows.row(pi[i]);
+        std::copy(from.begin(), from.end(), rows.mutable_row(i).begin());
+      }
+    });
   }
   if (adapt) {
     auto adapted = ranking ? adaptive(std::move(rows), result, nullptr, cancel, 1, options_.restart_sweeps)
@@ -565,7 +573,8 @@ double Matcher::objective(const MatchResult& result, const GeodesicRows& rows) c
     const double profile_diameter = context_.target_profiles ? context_.profile_diameter : target->diameter;
     return weighted_map_d_iso(ga_source, rows, space_.match_diameter(), weights) +
            options_.selection.area_weight *
-               disk_profile_mismatch(source_profiles, disk_area_profiles(target->vertex_areas, rows, profile_diameter));
+               disk_profile_mismatch(source_profiles,
+                                     disk_area_profiles(target->vertex_areas, rows, profile_diameter, context_.threads));
   }
   const std::size_t radii = std::size(kDiskProfileRadii);
   std::vector<float> mapped;

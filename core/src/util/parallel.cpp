@@ -64,14 +64,18 @@ class Pool {
     }
     wake_.notify_all();
   }
-  // Runs one queued task on the calling thread; false when none was queued.
-  bool run_one() {
+  // Runs one queued task on the calling thread, one of `group`'s when there is one (a caller
+  // waiting for its own chunks takes them before others': taking another call's could leave it
+  // waiting for its own on another thread, with nothing left to do); false when none was queued.
+  bool run_one(const Group* group) {
     Task t;
     {
       const std::lock_guard<std::mutex> lock(mutex_);
       if (queue_.empty()) return false;
-      t = queue_.front();
-      queue_.pop_front();
+      auto it = std::find_if(queue_.begin(), queue_.end(), [group](const Task& q) { return q.group == group; });
+      if (it == queue_.end()) it = queue_.begin();
+      t = *it;
+      queue_.erase(it);
     }
     run_task(t);
     return true;
@@ -129,7 +133,7 @@ void parallel_for(std::size_t n, unsigned threads,
   pool.submit(tasks, t - 1);
   run_task({&body, 0, std::min(n, chunk), &group});
   // While chunks are left, help with queued ones (this call's or a nested call's), then wait.
-  while (group.pending.load() > 0 && pool.run_one()) {
+  while (group.pending.load() > 0 && pool.run_one(&group)) {
   }
   std::unique_lock<std::mutex> lock(group.mutex);
   group.done.wait(lock, [&] { return group.pending.load() == 0; });

@@ -23,10 +23,10 @@ std::vector<double> barycentric_vertex_areas(const TriangleMesh& mesh);
 
 // For each row r of `rows` and each radius k: area of the vertices with row distance below
 // kDiskProfileRadii[k] * diameter, divided by pi (kDiskProfileRadii[k] * diameter)^2
-// (dimensionless; ~1 on a plane). Row-major, rows.n_rows() x size(kDiskProfileRadii).
-// O(rows V).
+// (dimensionless; ~1 on a plane). Row-major, rows.n_rows() x size(kDiskProfileRadii). The
+// rows are split over up to `threads` threads (0: one per core; the same values). O(rows V).
 std::vector<float> disk_area_profiles(std::span<const double> vertex_areas, const GeodesicRows& rows,
-                                      double diameter);
+                                      double diameter, unsigned threads = 1);
 
 // Mean over matches i of the mean over radii of |a(i, k) - b(i, k)|: how unlike the matched
 // points' profiles are (0: alike). a and b hold one profile per match, in match order.
