@@ -22,27 +22,39 @@ std::vector<Substring> random_substrings(std::size_t n, Rng& rng) {
   return out;
 }
 
+void index_loser(std::span<const std::uint32_t> loser, CrossoverScratch& s) {
+  const std::size_t n = loser.size();
+  // The flags are cleared after every use, so they are zeroed only when their size changes.
+  if (s.in_transfer.size() != n) s.in_transfer.assign(n, 0);
+  if (s.in_delete.size() != n) s.in_delete.assign(n, 0);
+  s.position.resize(n);
+  for (std::size_t j = 0; j < n; ++j) s.position[loser[j]] = static_cast<std::uint32_t>(j);
+}
+
 void crossover(std::span<const std::uint32_t> winner, std::span<const std::uint32_t> loser,
                std::span<const Substring> substrings, std::span<std::uint32_t> child,
                CrossoverScratch& s) {
+  index_loser(loser, s);
+  crossover_indexed(winner, loser, substrings, child, s);
+}
+
+void crossover_indexed(std::span<const std::uint32_t> winner, std::span<const std::uint32_t> loser,
+                       std::span<const Substring> substrings, std::span<std::uint32_t> child,
+                       CrossoverScratch& s) {
   const std::size_t n = loser.size();
   std::copy(loser.begin(), loser.end(), child.begin());
-  s.in_transfer.assign(n, 0);
-  s.in_delete.assign(n, 0);
-  s.position.resize(n);
   s.transfer.resize(n);
   s.remove.resize(n);
-  s.marked.assign(n + 1, 0);  // one slot more: a position to write back to when none is left
+  s.marked.resize(n + 1);  // one slot more: a position to write back to when none is left
   // Raw pointers: the loops below store through them, and vectors' own pointers would be
   // reloaded after every store.
   std::uint8_t* const in_transfer = s.in_transfer.data();
   std::uint8_t* const in_delete = s.in_delete.data();
-  std::uint32_t* const position = s.position.data();
+  const std::uint32_t* const position = s.position.data();
   std::uint32_t* const transfer = s.transfer.data();
   std::uint32_t* const remove = s.remove.data();
   std::uint32_t* const marked = s.marked.data();
   std::uint32_t* const out = child.data();
-  for (std::size_t j = 0; j < n; ++j) position[loser[j]] = static_cast<std::uint32_t>(j);
   // T (transfer) and D (delete), in substring order.
   std::size_t count = 0;
   for (const Substring& sub : substrings) {
@@ -75,6 +87,11 @@ void crossover(std::span<const std::uint32_t> winner, std::span<const std::uint3
   }
   for (const Substring& sub : substrings) {
     for (std::uint32_t j = sub.start; j <= sub.end; ++j) out[j] = winner[j];
+  }
+  // The flags clear again for the next call.
+  for (std::size_t k = 0; k < count; ++k) {
+    in_transfer[transfer[k]] = 0;
+    in_delete[remove[k]] = 0;
   }
 }
 

@@ -100,9 +100,10 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
         if (q >= p) ++q;
         const std::uint32_t winner = std::min(p, q), loser = std::max(p, q);  // sorted: lower is fitter
         double best = -std::numeric_limits<double>::infinity();
+        index_loser(chromosome(loser), scratch);  // the children share their parents
         for (std::uint32_t c = 0; c < std::max(1u, options.children_per_crossover); ++c) {
           const auto subs = random_substrings(n, rng);
-          crossover(chromosome(winner), chromosome(loser), subs, child, scratch);
+          crossover_indexed(chromosome(winner), chromosome(loser), subs, child, scratch);
           const double f = problem.fitness(child);
           if (f > best) {
             best = f;

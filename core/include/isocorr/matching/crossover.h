@@ -26,11 +26,23 @@ inline bool substrings_overlap(Substring q, Substring e) {
 // matters to the crossover, as in Fig. 7). O(x^2) expected.
 std::vector<Substring> random_substrings(std::size_t n, Rng& rng);
 
-// Reusable per-thread scratch (value-indexed flags).
+// Reusable per-thread scratch: value-indexed flags (all clear between calls) and the positions
+// of the last loser indexed.
 struct CrossoverScratch {
   std::vector<std::uint8_t> in_transfer, in_delete;
   std::vector<std::uint32_t> position, transfer, remove, marked;
 };
+
+// Indexes `loser` in `scratch` (where each value sits) for crossover_indexed; the index stays
+// valid while the loser is unchanged. O(n).
+void index_loser(std::span<const std::uint32_t> loser, CrossoverScratch& scratch);
+
+// crossover for a loser that index_loser indexed in `scratch` (several children of the same
+// parents pay for the index once). The same child as crossover. O(n) for the copy, plus the
+// substrings' length.
+void crossover_indexed(std::span<const std::uint32_t> winner, std::span<const std::uint32_t> loser,
+                       std::span<const Substring> substrings, std::span<std::uint32_t> child,
+                       CrossoverScratch& scratch);
 
 // Writes into `child` the loser with the winner's genes at `substrings`, repairing the
 // duplicates this would create exactly as Fig. 7 does: each loser position that holds a
