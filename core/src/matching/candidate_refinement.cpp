@@ -90,10 +90,10 @@ Result<CandidateRefinementStats> refine_on_candidates(const SampleSet& source, c
     // Moving all at once can raise the energy (each cost saw the others where they were):
     // such a round is undone and ends the refinement.
     const std::size_t nv = rows.n_vertices();
-    saved.resize(moved.size() * nv);
+    saved.clear();  // appended, not zeroed first
     for (std::size_t k = 0; k < moved.size(); ++k) {
       const auto row = rows.row(moved[k]);
-      std::copy(row.begin(), row.end(), saved.begin() + static_cast<std::ptrdiff_t>(k * nv));
+      saved.insert(saved.end(), row.begin(), row.end());
     }
     std::vector<std::uint32_t> old_vertex(moved.size());
     for (std::size_t k = 0; k < moved.size(); ++k) old_vertex[k] = rows.source(moved[k]);
