@@ -90,7 +90,8 @@ Result<CandidateRefinementStats> refine_on_candidates(const SampleSet& source, c
     // Moving all at once can raise the energy (each cost saw the others where they were):
     // such a round is undone and ends the refinement.
     const std::size_t nv = rows.n_vertices();
-    saved.clear();  // appended, not zeroed first
+    saved.clear();  // appended, not zeroed first, into exactly the room they need
+    saved.reserve(moved.size() * nv);
     for (std::size_t k = 0; k < moved.size(); ++k) {
       const auto row = rows.row(moved[k]);
       saved.insert(saved.end(), row.begin(), row.end());
