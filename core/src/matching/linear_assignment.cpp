@@ -7,10 +7,29 @@
 namespace isocorr {
 namespace {
 
+// Columns [first, last] of one step's column scan (below), one at a time, continuing from the
+// least slack `delta` at column `j1` found so far. Selects instead of branches (which columns
+// improve is as good as random); the same values as the textbook loop.
+[[gnu::always_inline]] inline void scan_columns(const double* row, double ui, const double* v, double* min_to,
+                                                std::size_t* way, const char* used, std::size_t j0,
+                                                std::size_t first, std::size_t last, double& delta,
+                                                std::size_t& j1) {
+  for (std::size_t j = first; j <= last; ++j) {
+    const bool open = !used[j];
+    const double reduced = row[j] - ui - v[j];
+    const bool better = open && reduced < min_to[j];
+    min_to[j] = better ? reduced : min_to[j];
+    way[j] = better ? j0 : way[j];
+    const bool lowest = open && min_to[j] < delta;
+    delta = lowest ? min_to[j] : delta;
+    j1 = lowest ? j : j1;
+  }
+}
+
 // The column scan of one step of the shortest-augmenting-path search: every open column's slack
 // is lowered to its reduced cost from row i0 when that is less (`way` remembers j0 for it), and
 // the open column of least slack is found, the first on ties. AVX2, four columns a step: the
-// same subtractions and comparisons as the scalar loop in linear_assignment, and per lane the
+// same subtractions and comparisons as scan_columns, and per lane the
 // first least column, of which the least index wins, so delta and j1 are the same. Columns 1..m
 // of 1-based arrays; j1 = 0 and delta = inf when no open column has finite slack.
 __attribute__((target("avx2"))) void scan_columns_avx2(const double* row, double ui, const double* v,
@@ -58,16 +77,7 @@ __attribute__((target("avx2"))) void scan_columns_avx2(const double* row, double
       j1 = lj;
     }
   }
-  for (; j <= m; ++j) {
-    const bool open = !used[j];
-    const double reduced = row[j] - ui - v[j];
-    const bool better = open && reduced < min_to[j];
-    min_to[j] = better ? reduced : min_to[j];
-    way[j] = better ? j0 : way[j];
-    const bool lowest = open && min_to[j] < delta;
-    delta = lowest ? min_to[j] : delta;
-    j1 = lowest ? j : j1;
-  }
+  scan_columns(row, ui, v, min_to, way, used, j0, j, m, delta, j1);  // the last m mod 4 columns
   delta_out = delta;
   j1_out = j1;
 }
@@ -104,18 +114,7 @@ std::vector<std::uint32_t> linear_assignment(std::span<const double> cost, std::
       if (avx2) {
         scan_columns_avx2(row, ui, v.data(), min_to.data(), way.data(), used.data(), j0, m, delta, j1);
       } else {
-        // Selects instead of branches (which columns improve is as good as random); the same
-        // values as the textbook loop.
-        for (std::size_t j = 1; j <= m; ++j) {
-          const bool open = !used[j];
-          const double reduced = row[j] - ui - v[j];
-          const bool better = open && reduced < min_to[j];
-          min_to[j] = better ? reduced : min_to[j];
-          way[j] = better ? j0 : way[j];
-          const bool lowest = open && min_to[j] < delta;
-          delta = lowest ? min_to[j] : delta;
-          j1 = lowest ? j : j1;
-        }
+        scan_columns(row, ui, v.data(), min_to.data(), way.data(), used.data(), j0, 1, m, delta, j1);
       }
       // Used columns (each matched to its own row) move their potentials; the others' slack
       // falls by delta (x - 0 is x exactly for the used ones).
