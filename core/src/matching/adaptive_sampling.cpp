@@ -234,6 +234,13 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
   std::vector<std::size_t> movers;
   std::vector<std::uint32_t> mover_vertices;
   const std::size_t stride = (n + kGroup - 1) / kGroup;
+  // A member's choice reads only the rows, the state and the occupied vertices, which change
+  // only when some match moves: `epoch` counts the groups that moved someone, and a member that
+  // chose to stay at epoch e (settled[i] == e) would choose so again until the next move. Such
+  // members are not evaluated again (the same result: the final sweep that confirms
+  // convergence costs only the members not yet settled since the last move).
+  std::uint64_t epoch = 0;
+  std::vector<std::uint64_t> settled(n, ~std::uint64_t{0});
   for (std::uint32_t sweep = 1; sweep <= options.max_sweeps; ++sweep) {
     std::uint32_t moved = 0;
     for (std::size_t i0 = 0; i0 < stride; ++i0) {
@@ -245,15 +252,29 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
       std::size_t count = 0;
       for (std::size_t g = 0; g < kGroup && i0 + g * stride < n; ++g) members[count++] = i0 + g * stride;
       std::uint32_t chosen[kGroup];
+      std::size_t open[kGroup];  // the members to evaluate (not settled at this epoch)
+      std::size_t n_open = 0;
+      for (std::size_t m = 0; m < count; ++m) {
+        if (settled[members[m]] == epoch) {
+          chosen[m] = vertex[members[m]];
+        } else {
+          open[n_open++] = m;
+        }
+      }
+      if (n_open == 0) continue;
       // A member at a time to whichever thread is free (their candidate counts differ).
-      parallel_for_dynamic(count, threads, 1, [&](std::size_t b, std::size_t e) {
-        for (std::size_t m = b; m < e; ++m) chosen[m] = best_move(members[m], candidates[m], sums[m]);
+      parallel_for_dynamic(n_open, threads, 1, [&](std::size_t b, std::size_t e) {
+        for (std::size_t k = b; k < e; ++k) {
+          const std::size_t m = open[k];
+          chosen[m] = best_move(members[m], candidates[m], sums[m]);
+        }
       });
       movers.clear();
       mover_vertices.clear();
       for (std::size_t m = 0; m < count; ++m) {
         const std::size_t i = members[m];
         const std::uint32_t v = chosen[m];
+        if (v == vertex[i]) settled[i] = epoch;
         if (v == vertex[i] || occupied[v]) continue;  // no gain, or taken by an earlier member
         occupied[vertex[i]] = 0;
         occupied[v] = 1;
@@ -262,6 +283,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(const SampleSet& source, const 
         mover_vertices.push_back(v);
       }
       if (movers.empty()) continue;
+      ++epoch;
       // The solver spreads the rows over the threads (distance_solver.h).
       if (solver) {
         rows.recompute(movers, graph, *solver, mover_vertices, threads);
