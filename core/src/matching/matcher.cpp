@@ -672,7 +672,10 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
       as_seconds += result.times.adaptive_sampling;
     }
     result.kept_restart = kept;
-    result.objective = rows.n_rows() == result.matches.size() || starts.size() == 1 ? objective(result, rows) : best;
+    // A single run's objective is its ranking value already (the same result and rows).
+    result.objective = starts.size() == 1                      ? runs.front().objective
+                       : rows.n_rows() == result.matches.size() ? objective(result, rows)
+                                                                : best;
     result.restarts = std::move(runs);
     result.times.genetic_algorithm = ga_seconds;
     result.times.adaptive_sampling = as_seconds;
