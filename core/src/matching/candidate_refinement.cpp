@@ -45,7 +45,7 @@ Result<CandidateRefinementStats> refine_on_candidates(const SampleSet& source, c
 
   CandidateRefinementStats stats;
   double current = energy();
-  std::vector<float> saved;
+  std::vector<float, BulkAllocator<float>> saved;
   std::vector<double> cost(n * m, 0.0);
   // at[l * m + c]: match l's row at candidate c, normalised; read by every i's costs.
   std::vector<double> at(n * m);

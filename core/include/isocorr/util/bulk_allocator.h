@@ -12,14 +12,15 @@ namespace isocorr {
 // Blocks of at least kBulkHugePageThreshold bytes are mappings of their own that start on a
 // 2 MiB boundary, their whole 2 MiB pages marked for transparent huge pages (madvise
 // MADV_HUGEPAGE; a no-op where the kernel has them off) and the rest of the block on normal
-// pages: a 21 MB row set costs about ten page faults instead of five thousand, and no block
-// holds more memory than it uses. Smaller blocks come from operator new. Value initialisation (vector::resize) leaves
-// the memory as it is: what is read must have been written. Throws std::bad_alloc like
+// pages: a 21 MB row set costs about ten page faults instead of five thousand (a 5 MB one,
+// SCAPE's N rows, about 260 instead of 1 250), and no block holds more memory
+// than it uses. Smaller blocks come from operator new. Value initialisation (vector::resize)
+// leaves the memory as it is: what is read must have been written. Throws std::bad_alloc like
 // std::allocator.
 void* bulk_allocate(std::size_t bytes);
 void bulk_deallocate(void* p, std::size_t bytes) noexcept;
 inline constexpr std::size_t kBulkHugePageBytes = std::size_t{2} << 20;
-inline constexpr std::size_t kBulkHugePageThreshold = std::size_t{8} << 20;
+inline constexpr std::size_t kBulkHugePageThreshold = std::size_t{2} << 20;
 
 // Marks the whole 2 MiB pages inside [p, p + bytes) for transparent huge pages, for a large
 // block allocated elsewhere and not written yet (e.g. a library's factor storage): advice
