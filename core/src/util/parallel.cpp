@@ -16,8 +16,7 @@ namespace {
 struct Group {
   explicit Group(std::size_t chunks) : pending(chunks) {}
   std::atomic<std::size_t> pending;
-  std::mutex mutex;                 // guards error and the wait on `done`
-  std::condition_variable done;
+  std::mutex mutex;                 // guards error
   std::exception_ptr error;         // the first exception a chunk threw
 };
 
@@ -26,19 +25,6 @@ struct Task {
   std::size_t begin = 0, end = 0;
   Group* group = nullptr;
 };
-
-void run_task(const Task& t) {
-  try {
-    (*t.body)(t.begin, t.end);
-  } catch (...) {
-    const std::lock_guard<std::mutex> lock(t.group->mutex);
-    if (!t.group->error) t.group->error = std::current_exception();
-  }
-  // Under the lock: the waiter destroys the group only after taking the lock and seeing 0, so
-  // this thread has let go of it by then.
-  const std::lock_guard<std::mutex> lock(t.group->mutex);
-  if (t.group->pending.fetch_sub(1) == 1) t.group->done.notify_all();
-}
 
 // Worker threads waiting for chunks; grown on demand, joined at process exit.
 class Pool {
@@ -64,21 +50,42 @@ class Pool {
     }
     wake_.notify_all();
   }
-  // Runs one queued task on the calling thread, one of `group`'s when there is one (a caller
-  // waiting for its own chunks takes them before others': taking another call's could leave it
-  // waiting for its own on another thread, with nothing left to do); false when none was queued.
-  bool run_one(const Group* group) {
-    Task t;
-    {
-      const std::lock_guard<std::mutex> lock(mutex_);
-      if (queue_.empty()) return false;
-      auto it = std::find_if(queue_.begin(), queue_.end(), [group](const Task& q) { return q.group == group; });
+  // Returns once every chunk of `group` has run, running queued chunks on the calling thread
+  // meanwhile: the group's own first, else any other call's (a call nested in a chunk that
+  // another thread runs, queued after this thread had run out of work: were this thread to
+  // sleep, that call's chunks would wait for their own caller to finish its part, on one core).
+  void wait(Group& group) {
+    std::unique_lock<std::mutex> lock(mutex_);
+    for (;;) {
+      if (group.pending.load() == 0) return;
+      if (queue_.empty()) {
+        wake_.wait(lock);  // a new chunk, or a group finished
+        continue;
+      }
+      auto it = std::find_if(queue_.begin(), queue_.end(), [&group](const Task& q) { return q.group == &group; });
       if (it == queue_.end()) it = queue_.begin();
-      t = *it;
+      const Task t = *it;
       queue_.erase(it);
+      lock.unlock();
+      run(t);
+      lock.lock();
     }
-    run_task(t);
-    return true;
+  }
+  // Runs one chunk; the last chunk of a group wakes the threads waiting in wait().
+  void run(const Task& t) {
+    try {
+      (*t.body)(t.begin, t.end);
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(t.group->mutex);
+      if (!t.group->error) t.group->error = std::current_exception();
+    }
+    // The group is not touched after the count reaches 0: its waiter may destroy it then. The
+    // notification is under the pool's lock, so a waiter that saw a count above 0 under that
+    // lock is already waiting.
+    if (t.group->pending.fetch_sub(1) == 1) {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      wake_.notify_all();
+    }
   }
   std::size_t threads() {
     const std::lock_guard<std::mutex> lock(mutex_);
@@ -96,11 +103,11 @@ class Pool {
         t = queue_.front();
         queue_.pop_front();
       }
-      run_task(t);
+      run(t);
     }
   }
   std::mutex mutex_;  // guards queue_, threads_, stopping_
-  std::condition_variable wake_;
+  std::condition_variable wake_;  // new chunks (workers and waiters), a group finished (waiters)
   std::deque<Task> queue_;
   std::vector<std::thread> threads_;
   bool stopping_ = false;
@@ -131,12 +138,8 @@ void parallel_for(std::size_t n, unsigned threads,
   }
   Pool& pool = Pool::instance();
   pool.submit(tasks, t - 1);
-  run_task({&body, 0, std::min(n, chunk), &group});
-  // While chunks are left, help with queued ones (this call's or a nested call's), then wait.
-  while (group.pending.load() > 0 && pool.run_one(&group)) {
-  }
-  std::unique_lock<std::mutex> lock(group.mutex);
-  group.done.wait(lock, [&] { return group.pending.load() == 0; });
+  pool.run({&body, 0, std::min(n, chunk), &group});
+  pool.wait(group);
   if (group.error) std::rethrow_exception(group.error);
 }
 
