@@ -1,6 +1,7 @@
 # The commands that run in-process, shared by the two binaries (cli.h).
 add_library(isocorr_cli_local OBJECT
   src/cli.cpp
+  src/heap_tuning.cpp
   src/mesh_loading.cpp
   src/exit_codes.cpp
   src/match_command.cpp

@@ -1,6 +1,5 @@
 #include "cli.h"
 
-#include <malloc.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -11,17 +10,12 @@
 #include <string_view>
 
 #include "exit_codes.h"
+#include "heap_tuning.h"
 
 namespace isocorr::cli {
 
 int run_cli(int argc, char** argv, const RemoteCommands* remote) {
-  // A short-lived process that frees and allocates blocks of up to tens of megabytes all the
-  // time (mesh parsing, clustering, factorisations, rows): blocks below 32 MiB come from the
-  // heap and are reused there instead of being mapped afresh and faulted in page by page; the
-  // heap's top is still handed back beyond 8 MiB. What it buys and costs is measured in
-  // docs/algorithm.md (Speed). The daemon keeps glibc's defaults.
-  mallopt(M_MMAP_THRESHOLD, 32 << 20);
-  mallopt(M_TRIM_THRESHOLD, 8 << 20);
+  tune_heap_for_short_process();
   CLI::App app{"isocorr: sparse isometric correspondence between 3D shapes "
                "(genetic algorithm with adaptive sampling, Sahillioglu 2018)"};
   app.require_subcommand(1);

@@ -7,6 +7,7 @@
 #include "commands.h"
 #include "match_command.h"
 #include "exit_codes.h"
+#include "heap_tuning.h"
 #include "isocorr/matching/correspondence.h"
 #include "isocorr/matching/dense_map.h"
 #include "isocorr/evaluation/evaluation.h"
@@ -157,6 +158,7 @@ int run_match(MatchArgs& a) {
   a.options.adaptive_stages = std::move(*stages);
   if (a.drop_outliers && a.options.outlier_factor == 0) a.options.outlier_factor = 3.0;
   if (Status s = validate_options(a.options); !s) return report_error(s.error());
+  if (!a.landmarks) reserve_huge_page_heap(kMatchHugePageHeapBytes);
   auto meshes = load_pair(a.source, a.target);
   if (!meshes) return report_error(meshes.error());
 
