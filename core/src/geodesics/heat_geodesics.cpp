@@ -436,6 +436,14 @@ struct HeatGeodesics::Impl {
   std::vector<std::array<std::uint32_t, 3>> faces;
   std::vector<std::array<float, 9>> gradient, divergence;
   LdltFactor heat, poisson;
+  // A lone source's divergence on two threads, along the factors' tree split (no face joins
+  // the two parts: an edge joins a column to an ancestor or a descendant): side[c] of each
+  // column (0, 1: its part; 2: the top); part_faces[p], the faces with a corner in part p, and
+  // top_faces, those with a corner in the top, each ascending. Every corner then receives its
+  // shares in face order, as in one pass over all faces.
+  std::vector<std::uint8_t> side;
+  std::array<std::vector<std::uint32_t>, 2> part_faces;
+  std::vector<std::uint32_t> top_faces;
 
   template <int K>
   void block(const EdgeGraph& graph, std::span<const std::uint32_t> sources, std::span<const std::span<float>> out,
@@ -611,6 +619,20 @@ Result<std::shared_ptr<const HeatGeodesics>> HeatGeodesics::build(const Triangle
     m.gradient.push_back(g);
     m.divergence.push_back(d);
   }
+  if (!m.poisson.part[0].empty() && !m.poisson.part[1].empty()) {
+    m.side.assign(n, 2);
+    for (std::uint8_t p = 0; p < 2; ++p) {
+      for (std::int32_t c : m.poisson.part[p]) m.side[static_cast<std::size_t>(c)] = p;
+    }
+    for (std::size_t f = 0; f < m.faces.size(); ++f) {
+      bool in[3] = {false, false, false};
+      for (std::uint32_t c : m.faces[f]) in[m.side[c]] = true;
+      for (std::size_t p = 0; p < 2; ++p) {
+        if (in[p]) m.part_faces[p].push_back(static_cast<std::uint32_t>(f));
+      }
+      if (in[2]) m.top_faces.push_back(static_cast<std::uint32_t>(f));
+    }
+  }
   return std::shared_ptr<const HeatGeodesics>(std::move(out));
 }
 
@@ -628,24 +650,38 @@ void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uin
   // The right-hand side is nonzero at the sources only: the forward pass walks their paths to
   // the elimination tree's root (a few percent of the factor), with the same result.
   heat.solve<K>(x.data(), heat.reach(std::span<const std::uint32_t>(at, k)), threads);
-  // Divergence of X = -grad u / |grad u|, face by face.
+  // Divergence of X = -grad u / |grad u|, face by face. Face f's shares go to the corners on
+  // `only` (side), the others' to a scratch (all corners when only is 3).
   div.assign(n * K, 0.0);
-  for (std::size_t f = 0; f < faces.size(); ++f) {
+  const auto add_face = [&](std::size_t f, std::uint8_t only, double* scratch) {
     const auto& c = faces[f];
     const auto& g = gradient[f];
     const auto& d = divergence[f];
     const double* u0 = x.data() + std::size_t{c[0]} * K;
     const double* u1 = x.data() + std::size_t{c[1]} * K;
     const double* u2 = x.data() + std::size_t{c[2]} * K;
-    double* d0 = div.data() + std::size_t{c[0]} * K;
-    double* d1 = div.data() + std::size_t{c[1]} * K;
-    double* d2 = div.data() + std::size_t{c[2]} * K;
+    const auto sink = [&](std::uint32_t corner) {
+      return only == 3 || side[corner] == only ? div.data() + std::size_t{corner} * K : scratch;
+    };
     double gv[9], dv[9];
     for (int a = 0; a < 9; ++a) {
       gv[a] = g[static_cast<std::size_t>(a)];
       dv[a] = d[static_cast<std::size_t>(a)];
     }
-    face_divergence<K>(gv, dv, u0, u1, u2, d0, d1, d2);
+    face_divergence<K>(gv, dv, u0, u1, u2, sink(c[0]), sink(c[1]), sink(c[2]));
+  };
+  const bool split = K == 1 && threads != 1 && !side.empty();
+  if (split) {
+    parallel_for(2, threads, [&](std::size_t b, std::size_t e) {
+      double scratch[K];
+      for (std::size_t p = b; p < e; ++p) {
+        for (std::uint32_t f : part_faces[p]) add_face(f, static_cast<std::uint8_t>(p), scratch);
+      }
+    });
+    double scratch[K];
+    for (std::uint32_t f : top_faces) add_face(f, 2, scratch);
+  } else {
+    for (std::size_t f = 0; f < faces.size(); ++f) add_face(f, 3, nullptr);
   }
   // K phi = -div (K = -Laplacian), then shift so that the source is at 0 (each vertex's K
   // values read once: they share a cache line).
@@ -660,12 +696,19 @@ void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uin
     own[r] = labels.empty() ? 0 : labels[sources[r]];
     row[r] = out[r].data();
   }
-  for (std::size_t v = 0; v < n; ++v) {
-    const double* phi = div.data() + std::size_t{order[v]} * K;
-    for (std::size_t r = 0; r < k; ++r) {
-      row[r][v] = !labels.empty() && labels[v] != own[r] ? kUnreachable
-                                                          : static_cast<float>(std::max(0.0, phi[r] - base[r]));
+  const auto write = [&](std::size_t first, std::size_t last) {
+    for (std::size_t v = first; v < last; ++v) {
+      const double* phi = div.data() + std::size_t{order[v]} * K;
+      for (std::size_t r = 0; r < k; ++r) {
+        row[r][v] = !labels.empty() && labels[v] != own[r] ? kUnreachable
+                                                            : static_cast<float>(std::max(0.0, phi[r] - base[r]));
+      }
     }
+  };
+  if (split) {
+    parallel_for(n, threads, write);
+  } else {
+    write(0, n);
   }
   for (std::size_t r = 0; r < k; ++r) row[r][sources[r]] = 0.0f;
 }
