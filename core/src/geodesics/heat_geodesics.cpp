@@ -741,7 +741,8 @@ void HeatGeodesics::distances(const EdgeGraph& graph, std::span<const std::uint3
 std::size_t HeatGeodesics::bytes() const {
   const Impl& m = *impl_;
   return m.heat.bytes() + m.poisson.bytes() + m.order.size() * sizeof(std::uint32_t) +
-         m.faces.size() * (sizeof(m.faces[0]) + sizeof(m.gradient[0]) + sizeof(m.divergence[0]));
+         m.faces.size() * (sizeof(m.faces[0]) + sizeof(m.gradient[0]) + sizeof(m.divergence[0])) + m.side.size() +
+         (m.part_faces[0].size() + m.part_faces[1].size() + m.top_faces.size()) * sizeof(std::uint32_t);
 }
 
 }  // namespace isocorr

@@ -44,7 +44,7 @@ class HeatGeodesics {
   void distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
                  std::span<const std::span<float>> out, unsigned threads = 1) const;
 
-  // Memory held: the two factors and the per-face operators.
+  // Memory held: the two factors, the per-face operators and the faces by side of the split.
   std::size_t bytes() const;
 
   ~HeatGeodesics();
