@@ -54,6 +54,12 @@ target_compile_definitions(isocorr_cli_tests PRIVATE ISOCORR_BINARY="$<TARGET_FI
 add_dependencies(isocorr_cli_tests isocorr)
 gtest_discover_tests(isocorr_cli_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 
+# The CLI's own malloc set-up, in a process of its own (it changes the process's heap).
+add_executable(isocorr_heap_tuning_tests cli/heap_tuning_test.cpp)
+target_link_libraries(isocorr_heap_tuning_tests PRIVATE isocorr_cli_local GTest::gtest_main isocorr_warnings)
+target_include_directories(isocorr_heap_tuning_tests PRIVATE ${PROJECT_SOURCE_DIR}/client/src)
+gtest_discover_tests(isocorr_heap_tuning_tests DISCOVERY_TIMEOUT 60)
+
 # Service tests start the real daemon (and some the client) as child processes.
 function(isocorr_process_test name source)
   add_executable(${name} ${source})

@@ -24,6 +24,7 @@ void reserve_huge_page_heap(std::size_t bytes) {
   // back into the top, which the raised trim threshold keeps.
   bytes = std::min(bytes, kMmapThreshold - (std::size_t{2} << 20));
   if (bytes == 0) return;
+  mallopt(M_MMAP_THRESHOLD, static_cast<int>(kMmapThreshold));
   mallopt(M_ARENA_MAX, 1);
   mallopt(M_TRIM_THRESHOLD, static_cast<int>(bytes + kTrimThreshold));
   void* block = std::malloc(bytes);
