@@ -49,6 +49,7 @@ class Pool {
       queue_.insert(queue_.end(), tasks.begin(), tasks.end());
     }
     wake_.notify_all();
+    waiting_.notify_all();
   }
   // Returns once every chunk of `group` has run, running queued chunks on the calling thread
   // meanwhile: the group's own first, else any other call's (a call nested in a chunk that
@@ -59,7 +60,7 @@ class Pool {
     for (;;) {
       if (group.pending.load() == 0) return;
       if (queue_.empty()) {
-        wake_.wait(lock);  // a new chunk, or a group finished
+        waiting_.wait(lock);  // a new chunk, or a group finished
         continue;
       }
       auto it = std::find_if(queue_.begin(), queue_.end(), [&group](const Task& q) { return q.group == &group; });
@@ -81,10 +82,10 @@ class Pool {
     }
     // The group is not touched after the count reaches 0: its waiter may destroy it then. The
     // notification is under the pool's lock, so a waiter that saw a count above 0 under that
-    // lock is already waiting.
+    // lock is already waiting. Only threads in wait() are woken, not idle workers.
     if (t.group->pending.fetch_sub(1) == 1) {
       const std::lock_guard<std::mutex> lock(mutex_);
-      wake_.notify_all();
+      waiting_.notify_all();
     }
   }
   std::size_t threads() {
@@ -107,7 +108,8 @@ class Pool {
     }
   }
   std::mutex mutex_;  // guards queue_, threads_, stopping_
-  std::condition_variable wake_;  // new chunks (workers and waiters), a group finished (waiters)
+  std::condition_variable wake_;     // new chunks, for the workers
+  std::condition_variable waiting_;  // new chunks or a group finished, for the threads in wait()
   std::deque<Task> queue_;
   std::vector<std::thread> threads_;
   bool stopping_ = false;
