@@ -16,9 +16,9 @@ void tune_heap_for_short_process();
 // For a whole match (every thread allocating: peaks of 35 MiB to hundreds): all threads share
 // one malloc arena, whose first `bytes` (at most 30 MiB) are marked for transparent huge pages
 // and kept (the top is handed back beyond bytes + 8 MiB; blocks below 32 MiB come from the
-// heap, as above), so that the blocks carved from them fault in 2 MiB at a time. Must run before any second thread allocates. Does nothing to
-// the results; a no-op where the kernel has transparent huge pages off or the heap cannot
-// grow. O(1).
+// heap, as above), so that the blocks carved from them fault in 2 MiB at a time. Must run
+// before a second thread allocates. Changes no result; a no-op where the kernel has
+// transparent huge pages off or the heap cannot grow. O(1): nothing is touched.
 void reserve_huge_page_heap(std::size_t bytes);
 
 // The reserve a whole match takes (docs/algorithm.md: the peaks of the benchmark pairs do not
