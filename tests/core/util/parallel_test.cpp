@@ -1,12 +1,15 @@
 // parallel_for: every index once, in the documented chunks, on a pool that does not grow per
-// call; nested calls finish; a body's exception reaches the caller instead of terminating.
+// call; nested calls finish, and a caller waiting for its chunks runs those a nested call
+// queued; a body's exception reaches the caller instead of terminating.
 // parallel_for_dynamic: every index once, in the documented blocks, however uneven the work.
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <chrono>
 #include <mutex>
 #include <set>
 #include <stdexcept>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -80,6 +83,38 @@ TEST(ParallelFor, NestedCallsFinish) {
     }
   });
   EXPECT_EQ(total.load(), 40);
+}
+
+TEST(ParallelFor, ACallerWaitingForItsChunksRunsThoseANestedCallQueued) {
+  // The outer call's first chunk holds its thread until the second has started elsewhere, then
+  // returns: its caller waits while the worker runs the second chunk, which starts a nested
+  // call whose first chunk waits for its second to start. In a fresh pool (ctest runs each test
+  // in a process of its own) the worker is the only other thread, so only the waiting caller
+  // can start that second chunk; sleeping instead, it would leave it queued until the first
+  // gave up.
+  using namespace std::chrono_literals;
+  const auto wait_for = [](const std::atomic<bool>& flag) {
+    const auto deadline = std::chrono::steady_clock::now() + 5s;
+    while (!flag.load() && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
+    return flag.load();
+  };
+  std::atomic<bool> outer_second_started{false}, nested_second_started{false}, started_in_time{false};
+  parallel_for(2, 2, [&](std::size_t b, std::size_t) {
+    if (b == 0) {
+      wait_for(outer_second_started);
+      return;
+    }
+    outer_second_started = true;
+    std::this_thread::sleep_for(50ms);  // the caller is waiting by now
+    parallel_for(2, 2, [&](std::size_t nb, std::size_t) {
+      if (nb == 1) {
+        nested_second_started = true;
+        return;
+      }
+      started_in_time = wait_for(nested_second_started);
+    });
+  });
+  EXPECT_TRUE(started_in_time);
 }
 
 TEST(ParallelFor, ABodysExceptionReachesTheCallerAfterEveryChunk) {
