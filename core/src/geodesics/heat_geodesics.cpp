@@ -650,8 +650,9 @@ void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uin
   // The right-hand side is nonzero at the sources only: the forward pass walks their paths to
   // the elimination tree's root (a few percent of the factor), with the same result.
   heat.solve<K>(x.data(), heat.reach(std::span<const std::uint32_t>(at, k)), threads);
-  // Divergence of X = -grad u / |grad u|, face by face. Face f's shares go to the corners on
-  // `only` (side), the others' to a scratch (all corners when only is 3).
+  // Divergence of X = -grad u / |grad u|, face by face. Face f's shares go to its corners on
+  // side `only` (kEverySide: all of them), the others' to a scratch.
+  constexpr std::uint8_t kEverySide = 3;
   div.assign(n * K, 0.0);
   const auto add_face = [&](std::size_t f, std::uint8_t only, double* scratch) {
     const auto& c = faces[f];
@@ -661,7 +662,7 @@ void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uin
     const double* u1 = x.data() + std::size_t{c[1]} * K;
     const double* u2 = x.data() + std::size_t{c[2]} * K;
     const auto sink = [&](std::uint32_t corner) {
-      return only == 3 || side[corner] == only ? div.data() + std::size_t{corner} * K : scratch;
+      return only == kEverySide || side[corner] == only ? div.data() + std::size_t{corner} * K : scratch;
     };
     double gv[9], dv[9];
     for (int a = 0; a < 9; ++a) {
@@ -681,7 +682,7 @@ void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uin
     double scratch[K];
     for (std::uint32_t f : top_faces) add_face(f, 2, scratch);
   } else {
-    for (std::size_t f = 0; f < faces.size(); ++f) add_face(f, 3, nullptr);
+    for (std::size_t f = 0; f < faces.size(); ++f) add_face(f, kEverySide, nullptr);
   }
   // K phi = -div (K = -Laplacian), then shift so that the source is at 0 (each vertex's K
   // values read once: they share a cache line).
