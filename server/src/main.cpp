@@ -1,4 +1,5 @@
 // isocorrd: the isocorr correspondence daemon (gRPC).
+#include <grpc/grpc.h>
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -38,6 +39,7 @@ struct DaemonArgs {
   std::size_t retention_mb = 1024;
   std::size_t max_uploads_mb = 0;  // 0: --max-upload-mb
   double upload_idle_seconds = 60;
+  std::size_t receive_window_kib = 4096;
   bool check_flags = false;
 };
 
@@ -77,6 +79,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--upload-idle-seconds", a.upload_idle_seconds, "An upload that sends nothing for this long is dropped")
       ->check(CLI::Range(0.1, 86400.0))
+      ->capture_default_str();
+  app.add_option("--receive-window-kib", a.receive_window_kib,
+                 "Bytes one call may send ahead of what the daemon has read (KiB; HTTP/2 stream window, fixed "
+                 "instead of gRPC's growing estimate): a busy daemon holds at most this much of each upload in "
+                 "memory; one call moves at most this much per network round trip")
+      ->check(CLI::Range(std::size_t{64}, std::size_t{1} << 20))
       ->capture_default_str();
   app.add_option("--max-samples", a.max_samples, "Largest N a job may ask for")->capture_default_str();
   app.add_option("--max-vertices", a.max_vertices, "Largest mesh accepted (vertices)")->capture_default_str();
@@ -219,6 +227,11 @@ int main(int argc, char** argv) {
   builder.AddListeningPort(a.listen, credentials, &port);
   builder.SetMaxReceiveMessageSize(static_cast<int>(a.max_message_mb << 20));
   builder.SetMaxSendMessageSize(static_cast<int>(a.max_message_mb << 20));
+  // gRPC's bandwidth-delay probe grows a stream's window with the rate the peer sends at, so a
+  // daemon too busy to read its uploads let eight of them park 20 MiB each in its buffers; a
+  // fixed window bounds that.
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_BDP_PROBE, 0);
+  builder.AddChannelArgument(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, static_cast<int>(a.receive_window_kib << 10));
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
   if (!server || port == 0) {

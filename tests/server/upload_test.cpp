@@ -2,6 +2,7 @@
 // with held uploads), bounded together by their declared sizes, and dropped when idle.
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <memory>
 #include <string>
@@ -42,21 +43,48 @@ struct HeldUpload {
   }
 };
 
+// Threads that keep every core busy while they live, as other work on a shared machine does.
+class BusyCores {
+ public:
+  explicit BusyCores(unsigned count) {
+    for (unsigned k = 0; k < count; ++k) {
+      threads_.emplace_back([this] {
+        while (!stop_.load(std::memory_order_relaxed)) {
+        }
+      });
+    }
+  }
+  ~BusyCores() {
+    stop_ = true;
+    for (auto& t : threads_) t.join();
+  }
+
+ private:
+  std::atomic<bool> stop_{false};
+  std::vector<std::thread> threads_;
+};
+
+// With the cores busy the daemon reads its uploads late. gRPC's own window estimate then grew to
+// ~20 MiB a call, and the daemon held 100-160 MiB of these uploads in memory; with its fixed
+// 4 MiB window it holds at most 8 x 4 MiB of them, besides a chunk being written per call.
 TEST(Uploads, HeldUploadsAreSpooledNotHeldInMemory) {
   Daemon d({"--max-job-memory-mb", "16", "--cache-mb", "16", "--max-upload-mb", "128", "--max-uploads-mb", "1024"});
   ASSERT_TRUE(d.started());
   auto stub = d.stub();
   const std::size_t before = d.rss_bytes();
   std::vector<std::unique_ptr<HeldUpload>> held;
-  for (int k = 0; k < 8; ++k) {
-    held.push_back(std::make_unique<HeldUpload>(*stub, std::size_t{100} << 20, std::size_t{40} << 20));
-    ASSERT_TRUE(held.back()->opened) << k;
+  {
+    const BusyCores busy(std::thread::hardware_concurrency() + 1);
+    for (int k = 0; k < 8; ++k) {
+      held.push_back(std::make_unique<HeldUpload>(*stub, std::size_t{100} << 20, std::size_t{40} << 20));
+      ASSERT_TRUE(held.back()->opened) << k;
+    }
   }
   std::this_thread::sleep_for(300ms);  // the last chunks reach the spool
   const std::size_t during = d.rss_bytes();
   std::printf("daemon RSS with 8 held 100 MiB uploads (40 MiB sent each): %zu MiB (%zu MiB before)\n", during >> 20,
               before >> 20);
-  EXPECT_LT(during, before + (std::size_t{160} << 20)) << "320 MiB received must not sit in memory";
+  EXPECT_LT(during, before + (std::size_t{64} << 20)) << "320 MiB received must not sit in memory";
   for (auto& h : held) EXPECT_FALSE(h->finish().ok()) << "incomplete uploads are refused";
 }
 
