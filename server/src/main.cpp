@@ -227,9 +227,8 @@ int main(int argc, char** argv) {
   builder.AddListeningPort(a.listen, credentials, &port);
   builder.SetMaxReceiveMessageSize(static_cast<int>(a.max_message_mb << 20));
   builder.SetMaxSendMessageSize(static_cast<int>(a.max_message_mb << 20));
-  // gRPC's bandwidth-delay probe grows a stream's window with the rate the peer sends at, so a
-  // daemon too busy to read its uploads let eight of them park 20 MiB each in its buffers; a
-  // fixed window bounds that.
+  // A fixed stream window: gRPC's bandwidth-delay probe would grow it with the peer's sending
+  // rate, so the uploads of a daemon too busy to read them could fill its memory.
   builder.AddChannelArgument(GRPC_ARG_HTTP2_BDP_PROBE, 0);
   builder.AddChannelArgument(GRPC_ARG_HTTP2_STREAM_LOOKAHEAD_BYTES, static_cast<int>(a.receive_window_kib << 10));
   builder.RegisterService(&service);

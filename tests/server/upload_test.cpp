@@ -64,9 +64,9 @@ class BusyCores {
   std::vector<std::thread> threads_;
 };
 
-// With the cores busy the daemon reads its uploads late. gRPC's own window estimate then grew to
-// ~20 MiB a call, and the daemon held 100-160 MiB of these uploads in memory; with its fixed
-// 4 MiB window it holds at most 8 x 4 MiB of them, besides a chunk being written per call.
+// With the cores busy the daemon reads its uploads late, so what it holds is bounded by its
+// receive window (4 MiB a call: at most 8 x 4 MiB here) and a chunk being written per call, not by
+// how fast the client sends.
 TEST(Uploads, HeldUploadsAreSpooledNotHeldInMemory) {
   Daemon d({"--max-job-memory-mb", "16", "--cache-mb", "16", "--max-upload-mb", "128", "--max-uploads-mb", "1024"});
   ASSERT_TRUE(d.started());
