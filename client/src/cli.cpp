@@ -59,7 +59,7 @@ int run_cli(int argc, char** argv, const RemoteCommands* remote) {
         return run();
       } catch (const std::exception& e) {
         std::cerr << "isocorr: internal error: " << e.what() << '\n';
-        return 70;
+        return exit_code_for(ErrorCode::kInternal);
       }
     }
   }
