@@ -1,39 +1,33 @@
 #!/usr/bin/env python3
 """Fits the probability that a match is right (>= 90% of its matches within 0.1) from what the
-matcher knows, and says how well calibrated it is — the model behind issue 26's
-`confidence.probability`, not yet in core.
+matcher knows, and says how well calibrated it is: the model behind `confidence.probability`
+(core/src/matching/confidence_model.cpp holds its output).
 
-Reads `bench/accuracy.py --report partial --csv FILE` rows (full matches) and the JSON result each
-row names. Features, each with its reason:
-  log_d_iso       the final distortion (a wrong region distorts more; log: its spread is
-                  multiplicative)
-  orientation     share of neighbour triples whose turning sense is kept (a mirror flips them)
-  disagreement    1 - the least agreement of a restart whose objective came within 5% of the kept
-                  run's (two near-equal answers that differ: the objective cannot decide)
-  log_gap         log of the runner-up gap of phi's choice, capped at 1 (a symmetric alternative
-                  that fits as well)
-  part, area      whether one shape is a part of the other and the part's share of the whole's area
-                  (the less of the whole a part shows, the less its distances pin down)
-A logistic regression (L2, Newton's method) is fitted on --train; its calibration is reported by
-cross-validation grouped by subject (no subject is both fitted and judged) and on --test, whose
-rows are never fitted (the lists issue 26 reports on): Brier score, a 5-bin reliability table, and
-the counts the issue asks for (wrong maps marked not reliable at p < 0.5; right maps marked so).
+Reads `bench/accuracy.py --report partial --csv FILE` rows (full matches) and, from the JSON result
+each row names, `confidence.features`: the model's inputs as core computes them
+(confidence_model.h says what each is and why), so that the fit and core cannot disagree on a
+formula. A logistic regression (L2 on standardised features, Newton's method) is fitted on
+--train; its calibration is reported by cross-validation grouped by subject (no subject is both
+fitted and judged) and on --test, whose rows are never fitted (the lists issue 26 reports on):
+Brier score, a 5-bin reliability table, and the counts the issue asks for (wrong maps marked not
+reliable at p < 0.5; right maps marked so). The coefficients are printed in raw feature units, as
+the lines confidence_model.cpp holds.
 
     bench/fit_confidence.py --train CAL.csv [CAL2.csv ...] [--test WIDE.csv ...] [--l2 1.0]
 
-Needs numpy. Prints the coefficients in the order of FEATURES.
+Needs numpy.
 """
 
 import argparse
 import csv
 import json
-import math
 import os
 import re
 
 import numpy as np
 
-FEATURES = ['log_d_iso', 'orientation', 'disagreement', 'log_gap', 'part', 'area']
+FEATURES = ['log_d_iso', 'orientation', 'restart_disagreement', 'log_gap', 'part', 'area', 'runs_disagreement',
+            'uncovered']
 
 
 def subject_of(row):
@@ -48,20 +42,8 @@ def subject_of(row):
 def features(row):
     with open(row['json']) as f:
         j = json.load(f)
-    d_iso = max(float(j['D_iso']), 1e-4)
-    o = j['orientation']['score']
-    orientation = float(o) if o is not None else 0.5
-    runs = j['restarts']['runs']
-    kept = j['restarts']['objective']
-    disagreement = 0.0
-    for r in runs:
-        if kept and abs(r['objective'] - kept) <= 0.05 * abs(kept):
-            disagreement = max(disagreement, 1.0 - float(r['agreement']))
-    gap = j['runner_up_gap']
-    log_gap = math.log(min(float(gap), 1.0) + 1e-3) if gap is not None else 0.0
-    part = 0.0 if j['partial']['part'] == 'none' else 1.0
-    area = float(j['partial']['area_ratio']) if part else 1.0
-    return [math.log(d_iso), orientation, disagreement, log_gap, part, min(area, 1.0)]
+    values = j['confidence']['features']
+    return [float(values[name]) for name in FEATURES]
 
 
 def load(paths):
@@ -134,6 +116,10 @@ def main():
     model = fit(x, y, a.l2)
     print('coefficients: intercept {:.4f}; '.format(model[0]) +
           ', '.join(f'{f} {c:.4f}' for f, c in zip(FEATURES, model[1])))
+    print('for confidence_model.cpp:')
+    print(f'constexpr double kIntercept = {model[0]:.4f};')
+    print('constexpr std::array<double, {}> kWeights = {{{}}};'.format(
+        len(FEATURES), ', '.join(f'{c:.4f}' for c in model[1])))
     if a.test:
         test = load(a.test)
         xt = np.array([r[0] for r in test])

@@ -5,6 +5,7 @@ add_library(isocorr_core
   src/refinement/locality_weights.cpp
   src/matching/partiality.cpp
   src/matching/confidence.cpp
+  src/matching/confidence_model.cpp
   src/mesh/vertex_clustering.cpp
   src/matching/correspondence.cpp
   src/ga/correspondence_problem.cpp

@@ -90,6 +90,8 @@ class Result:
         # Whether the map can be relied on, from what the matcher knows (no ground truth).
         self.reliable = raw.confidence.reliable
         self.confidence = raw.confidence.score
+        # Calibrated chance that >= 90% of the matches lie within 0.1 of the truth.
+        self.probability = raw.confidence.probability
         self.confidence_reasons = list(raw.confidence.reasons)
         # Which shape was found to be a part of the other: "none", "source" or "target".
         self.part = raw.partial.part or "none"

@@ -61,7 +61,10 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
               a.source.c_str(), meshes.source.n_vertices(), a.target.c_str(), meshes.target.n_vertices());
   for (const auto& w : s.report.warnings) std::printf("  source: %s\n", w.c_str());
   for (const auto& w : t.report.warnings) std::printf("  target: %s\n", w.c_str());
-  if (a.landmarks) {
+  if (a.landmarks && r.adaptive) {
+    std::printf("  landmarks: %zu extremity matches, taken from the full match of a part (its D_iso %.4f)\n",
+                r.matches.size(), r.d_iso);
+  } else if (a.landmarks) {
     std::printf("  landmarks: %zu extremity matches (initial bijection only; D_iso among them %.4f)\n",
                 r.matches.size(), r.d_iso);
   }
@@ -90,9 +93,10 @@ void print_summary(const MatchArgs& a, const LoadedPair& meshes, const PreparedS
                 r.kept_restart);
   }
   if (r.confidence.reliable) {
-    std::printf("  confidence %.2f: reliable\n", r.confidence.score);
+    std::printf("  reliable: estimated chance of a right map %.0f%% (score %.2f)\n", 100 * r.confidence.probability,
+                r.confidence.score);
   } else {
-    std::printf("  NOT RELIABLE (confidence %.2f): check this map before using it\n", r.confidence.score);
+    std::printf("  NOT RELIABLE (score %.2f): check this map before using it\n", r.confidence.score);
   }
   for (const auto& reason : r.confidence.reasons) std::printf("    - %s\n", reason.c_str());
   if (r.outlier_factor > 0) {

@@ -102,6 +102,8 @@ v1::JobResult to_proto(const MatchResult& r) {
   partial->set_area_ratio(r.partial.area_ratio);
   partial->set_reason(r.partial.reason);
   for (const std::uint32_t v : r.partial.uncovered_vertices) partial->add_uncovered_vertices(v);
+  partial->set_runs_agreement(r.partial.runs_agreement);
+  partial->set_uncovered_share(r.partial.uncovered_share);
   for (const RestartRun& run : r.restarts) {
     auto* p = out.add_restarts();
     p->set_alternative(static_cast<std::uint32_t>(run.alternative));
@@ -114,6 +116,7 @@ v1::JobResult to_proto(const MatchResult& r) {
   out.set_objective(r.objective);
   out.mutable_confidence()->set_reliable(r.confidence.reliable);
   out.mutable_confidence()->set_score(r.confidence.score);
+  out.mutable_confidence()->set_probability(r.confidence.probability);
   for (const auto& reason : r.confidence.reasons) out.mutable_confidence()->add_reasons(reason);
   auto* t = out.mutable_times();
   t->set_loading(r.times.loading);
@@ -188,6 +191,8 @@ MatchResult from_proto(const v1::JobResult& r) {
     out.partial.area_ratio = p.area_ratio();
     out.partial.reason = p.reason();
     out.partial.uncovered_vertices.assign(p.uncovered_vertices().begin(), p.uncovered_vertices().end());
+    out.partial.runs_agreement = p.runs_agreement();
+    out.partial.uncovered_share = p.uncovered_share();
   }
   for (const auto& run : r.restarts()) {
     out.restarts.push_back({run.alternative(), run.ga_seed(), run.objective(), run.d_iso(), run.agreement()});
@@ -197,9 +202,13 @@ MatchResult from_proto(const v1::JobResult& r) {
   if (r.has_confidence()) {
     out.confidence.reliable = r.confidence().reliable();
     out.confidence.score = r.confidence().score();
+    out.confidence.probability = r.confidence().probability();
     out.confidence.reasons.assign(r.confidence().reasons().begin(), r.confidence().reasons().end());
   } else {
-    out.confidence = {false, 0.0, {"the server did not assess the result's confidence (an older daemon)"}};
+    out.confidence = {.reliable = false,
+                      .score = 0.0,
+                      .probability = 0.0,
+                      .reasons = {"the server did not assess the result's confidence (an older daemon)"}};
   }
   out.times.loading = r.times().loading();
   out.times.geodesics = r.times().geodesics();

@@ -72,12 +72,13 @@ MatchResult every_field_set() {
   r.outlier_factor = 3;
   r.outliers = 1;
   r.partial = {.mode = "auto", .part = "source", .source_openness = 3.5, .target_openness = 0.1,
-               .area_ratio = 0.6, .reason = "the source is open", .uncovered_vertices = {7, 9}};
+               .area_ratio = 0.6, .reason = "the source is open", .uncovered_vertices = {7, 9},
+               .uncovered_share = 0.02, .runs_agreement = 0.75};
   r.restarts = {{.alternative = 2, .ga_seed = 11, .objective = 0.2, .d_iso = 0.02, .agreement = 1.0},
                 {.alternative = 5, .ga_seed = 12, .objective = 0.21, .d_iso = 0.03, .agreement = 0.3}};
   r.kept_restart = 1;
   r.objective = 0.2;
-  r.confidence = {.reliable = true, .score = 0.7, .reasons = {"a reason"}};
+  r.confidence = {.reliable = true, .score = 0.7, .probability = 0.8, .reasons = {"a reason"}};
   r.times = {.loading = 0.1, .geodesics = 0.2, .initial_bijection = 0.3, .genetic_algorithm = 0.4,
              .adaptive_sampling = 0.5, .total = 1.5};
   return r;

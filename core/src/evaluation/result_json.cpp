@@ -2,6 +2,9 @@
 
 #include <cmath>
 #include <fstream>
+#include <string>
+
+#include "isocorr/matching/confidence_model.h"
 
 namespace isocorr {
 
@@ -27,6 +30,12 @@ json to_json(const MatchResult& r) {
                        {"outlier", m.outlier}});
   }
   const auto number = [](double x) { return std::isfinite(x) ? json(x) : json(nullptr); };
+  // The calibrated model's inputs (confidence_model.h), what bench/fit_confidence.py fits on.
+  json features = json::object();
+  const auto feature_values = confidence_features(r).values();
+  for (std::size_t k = 0; k < feature_values.size(); ++k) {
+    features[std::string(kConfidenceFeatureNames[k])] = feature_values[k];
+  }
   json alternatives = json::array();
   for (const ScreenedAlternative& a : r.alternatives) {
     alternatives.push_back({{"alternative", a.alternative},
@@ -74,9 +83,12 @@ json to_json(const MatchResult& r) {
                        {"target_openness", r.partial.target_openness},
                        {"area_ratio", r.partial.area_ratio},
                        {"reason", r.partial.reason},
-                       {"uncovered_vertices", r.partial.uncovered_vertices}}},
+                       {"uncovered_vertices", r.partial.uncovered_vertices},
+                       {"uncovered_share", number(r.partial.uncovered_share)},
+                       {"runs_agreement", number(r.partial.runs_agreement)}}},
           {"ambiguous_symmetry", r.ambiguous_symmetry},
           {"confidence", {{"reliable", r.confidence.reliable}, {"score", r.confidence.score},
+                          {"probability", r.confidence.probability}, {"features", features},
                           {"reasons", r.confidence.reasons}}},
           {"restarts", {{"kept", r.kept_restart}, {"objective", r.objective}, {"runs", restarts}}},
           {"runner_up_gap", std::isinf(r.runner_up_gap) ? json(nullptr) : json(r.runner_up_gap)},

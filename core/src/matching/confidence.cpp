@@ -1,5 +1,7 @@
 #include "isocorr/matching/confidence.h"
 
+#include "isocorr/matching/confidence_model.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -32,16 +34,14 @@ void assess_confidence(MatchResult& r) {
       c.reasons.push_back(format("orientation kept by %.0f%% of neighbour triples (correct maps keep 80%% and more)",
                                  100 * o));
     }
-    if (o < kReliableOrientation) c.reliable = false;
   }
-  // Distortion: 1 up to 0.03, 0 at 2 x kReliableDistortion.
+  // Distortion: 1 up to 0.03, 0 at 2 x kHighDistortion.
   {
-    const double f = clamp01((2 * kReliableDistortion - r.d_iso) / (2 * kReliableDistortion - 0.03));
+    const double f = clamp01((2 * kHighDistortion - r.d_iso) / (2 * kHighDistortion - 0.03));
     if (f < 1) {
       c.score *= f;
       c.reasons.push_back(format("distortion D_iso %.3f (correct maps stay below 0.04)", r.d_iso));
     }
-    if (r.d_iso > kReliableDistortion) c.reliable = false;
   }
   // Restarts: every other run that came near the kept one's objective and ended elsewhere.
   if (r.restarts.size() > 1) {
@@ -67,17 +67,28 @@ void assess_confidence(MatchResult& r) {
       }
     }
     if (tie) {
-      c.reliable = false;
       c.reasons.push_back(format("a restart from another initial bijection ties with the kept map (objective within "
                                  "%.1f%%) but agrees with it on only %.0f%% of the matches",
                                  100 * (tie->objective - kept) / kept, 100 * tie->agreement));
     }
   } else if (r.ambiguous_symmetry) {
     c.score *= 0.5;
-    c.reliable = false;
     c.reasons.push_back("the choice of the initial bijection was ambiguous and no restarts settled it (restarts 1)");
   }
+  // A part matched twice: the two runs' maps should be one map.
+  if (!std::isnan(r.partial.runs_agreement) && r.partial.runs_agreement < kRestartAgreement) {
+    c.score *= r.partial.runs_agreement / kRestartAgreement;
+    c.reasons.push_back(format("the part's two runs (its whole sampled two ways) agree on only %.0f%% of the matches",
+                               100 * r.partial.runs_agreement));
+  }
   c.score = clamp01(c.score);
+  c.probability = right_probability(confidence_features(r));
+  c.reliable = c.probability >= kReliableProbability;
+  if (!c.reliable) {
+    c.reasons.insert(c.reasons.begin(),
+                     format("estimated chance that 90%% of the matches lie within 0.1 of the truth: %.0f%%",
+                            100 * c.probability));
+  }
   r.confidence = std::move(c);
 }
 

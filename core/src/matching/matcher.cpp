@@ -68,6 +68,18 @@ Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape
   if (Status s = validate_options(options); !s) return s.error();
   auto matcher = create_one(source, target, options, setup, false, nullptr);
   if (!matcher) return matcher.error();
+  if (options.landmarks_only && matcher->caller_partiality_.part != PartSide::kNone && !matcher->space_.coarse()) {
+    // phi alone is wrong on most parts (docs/algorithm.md, Landmarks): the full match runs, on
+    // the distances the shapes were prepared with for landmarks.
+    MatchOptions full = options;
+    full.landmarks_only = false;
+    full.adaptive = true;  // landmarks leave it off; the full match has it
+    full.geodesics = preparation_method(options);
+    auto whole_match = create(source, target, std::move(full), setup);
+    if (!whole_match) return whole_match.error();
+    whole_match->landmarks_of_full_ = true;
+    return whole_match;
+  }
   if (matcher->space_.partiality().part == PartSide::kSource && !options.landmarks_only &&
       !matcher->space_.ga_source_bounds().exact()) {
     // A part: the whole sampled at the part's spacing whatever the area ratio, with phi's
@@ -448,6 +460,8 @@ Result<GeodesicRows> Matcher::complete(std::vector<std::uint32_t> pi, MatchResul
   }
   if (space_.partiality().part == PartSide::kSource && rows.n_rows() == pi.size() && !space_.coarse()) {
     result.partial.uncovered_vertices = uncovered_samples(target->samples, rows);
+    result.partial.uncovered_share = static_cast<double>(result.partial.uncovered_vertices.size()) /
+                                     static_cast<double>(std::max<std::size_t>(1, target->samples.size()));
   }
   if (result.orientation_used && !options_.landmarks_only) {
     const PreparedShape& source = *space_.source_shape();
@@ -516,6 +530,16 @@ Result<MatchResult> Matcher::run_in_space(const MatchContext& run, GeodesicRows&
   return run_from_starts(*initial, base, rows, keep_rows, run);
 }
 
+void Matcher::keep_landmarks(MatchResult& result) const {
+  std::vector<Match> marks;
+  for (const std::uint32_t e : extremity_indices(space_.source(), options_.initial)) {
+    for (const Match& m : result.matches) {
+      if (m.sample == e) marks.push_back(m);
+    }
+  }
+  result.matches = std::move(marks);
+}
+
 double Matcher::part_distortion(const GeodesicRows& rows) const {
   const SampleSet& part = space_.ga_source();
   const std::size_t n = part.size();
@@ -548,11 +572,24 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
     // distortion plus the disk-area term, which tells symmetric maps apart).
     const bool take_variant =
         variant_->part_distortion(other_rows) < part_distortion(rows) && other->objective < result.objective;
+    // How far the two runs agree (a confidence signal): the variant's targets against this
+    // run's final rows, both over the part's samples in the same order and on the same whole.
+    double agreement = std::numeric_limits<double>::quiet_NaN();
+    if (rows.n_rows() == result.matches.size() && other->matches.size() == result.matches.size()) {
+      std::vector<std::uint32_t> targets(other->matches.size());
+      for (std::size_t i = 0; i < targets.size(); ++i) targets[i] = other->matches[i].target_vertex;
+      agreement = restart_agreement(rows, targets, kAgreementRadius * space_.ga_target_diameter());
+    }
+    result.partial.runs_agreement = other->partial.runs_agreement = agreement;
     if (take_variant) {
       result = std::move(*other);
       rows = std::move(other_rows);
       kept = variant_.get();
     }
+  }
+  if (landmarks_of_full_) {
+    keep_landmarks(result);
+    rows = GeodesicRows{};
   }
   if (final_target_rows) *final_target_rows = swapped_ ? GeodesicRows{} : std::move(rows);
   to_caller_direction(result);

@@ -1,6 +1,13 @@
+// The confidence of a result (confidence.h, confidence_model.h): the calibrated probability, the
+// reliable flag it sets, the features it is computed from, and the reasons.
 #include "isocorr/matching/confidence.h"
 
 #include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+#include "isocorr/matching/confidence_model.h"
 
 namespace isocorr {
 namespace {
@@ -14,69 +21,118 @@ MatchResult good() {
   return r;
 }
 
+// A result as a correct map of a part (half the whole's area) leaves it: its two runs agree.
+MatchResult good_part() {
+  MatchResult r = good();
+  r.d_iso = 0.02;
+  r.partial.part = "source";
+  r.partial.area_ratio = 0.5;
+  r.partial.runs_agreement = 0.95;
+  r.partial.uncovered_share = 0.45;
+  return r;
+}
+
 TEST(Confidence, ACorrectLookingMapIsReliable) {
   MatchResult r = good();
   assess_confidence(r);
   EXPECT_TRUE(r.confidence.reliable);
+  EXPECT_GT(r.confidence.probability, 0.9);
+  EXPECT_LT(r.confidence.probability, 1.0);
   EXPECT_EQ(r.confidence.score, 1.0);
   EXPECT_TRUE(r.confidence.reasons.empty());
 }
 
-TEST(Confidence, AMirroredMapIsNot) {
+TEST(Confidence, AMirroredMapIsNotAndTheReasonsSayWhy) {
   MatchResult r = good();
   r.orientation_score = 0.3;
   assess_confidence(r);
   EXPECT_FALSE(r.confidence.reliable);
+  EXPECT_LT(r.confidence.probability, kReliableProbability);
   EXPECT_EQ(r.confidence.score, 0.0);
-  ASSERT_EQ(r.confidence.reasons.size(), 1u);
-  EXPECT_NE(r.confidence.reasons[0].find("orientation"), std::string::npos);
+  // The probability leads, then one sentence per signal against the map.
+  ASSERT_EQ(r.confidence.reasons.size(), 2u);
+  EXPECT_NE(r.confidence.reasons[0].find("estimated chance"), std::string::npos);
+  EXPECT_NE(r.confidence.reasons[1].find("orientation"), std::string::npos);
 }
 
-TEST(Confidence, AHighlyDistortedMapIsNot) {
-  MatchResult r = good();
-  r.d_iso = 0.1;
-  assess_confidence(r);
-  EXPECT_FALSE(r.confidence.reliable);
-  EXPECT_GT(r.confidence.score, 0.0);
-  EXPECT_LT(r.confidence.score, 0.5);
+TEST(Confidence, TheProbabilityFallsWithEachSignalAgainstTheMap) {
+  MatchResult base = good_part();
+  assess_confidence(base);
+  const double p = base.confidence.probability;
+  const auto lower = [&](auto change) {
+    MatchResult r = good_part();
+    change(r);
+    assess_confidence(r);
+    return r.confidence.probability;
+  };
+  EXPECT_LT(lower([](MatchResult& r) { r.orientation_score = 0.6; }), p);
+  EXPECT_LT(lower([](MatchResult& r) { r.d_iso = 0.2; }), p);
+  EXPECT_LT(lower([](MatchResult& r) { r.partial.runs_agreement = 0.1; }), p);
+  EXPECT_LT(lower([](MatchResult& r) { r.partial.area_ratio = 0.15; }), p);
 }
 
-TEST(Confidence, UnknownOrientationLowersTheScoreOnly) {
+TEST(Confidence, FeaturesComeFromTheResultAsDocumented) {
+  MatchResult r = good_part();
+  r.runner_up_gap = 0.05;
+  r.restarts = {{.alternative = 0, .ga_seed = 1, .objective = 0.200, .d_iso = 0.015, .agreement = 1.0},
+                {.alternative = 3, .ga_seed = 2, .objective = 0.204, .d_iso = 0.016, .agreement = 0.3},
+                {.alternative = 4, .ga_seed = 3, .objective = 0.300, .d_iso = 0.020, .agreement = 0.0}};
+  const ConfidenceFeatures f = confidence_features(r);
+  EXPECT_DOUBLE_EQ(f.log_d_iso, std::log(0.02));
+  EXPECT_DOUBLE_EQ(f.orientation, 0.95);
+  EXPECT_DOUBLE_EQ(f.restart_disagreement, 0.7);  // the third run is not within 5%
+  EXPECT_DOUBLE_EQ(f.log_gap, std::log(0.051));
+  EXPECT_EQ(f.part, 1.0);
+  EXPECT_EQ(f.area, 0.5);
+  EXPECT_NEAR(f.runs_disagreement, 0.05, 1e-12);
+  EXPECT_EQ(f.uncovered, 0.45);
+  // A complete pair with one run and no rival of phi; an unknown orientation counts as 0.5.
+  MatchResult c = good();
+  c.orientation_score = std::numeric_limits<double>::quiet_NaN();
+  const ConfidenceFeatures g = confidence_features(c);
+  EXPECT_EQ(g.orientation, 0.5);
+  EXPECT_EQ(g.restart_disagreement, 0.0);
+  EXPECT_DOUBLE_EQ(g.log_gap, std::log(1.001));
+  EXPECT_EQ(g.part, 0.0);
+  EXPECT_EQ(g.area, 1.0);
+  EXPECT_EQ(g.runs_disagreement, 0.0);
+  EXPECT_EQ(g.uncovered, 0.0);
+  EXPECT_EQ(g.values().size(), kConfidenceFeatureNames.size());
+}
+
+TEST(Confidence, UnknownOrientationLowersTheScore) {
   MatchResult r = good();
   r.orientation_used = false;
   r.orientation_score = std::numeric_limits<double>::quiet_NaN();
   assess_confidence(r);
-  EXPECT_TRUE(r.confidence.reliable);
   EXPECT_LT(r.confidence.score, 1.0);
-  EXPECT_EQ(r.confidence.reasons.size(), 1u);
+  EXPECT_FALSE(r.confidence.reasons.empty());
 }
 
-TEST(Confidence, ATiedRestartThatDisagreesMakesItUnreliable) {
+TEST(Confidence, ACloseRestartThatDisagreesLowersTheScoreAndIsNamed) {
   MatchResult r = good();
   r.restarts = {{.alternative = 0, .ga_seed = 1, .objective = 0.200, .d_iso = 0.015, .agreement = 1.0},
                 {.alternative = 3, .ga_seed = 2, .objective = 0.201, .d_iso = 0.016, .agreement = 0.1}};
   r.kept_restart = 0;
   assess_confidence(r);
-  EXPECT_FALSE(r.confidence.reliable);
   EXPECT_LT(r.confidence.score, 0.3);
-  // The same rival further away (3%) only lowers the score; one that agrees changes nothing.
-  r.restarts[1].objective = 0.206;
-  assess_confidence(r);
-  EXPECT_TRUE(r.confidence.reliable);
-  EXPECT_LT(r.confidence.score, 1.0);
-  r.restarts[1].objective = 0.201;
+  bool named = false;
+  for (const auto& reason : r.confidence.reasons) named |= reason.find("ties with the kept map") != std::string::npos;
+  EXPECT_TRUE(named);
+  // One that agrees changes nothing.
   r.restarts[1].agreement = 0.95;
   assess_confidence(r);
-  EXPECT_TRUE(r.confidence.reliable);
   EXPECT_GT(r.confidence.score, 0.9);
 }
 
-TEST(Confidence, AnAmbiguousChoiceNoRestartSettledIsUnreliable) {
-  MatchResult r = good();
-  r.ambiguous_symmetry = true;
+TEST(Confidence, APartsTwoRunsThatDisagreeAreNamed) {
+  MatchResult r = good_part();
+  r.partial.runs_agreement = 0.2;
   assess_confidence(r);
-  EXPECT_FALSE(r.confidence.reliable);
-  EXPECT_EQ(r.confidence.score, 0.5);
+  EXPECT_LT(r.confidence.score, 0.3);
+  bool named = false;
+  for (const auto& reason : r.confidence.reasons) named |= reason.find("two runs") != std::string::npos;
+  EXPECT_TRUE(named);
 }
 
 }  // namespace

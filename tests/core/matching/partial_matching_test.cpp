@@ -101,6 +101,37 @@ TEST(PartialMatching, ADenseMapOfAWholeOntoItsPartIsRefusedUpFront) {
   EXPECT_TRUE(forward->dense_supported());
 }
 
+TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
+  // Landmarks of a part come from the full match (phi alone is wrong on most parts): the same
+  // matches as a full match on the same distances, cut down to the part's extremities.
+  const PartAndWhole p = part_and_whole();
+  MatchOptions marks = options();
+  marks.landmarks_only = true;
+  marks.adaptive = false;  // as the CLI and the service ask for landmarks
+  auto pair = prepare_pair(p.part, p.whole, marks);
+  ASSERT_TRUE(pair) << pair.error().message;
+  auto landmarks = match_prepared(pair->first, pair->second, marks);
+  ASSERT_TRUE(landmarks) << landmarks.error().message;
+  EXPECT_EQ(landmarks->partial.part, "source");
+  EXPECT_TRUE(landmarks->adaptive);
+  ASSERT_EQ(landmarks->matches.size(), landmarks->source_extremities);
+
+  MatchOptions full = options();
+  full.geodesics = preparation_method(marks);
+  auto whole_map = match_prepared(pair->first, pair->second, full);
+  ASSERT_TRUE(whole_map) << whole_map.error().message;
+  for (const Match& m : landmarks->matches) {
+    ASSERT_LT(m.sample, whole_map->matches.size());
+    EXPECT_EQ(m.source_vertex, whole_map->matches[m.sample].source_vertex);
+    EXPECT_EQ(m.target_vertex, whole_map->matches[m.sample].target_vertex);
+  }
+  EXPECT_EQ(landmarks->d_iso, whole_map->d_iso);
+  EXPECT_EQ(landmarks->confidence.probability, whole_map->confidence.probability);
+  auto e = evaluate_map_on_meshes(p.part, p.whole, pairs_of(*landmarks), &p.part_to_whole);
+  ASSERT_TRUE(e) << e.error().message;
+  EXPECT_EQ(e->frac_err_above_0_1, 0.0) << "D_grd " << e->D_grd;
+}
+
 TEST(PartialMatching, RestartsRunFromTheFinalistsAndTheBestIsKept) {
   // A torus and a shuffled copy: several distinct, equally good maps make every choice ambiguous.
   const TriangleMesh a = torus(1.0, 0.4, 48, 24);
@@ -128,7 +159,10 @@ TEST(PartialMatching, RestartsRunFromTheFinalistsAndTheBestIsKept) {
   auto single = match_meshes(a, b, o);
   ASSERT_TRUE(single);
   EXPECT_EQ(single->restarts.size(), 1u);
-  EXPECT_FALSE(single->confidence.reliable);
+  EXPECT_LE(single->confidence.score, 0.5);
+  bool named = false;
+  for (const auto& reason : single->confidence.reasons) named |= reason.find("no restarts settled it") != std::string::npos;
+  EXPECT_TRUE(named);
 }
 
 }  // namespace

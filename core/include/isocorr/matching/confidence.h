@@ -6,8 +6,8 @@
 // the turning sense of neighbour triples (orientation.h), an ambiguous choice of phi shows as
 // restarts from its finalists that end in different maps of almost equal objective, and a
 // region on the wrong limb raises the distortion far above what correct maps of any pair reach.
-// The thresholds sit between what correct and wrong maps of the benchmark pairs give, with
-// room on both sides (docs/algorithm.md has the measurements).
+// Whether a map is reliable is the calibrated probability of confidence_model.h; the signals
+// below make the score and the reasons, which say what speaks against a map.
 #pragma once
 
 #include <string>
@@ -17,25 +17,23 @@
 
 namespace isocorr {
 
-// A map whose neighbour triples keep their turning sense less often than this is not reliable
-// (correct maps: 0.8 and more; mirrored ones: below 0.5).
-inline constexpr double kReliableOrientation = 0.7;
 // Final D_iso (Eq. 1; each shape by its own diameter, a part and its whole both by the part's)
-// above which a map is not reliable: correct maps of the benchmark pairs stay below 0.04.
-inline constexpr double kReliableDistortion = 0.08;
+// at twice which the distortion factor of the score reaches 0: correct maps of the benchmark
+// pairs stay below 0.04.
+inline constexpr double kHighDistortion = 0.08;
 // A restart (MatchOptions::restarts) whose objective is within kNearObjective of the kept
 // run's and that ends in another map lowers the score the more, the closer it came; within
-// kTiedObjective it is a tie the matcher could not break, and the map is not reliable unless
-// the two agree on at least kRestartAgreement of the matches.
+// kTiedObjective it is a tie the matcher could not break, reported unless the two agree on at
+// least kRestartAgreement of the matches (a part's two runs are held to the same share).
 inline constexpr double kNearObjective = 0.05;
 inline constexpr double kTiedObjective = 0.01;
 inline constexpr double kRestartAgreement = 0.8;
 
-// Fills result.confidence from the result's orientation score, D_iso, restarts and ambiguity.
-// reliable is false when there is evidence of a wrong map: orientation below
-// kReliableOrientation, D_iso above kReliableDistortion, a close restart that disagrees, or an
-// ambiguous choice of phi that no restarts settled. score in [0, 1] multiplies one factor per
-// signal (1: nothing against the map); reasons hold one sentence per factor below 1. O(restarts).
+// Fills result.confidence: probability from confidence_model.h, reliable = probability >=
+// kReliableProbability; score in [0, 1] multiplies one factor per signal (orientation, D_iso,
+// close restarts that disagree, an unsettled ambiguous phi, a part's two runs that disagree;
+// 1: nothing against the map); reasons hold one sentence per factor below 1, led by the
+// probability when the map is not reliable. O(restarts).
 void assess_confidence(MatchResult& result);
 
 }  // namespace isocorr

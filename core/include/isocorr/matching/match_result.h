@@ -61,6 +61,13 @@ struct PartialReport {
   // Samples of the whole (the full shape's own, vertex ids) that no match lies near: the
   // region the part does not cover. Empty unless part != none and the map was completed.
   std::vector<std::uint32_t> uncovered_vertices;
+  // uncovered_vertices' share of the whole's samples (NaN when they were not computed): a right
+  // map leaves about 1 - area_ratio of them uncovered, a folded or misplaced one another share.
+  double uncovered_share = std::numeric_limits<double>::quiet_NaN();
+  // A part is matched twice (Matcher::create): the share of its matches on which the two runs'
+  // final maps agree (within kAgreementRadius of the whole's diameter), whichever was kept;
+  // NaN when there was one run (a complete pair, landmarks).
+  double runs_agreement = std::numeric_limits<double>::quiet_NaN();
 };
 
 // One run of the GA and adaptive sampling among the restarts (MatchOptions::restarts).
@@ -74,8 +81,11 @@ struct RestartRun {
 
 // Whether the result can be relied on (confidence.h), from what the matcher knows.
 struct Confidence {
-  bool reliable = true;
-  double score = 1;                  // in [0, 1]
+  bool reliable = true;              // probability >= kReliableProbability
+  double score = 1;                  // in [0, 1]: the product of the signals' factors (reasons)
+  // Estimated chance that at least 90% of the matches lie within 0.1 of the truth (normalised
+  // geodesic error): the calibrated model of confidence_model.h.
+  double probability = 1;
   std::vector<std::string> reasons;  // one sentence per signal against the map
 };
 

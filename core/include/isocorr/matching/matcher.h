@@ -75,6 +75,9 @@ class Matcher {
   // A part (not for landmarks): a second matcher of the same pair is made beside it, the whole
   // sampled at the part's spacing whatever the area ratio and phi's alternatives joined by
   // anchored hypotheses (anchor_hypotheses.h); run() runs both (about twice the work).
+  // Landmarks of a part (neither shape on a coarse copy): the full match runs on the shapes as
+  // prepared for landmarks (their edge-path distances) and its extremities' matches are
+  // returned, their d_iso and the result's D_iso those of the full map.
   // Sample sets: options.adaptive must be off (adaptive sampling needs meshes).
   static Result<Matcher> create(const PreparedShape& source, const PreparedShape& target, MatchOptions options,
                                 const MatcherSetup& setup = {});
@@ -172,6 +175,11 @@ class Matcher {
   bool swapped_ = false;
   bool anchors_ = false;                   // phi's alternatives include anchored hypotheses
   std::shared_ptr<const Matcher> variant_;  // a part: the same match at the part's spacing
+  // Landmarks of a part: the full match runs and the extremities' final matches are reported
+  // (keep_landmarks), since phi alone is wrong on most parts.
+  bool landmarks_of_full_ = false;
+  // The full result cut down to the source extremities' matches, in extremity order. O(N k).
+  void keep_landmarks(MatchResult& result) const;
   std::shared_ptr<const PreparedShape> whole_;  // the whole re-sampled at the part's spacing
   double resample_seconds_ = 0;
   Partiality caller_partiality_;  // when swapped_: the partiality as the caller's pair has it

@@ -1,0 +1,48 @@
+// The calibrated probability that a match is right: a logistic model of "at least 90% of the
+// matches lie within 0.1 of the truth" on signals the matcher has without ground truth.
+//
+// The signals are the features below, each computed from a MatchResult here and nowhere else
+// (the JSON result carries them, and bench/fit_confidence.py fits the model on the JSON of
+// labelled runs: generated partial pairs and complete pairs that no reported figure comes
+// from, cross-validated by subject). The fitted coefficients live in confidence_model.cpp,
+// nowhere else; docs/algorithm.md (Confidence) says how and on what they were fitted.
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <string_view>
+
+#include "isocorr/matching/match_result.h"
+
+namespace isocorr {
+
+// The model's inputs, in the order of kConfidenceFeatureNames.
+struct ConfidenceFeatures {
+  double log_d_iso = 0;           // log of the final D_iso (floored at 1e-4): a wrong region distorts
+  double orientation = 0.5;       // share of neighbour triples kept; 0.5 when unknown (a mirror flips them)
+  double restart_disagreement = 0;  // 1 - least agreement of a restart within 5% of the kept objective
+  double log_gap = 0;             // log(min(phi's runner-up gap, 1) + 0.001): a symmetric rival of phi
+  double part = 0;                // 1 when one shape is a part of the other
+  double area = 1;                // the part's share of the whole's area (1 for a complete pair)
+  double runs_disagreement = 0;   // a part's two runs: 1 - their agreement (0 with one run)
+  double uncovered = 0;           // a part: share of the whole's samples no match lies near (0 complete)
+
+  std::array<double, 8> values() const {
+    return {log_d_iso, orientation, restart_disagreement, log_gap, part, area, runs_disagreement, uncovered};
+  }
+};
+
+inline constexpr std::array<std::string_view, 8> kConfidenceFeatureNames = {
+    "log_d_iso", "orientation", "restart_disagreement", "log_gap", "part", "area", "runs_disagreement", "uncovered"};
+
+// A map is reliable when its probability is at least this.
+inline constexpr double kReliableProbability = 0.5;
+
+// The features of a finished result (its d_iso, orientation, restarts, runner_up_gap, partial
+// report). O(restarts).
+ConfidenceFeatures confidence_features(const MatchResult& result);
+
+// The model's probability in (0, 1) for these features: 1 / (1 + exp(-(b0 + w . x))). O(1).
+double right_probability(const ConfidenceFeatures& features);
+
+}  // namespace isocorr

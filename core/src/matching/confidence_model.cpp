@@ -1,0 +1,46 @@
+#include "isocorr/matching/confidence_model.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "isocorr/matching/confidence.h"
+
+namespace isocorr {
+namespace {
+
+// Fitted by bench/fit_confidence.py (docs/algorithm.md, Confidence, has the command, the runs
+// and the calibration); raw feature units, in the order of kConfidenceFeatureNames.
+constexpr double kIntercept = -14.1208;
+constexpr std::array<double, 8> kWeights = {-1.9909, 9.9826, 0.2386, 0.5467, 0.8867, 1.5230, -1.3633, -7.7345};
+
+}  // namespace
+
+ConfidenceFeatures confidence_features(const MatchResult& r) {
+  ConfidenceFeatures f;
+  f.log_d_iso = std::log(std::max(r.d_iso, 1e-4));
+  f.orientation = std::isnan(r.orientation_score) ? 0.5 : r.orientation_score;
+  if (r.restarts.size() > 1 && r.kept_restart < r.restarts.size()) {
+    const double kept = r.restarts[r.kept_restart].objective;
+    for (std::size_t k = 0; k < r.restarts.size(); ++k) {
+      const RestartRun& run = r.restarts[k];
+      if (k != r.kept_restart && std::abs(run.objective - kept) <= kNearObjective * std::abs(kept)) {
+        f.restart_disagreement = std::max(f.restart_disagreement, 1 - run.agreement);
+      }
+    }
+  }
+  f.log_gap = std::log(std::min(r.runner_up_gap, 1.0) + 1e-3);  // an infinite gap (no rival) counts as 1
+  f.part = r.partial.part == "none" ? 0.0 : 1.0;
+  f.area = f.part > 0 ? std::min(r.partial.area_ratio, 1.0) : 1.0;
+  f.runs_disagreement = std::isnan(r.partial.runs_agreement) ? 0.0 : 1 - r.partial.runs_agreement;
+  f.uncovered = f.part > 0 && !std::isnan(r.partial.uncovered_share) ? r.partial.uncovered_share : 0.0;
+  return f;
+}
+
+double right_probability(const ConfidenceFeatures& features) {
+  const auto x = features.values();
+  double z = kIntercept;
+  for (std::size_t k = 0; k < x.size(); ++k) z += kWeights[k] * x[k];
+  return 1 / (1 + std::exp(-z));
+}
+
+}  // namespace isocorr
