@@ -3,6 +3,7 @@
 # service (server/) is a thin edge over it, and isocorr_jobs_tests builds and tests it alone.
 add_library(isocorr_jobs STATIC
   src/event_log.cpp
+  src/fair_share.cpp
   src/job.cpp
   src/job_conversion.cpp
   src/job_execution.cpp

@@ -59,6 +59,7 @@ endif()
 
 # The job layer alone: the manager, the stores and the cache, used directly, linking no gRPC.
 add_executable(isocorr_jobs_tests jobs/job_manager_test.cpp jobs/job_store_test.cpp jobs/mesh_store_test.cpp
+                                  jobs/fair_share_test.cpp
                                   jobs/request_corpus_test.cpp)
 target_link_libraries(isocorr_jobs_tests PRIVATE isocorr::jobs GTest::gtest_main isocorr_warnings)
 target_include_directories(isocorr_jobs_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core)  # test_pairs.h

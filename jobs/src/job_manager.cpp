@@ -74,13 +74,15 @@ void JobManager::recover(std::vector<std::string>* log) {
     record->snapshot = std::move(s.job);
     record->spec = record->snapshot.spec;
     next_order_ = std::max(next_order_, s.order + 1);
+    record->quota_key = s.client.empty() ? client_quota_key(record->snapshot.owner) : s.client;
+    record->fair = s.fair;
     if (record->finished()) {
       record->events.push_back({1, unix_now(), FinishedEvent{record->snapshot}});
       finished_order_.push_back(record->snapshot.id);
     } else {
       // Queued or interrupted while running: from scratch, in the old order and priority.
-      record->quota_key = client_quota_key(record->snapshot.owner);
       ++active_per_client_[record->quota_key];
+      fair_.restore(record->spec->priority, record->quota_key, record->fair);
       record->snapshot.state = JobState::kQueued;
       record->snapshot.started_unix = 0;
       record->snapshot.result.reset();
@@ -88,7 +90,7 @@ void JobManager::recover(std::vector<std::string>* log) {
         const double left = record->snapshot.submitted_unix + record->spec->deadline_seconds - unix_now();
         record->cancel.set_deadline(deadline_after(std::max(0.0, left)));
       }
-      queue_.emplace(std::make_pair(-record->spec->priority, record->order), record);
+      queue_.emplace(queue_key(*record), record);
       record->events.push_back({1, unix_now(), QueuedEvent{static_cast<std::uint32_t>(queue_.size() - 1)}});
     }
     jobs_.emplace(record->snapshot.id, record);
@@ -188,6 +190,9 @@ Result<JobSnapshot> JobManager::admit(JobSpec spec, std::pair<std::string, std::
     ++active_per_client_[record->quota_key];
     ++committing_;
     record->order = next_order_++;
+    const auto weight = options_.share_weights.find(record->quota_key);
+    record->fair = fair_.admit(spec.priority, record->quota_key,
+                               weight == options_.share_weights.end() ? kDefaultShareWeight : weight->second);
   }
   char id[96];
   std::snprintf(id, sizeof id, "%s-%08llx", options_.server_id.c_str(), static_cast<unsigned long long>(record->order));
@@ -204,7 +209,7 @@ Result<JobSnapshot> JobManager::admit(JobSpec spec, std::pair<std::string, std::
   // Watched from before it can run (the record is not shared yet).
   if (watch) *watch = std::make_unique<JobWatch>(record);
   // Committed before the id is returned: a crash from here on loses nothing.
-  const Status saved = store_.save(record->order, job);
+  const Status saved = store_.save({record->order, job, record->quota_key, record->fair});
   std::optional<Error> refused;
   std::uint32_t position = 0;
   JobSnapshot accepted;  // as queued (a worker may take it the moment the lock goes)
@@ -220,8 +225,9 @@ Result<JobSnapshot> JobManager::admit(JobSpec spec, std::pair<std::string, std::
       if (auto it = active_per_client_.find(record->quota_key); it != active_per_client_.end() && --it->second == 0) {
         active_per_client_.erase(it);
       }
+      fair_.ended(record->spec->priority, record->quota_key, record->fair);
     } else {
-      queue_.emplace(std::make_pair(-record->spec->priority, record->order), record);
+      queue_.emplace(queue_key(*record), record);
       jobs_.emplace(job.id, record);
       position = position_of(*record);
       const std::lock_guard<std::mutex> job_lock(record->mutex);
@@ -239,6 +245,10 @@ Result<JobSnapshot> JobManager::admit(JobSpec spec, std::pair<std::string, std::
   spdlog::info("job {} queued at position {} (priority {}, {} samples): {} -> {}", accepted.id, position,
                record->spec->priority, record->spec->options.samples, descriptions.first, descriptions.second);
   return accepted;
+}
+
+JobManager::QueueKey JobManager::queue_key(const JobRecord& record) {
+  return {-record.spec->priority, record.fair.start, record.order};
 }
 
 std::uint32_t JobManager::position_of(const JobRecord& record) const {
@@ -327,7 +337,7 @@ Result<std::unique_ptr<JobWatch>> JobManager::watch(const std::string& job_id, c
 
 void JobManager::finish(JobRecord& record, JobState state, const std::optional<Error>& error,
                         std::optional<MatchResult> result, bool geodesics_cached, bool persist) {
-  JobSnapshot saved;
+  StoredJob saved;
   std::string id;
   std::vector<std::function<void()>> wake;
   {
@@ -349,12 +359,12 @@ void JobManager::finish(JobRecord& record, JobState state, const std::optional<E
     }
     wake = append_locked(record, FinishedEvent{job});
     if (record.watchers == 0) compact_locked(record);
-    if (persist) saved = job;
+    if (persist) saved = {record.order, job, record.quota_key, record.fair};
   }
   call_all(wake);
   // The database is written outside the job's lock: watchers are woken first.
   if (persist) {
-    if (Status s = store_.save(record.order, saved); !s) spdlog::error("job {}: {}", saved.id, s.error().message);
+    if (Status s = store_.save(saved); !s) spdlog::error("job {}: {}", saved.job.id, s.error().message);
   }
   if (metrics_) {
     metrics_->job_finished(state == JobState::kSucceeded ? "succeeded"
@@ -365,6 +375,7 @@ void JobManager::finish(JobRecord& record, JobState state, const std::optional<E
   if (auto it = active_per_client_.find(record.quota_key); it != active_per_client_.end() && it->second > 0) {
     if (--it->second == 0) active_per_client_.erase(it);
   }
+  fair_.ended(record.spec->priority, record.quota_key, record.fair);
   finished_order_.push_back(id);
   forget_old_jobs();
 }
@@ -385,6 +396,7 @@ void JobManager::worker_loop() {
       if (queue_.empty()) return;  // stopping and nothing left
       record = queue_.begin()->second;
       queue_.erase(queue_.begin());
+      fair_.started(record->spec->priority, record->fair);
       running_.insert(record);
     }
     run(record);
@@ -466,7 +478,13 @@ LiveCounts JobManager::live_counts() const {
   LiveCounts out;
   {
     const std::lock_guard<std::mutex> lock(mutex_);
-    for (const auto& [key, record] : queue_) ++out.queued_by_priority[-key.first];
+    const double now = unix_now();
+    for (const auto& [key, record] : queue_) {
+      ++out.queued_by_priority[-std::get<0>(key)];
+      ++out.queued_by_client[record->quota_key];
+      const std::lock_guard<std::mutex> job_lock(record->mutex);
+      out.oldest_queued_seconds = std::max(out.oldest_queued_seconds, now - record->snapshot.submitted_unix);
+    }
     out.running = running_.size();
   }
   out.cache = cache_.stats();

@@ -59,6 +59,23 @@ Result<std::unique_ptr<SqliteJobStore>> SqliteJobStore::open(const std::filesyst
                           "CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL)"}) {
     if (Status s = store->exec(sql); !s) return invalid_argument(name + ": " + s.error().message);
   }
+  // Databases of daemons before fair shares lack the client and its tags: added, with defaults
+  // that put their jobs in submission order (start tag 0 for all, then ord).
+  bool has_client = false;
+  {
+    Statement columns(store->db_, "PRAGMA table_info(jobs)");
+    while (columns.ok() && sqlite3_step(columns.get()) == SQLITE_ROW) {
+      const auto* column = reinterpret_cast<const char*>(sqlite3_column_text(columns.get(), 1));
+      if (column && std::string(column) == "client") has_client = true;
+    }
+  }
+  if (!has_client) {
+    for (const char* sql : {"ALTER TABLE jobs ADD COLUMN client TEXT NOT NULL DEFAULT ''",
+                            "ALTER TABLE jobs ADD COLUMN start_tag REAL NOT NULL DEFAULT 0",
+                            "ALTER TABLE jobs ADD COLUMN finish_tag REAL NOT NULL DEFAULT 0"}) {
+      if (Status s = store->exec(sql); !s) return invalid_argument(name + ": " + s.error().message);
+    }
+  }
   return store;
 }
 
@@ -76,20 +93,26 @@ Status SqliteJobStore::exec(const char* sql) {
   return Ok{};
 }
 
-Status SqliteJobStore::save(std::uint64_t order, const JobSnapshot& snapshot) {
+Status SqliteJobStore::save(const StoredJob& stored) {
   if (!db_) return Ok{};
+  const JobSnapshot& snapshot = stored.job;
   const v1::Job job = to_proto(snapshot);
   const std::string job_bytes = job.SerializeAsString();
   const std::string request_bytes = snapshot.spec ? to_proto(*snapshot.spec).SerializeAsString() : std::string();
   const std::lock_guard<std::mutex> lock(mutex_);
-  Statement st(db_, "INSERT OR REPLACE INTO jobs (id, ord, state, finished, job, request) VALUES (?, ?, ?, ?, ?, ?)");
+  Statement st(db_,
+               "INSERT OR REPLACE INTO jobs (id, ord, state, finished, job, request, client, start_tag, finish_tag) "
+               "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?)");
   if (!st.ok()) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
   sqlite3_bind_text(st.get(), 1, job.job_id().c_str(), -1, SQLITE_TRANSIENT);
-  sqlite3_bind_int64(st.get(), 2, static_cast<sqlite3_int64>(order));
+  sqlite3_bind_int64(st.get(), 2, static_cast<sqlite3_int64>(stored.order));
   sqlite3_bind_int(st.get(), 3, static_cast<int>(job.state()));
   sqlite3_bind_double(st.get(), 4, job.finished_unix());
   sqlite3_bind_blob(st.get(), 5, job_bytes.data(), static_cast<int>(job_bytes.size()), SQLITE_TRANSIENT);
   sqlite3_bind_blob(st.get(), 6, request_bytes.data(), static_cast<int>(request_bytes.size()), SQLITE_TRANSIENT);
+  sqlite3_bind_text(st.get(), 7, stored.client.c_str(), -1, SQLITE_TRANSIENT);
+  sqlite3_bind_double(st.get(), 8, stored.fair.start);
+  sqlite3_bind_double(st.get(), 9, stored.fair.finish);
   if (sqlite3_step(st.get()) != SQLITE_DONE) {
     return Error{ErrorCode::kIo, path_.string() + ": cannot store job " + job.job_id() + ": " + sqlite3_errmsg(db_)};
   }
@@ -102,7 +125,7 @@ Result<std::vector<StoredJob>> SqliteJobStore::load_all(std::vector<std::string>
   const std::lock_guard<std::mutex> lock(mutex_);
   std::vector<std::string> bad;
   {
-    Statement st(db_, "SELECT id, ord, job, request FROM jobs ORDER BY ord");
+    Statement st(db_, "SELECT id, ord, job, request, client, start_tag, finish_tag FROM jobs ORDER BY ord");
     if (!st.ok()) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
     int rc = 0;
     while ((rc = sqlite3_step(st.get())) == SQLITE_ROW) {
@@ -124,7 +147,9 @@ Result<std::vector<StoredJob>> SqliteJobStore::load_all(std::vector<std::string>
         bad.emplace_back(id ? id : "?");
         continue;
       }
-      out.push_back({order, std::move(*snapshot)});
+      const auto* client = reinterpret_cast<const char*>(sqlite3_column_text(st.get(), 4));
+      out.push_back({order, std::move(*snapshot), client ? client : "",
+                     {sqlite3_column_double(st.get(), 5), sqlite3_column_double(st.get(), 6)}});
     }
     if (rc != SQLITE_DONE) return Error{ErrorCode::kIo, path_.string() + ": " + sqlite3_errmsg(db_)};
   }

@@ -116,7 +116,7 @@ void add_flags(CLI::App& app, DaemonArgs& a) {
   app.add_option("--tls-cert", a.tls_cert, "Server certificate (PEM): serve TLS");
   app.add_option("--tls-key", a.tls_key, "Server private key (PEM)");
   app.add_option("--tls-client-ca", a.tls_client_ca, "CA (PEM) that client certificates must chain to: mutual TLS");
-  app.add_option("--tokens", a.tokens_file, "File of 'NAME TOKEN' lines: every isocorr.v1 call needs a token (health and reflection do not)");
+  app.add_option("--tokens", a.tokens_file, "File of 'NAME TOKEN [WEIGHT]' lines: every isocorr.v1 call needs a token (health and reflection do not); WEIGHT (default 1): the client's fair share of the workers within a priority");
   app.add_option("--metrics-listen", a.metrics_listen,
                  "Serve Prometheus metrics over HTTP at HOST:PORT/metrics (port 0 picks a free one)");
   app.add_option("--metrics-port-file", a.metrics_port_file, "Write the metrics port here, alone on a line");
@@ -279,10 +279,15 @@ int main(int argc, char** argv) {
   ServerMetrics* counted = a.metrics_listen.empty() ? nullptr : &metrics;
   auto tokens = load_tokens(a);
   if (!tokens) return cannot_start(tokens.error());
+  std::map<std::string, double> share_weights;
+  if (*tokens) {
+    for (const auto& [name, weight] : (*tokens)->weights()) share_weights[client_quota_key(name)] = weight;
+  }
   JobManager jobs(meshes, cache, **store,
                   {.workers = a.workers, .queue_size = a.queue_size, .max_samples = a.max_samples,
                    .max_jobs_per_client = a.max_jobs_per_client, .max_job_bytes = a.max_job_memory_mb << 20,
-                   .server_id = a.server_id, .metrics = counted, .start_workers = false},
+                   .server_id = a.server_id, .share_weights = std::move(share_weights), .metrics = counted,
+                   .start_workers = false},
                   &recovery);
   for (const auto& line : recovery) spdlog::info("{}", line);
   // Scrapes read `jobs`: the HTTP server stops before `jobs` goes, whichever way main returns.

@@ -84,6 +84,15 @@ ServerMetrics::ServerMetrics()
                          .Name("isocorr_cache_entries")
                          .Help("Prepared shapes in the cache")
                          .Register(*registry_)
+                         .Add({})),
+      client_queue_depth_(prometheus::BuildGauge()
+                              .Name("isocorr_client_queue_depth")
+                              .Help("Jobs waiting, by client (client:TOKEN_NAME, or peer:HOST without tokens)")
+                              .Register(*registry_)),
+      oldest_queued_(prometheus::BuildGauge()
+                         .Name("isocorr_oldest_queued_seconds")
+                         .Help("Age of the job that has waited longest (0: none waits)")
+                         .Register(*registry_)
                          .Add({})) {
   for (const char* state : {"succeeded", "failed", "cancelled"}) finished_.Add({{"state", state}});
   queue_gauges_[0] = &queue_depth_.Add({{"priority", "0"}});  // the default priority, listed from the start
@@ -121,6 +130,13 @@ void ServerMetrics::refresh() {
     if (!gauge) gauge = &queue_depth_.Add({{"priority", std::to_string(priority)}});
     gauge->Set(static_cast<double>(count));
   }
+  for (auto& [client, gauge] : client_gauges_) gauge->Set(0);  // clients with nothing waiting now
+  for (const auto& [client, count] : now.queued_by_client) {
+    auto& gauge = client_gauges_[client];
+    if (!gauge) gauge = &client_queue_depth_.Add({{"client", client}});
+    gauge->Set(static_cast<double>(count));
+  }
+  oldest_queued_.Set(now.oldest_queued_seconds);
   running_.Set(static_cast<double>(now.running));
   // The cache counts since start; the counters move by what changed since the last scrape.
   if (now.cache.hits > last_cache_.hits) cache_hits_.Increment(static_cast<double>(now.cache.hits - last_cache_.hits));

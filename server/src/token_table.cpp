@@ -2,6 +2,7 @@
 
 #include <openssl/crypto.h>
 
+#include <cstdlib>
 #include <fstream>
 #include <set>
 #include <sstream>
@@ -17,10 +18,20 @@ Result<TokenTable> TokenTable::load(const std::filesystem::path& path) {
   for (std::size_t number = 1; std::getline(in, line); ++number) {
     if (const auto hash = line.find('#'); hash != std::string::npos) line.erase(hash);
     std::istringstream words(line);
-    std::string name, token, extra;
+    std::string name, token, weight, extra;
     if (!(words >> name)) continue;
     const std::string at = path.string() + ":" + std::to_string(number);
-    if (!(words >> token) || (words >> extra)) return invalid_argument(at + ": expected 'NAME TOKEN'");
+    if (!(words >> token) || ((words >> weight) && (words >> extra))) {
+      return invalid_argument(at + ": expected 'NAME TOKEN' or 'NAME TOKEN WEIGHT'");
+    }
+    if (!weight.empty()) {
+      char* end = nullptr;
+      const double w = std::strtod(weight.c_str(), &end);
+      if (end != weight.c_str() + weight.size() || !(w >= 0.01 && w <= 1000)) {
+        return invalid_argument(at + ": the weight '" + weight.substr(0, 32) + "' is not a number from 0.01 to 1000");
+      }
+      table.weights_[name] = w;
+    }
     if (name.size() > 64 || name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789_.-") !=
                                 std::string::npos) {
       return invalid_argument(at + ": client names are letters, digits, '_', '.', '-' (at most 64)");

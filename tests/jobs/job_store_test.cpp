@@ -71,7 +71,7 @@ TEST(JobStore, OrdersAreNotReusedAfterRetentionForgetsEveryJob) {
     job.spec = std::make_shared<const JobSpec>();
     job.state = JobState::kSucceeded;
     job.finished_unix = 1.0;  // long ago
-    ASSERT_TRUE((*store)->save(order, job));
+    ASSERT_TRUE((*store)->save({order, job, "client:a", {}}));
   }
   EXPECT_EQ(*(*store)->next_order(), 4u);
   auto dropped = (*store)->apply_retention(3600, 1 << 20);

@@ -1,4 +1,5 @@
-// The daemon's jobs: a bounded priority queue (higher priority first, FIFO within one), a pool
+// The daemon's jobs: a bounded priority queue (higher priority first, clients in turn within one:
+// fair_share.h), a pool
 // of worker threads that run them (never gRPC's threads), each job's event log that watchers
 // replay and follow, cancellation and deadlines, per-client quotas and recovery from the job
 // store (JobStore). Plain C++ types throughout (job.h): the gRPC service converts at its edge, so
@@ -19,9 +20,11 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "isocorr/jobs/event_log.h"
+#include "isocorr/jobs/fair_share.h"
 #include "isocorr/jobs/job.h"
 #include "isocorr/jobs/job_metrics.h"
 #include "isocorr/jobs/job_record.h"
@@ -44,6 +47,10 @@ struct JobManagerOptions {
   // Prefix of job ids, unique among the servers a client uses; "": the store's own id
   // (JobStore::server_id: random at first start, then kept with the jobs).
   std::string server_id;
+  // Fair-share weights by client (quota key: client_quota_key(NAME), or "peer:HOST"); a client
+  // not named here has kDefaultShareWeight. A client of weight 2 is served twice as often as one
+  // of weight 1 while both have jobs waiting at the same priority.
+  std::map<std::string, double> share_weights;
   JobMetrics* metrics = nullptr;      // counts finished jobs, phase times, generations; null: none
   // false: the workers (and so recovered jobs) wait for start() — the daemon first checks that
   // it can listen, with its TLS files and tokens.
@@ -140,8 +147,11 @@ class JobManager {
   // Guards every member below. Lock order: mutex_, then a record's mutex.
   mutable std::mutex mutex_;
   std::condition_variable work_;      // notified under mutex_: a job queued, one ended, stopping
-  // Queue order: (-priority, order) -> job.
-  std::map<std::pair<std::int64_t, std::uint64_t>, std::shared_ptr<JobRecord>> queue_;
+  // Queue order: (-priority, fair start tag, order) -> job.
+  using QueueKey = std::tuple<std::int64_t, double, std::uint64_t>;
+  static QueueKey queue_key(const JobRecord& record);
+  std::map<QueueKey, std::shared_ptr<JobRecord>> queue_;
+  FairShare fair_;                    // the virtual times and the active clients' finish tags
   std::map<std::string, std::shared_ptr<JobRecord>> jobs_;
   std::deque<std::string> finished_order_;
   std::set<std::shared_ptr<JobRecord>> running_;

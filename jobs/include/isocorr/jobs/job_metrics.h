@@ -22,9 +22,12 @@ class JobMetrics {
   virtual void generation() = 0;  // one generation of the GA over all samples
 };
 
-// The job layer's state now: queue depth by priority, running jobs, cache statistics.
+// The job layer's state now: queue depth by priority and by client, the oldest queued job's age,
+// running jobs, cache statistics.
 struct LiveCounts {
   std::map<std::int64_t, std::size_t> queued_by_priority;
+  std::map<std::string, std::size_t> queued_by_client;  // by quota key ("client:NAME", "peer:HOST")
+  double oldest_queued_seconds = 0;                     // 0: nothing queued
   std::size_t running = 0;
   CacheStats cache;
 };

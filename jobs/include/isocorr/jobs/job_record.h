@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "isocorr/jobs/fair_share.h"
 #include "isocorr/jobs/job.h"
 #include "isocorr/util/progress.h"
 
@@ -26,7 +27,8 @@ struct JobRecord {
   // Set before the record is shared, then read only:
   std::shared_ptr<const JobSpec> spec;  // snapshot.spec: what was asked (mesh ids, never inline bytes)
   std::uint64_t order = 0;           // submission order
-  std::string quota_key;             // whose max_jobs_per_client it counts against
+  std::string quota_key;             // whose max_jobs_per_client and fair share it counts against
+  FairTag fair;                      // its place within its priority (fair_share.h)
   // Thread-safe by themselves:
   CancelToken cancel;
   std::atomic<bool> cancelled_by_client{false};

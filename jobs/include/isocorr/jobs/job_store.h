@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "isocorr/jobs/fair_share.h"
 #include "isocorr/jobs/job.h"
 #include "isocorr/util/status.h"
 
@@ -18,14 +19,18 @@ namespace isocorr::jobs {
 struct StoredJob {
   std::uint64_t order = 0;  // submission order
   JobSnapshot job;          // as last saved (state, timestamps, result or error; its spec)
+  // Whose share it counts against (the JobManager's quota key: "client:NAME", "peer:HOST"; ""
+  // for a job stored before clients were kept) and its place in the fair order (fair_share.h).
+  std::string client;
+  FairTag fair;
 };
 
 class JobStore {
  public:
   virtual ~JobStore() = default;
 
-  // Inserts or replaces a job; durable when this returns. kIo when the store refuses.
-  virtual Status save(std::uint64_t order, const JobSnapshot& job) = 0;
+  // Inserts or replaces a job (by job.job.id); durable when this returns. kIo when the store refuses.
+  virtual Status save(const StoredJob& job) = 0;
   // Forgets a job (one that was saved but then not accepted). kIo when the store refuses.
   virtual Status remove(const std::string& job_id) = 0;
   // Every stored job, in submission order. Entries that do not parse are skipped and named in

@@ -28,7 +28,7 @@ class SqliteJobStore final : public JobStore {
   SqliteJobStore& operator=(const SqliteJobStore&) = delete;
 
   // Durable when it returns: WAL with synchronous=NORMAL survives a process crash.
-  Status save(std::uint64_t order, const JobSnapshot& job) override;
+  Status save(const StoredJob& job) override;
   Status remove(const std::string& job_id) override;
   Result<std::vector<StoredJob>> load_all(std::vector<std::string>* skipped) override;
   Result<std::size_t> apply_retention(double max_age_seconds, std::uint64_t max_bytes) override;

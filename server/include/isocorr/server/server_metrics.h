@@ -66,6 +66,9 @@ class ServerMetrics final : public jobs::JobMetrics {
   prometheus::Gauge& cache_bytes_;
   prometheus::Gauge& cache_entries_;
   std::map<std::int64_t, prometheus::Gauge*> queue_gauges_;
+  prometheus::Family<prometheus::Gauge>& client_queue_depth_;
+  std::map<std::string, prometheus::Gauge*> client_gauges_;
+  prometheus::Gauge& oldest_queued_;
   CacheStats last_cache_;
 };
 
