@@ -67,6 +67,7 @@ if(ISOCORR_BUILD_SERVER)
   find_package(spdlog CONFIG REQUIRED)
   find_package(OpenSSL REQUIRED)
   find_package(SQLite3 REQUIRED)
+  find_package(PostgreSQL REQUIRED)  # libpq (Debian's libpq-dev): the shared-queue job store
   if(ISOCORR_WITH_GRPC)
     find_package(gRPC CONFIG REQUIRED)
     find_package(prometheus-cpp CONFIG REQUIRED)

@@ -10,10 +10,13 @@ add_library(isocorr_jobs STATIC
   src/job_manager.cpp
   src/job_store.cpp
   src/mesh_store.cpp
+  src/pg_connection.cpp
+  src/postgres_job_store.cpp
   src/shape_cache.cpp
   src/sqlite_job_store.cpp
 )
 add_library(isocorr::jobs ALIAS isocorr_jobs)
 target_include_directories(isocorr_jobs PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(isocorr_jobs PUBLIC isocorr::core isocorr::schema
+                                   PUBLIC PostgreSQL::PostgreSQL
                                    PRIVATE SQLite::SQLite3 OpenSSL::Crypto spdlog::spdlog isocorr_warnings)

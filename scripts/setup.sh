@@ -10,6 +10,7 @@ packages=(
   libcli11-dev nlohmann-json3-dev libspdlog-dev libfmt-dev
   libgrpc++-dev libprotobuf-dev protobuf-compiler protobuf-compiler-grpc
   libsqlite3-dev libssl-dev openssl libpng-dev prometheus-cpp-dev curl
+  libpq-dev postgresql
   python3 python3-numpy python3-scipy python3-yaml python3-grpcio python3-protobuf
 )
 

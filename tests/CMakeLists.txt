@@ -59,7 +59,7 @@ endif()
 
 # The job layer alone: the manager, the stores and the cache, used directly, linking no gRPC.
 add_executable(isocorr_jobs_tests jobs/job_manager_test.cpp jobs/job_store_test.cpp jobs/mesh_store_test.cpp
-                                  jobs/fair_share_test.cpp
+                                  jobs/fair_share_test.cpp jobs/shared_stores_test.cpp
                                   jobs/request_corpus_test.cpp)
 target_link_libraries(isocorr_jobs_tests PRIVATE isocorr::jobs GTest::gtest_main isocorr_warnings)
 target_include_directories(isocorr_jobs_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core)  # test_pairs.h
@@ -104,6 +104,13 @@ isocorr_process_test(isocorr_security_tests server/security_test.cpp)
 isocorr_process_test(isocorr_several_servers_tests server/several_servers_test.cpp)
 isocorr_process_test(isocorr_metrics_tests server/metrics_test.cpp)
 isocorr_process_test(isocorr_upload_tests server/upload_test.cpp)
+
+# Three daemons on one PostgreSQL ($ISOCORR_TEST_DATABASE, from scripts/test.sh): one killed
+# while it runs a job, the others finish every job once, with the local match's pairs.
+add_test(NAME SharedQueue.ThreeDaemonsOneKilledEveryJobFinishesOnce
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/server/shared_queue_test.py
+                 --isocorrd $<TARGET_FILE:isocorrd> --isocorr $<TARGET_FILE:isocorr>)
+set_tests_properties(SharedQueue.ThreeDaemonsOneKilledEveryJobFinishesOnce PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 
 # The schema's conversions and the service's error mapping, used directly.
 add_executable(isocorr_server_unit_tests server/options_conversion_test.cpp server/result_conversion_test.cpp

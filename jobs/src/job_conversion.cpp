@@ -240,6 +240,61 @@ v1::JobEvent to_proto(const JobEvent& event, const std::string& job_id) {
   return e;
 }
 
+Result<JobEvent> from_proto(const v1::JobEvent& e, std::shared_ptr<const JobSpec> spec) {
+  JobEvent out;
+  out.sequence = e.sequence();
+  out.time_unix = e.time_unix();
+  switch (e.event_case()) {
+    case v1::JobEvent::kQueued: out.body = QueuedEvent{e.queued().position()}; break;
+    case v1::JobEvent::kPhaseStarted: out.body = PhaseStartedEvent{from_proto(e.phase_started().phase())}; break;
+    case v1::JobEvent::kPhaseFinished:
+      out.body = PhaseFinishedEvent{from_proto(e.phase_finished().phase()), e.phase_finished().seconds(),
+                                    e.phase_finished().cached()};
+      break;
+    case v1::JobEvent::kGeneration: {
+      const auto& g = e.generation();
+      GenerationEvent body;
+      body.phase = from_proto(g.phase());
+      body.stats.generation = g.generation();
+      body.stats.best_fitness = g.best_fitness();
+      body.stats.best_d_iso = g.best_d_iso();
+      body.stats.mean_fitness = g.mean_fitness();
+      body.stats.elapsed_seconds = g.elapsed_seconds();
+      out.body = body;
+      break;
+    }
+    case v1::JobEvent::kAdaptiveIteration: {
+      const auto& a = e.adaptive_iteration();
+      out.body = AdaptiveSamplingStats{a.iteration(), a.moved(), a.energy(), a.d_iso(), a.elapsed_seconds()};
+      break;
+    }
+    case v1::JobEvent::kBijectionChosen: {
+      const auto& b = e.bijection_chosen();
+      out.body = BijectionChoiceStats{b.extremity_matches(), b.alternatives(), b.finalists(), b.chosen(),
+                                      b.orientation(),       b.runner_up_gap(), b.ambiguous()};
+      break;
+    }
+    case v1::JobEvent::kFinished: {
+      auto job = from_proto(e.finished(), std::move(spec));
+      if (!job) return job.error();
+      out.body = FinishedEvent{std::move(*job)};
+      break;
+    }
+    default: return invalid_argument("a stored job event of no known kind");
+  }
+  return out;
+}
+
+Phase from_proto(v1::Phase phase) {
+  switch (phase) {
+    case v1::PHASE_GEODESICS: return Phase::kGeodesics;
+    case v1::PHASE_INITIAL_BIJECTION: return Phase::kInitialBijection;
+    case v1::PHASE_GENETIC_ALGORITHM: return Phase::kGeneticAlgorithm;
+    case v1::PHASE_ADAPTIVE_SAMPLING: return Phase::kAdaptiveSampling;
+    default: return Phase::kLoading;
+  }
+}
+
 Result<MeshFormat> to_mesh_format(v1::MeshFormat format) {
   switch (format) {
     case v1::MESH_FORMAT_OFF: return MeshFormat::kOff;

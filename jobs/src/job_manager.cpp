@@ -37,9 +37,19 @@ JobManager::JobManager(MeshStore& meshes, ShapeCache& cache, JobStore& store, Jo
       cache_(cache),
       store_(store),
       options_(with_server_id(std::move(options), store)),
-      metrics_(options_.metrics) {
-  if (auto next = store_.next_order()) next_order_ = *next;
-  recover(recovered_log);
+      metrics_(options_.metrics),
+      shared_(store.shared_queue()) {
+  if (shared_) {
+    // The database is the queue: nothing to take up here; a dead daemon's jobs come back to the
+    // queue when their leases lapse. Leases name this process, not the server id (two daemons
+    // may share one).
+    worker_id_ = options_.server_id + "/" + random_server_id().substr(8);
+    // Watchers here follow other daemons' jobs from now on, with or without workers.
+    start_following();
+  } else {
+    if (auto next = store_.next_order()) next_order_ = *next;
+    recover(recovered_log);
+  }
   if (options_.start_workers) start();
 }
 
@@ -47,13 +57,45 @@ void JobManager::start() {
   const std::lock_guard<std::mutex> lock(mutex_);
   if (!workers_.empty() || stopping_) return;
   const unsigned n = options_.workers == 0 ? default_thread_count() : options_.workers;
-  for (unsigned i = 0; i < n; ++i) workers_.emplace_back([this] { worker_loop(); });
+  for (unsigned i = 0; i < n; ++i) workers_.emplace_back([this] { shared_ ? shared_worker_loop() : worker_loop(); });
+}
+
+void JobManager::start_following() {
+  {
+    lease_thread_ = std::thread([this] { lease_loop(); });
+    if (options_.notifications) {
+      shared_->start_notifications(
+          [this] {
+            {
+              const std::lock_guard<std::mutex> woken(mutex_);
+              ++wake_generation_;
+            }
+            work_.notify_all();
+          },
+          [this](const std::string& job_id) {
+            {
+              const std::lock_guard<std::mutex> woken(mutex_);
+              events_due_.insert(job_id);
+            }
+            lease_wake_.notify_all();
+          });
+    }
+  }
 }
 
 JobManager::~JobManager() {
   shutdown(std::chrono::milliseconds(0));
   for (auto& w : workers_) {
     if (w.joinable()) w.join();
+  }
+  if (shared_) {
+    shared_->stop_notifications();
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      lease_stopping_ = true;
+    }
+    lease_wake_.notify_all();
+    if (lease_thread_.joinable()) lease_thread_.join();
   }
 }
 
@@ -170,6 +212,7 @@ Result<std::pair<std::string, std::string>> JobManager::validate(JobSpec& spec, 
 Result<JobSnapshot> JobManager::admit(JobSpec spec, std::pair<std::string, std::string> descriptions,
                                       const std::string& owner, const std::string& quota_key,
                                       std::unique_ptr<JobWatch>* watch) {
+  if (shared_) return admit_shared(std::move(spec), std::move(descriptions), owner, quota_key, watch);
   auto record = std::make_shared<JobRecord>();
   record->quota_key = quota_key.empty() ? client_quota_key(owner) : quota_key;
   {
@@ -267,6 +310,7 @@ Result<std::shared_ptr<JobRecord>> JobManager::find(const std::string& job_id, c
     auto it = jobs_.find(job_id);
     if (it != jobs_.end()) record = it->second;
   }
+  if (!record && shared_) record = load_remote(job_id);
   // Another client's job is as unknown as a job that never was: ids reveal nothing.
   bool visible = false;
   if (record) {
@@ -281,7 +325,10 @@ Result<JobSnapshot> JobManager::get(const std::string& job_id, const std::string
   auto record = find(job_id, owner);
   if (!record) return record.error();
   std::uint32_t position = 0;
-  {
+  if (shared_) {
+    sync_remote(*record);
+    if (auto p = shared_->queue_position(job_id)) position = *p;
+  } else {
     const std::lock_guard<std::mutex> lock(mutex_);
     position = position_of(**record);
   }
@@ -292,6 +339,12 @@ Result<JobSnapshot> JobManager::get(const std::string& job_id, const std::string
 }
 
 std::vector<JobSnapshot> JobManager::list(std::size_t limit, const std::string& owner) const {
+  if (shared_) {
+    auto listed = shared_->list(limit, owner);
+    if (listed) return std::move(*listed);
+    spdlog::error("cannot list jobs: {}", listed.error().message);
+    return {};
+  }
   std::vector<std::shared_ptr<JobRecord>> records;
   {
     const std::lock_guard<std::mutex> lock(mutex_);
@@ -312,6 +365,36 @@ std::vector<JobSnapshot> JobManager::list(std::size_t limit, const std::string& 
 Result<JobSnapshot> JobManager::cancel(const std::string& job_id, const std::string& owner) {
   auto record = find(job_id, owner);
   if (!record) return record.error();
+  if (shared_) {
+    bool here = false;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      here = running_.count(*record) > 0;
+    }
+    if (here) {
+      // Its run ends cancelled and records that (finish_shared).
+      (*record)->cancelled_by_client = true;
+      (*record)->cancel.cancel();
+      return get(job_id, owner);
+    }
+    StoredJob cancelled{(*record)->order, {}, (*record)->quota_key, (*record)->fair};
+    {
+      const std::lock_guard<std::mutex> lock((*record)->mutex);
+      if ((*record)->finished()) return get(job_id, owner);
+      cancelled.job = (*record)->snapshot;
+    }
+    cancelled.job.state = JobState::kCancelled;
+    cancelled.job.finished_unix = unix_now();
+    cancelled.job.error = Error{ErrorCode::kCancelled, "cancelled while queued"};
+    auto took = shared_->finish_queued(cancelled);
+    if (!took) return took.error();
+    // Running on another daemon: its worker sees the request when it renews its lease.
+    if (!*took) {
+      auto asked = shared_->request_cancel(job_id);
+      if (!asked) return asked.error();
+    }
+    return get(job_id, owner);
+  }
   bool was_queued = false;
   {
     const std::lock_guard<std::mutex> lock(mutex_);
@@ -337,6 +420,23 @@ Result<std::unique_ptr<JobWatch>> JobManager::watch(const std::string& job_id, c
 
 void JobManager::finish(JobRecord& record, JobState state, const std::optional<Error>& error,
                         std::optional<MatchResult> result, bool geodesics_cached, bool persist) {
+  if (shared_ && persist) {
+    // Recorded in the database first: when another worker holds the job now, this run's end is
+    // not the job's, and nothing of it is shown here.
+    JobSnapshot final_state;
+    {
+      const std::lock_guard<std::mutex> lock(record.mutex);
+      if (record.finished()) return;
+      final_state = record.snapshot;
+    }
+    final_state.state = state;
+    final_state.finished_unix = unix_now();
+    final_state.result = result;
+    final_state.geodesics_cached = final_state.result && geodesics_cached;
+    final_state.error = error;
+    if (!finish_shared(record, final_state)) return;
+    persist = false;
+  }
   StoredJob saved;
   std::string id;
   std::vector<std::function<void()>> wake;
@@ -428,6 +528,23 @@ void JobManager::run(const std::shared_ptr<JobRecord>& record) {
       shutting_down = stopping_;
     }
     const bool by_shutdown = stopped && shutting_down && !record->cancelled_by_client.load();
+    if (shared_ && record->lease_lost && !record->cancelled_by_client.load()) {
+      // Another worker took the job (this daemon could not renew in time): it runs there.
+      const std::lock_guard<std::mutex> lock(mutex_);
+      const std::lock_guard<std::mutex> job_lock(record->mutex);
+      record->remote = true;
+      remote_active_.insert(record);
+      return;
+    }
+    if (shared_ && by_shutdown) {
+      // Back to the shared queue at once: another daemon runs it, same seed, same result.
+      flush_events(*record);
+      if (Status s = shared_->release(worker_id_, record->snapshot.id); !s) spdlog::error("{}", s.error().message);
+      finish(*record, JobState::kCancelled,
+             Error{ErrorCode::kCancelled, "the server shut down while the job ran (it runs again on another server)"},
+             std::nullopt, false, false);
+      return;
+    }
     finish(*record, stopped ? JobState::kCancelled : JobState::kFailed,
            by_shutdown ? Error{ErrorCode::kCancelled, "the server shut down while the job ran (it runs again after a restart)"} : e,
            std::nullopt, false, !by_shutdown);
@@ -470,12 +587,30 @@ bool JobManager::wait_idle(std::chrono::milliseconds timeout) {
 }
 
 std::size_t JobManager::queued() const {
+  if (shared_) {
+    auto counts = shared_->counts();
+    return counts ? counts->queued : 0;
+  }
   const std::lock_guard<std::mutex> lock(mutex_);
   return queue_.size();
 }
 
 LiveCounts JobManager::live_counts() const {
   LiveCounts out;
+  if (shared_) {
+    // Every daemon's queue (what an autoscaler reads); running jobs are this daemon's.
+    if (auto counts = shared_->counts()) {
+      out.queued_by_priority = counts->queued_by_priority;
+      out.queued_by_client = counts->queued_by_client;
+      out.oldest_queued_seconds = counts->oldest_queued_seconds;
+    }
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      out.running = running_.size();
+    }
+    out.cache = cache_.stats();
+    return out;
+  }
   {
     const std::lock_guard<std::mutex> lock(mutex_);
     const double now = unix_now();
@@ -499,6 +634,317 @@ std::size_t JobManager::workers() const {
 std::size_t JobManager::running() const {
   const std::lock_guard<std::mutex> lock(mutex_);
   return running_.size();
+}
+
+}  // namespace isocorr::jobs
+
+namespace isocorr::jobs {
+
+Result<JobSnapshot> JobManager::admit_shared(JobSpec spec, std::pair<std::string, std::string> descriptions,
+                                             const std::string& owner, const std::string& quota_key,
+                                             std::unique_ptr<JobWatch>* watch) {
+  auto record = std::make_shared<JobRecord>();
+  record->quota_key = quota_key.empty() ? client_quota_key(owner) : quota_key;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (stopping_) return Error{ErrorCode::kUnavailable, "the server is shutting down; submit to another server or later"};
+  }
+  auto order = shared_->allocate_order();
+  if (!order) return Error{ErrorCode::kIo, "cannot record the job: " + order.error().message};
+  record->order = *order;
+  char id[96];
+  std::snprintf(id, sizeof id, "%s-%08llx", options_.server_id.c_str(), static_cast<unsigned long long>(record->order));
+  JobSnapshot& job = record->snapshot;
+  job.id = id;
+  job.state = JobState::kQueued;
+  job.submitted_unix = unix_now();
+  job.source_description = descriptions.first;
+  job.target_description = descriptions.second;
+  job.owner = owner;
+  record->spec = std::make_shared<const JobSpec>(std::move(spec));
+  job.spec = record->spec;
+  if (record->spec->deadline_seconds > 0) record->cancel.set_deadline(deadline_after(record->spec->deadline_seconds));
+  record->remote = true;  // until a worker here claims it
+  if (watch) *watch = std::make_unique<JobWatch>(record);
+  const auto weight = options_.share_weights.find(record->quota_key);
+  StoredJob stored{record->order, job, record->quota_key, {}};
+  auto queued = shared_->enqueue(stored, weight == options_.share_weights.end() ? kDefaultShareWeight : weight->second,
+                                 options_.queue_size, options_.max_jobs_per_client);
+  if (!queued) {
+    if (watch) watch->reset();
+    const Error& e = queued.error();
+    return e.code == ErrorCode::kIo ? Error{ErrorCode::kIo, "cannot record the job: " + e.message} : e;
+  }
+  record->fair = stored.fair;
+  JobSnapshot accepted;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    jobs_.emplace(job.id, record);
+    remote_active_.insert(record);
+    ++wake_generation_;
+    const std::lock_guard<std::mutex> job_lock(record->mutex);
+    record->event_cursor = queued->event_cursor;
+    (void)append_locked(*record, QueuedEvent{queued->position});  // no listener yet
+    accepted = record->snapshot;
+    accepted.queue_position = queued->position;
+  }
+  work_.notify_all();
+  spdlog::info("job {} queued at position {} of the shared queue (priority {}, {} samples): {} -> {}", accepted.id,
+               queued->position, record->spec->priority, record->spec->options.samples, descriptions.first,
+               descriptions.second);
+  return accepted;
+}
+
+void JobManager::shared_worker_loop() {
+  for (;;) {
+    std::uint64_t generation = 0;
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      if (stopping_) return;
+      generation = wake_generation_;
+    }
+    auto claimed = shared_->claim(worker_id_, options_.lease_seconds);
+    if (!claimed) spdlog::warn("cannot claim a job: {}", claimed.error().message);
+    if (!claimed || !*claimed) {
+      std::unique_lock<std::mutex> lock(mutex_);
+      work_.wait_for(lock, options_.poll_interval, [&] { return stopping_ || wake_generation_ != generation; });
+      continue;
+    }
+    auto record = adopt(std::move(**claimed));
+    {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      running_.insert(record);
+    }
+    run(record);
+    const std::lock_guard<std::mutex> lock(mutex_);
+    running_.erase(record);
+    work_.notify_all();
+  }
+}
+
+std::shared_ptr<JobRecord> JobManager::adopt(StoredJob claimed) {
+  const std::lock_guard<std::mutex> sync(sync_mutex_);
+  std::shared_ptr<JobRecord> record;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (auto it = jobs_.find(claimed.job.id); it != jobs_.end()) record = it->second;
+    // A record whose earlier run here was stopped keeps its cancel token: a new one runs this time
+    // (the old one, still followed, shows this run's events through the database).
+    if (record && record->cancel.stop_requested()) record.reset();
+    if (record) remote_active_.erase(record);
+  }
+  if (!record) {
+    record = std::make_shared<JobRecord>();
+    record->order = claimed.order;
+    record->spec = claimed.job.spec;
+    record->quota_key = claimed.client;
+    record->fair = claimed.fair;
+    record->snapshot = claimed.job;
+    const std::lock_guard<std::mutex> lock(mutex_);
+    jobs_[claimed.job.id] = record;
+  }
+  {
+    const std::lock_guard<std::mutex> lock(record->mutex);
+    record->remote = false;
+    record->lease_lost = false;
+    record->snapshot.state = JobState::kQueued;  // run() sets it running
+    record->snapshot.result.reset();
+    record->snapshot.error.reset();
+    record->flushed_sequence = record->events.empty() ? 0 : record->events.back().sequence;
+  }
+  if (record->spec->deadline_seconds > 0) {
+    const double left = claimed.job.submitted_unix + record->spec->deadline_seconds - unix_now();
+    record->cancel.set_deadline(deadline_after(std::max(0.0, left)));
+  }
+  return record;
+}
+
+std::shared_ptr<JobRecord> JobManager::load_remote(const std::string& job_id) const {
+  auto loaded = shared_->load(job_id);
+  if (!loaded || !*loaded) {
+    if (!loaded) spdlog::error("job {}: {}", job_id.substr(0, 80), loaded.error().message);
+    return nullptr;
+  }
+  auto record = std::make_shared<JobRecord>();
+  record->order = (*loaded)->order;
+  record->spec = (*loaded)->job.spec;
+  record->quota_key = (*loaded)->client;
+  record->fair = (*loaded)->fair;
+  record->snapshot = std::move((*loaded)->job);
+  const bool finished = record->finished();
+  // Its log so far comes from the database (sync_remote); a finished job's final event is
+  // in the database too.
+  record->snapshot.state = finished ? JobState::kQueued : record->snapshot.state;
+  record->remote = true;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    auto [it, inserted] = jobs_.emplace(job_id, record);
+    if (!inserted) return it->second;  // another call loaded it first
+    remote_active_.insert(record);
+  }
+  sync_remote(record);
+  return record;
+}
+
+void JobManager::sync_remote(const std::shared_ptr<JobRecord>& record) const {
+  const std::lock_guard<std::mutex> sync(sync_mutex_);
+  std::uint64_t cursor = 0;
+  std::string id;
+  {
+    const std::lock_guard<std::mutex> lock(record->mutex);
+    if (!record->remote || record->finished()) return;
+    cursor = record->event_cursor;
+    id = record->snapshot.id;
+  }
+  auto events = shared_->events_after(id, cursor, record->spec);
+  if (!events) {
+    spdlog::error("job {}: {}", id, events.error().message);
+    return;
+  }
+  std::vector<std::function<void()>> wake;
+  bool finished = false;
+  {
+    const std::lock_guard<std::mutex> lock(record->mutex);
+    for (auto& [at, event] : *events) {
+      record->event_cursor = at;
+      if (auto* f = std::get_if<FinishedEvent>(&event.body)) {
+        record->snapshot = f->job;
+        record->snapshot.spec = record->spec;
+        finished = true;
+      }
+      wake = append_locked(*record, std::move(event.body));
+      if (finished) break;
+    }
+    if (finished && record->watchers == 0) compact_locked(*record);
+  }
+  call_all(wake);
+  if (finished) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    remote_active_.erase(record);
+    finished_order_.push_back(id);
+    return;
+  }
+  // Queued or running elsewhere: the state and start time from the queue's columns.
+  auto row = shared_->load(id);
+  if (!row || !*row) return;
+  if (is_finished((*row)->job.state)) {
+    // Ended without a stored final event (saved by a store call that writes none): its row is it.
+    {
+      const std::lock_guard<std::mutex> lock(record->mutex);
+      if (record->finished()) return;
+      record->snapshot = (*row)->job;
+      wake = append_locked(*record, FinishedEvent{record->snapshot});
+    }
+    call_all(wake);
+    const std::lock_guard<std::mutex> lock(mutex_);
+    remote_active_.erase(record);
+    finished_order_.push_back(id);
+    return;
+  }
+  const std::lock_guard<std::mutex> lock(record->mutex);
+  if (!record->finished()) {
+    record->snapshot.state = (*row)->job.state;
+    record->snapshot.started_unix = (*row)->job.started_unix;
+  }
+}
+
+void JobManager::flush_events(JobRecord& record) {
+  const std::lock_guard<std::mutex> flush(flush_mutex_);
+  std::vector<JobEvent> pending;
+  std::string id;
+  {
+    const std::lock_guard<std::mutex> lock(record.mutex);
+    if (record.remote) return;
+    id = record.snapshot.id;
+    for (const JobEvent& e : record.events) {
+      if (e.sequence > record.flushed_sequence && !e.is_finished()) pending.push_back(e);
+    }
+  }
+  if (pending.empty()) return;
+  auto stored = shared_->append_events(id, pending);
+  if (!stored) {
+    spdlog::warn("job {}: events not stored yet: {}", id, stored.error().message);
+    return;
+  }
+  const std::lock_guard<std::mutex> lock(record.mutex);
+  record.flushed_sequence = std::max(record.flushed_sequence, pending.back().sequence);
+  record.event_cursor = std::max(record.event_cursor, *stored);
+}
+
+bool JobManager::finish_shared(JobRecord& record, const JobSnapshot& final_state) {
+  flush_events(record);
+  if (record.lease_lost) return false;
+  auto took = shared_->finish(worker_id_, {record.order, final_state, record.quota_key, record.fair});
+  if (took && *took) return true;
+  spdlog::warn("job {}: {}; another server records its end", final_state.id,
+               took ? "this server no longer holds its lease" : took.error().message);
+  const std::lock_guard<std::mutex> lock(mutex_);
+  const std::lock_guard<std::mutex> job_lock(record.mutex);
+  record.remote = true;
+  for (const auto& r : running_) {
+    if (r.get() == &record) remote_active_.insert(r);
+  }
+  return false;
+}
+
+void JobManager::lease_loop() {
+  using std::chrono::duration;
+  const auto renew_every = std::chrono::duration_cast<Clock::duration>(duration<double>(options_.lease_seconds / 3));
+  auto last_renew = Clock::now(), last_poll = Clock::now();
+  for (;;) {
+    std::vector<std::shared_ptr<JobRecord>> running, followed;
+    std::set<std::string> due;
+    bool poll = false;
+    {
+      std::unique_lock<std::mutex> lock(mutex_);
+      lease_wake_.wait_for(lock, std::chrono::milliseconds(50), [&] { return lease_stopping_ || !events_due_.empty(); });
+      if (lease_stopping_) return;
+      running.assign(running_.begin(), running_.end());
+      due.swap(events_due_);
+      poll = Clock::now() - last_poll >= options_.poll_interval;
+      for (const auto& r : remote_active_) followed.push_back(r);
+    }
+    // This daemon's runs: their events to the database (watchers elsewhere read them there).
+    for (const auto& r : running) flush_events(*r);
+    if (Clock::now() - last_renew >= renew_every && !running.empty()) {
+      last_renew = Clock::now();
+      std::vector<std::string> ids;
+      for (const auto& r : running) {
+        const std::lock_guard<std::mutex> lock(r->mutex);
+        if (!r->remote) ids.push_back(r->snapshot.id);
+      }
+      auto check = shared_->renew(worker_id_, ids, options_.lease_seconds);
+      if (!check) {
+        spdlog::warn("cannot renew leases: {}", check.error().message);
+      } else {
+        for (const auto& r : running) {
+          const std::string& id = r->snapshot.id;  // set before the record was shared
+          if (std::find(check->lost.begin(), check->lost.end(), id) != check->lost.end()) {
+            spdlog::warn("job {}: lease lost (another server took it); stopping this run", id);
+            r->lease_lost = true;
+            r->cancel.cancel();
+          }
+          if (std::find(check->cancel_requested.begin(), check->cancel_requested.end(), id) !=
+              check->cancel_requested.end()) {
+            r->cancelled_by_client = true;
+            r->cancel.cancel();
+          }
+        }
+      }
+    }
+    // Other daemons' jobs that someone here watches (or asks about): their new events.
+    if (poll) last_poll = Clock::now();
+    for (const auto& r : followed) {
+      bool watched = false;
+      std::string id;
+      {
+        const std::lock_guard<std::mutex> lock(r->mutex);
+        watched = r->watchers > 0;
+        id = r->snapshot.id;
+      }
+      if (watched && (poll || due.count(id))) sync_remote(r);
+    }
+  }
 }
 
 }  // namespace isocorr::jobs

@@ -32,6 +32,8 @@ MeshStore::MeshStore(std::filesystem::path data_dir, MeshLimits limits, std::vec
   }
 }
 
+MeshStore::MeshStore(MeshDatabase& database, MeshLimits limits) : database_(&database), limits_(limits) {}
+
 std::filesystem::path MeshStore::file_of(const StoredMesh& m) const {
   return dir_ / (m.id.substr(7) + "." + mesh_format_extension(m.format));
 }
@@ -52,7 +54,12 @@ Status MeshStore::check_limits(const TriangleMesh& mesh, std::string_view name) 
 
 void MeshStore::add_owner(const StoredMesh& m, const std::string& owner) {
   // Caller holds mutex_.
-  if (!owners_[m.id].insert(owner).second || dir_.empty()) return;
+  if (!owners_[m.id].insert(owner).second) return;
+  if (database_) {
+    (void)database_->add_mesh_owner(m.id, owner);  // put_mesh stored the row first
+    return;
+  }
+  if (dir_.empty()) return;
   std::ofstream out(dir_ / (m.id.substr(7) + ".owners"), std::ios::app);
   out << owner << '\n';
 }
@@ -60,12 +67,22 @@ void MeshStore::add_owner(const StoredMesh& m, const std::string& owner) {
 Result<StoredMesh> MeshStore::find_for(const std::string& id, const std::string& owner) const {
   auto m = find(id);
   if (!m || owner.empty()) return m;
-  const std::lock_guard<std::mutex> lock(mutex_);
-  auto it = owners_.find(id);
-  if (it == owners_.end() || !it->second.count(owner)) {
-    return Error{ErrorCode::kNotFound, "unknown mesh '" + id.substr(0, 80) + "'"};
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    auto it = owners_.find(id);
+    if (it != owners_.end() && it->second.count(owner)) return m;
   }
-  return m;
+  // Another daemon of the shared database may have stored it for this owner.
+  if (database_) {
+    auto owned = database_->mesh_owned_by(id, owner);
+    if (!owned) return owned.error();
+    if (*owned) {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      owners_[id].insert(owner);
+      return m;
+    }
+  }
+  return Error{ErrorCode::kNotFound, "unknown mesh '" + id.substr(0, 80) + "'"};
 }
 
 Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshFormat format, std::string_view name,
@@ -81,6 +98,8 @@ Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshF
     // Stored meshes are not parsed again, except once after a restart to learn their size.
     if (auto it = index_.find(id); it != index_.end() && it->second.vertices > 0) {
       const bool known = owners_[id].count(owner) > 0 || owner.empty();
+      // (With a shared database, owners_ holds what this daemon has seen: another daemon's
+      // upload by the same owner shows as not yet stored, which is harmless.)
       add_owner(it->second, owner);
       return std::make_pair(it->second, known);
     }
@@ -89,7 +108,9 @@ Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshF
   if (!mesh) return mesh.error();
   if (Status s = check_limits(*mesh, name); !s) return s.error();
   StoredMesh entry{id, format, bytes.size(), mesh->n_vertices(), mesh->n_faces()};
-  if (!dir_.empty()) {
+  if (database_) {
+    if (Status s = database_->put_mesh(entry, bytes, owner); !s) return s.error();
+  } else if (!dir_.empty()) {
     const auto path = file_of(entry);
     // A name of this call's own: concurrent puts of the same bytes each write their own file and
     // the renames (atomic, same contents) replace one another.
@@ -107,7 +128,7 @@ Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshF
     }
   }
   const std::lock_guard<std::mutex> lock(mutex_);
-  if (dir_.empty()) memory_.emplace(id, std::string(bytes));
+  if (dir_.empty() && !database_) memory_.emplace(id, std::string(bytes));
   const auto [it, inserted] = index_.emplace(id, entry);
   if (!inserted && it->second.vertices == 0) it->second = entry;  // indexed from disk: now sized
   // Another call may have stored the same bytes meanwhile; "already stored" stays per owner.
@@ -117,10 +138,20 @@ Result<std::pair<StoredMesh, bool>> MeshStore::put(std::string_view bytes, MeshF
 }
 
 Result<StoredMesh> MeshStore::find(const std::string& id) const {
-  const std::lock_guard<std::mutex> lock(mutex_);
-  auto it = index_.find(id);
-  if (it == index_.end()) return Error{ErrorCode::kNotFound, "unknown mesh '" + id.substr(0, 80) + "'"};
-  return it->second;
+  {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    auto it = index_.find(id);
+    if (it != index_.end()) return it->second;
+  }
+  if (database_) {
+    auto found = database_->find_mesh(id);
+    if (!found) return found.error();
+    if (*found) {
+      const std::lock_guard<std::mutex> lock(mutex_);
+      return index_.emplace(id, **found).first->second;
+    }
+  }
+  return Error{ErrorCode::kNotFound, "unknown mesh '" + id.substr(0, 80) + "'"};
 }
 
 Result<TriangleMesh> MeshStore::load(const std::string& id) const {
@@ -131,7 +162,14 @@ Result<TriangleMesh> MeshStore::load(const std::string& id) const {
     const std::lock_guard<std::mutex> lock(mutex_);
     if (auto it = memory_.find(id); it != memory_.end()) bytes = it->second;
   }
-  if (bytes.empty()) {
+  if (bytes.empty() && database_) {
+    auto stored = database_->mesh_bytes(id);
+    if (!stored) return stored.error();
+    bytes = std::move(*stored);
+    if (mesh_id_of(bytes) != id) {
+      return Error{ErrorCode::kNotFound, "stored mesh " + id + " is damaged in the database; upload it again"};
+    }
+  } else if (bytes.empty()) {
     std::ifstream in(file_of(*entry), std::ios::binary);
     if (!in) return Error{ErrorCode::kIo, "stored mesh " + id + " cannot be read"};
     std::ostringstream buffer;

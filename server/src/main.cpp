@@ -18,6 +18,8 @@
 
 #include "isocorr/jobs/job_manager.h"
 #include "isocorr/jobs/mesh_store.h"
+#include "isocorr/jobs/pg_connection.h"
+#include "isocorr/jobs/postgres_job_store.h"
 #include "isocorr/jobs/shape_cache.h"
 #include "isocorr/jobs/sqlite_job_store.h"
 #include "isocorr/server/correspondence_service.h"
@@ -30,6 +32,7 @@ namespace {
 using namespace isocorr::jobs;
 using namespace isocorr::server;
 using isocorr::Error;
+using isocorr::ErrorCode;
 using isocorr::Result;
 
 struct DaemonArgs {
@@ -46,6 +49,8 @@ struct DaemonArgs {
   double upload_idle_seconds = 60;
   std::size_t receive_window_kib = 4096;
   bool check_flags = false;
+  std::string database;      // "": SQLite in --data-dir; else a PostgreSQL URI (the shared queue)
+  double lease_seconds = 15;
 };
 
 // Writes the port alone on a line, atomically (a reader never sees half a file).
@@ -123,6 +128,16 @@ void add_flags(CLI::App& app, DaemonArgs& a) {
   app.add_option("--retention-hours", a.retention_hours, "Finished jobs are kept this long")->capture_default_str();
   app.add_option("--retention-mb", a.retention_mb, "and, newest first, up to this much of stored results")
       ->capture_default_str();
+  app.add_option("--database", a.database,
+                 "PostgreSQL URI (postgresql://USER:PASSWORD@HOST:PORT/DB): every daemon given the same database "
+                 "serves one shared queue (jobs, results, events and meshes in the database); without it, SQLite "
+                 "in --data-dir. Also $ISOCORR_DATABASE (keeps the password off the command line)")
+      ->envname("ISOCORR_DATABASE");
+  app.add_option("--lease-seconds", a.lease_seconds,
+                 "With --database: a running job's lease, renewed every third of it; a daemon that dies loses its "
+                 "jobs to the others this long after")
+      ->check(CLI::Range(1.0, 3600.0))
+      ->capture_default_str();
   app.add_flag("--check-flags", a.check_flags,
                "Only parse and check the flags, print the configuration and exit (0: valid); for images and manifests");
 }
@@ -138,11 +153,25 @@ sigset_t block_stop_signals() {
   return signals;
 }
 
-// The job database of --data-dir, retention applied, and the server id: --server-id or the
-// database's own (written into `a`). The error says why the daemon cannot start.
-Result<std::unique_ptr<SqliteJobStore>> open_job_store(DaemonArgs& a) {
-  auto store = SqliteJobStore::open(a.data_dir);
-  if (!store) return store.error();
+// The job store: PostgreSQL with --database (`shared` set), else SQLite in --data-dir;
+// retention applied, and the server id: --server-id or the store's own (written into `a`). The
+// error says why the daemon cannot start (the database's URI with its password blanked).
+Result<std::unique_ptr<JobStore>> open_job_store(DaemonArgs& a, PostgresJobStore** shared) {
+  Result<std::unique_ptr<JobStore>> store = Error{ErrorCode::kInternal, "no store"};
+  *shared = nullptr;
+  if (!a.database.empty()) {
+    const unsigned workers = a.workers == 0 ? std::thread::hardware_concurrency() : a.workers;
+    auto pg = PostgresJobStore::open(a.database, {.connections = workers + 4});
+    if (!pg) return pg.error();
+    spdlog::info("job store: PostgreSQL {} (schema version {}), a shared queue", (*pg)->redacted_uri(),
+                 PostgresJobStore::schema_version());
+    *shared = pg->get();
+    store = std::unique_ptr<JobStore>(std::move(*pg));
+  } else {
+    auto sqlite = SqliteJobStore::open(a.data_dir);
+    if (!sqlite) return sqlite.error();
+    store = std::unique_ptr<JobStore>(std::move(*sqlite));
+  }
   if (auto dropped = (*store)->apply_retention(a.retention_hours * 3600, std::uint64_t{a.retention_mb} << 20);
       dropped && *dropped > 0) {
     spdlog::info("retention: {} finished jobs forgotten", *dropped);
@@ -254,7 +283,14 @@ int main(int argc, char** argv) {
   add_flags(app, a);
   CLI11_PARSE(app, argc, argv);
   if (a.check_flags) {
-    std::printf("%s", app.config_to_str(true, false).c_str());
+    std::string config = app.config_to_str(true, false);
+    // The database URI's password is never printed.
+    if (!a.database.empty()) {
+      for (auto at = config.find(a.database); at != std::string::npos; at = config.find(a.database, at + 1)) {
+        config.replace(at, a.database.size(), redact_database_uri(a.database));
+      }
+    }
+    std::printf("%s", config.c_str());
     return 0;
   }
   // Logs go to stderr (containers and service managers collect it), one line per event.
@@ -267,13 +303,15 @@ int main(int argc, char** argv) {
     spdlog::error("cannot create data directory {}: {}", a.data_dir, ec.message());
     return 1;
   }
-  auto store = open_job_store(a);
+  PostgresJobStore* shared = nullptr;
+  auto store = open_job_store(a, &shared);
   if (!store) return cannot_start(store.error());
   std::vector<std::string> recovery;
-  MeshStore meshes(a.data_dir,
-                   {.max_bytes = a.max_upload_mb << 20, .max_vertices = a.max_vertices,
-                    .max_faces = 2 * a.max_vertices + 1024},
-                   &recovery);
+  const MeshLimits mesh_limits{.max_bytes = a.max_upload_mb << 20, .max_vertices = a.max_vertices,
+                               .max_faces = 2 * a.max_vertices + 1024};
+  std::unique_ptr<MeshStore> mesh_store = shared ? std::make_unique<MeshStore>(*shared, mesh_limits)
+                                                 : std::make_unique<MeshStore>(a.data_dir, mesh_limits, &recovery);
+  MeshStore& meshes = *mesh_store;
   ShapeCache cache(a.cache_mb << 20);
   ServerMetrics metrics;
   ServerMetrics* counted = a.metrics_listen.empty() ? nullptr : &metrics;
@@ -287,7 +325,7 @@ int main(int argc, char** argv) {
                   {.workers = a.workers, .queue_size = a.queue_size, .max_samples = a.max_samples,
                    .max_jobs_per_client = a.max_jobs_per_client, .max_job_bytes = a.max_job_memory_mb << 20,
                    .server_id = a.server_id, .share_weights = std::move(share_weights), .metrics = counted,
-                   .start_workers = false},
+                   .start_workers = false, .lease_seconds = a.lease_seconds},
                   &recovery);
   for (const auto& line : recovery) spdlog::info("{}", line);
   // Scrapes read `jobs`: the HTTP server stops before `jobs` goes, whichever way main returns.

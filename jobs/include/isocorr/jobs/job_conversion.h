@@ -39,9 +39,13 @@ v1::Job to_proto(const JobSnapshot& job);
 // damaged row).
 Result<JobSnapshot> from_proto(const v1::Job& job, std::shared_ptr<const JobSpec> spec);
 v1::JobEvent to_proto(const JobEvent& event, const std::string& job_id);
+// The inverse, for events read back from a shared job database; a finished event's job takes
+// `spec`. kInvalidArgument for a snapshot event (never stored) or an empty one. O(size).
+Result<JobEvent> from_proto(const v1::JobEvent& event, std::shared_ptr<const JobSpec> spec);
 
 Result<MeshFormat> to_mesh_format(v1::MeshFormat format);
 v1::MeshFormat to_proto(MeshFormat format);
 v1::Phase to_proto(Phase phase);
+Phase from_proto(v1::Phase phase);  // kLoading for an unknown value
 
 }  // namespace isocorr::jobs

@@ -55,6 +55,13 @@ struct JobManagerOptions {
   // false: the workers (and so recovered jobs) wait for start() — the daemon first checks that
   // it can listen, with its TLS files and tokens.
   bool start_workers = true;
+  // With a store that has a SharedQueue (PostgreSQL): a running job's lease (renewed every third
+  // of it; a daemon that dies loses its jobs to others this long after), how often idle workers
+  // and watchers of other daemons' jobs look without a notification, and whether to listen for
+  // notifications at all (false: polling only; bench/shared_queue_events.py measures both).
+  double lease_seconds = 15;
+  std::chrono::milliseconds poll_interval{1000};
+  bool notifications = true;
 };
 
 // The per-client limit's key of an authenticated client ("" for no owner).
@@ -133,6 +140,21 @@ class JobManager {
   void finish(JobRecord& record, JobState state, const std::optional<Error>& error,
               std::optional<MatchResult> result, bool geodesics_cached = false, bool persist = true);
   void recover(std::vector<std::string>* log);
+  // The shared queue (shared_ non-null): admission through the database, a worker that claims
+  // jobs there, a claimed job's record, a remote record brought up to date from the database,
+  // a local run's events stored, and the thread that renews leases, stores events and follows
+  // other daemons' jobs for watchers here.
+  Result<JobSnapshot> admit_shared(JobSpec spec, std::pair<std::string, std::string> descriptions,
+                                   const std::string& owner, const std::string& quota_key,
+                                   std::unique_ptr<JobWatch>* watch);
+  void shared_worker_loop();
+  void start_following();  // the lease thread and the database's notifications (constructor)
+  std::shared_ptr<JobRecord> adopt(StoredJob claimed);
+  std::shared_ptr<JobRecord> load_remote(const std::string& job_id) const;
+  void sync_remote(const std::shared_ptr<JobRecord>& record) const;
+  void flush_events(JobRecord& record);
+  void lease_loop();
+  bool finish_shared(JobRecord& record, const JobSnapshot& final_state);
   std::uint32_t position_of(const JobRecord& record) const;  // caller holds mutex_
   void forget_old_jobs();                                     // caller holds mutex_
 
@@ -152,14 +174,28 @@ class JobManager {
   static QueueKey queue_key(const JobRecord& record);
   std::map<QueueKey, std::shared_ptr<JobRecord>> queue_;
   FairShare fair_;                    // the virtual times and the active clients' finish tags
-  std::map<std::string, std::shared_ptr<JobRecord>> jobs_;
-  std::deque<std::string> finished_order_;
+  mutable std::map<std::string, std::shared_ptr<JobRecord>> jobs_;  // mutable: remote jobs are looked up on demand
+  mutable std::deque<std::string> finished_order_;
   std::set<std::shared_ptr<JobRecord>> running_;
   std::map<std::string, std::size_t> active_per_client_;  // queued + running + being committed, by quota_key
   std::size_t committing_ = 0;        // accepted submissions being written to the database
   std::uint64_t next_order_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;  // started by start(), joined by the destructor (after stopping_)
+
+  // The shared queue: null without one. worker_id_ names this process's leases.
+  SharedQueue* shared_ = nullptr;
+  std::string worker_id_;
+  std::uint64_t wake_generation_ = 0;  // guarded by mutex_: a job was queued somewhere
+  // Guarded by mutex_: remote records not finished (followed for their watchers), job ids with
+  // new stored events, and the lease thread's stop.
+  mutable std::set<std::shared_ptr<JobRecord>> remote_active_;
+  std::set<std::string> events_due_;
+  std::condition_variable lease_wake_;
+  bool lease_stopping_ = false;
+  std::thread lease_thread_;
+  mutable std::mutex sync_mutex_;   // one remote sync at a time (taken before mutex_, never under it)
+  std::mutex flush_mutex_;          // one flush at a time
 };
 
 }  // namespace isocorr::jobs

@@ -36,6 +36,11 @@ struct JobRecord {
   // Called after an event is appended, outside `mutex` (JobWatch::on_event); guarded by mutex.
   std::map<std::uint64_t, std::function<void()>> listeners;
   std::uint64_t next_listener = 1;
+  // With a shared queue (job_store.h's SharedQueue), guarded by mutex:
+  bool remote = false;                 // not run by this daemon now: state and events come from the database
+  std::uint64_t event_cursor = 0;      // the last stored event this record has (read from the database)
+  std::uint64_t flushed_sequence = 0;  // this daemon's run: its events up to here are stored
+  std::atomic<bool> lease_lost{false};  // another worker holds the job now: this run's end is not recorded
   bool finished() const { return is_finished(snapshot.state); }  // caller holds mutex
 };
 

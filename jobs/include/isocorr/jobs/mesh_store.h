@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <mutex>
 #include <set>
 #include <string>
@@ -34,8 +35,27 @@ struct MeshLimits {
   std::size_t max_faces = 4'000'000;
 };
 
+// Where a MeshStore keeps meshes when several daemons share them (PostgresJobStore): rows by
+// content hash instead of files, so that an upload to any daemon is seen by all. Thread-safe;
+// kIo when the database refuses.
+class MeshDatabase {
+ public:
+  virtual ~MeshDatabase() = default;
+  // Stores `bytes` under mesh.id (once: the same id is the same bytes) and lets `owner` use it.
+  virtual Status put_mesh(const StoredMesh& mesh, std::string_view bytes, const std::string& owner) = 0;
+  // The entry of a stored id; nullopt when unknown.
+  virtual Result<std::optional<StoredMesh>> find_mesh(const std::string& id) = 0;
+  virtual Status add_mesh_owner(const std::string& id, const std::string& owner) = 0;
+  virtual Result<bool> mesh_owned_by(const std::string& id, const std::string& owner) = 0;
+  // The stored bytes; kNotFound for an unknown id.
+  virtual Result<std::string> mesh_bytes(const std::string& id) = 0;
+};
+
 class MeshStore {
  public:
+  // Meshes in `database` (shared by every daemon on it); nothing on disk. The same checks,
+  // limits and owners as with files.
+  MeshStore(MeshDatabase& database, MeshLimits limits);
   // Uses (and creates) DATA_DIR/meshes and indexes the meshes already there (names that are not
   // "<64 hex>.<format>" are moved to DATA_DIR/quarantine and listed in `log`); an empty
   // data_dir keeps meshes in memory only.
@@ -59,6 +79,7 @@ class MeshStore {
  private:
   Status check_limits(const TriangleMesh& mesh, std::string_view name) const;
   std::filesystem::path file_of(const StoredMesh& m) const;
+  MeshDatabase* database_ = nullptr;  // the shared meshes, or null: files in dir_ (or memory)
   std::filesystem::path dir_, quarantine_;
   MeshLimits limits_;
   std::atomic<std::uint64_t> next_temporary_{0};

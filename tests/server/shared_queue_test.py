@@ -1,0 +1,135 @@
+#!/usr/bin/python3
+"""Three daemons on one PostgreSQL database (issue 27): 9 jobs submitted to the first, which is
+killed with SIGKILL while it runs one; all 9 succeed, `get` through the second and the third
+returns the same pairs as a local `isocorr match` with the same seed, a watcher on the third
+sees every job's final event, and no job has two final events (none finished twice).
+
+    shared_queue_test.py --isocorrd BUILD/server/isocorrd --isocorr BUILD/client/isocorr
+
+The database server is $ISOCORR_TEST_DATABASE (scripts/test.sh starts one with
+scripts/postgres.sh); without it the test says so and passes as skipped (ctest SKIP_RETURN_CODE 77).
+"""
+
+import argparse
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import tempfile
+import time
+
+JOBS = 9
+
+
+def psql(uri, sql):
+    return subprocess.run(["psql", uri, "-At", "-c", sql], check=True, capture_output=True, text=True).stdout
+
+
+def main():
+    p = argparse.ArgumentParser()
+    p.add_argument("--isocorrd", required=True)
+    p.add_argument("--isocorr", required=True)
+    args = p.parse_args()
+    base = os.environ.get("ISOCORR_TEST_DATABASE", "")
+    if not base or not shutil.which("psql"):
+        print("skipped: PostgreSQL tests need $ISOCORR_TEST_DATABASE (scripts/test.sh sets it) and psql")
+        return 77
+    name = f"isocorr_kill{os.getpid()}"  # digits only after the prefix: CREATE DATABASE takes no parameters
+    psql(base, f"DROP DATABASE IF EXISTS {name}")
+    psql(base, f"CREATE DATABASE {name}")
+    uri = base[: base.rfind("/") + 1] + name
+    scratch = tempfile.mkdtemp(prefix="isocorr_shared_")
+    daemons = []
+    try:
+        env = dict(os.environ, ISOCORR_DATABASE=uri)
+        for i in range(3):
+            port_file = os.path.join(scratch, f"port{i}")
+            log = open(os.path.join(scratch, f"daemon{i}.log"), "w")
+            daemons.append((subprocess.Popen(
+                [args.isocorrd, "--listen", "127.0.0.1:0", "--port-file", port_file, "--data-dir",
+                 os.path.join(scratch, f"data{i}"), "--workers", "1", "--lease-seconds", "2"],
+                stdout=log, stderr=subprocess.STDOUT, env=env), port_file, log.name))
+        addresses = []
+        for proc, port_file, log in daemons:
+            for _ in range(400):
+                if os.path.exists(port_file):
+                    break
+                if proc.poll() is not None:
+                    sys.exit(f"a daemon did not start:\n{open(log).read()}")
+                time.sleep(0.05)
+            addresses.append("127.0.0.1:" + open(port_file).read().strip())
+        password = uri.split("://", 1)[1].split("@", 1)[0].split(":", 1)[1]
+        meshes = []
+        for pose in (0.0, 0.5):
+            path = os.path.join(scratch, f"creature{pose}.off")
+            subprocess.run([args.isocorr, "generate", "creature", path, "--level", "4", "--pose", str(pose)],
+                           check=True, capture_output=True)
+            meshes.append(path)
+        options = ["--samples", "60"]
+        cli = lambda address, *rest: subprocess.run(  # noqa: E731
+            [args.isocorr, "--server", address, *rest], capture_output=True, text=True, timeout=300)
+        ids = []
+        for seed in range(1, JOBS + 1):
+            r = cli(addresses[0], "submit", *meshes, *options, "--seed", str(seed))
+            assert r.returncode == 0, r.stderr
+            ids.append(r.stdout.strip())
+        watchers = [subprocess.Popen([args.isocorr, "--server", addresses[2], "watch", job], stdout=subprocess.PIPE,
+                                     stderr=subprocess.PIPE, text=True) for job in ids]
+        # Kill the first daemon while it runs a job.
+        first_log = daemons[0][2]
+        for _ in range(600):
+            if " running" in open(first_log).read():
+                break
+            time.sleep(0.02)
+        assert " running" in open(first_log).read(), "the first daemon never ran a job"
+        daemons[0][0].send_signal(signal.SIGKILL)
+        daemons[0][0].wait()
+        killed_while = [job for job in ids if f"job {job} running" in open(first_log).read()
+                        and f"job {job} JOB_STATE" not in open(first_log).read()]
+        for job, w in zip(ids, watchers):
+            out, err = w.communicate(timeout=300)
+            assert w.returncode == 0, f"watch of {job} on the third daemon: exit {w.returncode}: {err}"
+        for seed, job in enumerate(ids, start=1):
+            local = os.path.join(scratch, f"local{seed}.pairs")
+            r = subprocess.run([args.isocorr, "match", *meshes, *options, "--seed", str(seed), "--pairs", local,
+                                "--quiet"], capture_output=True, text=True)
+            assert r.returncode == 0, r.stderr
+            expected = [l for l in open(local) if not l.startswith("#")]
+            for address in addresses[1:]:
+                remote = os.path.join(scratch, f"remote{seed}.pairs")
+                r = cli(address, "get", job, "--pairs", remote)
+                assert r.returncode == 0, f"get {job} through {address}: {r.stdout} {r.stderr}"
+                got = [l for l in open(remote) if not l.startswith("#")]
+                assert got == expected, f"job {job} (seed {seed}) through {address} differs from the local match"
+        attempts = psql(uri, "SELECT id, attempts, state FROM jobs ORDER BY ord").split()
+        assert len(attempts) == JOBS, attempts
+        assert all(a.endswith("|3") for a in attempts), attempts
+        rerun = [a for a in attempts if a.split("|")[1] != "1"]
+        assert killed_while and rerun, f"no job was interrupted and run again: {attempts}"
+        # None finished twice: every job's end is logged once over all three daemons.
+        logs = "".join(open(log).read() for _, _, log in daemons)
+        for job in ids:
+            assert logs.count(f"job {job} JOB_STATE_") == 1, f"job {job} ended {logs.count(f'job {job} JOB_STATE_')} times"
+        for proc, _, log in daemons[1:]:
+            assert password not in open(log).read(), "the database password appears in a daemon's log"
+        print(f"ok: {JOBS} jobs succeeded after the first daemon was killed running {killed_while}; "
+              f"run again: {[a.split('|')[0] for a in rerun]}; gets through both others equal the local match")
+        return 0
+    finally:
+        for proc, _, _ in daemons:
+            if proc.poll() is None:
+                proc.terminate()
+                try:
+                    proc.wait(timeout=30)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+        shutil.rmtree(scratch, ignore_errors=True)
+        try:
+            psql(base, f"DROP DATABASE IF EXISTS {name}")
+        except subprocess.CalledProcessError:
+            pass
+
+
+if __name__ == "__main__":
+    sys.exit(main())
