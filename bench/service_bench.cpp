@@ -16,6 +16,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <filesystem>
 #include <fstream>
 #include <numeric>
 #include <chrono>
@@ -32,6 +33,7 @@
 #include "isocorr/mesh/mesh_io.h"
 #include "isocorr/mesh/procedural_shapes.h"
 #include "isocorr/jobs/job_manager.h"
+#include "isocorr/jobs/postgres_job_store.h"
 #include "isocorr/jobs/sqlite_job_store.h"
 #include "isocorr/jobs/mesh_store.h"
 #include "isocorr/jobs/shape_cache.h"
@@ -60,6 +62,9 @@ int main(int argc, char** argv) {
   app.add_option("--jobs", jobs, "Jobs per measurement")->capture_default_str();
   app.add_option("--clients", clients, "Concurrent clients")->capture_default_str();
   app.add_option("--samples", samples, "N")->capture_default_str();
+  std::string database, data_dir;
+  app.add_option("--database", database, "Run the service on this PostgreSQL database (the shared queue) instead of SQLite");
+  app.add_option("--data-dir", data_dir, "SQLite: keep the jobs in DIR/jobs.sqlite3 (default: a store that keeps nothing)");
   CLI11_PARSE(app, argc, argv);
   spdlog::set_level(spdlog::level::warn);  // the daemon's per-job log lines would drown the figures
 
@@ -100,12 +105,29 @@ int main(int argc, char** argv) {
   // 2. The service on a real port.
   using namespace isocorr::jobs;
   using namespace isocorr::server;
-  MeshStore meshes({}, {});
+  std::unique_ptr<JobStore> store;
+  std::unique_ptr<MeshStore> mesh_store;
+  if (!database.empty()) {
+    auto pg = PostgresJobStore::open(database, {.connections = std::thread::hardware_concurrency() + 4});
+    if (!pg) {
+      std::fprintf(stderr, "%s\n", pg.error().message.c_str());
+      return 3;
+    }
+    mesh_store = std::make_unique<MeshStore>(**pg, MeshLimits{});
+    store = std::move(*pg);
+  } else {
+    if (!data_dir.empty()) std::filesystem::create_directories(data_dir);
+    store = std::move(SqliteJobStore::open(data_dir).value());  // "": nothing kept
+    mesh_store = std::make_unique<MeshStore>(std::filesystem::path{}, MeshLimits{});
+  }
+  MeshStore& meshes = *mesh_store;
+  std::printf("job store: %s\n", database.empty() ? (data_dir.empty() ? "SQLite (keeps nothing)" : "SQLite")
+                                                  : "PostgreSQL (shared queue)");
   ShapeCache cache(std::size_t{2} << 30);
-  auto store = SqliteJobStore::open({});  // nothing kept: the figures are about the live path
   JobManagerOptions options;
   options.queue_size = 4096;
-  JobManager manager(meshes, cache, **store, options);
+  options.max_jobs_per_client = 1 << 20;
+  JobManager manager(meshes, cache, *store, options);
   UploadSpool uploads({}, {.max_bytes_in_flight = std::size_t{1} << 30});
   CorrespondenceService service(manager, meshes, uploads, std::size_t{1} << 30);
   grpc::ServerBuilder builder;

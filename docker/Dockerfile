@@ -20,9 +20,11 @@ FROM debian:12-slim AS runtime
 # Exactly the packages of the shared libraries `ldd` reports for isocorrd, isocorr and isocorr-remote.
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
-      libabsl20220623 libc-ares2 libc6 libcivetweb1 libfmt9 libgcc-s1 libgrpc++1.51 libgrpc29 \
-      libopenmesh1 libpng16-16 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libprotobuf32 \
-      libre2-9 libspdlog1.10 libsqlite3-0 libssl3 libstdc++6 zlib1g \
+      libabsl20220623 libc-ares2 libc6 libcivetweb1 libcom-err2 libffi8 libfmt9 libgcc-s1 libgmp10 \
+      libgnutls30 libgrpc++1.51 libgrpc29 libgssapi-krb5-2 libhogweed6 libidn2-0 libk5crypto3 \
+      libkeyutils1 libkrb5-3 libkrb5support0 libldap-2.5-0 libnettle8 libopenmesh1 libp11-kit0 \
+      libpng16-16 libpq5 libprometheus-cpp-core1.0 libprometheus-cpp-pull1.0 libprotobuf32 \
+      libre2-9 libsasl2-2 libspdlog1.10 libsqlite3-0 libssl3 libstdc++6 libtasn1-6 libunistring2 zlib1g \
  && rm -rf /var/lib/apt/lists/*
 RUN useradd --system --uid 10001 --user-group --home-dir /var/lib/isocorr --no-create-home isocorr \
  && mkdir -p /var/lib/isocorr && chown isocorr:isocorr /var/lib/isocorr
