@@ -919,6 +919,15 @@ void JobManager::lease_loop() {
       } else {
         for (const auto& r : running) {
           const std::string& id = r->snapshot.id;  // set before the record was shared
+          {
+            // A run that ended since `running` was taken holds no lease any more: not lost.
+            const std::lock_guard<std::mutex> lock(mutex_);
+            if (!running_.count(r)) continue;
+          }
+          {
+            const std::lock_guard<std::mutex> lock(r->mutex);
+            if (r->finished()) continue;
+          }
           if (std::find(check->lost.begin(), check->lost.end(), id) != check->lost.end()) {
             spdlog::warn("job {}: lease lost (another server took it); stopping this run", id);
             r->lease_lost = true;

@@ -66,7 +66,7 @@ def main():
             subprocess.run([args.isocorr, "generate", "creature", path, "--level", "4", "--pose", str(pose)],
                            check=True, capture_output=True)
             meshes.append(path)
-        options = ["--samples", "60"]
+        options = ["--samples", "100"]
         cli = lambda address, *rest: subprocess.run(  # noqa: E731
             [args.isocorr, "--server", address, *rest], capture_output=True, text=True, timeout=300)
         ids = []
@@ -78,11 +78,16 @@ def main():
                                      stderr=subprocess.PIPE, text=True) for job in ids]
         # Kill the first daemon while it runs a job.
         first_log = daemons[0][2]
-        for _ in range(600):
-            if " running" in open(first_log).read():
+
+        def running_on_first():
+            text = open(first_log).read()
+            return [job for job in ids if f"job {job} running" in text and f"job {job} JOB_STATE" not in text]
+
+        for _ in range(3000):
+            if running_on_first():
                 break
-            time.sleep(0.02)
-        assert " running" in open(first_log).read(), "the first daemon never ran a job"
+            time.sleep(0.005)
+        assert running_on_first(), "the first daemon never ran a job"
         daemons[0][0].send_signal(signal.SIGKILL)
         daemons[0][0].wait()
         killed_while = [job for job in ids if f"job {job} running" in open(first_log).read()
