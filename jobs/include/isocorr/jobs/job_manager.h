@@ -58,7 +58,7 @@ struct JobManagerOptions {
   // With a store that has a SharedQueue (PostgreSQL): a running job's lease (renewed every third
   // of it; a daemon that dies loses its jobs to others this long after), how often idle workers
   // and watchers of other daemons' jobs look without a notification, and whether to listen for
-  // notifications at all (false: polling only; bench/shared_queue_events.py measures both).
+  // notifications at all (false: polling only; not yet measured against each other).
   double lease_seconds = 15;
   std::chrono::milliseconds poll_interval{1000};
   bool notifications = true;
