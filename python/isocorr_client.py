@@ -4,6 +4,7 @@
     client = Client("127.0.0.1:50051")
     result = client.match("scan.ply", "template.off", samples=100, seed=1)
     pairs = result.pairs()            # N x 2 numpy array: source vertex, target vertex
+    client.match((vertices, faces), trimesh_mesh)  # meshes as arrays, or objects carrying them
     for event in client.watch(job_id):  # progress as dicts, like `isocorr watch --events`
         ...
 
@@ -128,8 +129,91 @@ def _mesh_bytes(path):
         return _FORMATS[ext], f.read()
 
 
+def mesh_to_ply_bytes(vertices, faces, name="mesh"):
+    """A triangle mesh given as arrays, as the bytes of a binary little-endian PLY (what submit and
+    upload send for arrays). `vertices`: V x 3 real numbers (any float or integer dtype; sent as
+    float32, the precision the daemon's readers keep for every format); `faces`: F x 3 integer
+    vertex ids, 0-based. Same arrays, same bytes, so the same mesh id. Checked here, before anything
+    is sent, with the daemon's rules: IsocorrError("INVALID_ARGUMENT", ...) naming `name` and the
+    problem (a shape or dtype, the first non-finite vertex, the first face out of range or repeating
+    a vertex). O(V + F)."""
+    def bad(what):
+        return IsocorrError("INVALID_ARGUMENT", f"{name}: {what}")
+
+    try:
+        v = np.asarray(vertices)
+        f = np.asarray(faces)
+    except (ValueError, TypeError) as e:  # ragged nested lists
+        raise bad(f"vertices and faces must be arrays ({e})") from None
+    if v.dtype.kind not in "fiu":
+        raise bad(f"vertices must be real numbers, got dtype {v.dtype}")
+    if v.ndim != 2 or v.shape[1] != 3:
+        raise bad(f"vertices must be a V x 3 array, got shape {v.shape}")
+    if f.dtype.kind not in "iu":
+        raise bad(f"faces must be integer vertex ids, got dtype {f.dtype}")
+    if f.ndim != 2 or f.shape[1] != 3:
+        raise bad(f"faces must be an F x 3 array of triangles, got shape {f.shape}")
+    if len(v) == 0:
+        raise bad("no vertices")
+    if len(f) == 0:
+        raise bad("no faces (a point cloud cannot be matched)")
+    with np.errstate(over="ignore", invalid="ignore"):
+        v32 = v.astype("<f4")
+    finite = np.isfinite(v32).all(axis=1)
+    if not finite.all():
+        at = int(np.argmin(finite))
+        why = "is beyond float32's range" if np.isfinite(v[at]).all() else "has a non-finite coordinate"
+        raise bad(f"vertex {at} {why} ({', '.join(repr(float(x)) for x in v[at])})")
+    out = (f < 0) | (f >= len(v))
+    if out.any():
+        at = int(np.argmax(out.any(axis=1)))
+        raise bad(f"face {at} refers to vertex {int(f[at][out[at]][0])}, but the mesh has {len(v)} vertices")
+    repeats = (f[:, 0] == f[:, 1]) | (f[:, 1] == f[:, 2]) | (f[:, 0] == f[:, 2])
+    if repeats.any():
+        at = int(np.argmax(repeats))
+        raise bad(f"face {at} repeats a vertex ({', '.join(str(int(x)) for x in f[at])})")
+    if len(v) > 0x7FFFFFFF or len(f) > 0x7FFFFFFF:
+        raise bad("more than 2^31 - 1 vertices or faces")
+    header = (f"ply\nformat binary_little_endian 1.0\ncomment isocorr_client arrays\nelement vertex {len(v)}\n"
+              "property float x\nproperty float y\nproperty float z\n"
+              f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n").encode()
+    rows = np.empty(len(f), dtype=[("n", "u1"), ("ids", "<i4", (3,))])
+    rows["n"] = 3
+    rows["ids"] = f
+    return header + v32.tobytes() + rows.tobytes()
+
+
+def _mesh_arrays(given):
+    """(vertices, faces) of a mesh given as a pair of arrays or as an object carrying them (trimesh:
+    .vertices and .faces; Open3D: .vertices and .triangles); None for anything else."""
+    if isinstance(given, (tuple, list)) and len(given) == 2:
+        return given[0], given[1]
+    vertices = getattr(given, "vertices", None)
+    if vertices is None:
+        return None
+    faces = getattr(given, "faces", None)
+    if faces is None:
+        faces = getattr(given, "triangles", None)
+    return None if faces is None else (vertices, faces)
+
+
+def _mesh_input(given, name):
+    """(format, bytes, file name) of a mesh file path or of arrays; IsocorrError for anything else."""
+    if isinstance(given, (str, os.PathLike)):
+        fmt, data = _mesh_bytes(os.fspath(given))
+        return fmt, data, os.path.basename(os.fspath(given))
+    arrays = _mesh_arrays(given)
+    if arrays is None:
+        raise IsocorrError("INVALID_ARGUMENT", f"{name}: expected a mesh file, a mesh id, (vertices, faces) arrays "
+                                               f"or an object with .vertices and .faces or .triangles, "
+                                               f"got {type(given).__name__}")
+    return pb.MESH_FORMAT_PLY, mesh_to_ply_bytes(*arrays, name=name), name + ".ply"
+
+
 class Client:
-    """A connection to one isocorrd (HOST:PORT or any gRPC target)."""
+    """A connection to one isocorrd (HOST:PORT or any gRPC target). With the shared queue (daemons
+    given one PostgreSQL database), one address is all it needs, any daemon's or a Service's in front
+    of them all: every daemon answers for every job (get, watch, cancel, uploads)."""
 
     def __init__(self, address, token=None, tls_ca=None, tls_cert=None, tls_key=None):
         if tls_ca:
@@ -167,12 +251,14 @@ class Client:
         except grpc.RpcError as e:
             raise _error(e)
 
-    def upload(self, path):
-        """Uploads a mesh file in chunks with its SHA-256; returns its mesh id ("sha256:...")."""
-        fmt, data = _mesh_bytes(path)
+    def upload(self, mesh, name="mesh"):
+        """Uploads a mesh in chunks with its SHA-256; returns its mesh id ("sha256:..."). `mesh`: a
+        file path, (vertices, faces) arrays or an object with .vertices and .faces/.triangles (sent as
+        mesh_to_ply_bytes makes them; `name` is then the name the server and errors show)."""
+        fmt, data, file_name = _mesh_input(mesh, name)
 
         def parts():
-            header = pb.MeshHeader(format=fmt, size_bytes=len(data), name=os.path.basename(path),
+            header = pb.MeshHeader(format=fmt, size_bytes=len(data), name=file_name,
                                    sha256=hashlib.sha256(data).hexdigest())
             yield pb.UploadMeshRequest(header=header)
             for at in range(0, len(data), _CHUNK):
@@ -188,11 +274,11 @@ class Client:
         the CLI's names ("dijkstra", "diameter", "on"). What is not given stays unset, so that the
         server's defaults (MatchOptions{}'s) apply."""
         request = pb.SubmitJobRequest()
-        for side, given in ((request.source, source), (request.target, target)):
+        for side, given, name in ((request.source, source, "source"), (request.target, target, "target")):
             if isinstance(given, str) and given.startswith("sha256:"):
                 side.mesh_id = given
             else:
-                fmt, data = _mesh_bytes(given)
+                fmt, data, _ = _mesh_input(given, name)
                 side.inline_mesh.format = fmt
                 side.inline_mesh.data = data
         o = request.options
@@ -210,7 +296,8 @@ class Client:
         return request
 
     def submit(self, source, target, **options):
-        """Queues a job; `source`/`target` are mesh files (sent with the job) or mesh ids. Options:
+        """Queues a job; `source`/`target` are mesh files or arrays (sent with the job: (vertices, faces),
+        or an object with .vertices and .faces (trimesh) or .triangles (Open3D)) or mesh ids. Options:
         JobOptions' fields (samples, seed, max_generations, priority, deadline_seconds,
         outlier_factor, geodesics, distance_scale, partial, restarts, dense, ...) and adaptive,
         landmarks; those not given take the server's defaults. Returns the job id."""
