@@ -11,6 +11,12 @@
 //    the server stamped on it; p50 and p99.
 // 4. Streaming cost: the GA seconds per generation of jobs that are watched against jobs that
 //    nobody watches (submitted, then polled with GetJob).
+//
+// With --database URI --watch-elsewhere, a second daemon (its own JobManager, connection pool and
+// service on another port, no workers) serves the watchers: jobs are submitted to the first and
+// watched on the second, so the progress latency is that of events of a job running on daemon A
+// reaching a watcher on daemon B through the database. --notify off makes both daemons poll
+// (every --poll-ms) instead of listening for PostgreSQL's NOTIFY.
 #include <CLI/CLI.hpp>
 #include <grpcpp/grpcpp.h>
 #include <spdlog/spdlog.h>
@@ -18,6 +24,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <numeric>
 #include <chrono>
 #include <cstdio>
@@ -65,7 +72,18 @@ int main(int argc, char** argv) {
   std::string database, data_dir;
   app.add_option("--database", database, "Run the service on this PostgreSQL database (the shared queue) instead of SQLite");
   app.add_option("--data-dir", data_dir, "SQLite: keep the jobs in DIR/jobs.sqlite3 (default: a store that keeps nothing)");
+  bool watch_elsewhere = false, notify = true;
+  unsigned poll_ms = 1000;
+  app.add_flag("--watch-elsewhere", watch_elsewhere, "With --database: watch every job on a second daemon");
+  app.add_option("--notify", notify, "With --database: listen for NOTIFY (on) or only poll (off)")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, bool>{{"on", true}, {"off", false}}));
+  app.add_option("--poll-ms", poll_ms, "With --database: how often idle workers and remote watchers look")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
+  if (watch_elsewhere && database.empty()) {
+    std::fprintf(stderr, "isocorr_bench_service: --watch-elsewhere needs --database\n");
+    return 2;
+  }
   spdlog::set_level(spdlog::level::warn);  // the daemon's per-job log lines would drown the figures
 
   std::string bytes[2];
@@ -127,6 +145,8 @@ int main(int argc, char** argv) {
   JobManagerOptions options;
   options.queue_size = 4096;
   options.max_jobs_per_client = 1 << 20;
+  options.notifications = notify;
+  options.poll_interval = std::chrono::milliseconds(poll_ms);
   JobManager manager(meshes, cache, *store, options);
   UploadSpool uploads({}, {.max_bytes_in_flight = std::size_t{1} << 30});
   CorrespondenceService service(manager, meshes, uploads, std::size_t{1} << 30);
@@ -138,6 +158,33 @@ int main(int argc, char** argv) {
   auto server = builder.BuildAndStart();
   auto channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port), grpc::InsecureChannelCredentials());
   auto stub = v1::Correspondence::NewStub(channel);
+  // Daemon B for --watch-elsewhere: the same database through its own pool, no workers.
+  std::unique_ptr<JobStore> store_b;
+  std::unique_ptr<MeshStore> meshes_b;
+  std::unique_ptr<ShapeCache> cache_b;
+  std::unique_ptr<JobManager> manager_b;
+  std::unique_ptr<CorrespondenceService> service_b;
+  std::unique_ptr<grpc::Server> server_b;
+  std::shared_ptr<grpc::Channel> watch_channel = channel;
+  if (watch_elsewhere) {
+    auto pg = PostgresJobStore::open(database, {.connections = 8});
+    if (!pg) return 3;
+    meshes_b = std::make_unique<MeshStore>(**pg, MeshLimits{});
+    store_b = std::move(*pg);
+    cache_b = std::make_unique<ShapeCache>(std::size_t{64} << 20);
+    JobManagerOptions watcher_options = options;
+    watcher_options.start_workers = false;
+    manager_b = std::make_unique<JobManager>(*meshes_b, *cache_b, *store_b, watcher_options);
+    service_b = std::make_unique<CorrespondenceService>(*manager_b, *meshes_b, uploads, std::size_t{1} << 30);
+    grpc::ServerBuilder b;
+    int port_b = 0;
+    b.AddListeningPort("127.0.0.1:0", grpc::InsecureServerCredentials(), &port_b);
+    b.RegisterService(service_b.get());
+    server_b = b.BuildAndStart();
+    watch_channel = grpc::CreateChannel("127.0.0.1:" + std::to_string(port_b), grpc::InsecureChannelCredentials());
+    std::printf("watchers on a second daemon; %s, poll every %u ms\n", notify ? "LISTEN/NOTIFY" : "polling only",
+                poll_ms);
+  }
   std::string ids[2];
   for (int k = 0; k < 2; ++k) {
     ids[k] = isocorr::mesh_id_of(bytes[k]);
@@ -169,9 +216,24 @@ int main(int argc, char** argv) {
   for (unsigned c = 0; c < clients; ++c) {
     workers.push_back(std::async(std::launch::async, [&, c] {
       auto my = v1::Correspondence::NewStub(channel);
+      auto watcher = v1::Correspondence::NewStub(watch_channel);
       for (unsigned j = c; j < jobs; j += clients) {
         grpc::ClientContext ctx;
-        auto reader = my->SubmitAndWatch(&ctx, job_request(1000 + j));
+        std::unique_ptr<grpc::ClientReader<v1::JobEvent>> reader;
+        if (watch_elsewhere) {
+          grpc::ClientContext submit_ctx;
+          v1::Job submitted;
+          if (!my->SubmitJob(&submit_ctx, job_request(1000 + j), &submitted).ok()) {
+            const std::lock_guard<std::mutex> lock(m);
+            ++failures;
+            continue;
+          }
+          v1::WatchJobRequest w;
+          w.set_job_id(submitted.job_id());
+          reader = watcher->WatchJob(&ctx, w);
+        } else {
+          reader = my->SubmitAndWatch(&ctx, job_request(1000 + j));
+        }
         v1::JobEvent e;
         std::vector<double> mine;
         v1::Job last;
@@ -219,6 +281,7 @@ int main(int argc, char** argv) {
   }
   manager.shutdown(std::chrono::milliseconds(0));
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
+  if (server_b) server_b->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(1));
 
   const auto mean = [](const std::vector<double>& v) {
     return v.empty() ? 0.0 : std::accumulate(v.begin(), v.end(), 0.0) / static_cast<double>(v.size());

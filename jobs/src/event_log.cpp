@@ -8,9 +8,9 @@ double unix_now() {
   return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
 }
 
-std::vector<std::function<void()>> append_locked(JobRecord& record, JobEventBody body) {
+std::vector<std::function<void()>> append_locked(JobRecord& record, JobEventBody body, double time_unix) {
   const std::uint64_t sequence = record.events.empty() ? 1 : record.events.back().sequence + 1;
-  record.events.push_back({sequence, unix_now(), std::move(body)});
+  record.events.push_back({sequence, time_unix > 0 ? time_unix : unix_now(), std::move(body)});
   record.changed.notify_all();
   std::vector<std::function<void()>> wake;
   wake.reserve(record.listeners.size());

@@ -668,6 +668,12 @@ Result<JobSnapshot> JobManager::admit_shared(JobSpec spec, std::pair<std::string
   if (watch) *watch = std::make_unique<JobWatch>(record);
   const auto weight = options_.share_weights.find(record->quota_key);
   StoredJob stored{record->order, job, record->quota_key, {}};
+  // Held until the record is in jobs_: a worker here may claim the job as soon as enqueue commits,
+  // and adopt() (which takes this mutex too) must then find this record, the one the watcher
+  // holds. Without it the run got a record of its own and this daemon's watcher followed it
+  // through the database, each event ~50-90 ms late (isocorr_bench_service --database: the first
+  // jobs of a burst on idle workers; p99 81-86 ms against SQLite's 10-19 ms).
+  const std::lock_guard<std::mutex> sync(sync_mutex_);
   auto queued = shared_->enqueue(stored, weight == options_.share_weights.end() ? kDefaultShareWeight : weight->second,
                                  options_.queue_size, options_.max_jobs_per_client);
   if (!queued) {
@@ -812,7 +818,8 @@ void JobManager::sync_remote(const std::shared_ptr<JobRecord>& record) const {
         record->snapshot.spec = record->spec;
         finished = true;
       }
-      wake = append_locked(*record, std::move(event.body));
+      // Stamped when it happened on the daemon that ran it, not when it was read here.
+      wake = append_locked(*record, std::move(event.body), event.time_unix);
       if (finished) break;
     }
     if (finished && record->watchers == 0) compact_locked(*record);

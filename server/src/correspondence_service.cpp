@@ -228,14 +228,17 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
 
 grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::start_watch(const std::string& job_id,
                                                                           const std::string& owner,
-                                                                          std::unique_ptr<JobWatch> watch) {
+                                                                          std::unique_ptr<JobWatch> watch,
+                                                                          std::optional<JobSnapshot> accepted) {
   if (!watch) {
     auto found = jobs_.watch(job_id, owner);
     if (!found) return refused_watch(to_grpc_status(found.error()));
     watch = std::move(*found);
   }
-  // A late watcher first gets the current state, then everything since submission.
-  auto snapshot = jobs_.get(job_id, owner);
+  // A late watcher first gets the current state, then everything since submission. A submitter
+  // gets the state its submission was accepted in: asking again costs a database query with the
+  // shared queue, and the job's events (which may have begun meanwhile) wait for this stream.
+  auto snapshot = accepted ? Result<JobSnapshot>(std::move(*accepted)) : jobs_.get(job_id, owner);
   if (!snapshot) return refused_watch(to_grpc_status(snapshot.error()));
   v1::JobEvent first;
   first.set_job_id(job_id);
@@ -272,7 +275,8 @@ grpc::ServerWriteReactor<v1::JobEvent>* CorrespondenceService::SubmitAndWatch(gr
   std::unique_ptr<JobWatch> watch;
   auto job = jobs_.submit(std::move(*spec), owner, quota_key(*context, owner), &watch);
   if (!job) return refused_watch(to_grpc_status(job.error()));
-  return start_watch(job->id, owner, std::move(watch));
+  const std::string id = job->id;
+  return start_watch(id, owner, std::move(watch), std::move(*job));
 }
 
 CorrespondenceService::CorrespondenceService(JobManager& jobs, MeshStore& meshes, UploadSpool& uploads,

@@ -17,10 +17,11 @@ namespace isocorr::jobs {
 // Seconds since the epoch, now: the time of events and of a job's steps.
 double unix_now();
 
-// Appends an event (the next sequence, stamped now) to the job's log and wakes its waiting
-// watchers. Caller holds record.mutex; it calls the returned listeners (call_all) once it has
-// let go of it. O(listeners).
-[[nodiscard]] std::vector<std::function<void()>> append_locked(JobRecord& record, JobEventBody body);
+// Appends an event (the next sequence, stamped `time_unix`, or now when it is 0) to the job's
+// log and wakes its waiting watchers. Caller holds record.mutex; it calls the returned listeners
+// (call_all) once it has let go of it. O(listeners).
+[[nodiscard]] std::vector<std::function<void()>> append_locked(JobRecord& record, JobEventBody body,
+                                                               double time_unix = 0);
 // Appends under the job's lock, then calls the listeners outside it.
 void append(JobRecord& record, JobEventBody body);
 void call_all(const std::vector<std::function<void()>>& wake);

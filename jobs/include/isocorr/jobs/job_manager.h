@@ -58,7 +58,10 @@ struct JobManagerOptions {
   // With a store that has a SharedQueue (PostgreSQL): a running job's lease (renewed every third
   // of it; a daemon that dies loses its jobs to others this long after), how often idle workers
   // and watchers of other daemons' jobs look without a notification, and whether to listen for
-  // notifications at all (false: polling only; not yet measured against each other).
+  // notifications at all (false: polling only). Measured with `isocorr_bench_service --database
+  // URI --watch-elsewhere [--notify off --poll-ms N]` (a job on daemon A, its watcher on B):
+  // NOTIFY is the default because polling adds about half the interval to every event (figures in
+  // docs/deploy.md); events reach the database every 50 ms either way.
   double lease_seconds = 15;
   std::chrono::milliseconds poll_interval{1000};
   bool notifications = true;
@@ -194,7 +197,9 @@ class JobManager {
   std::condition_variable lease_wake_;
   bool lease_stopping_ = false;
   std::thread lease_thread_;
-  mutable std::mutex sync_mutex_;   // one remote sync at a time (taken before mutex_, never under it)
+  // One remote sync, adoption of a claimed job or shared admission at a time (taken before
+  // mutex_, never under it).
+  mutable std::mutex sync_mutex_;
   std::mutex flush_mutex_;          // one flush at a time
 };
 

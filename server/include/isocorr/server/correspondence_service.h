@@ -4,6 +4,7 @@
 
 #include <condition_variable>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <thread>
 #include <vector>
@@ -57,9 +58,11 @@ class CorrespondenceService final : public CorrespondenceServiceBase {
  private:
   friend class WatchReactor;
   // The stream of a job's events. `watch`: the job's watch when the caller has one
-  // (SubmitAndWatch), else one is taken here.
+  // (SubmitAndWatch), else one is taken here; `accepted`: the state submit returned, the first
+  // event's (else it is read with get(), a database query in the shared queue).
   grpc::ServerWriteReactor<v1::JobEvent>* start_watch(const std::string& job_id, const std::string& owner,
-                                                      std::unique_ptr<jobs::JobWatch> watch);
+                                                      std::unique_ptr<jobs::JobWatch> watch,
+                                                      std::optional<jobs::JobSnapshot> accepted = std::nullopt);
   // A stream that only ends with `status` (counted by observe).
   grpc::ServerWriteReactor<v1::JobEvent>* refused_watch(const grpc::Status& status);
   void add_reactor(WatchReactor* reactor);
