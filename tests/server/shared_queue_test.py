@@ -5,6 +5,8 @@ returns the same pairs as a local `isocorr match` with the same seed, a watcher 
 sees every job's final event, and no job has two final events (none finished twice).
 
     shared_queue_test.py --isocorrd BUILD/server/isocorrd --isocorr BUILD/client/isocorr
+    shared_queue_test.py --engine "podman --runtime runc" --image isocorr:test   # the daemons and every
+        # client call as containers of the image, on the host's network (scripts/container_test.sh)
 
 The database server is $ISOCORR_TEST_DATABASE (scripts/test.sh starts one with
 scripts/postgres.sh); without it the test says so and passes as skipped (ctest SKIP_RETURN_CODE 77).
@@ -28,9 +30,13 @@ def psql(uri, sql):
 
 def main():
     p = argparse.ArgumentParser()
-    p.add_argument("--isocorrd", required=True)
-    p.add_argument("--isocorr", required=True)
+    p.add_argument("--isocorrd")
+    p.add_argument("--isocorr")
+    p.add_argument("--engine", help="run the daemons and the client as containers with this engine command")
+    p.add_argument("--image", help="with --engine: the isocorr image")
     args = p.parse_args()
+    if not args.engine and not (args.isocorrd and args.isocorr):
+        p.error("give --isocorrd and --isocorr, or --engine and --image")
     base = os.environ.get("ISOCORR_TEST_DATABASE", "")
     if not base or not shutil.which("psql"):
         print("skipped: PostgreSQL tests need $ISOCORR_TEST_DATABASE (scripts/test.sh sets it) and psql")
@@ -41,19 +47,32 @@ def main():
     uri = base[: base.rfind("/") + 1] + name
     scratch = tempfile.mkdtemp(prefix="isocorr_shared_")
     daemons = []
+    engine = args.engine.split() if args.engine else []
+    names = [f"isocorr-kill{os.getpid()}-{i}" for i in range(3)]
+    if engine:
+        os.chmod(scratch, 0o777)  # the image's user (uid 10001) writes its port file and results here
+        # The client's calls, in a container of the image that sees the scratch directory at the same path.
+        isocorr = engine + ["run", "--rm", "--network", "host", "-v", f"{scratch}:{scratch}", "--entrypoint",
+                            "isocorr", args.image]
+    else:
+        isocorr = [args.isocorr]
     try:
         env = dict(os.environ, ISOCORR_DATABASE=uri)
         for i in range(3):
             port_file = os.path.join(scratch, f"port{i}")
             log = open(os.path.join(scratch, f"daemon{i}.log"), "w")
-            daemons.append((subprocess.Popen(
-                [args.isocorrd, "--listen", "127.0.0.1:0", "--port-file", port_file, "--data-dir",
-                 os.path.join(scratch, f"data{i}"), "--workers", "1", "--lease-seconds", "2"],
-                stdout=log, stderr=subprocess.STDOUT, env=env), port_file, log.name))
+            flags = ["--listen", "127.0.0.1:0", "--port-file", port_file, "--workers", "1", "--lease-seconds", "2"]
+            if engine:  # the URI from the environment (-e NAME passes the variable, not its value on a command line)
+                command = engine + ["run", "--rm", "--name", names[i], "--network", "host", "-e", "ISOCORR_DATABASE",
+                                    "-v", f"{scratch}:{scratch}", args.image, *flags, "--data-dir", "/var/lib/isocorr"]
+            else:
+                command = [args.isocorrd, *flags, "--data-dir", os.path.join(scratch, f"data{i}")]
+            daemons.append((subprocess.Popen(command, stdout=log, stderr=subprocess.STDOUT, env=env), port_file,
+                            log.name))
         addresses = []
         for proc, port_file, log in daemons:
-            for _ in range(400):
-                if os.path.exists(port_file):
+            for _ in range(1200 if engine else 400):
+                if os.path.exists(port_file) and open(port_file).read().strip():
                     break
                 if proc.poll() is not None:
                     sys.exit(f"a daemon did not start:\n{open(log).read()}")
@@ -63,18 +82,18 @@ def main():
         meshes = []
         for pose in (0.0, 0.5):
             path = os.path.join(scratch, f"creature{pose}.off")
-            subprocess.run([args.isocorr, "generate", "creature", path, "--level", "4", "--pose", str(pose)],
+            subprocess.run(isocorr + ["generate", "creature", path, "--level", "4", "--pose", str(pose)],
                            check=True, capture_output=True)
             meshes.append(path)
         options = ["--samples", "100"]
         cli = lambda address, *rest: subprocess.run(  # noqa: E731
-            [args.isocorr, "--server", address, *rest], capture_output=True, text=True, timeout=300)
+            isocorr + ["--server", address, *rest], capture_output=True, text=True, timeout=300)
         ids = []
         for seed in range(1, JOBS + 1):
             r = cli(addresses[0], "submit", *meshes, *options, "--seed", str(seed))
             assert r.returncode == 0, r.stderr
             ids.append(r.stdout.strip())
-        watchers = [subprocess.Popen([args.isocorr, "--server", addresses[2], "watch", job], stdout=subprocess.PIPE,
+        watchers = [subprocess.Popen(isocorr + ["--server", addresses[2], "watch", job], stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True) for job in ids]
         # Kill the first daemon while it runs a job.
         first_log = daemons[0][2]
@@ -88,7 +107,10 @@ def main():
                 break
             time.sleep(0.005)
         assert running_on_first(), "the first daemon never ran a job"
-        daemons[0][0].send_signal(signal.SIGKILL)
+        if engine:  # SIGKILL to the container's isocorrd (its PID 1), not to the engine's client
+            subprocess.run(engine + ["kill", "--signal", "KILL", names[0]], check=True, capture_output=True)
+        else:
+            daemons[0][0].send_signal(signal.SIGKILL)
         daemons[0][0].wait()
         killed_while = [job for job in ids if f"job {job} running" in open(first_log).read()
                         and f"job {job} JOB_STATE" not in open(first_log).read()]
@@ -97,7 +119,7 @@ def main():
             assert w.returncode == 0, f"watch of {job} on the third daemon: exit {w.returncode}: {err}"
         for seed, job in enumerate(ids, start=1):
             local = os.path.join(scratch, f"local{seed}.pairs")
-            r = subprocess.run([args.isocorr, "match", *meshes, *options, "--seed", str(seed), "--pairs", local,
+            r = subprocess.run(isocorr + ["match", *meshes, *options, "--seed", str(seed), "--pairs", local,
                                 "--quiet"], capture_output=True, text=True)
             assert r.returncode == 0, r.stderr
             expected = [l for l in open(local) if not l.startswith("#")]
@@ -122,6 +144,9 @@ def main():
               f"run again: {[a.split('|')[0] for a in rerun]}; gets through both others equal the local match")
         return 0
     finally:
+        if engine:
+            for n in names:
+                subprocess.run(engine + ["rm", "--force", n], capture_output=True)
         for proc, _, _ in daemons:
             if proc.poll() is None:
                 proc.terminate()
