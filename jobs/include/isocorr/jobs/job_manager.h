@@ -1,4 +1,5 @@
-// The daemon's jobs: a bounded priority queue (higher priority first, FIFO within one), a pool
+// The daemon's jobs: a bounded priority queue (higher priority first, clients in turn within one:
+// fair_share.h), a pool
 // of worker threads that run them (never gRPC's threads), each job's event log that watchers
 // replay and follow, cancellation and deadlines, per-client quotas and recovery from the job
 // store (JobStore). Plain C++ types throughout (job.h): the gRPC service converts at its edge, so
@@ -19,9 +20,11 @@
 #include <set>
 #include <string>
 #include <thread>
+#include <tuple>
 #include <vector>
 
 #include "isocorr/jobs/event_log.h"
+#include "isocorr/jobs/fair_share.h"
 #include "isocorr/jobs/job.h"
 #include "isocorr/jobs/job_metrics.h"
 #include "isocorr/jobs/job_record.h"
@@ -44,10 +47,24 @@ struct JobManagerOptions {
   // Prefix of job ids, unique among the servers a client uses; "": the store's own id
   // (JobStore::server_id: random at first start, then kept with the jobs).
   std::string server_id;
+  // Fair-share weights by client (quota key: client_quota_key(NAME), or "peer:HOST"); a client
+  // not named here has kDefaultShareWeight. A client of weight 2 is served twice as often as one
+  // of weight 1 while both have jobs waiting at the same priority.
+  std::map<std::string, double> share_weights;
   JobMetrics* metrics = nullptr;      // counts finished jobs, phase times, generations; null: none
   // false: the workers (and so recovered jobs) wait for start() — the daemon first checks that
   // it can listen, with its TLS files and tokens.
   bool start_workers = true;
+  // With a store that has a SharedQueue (PostgreSQL): a running job's lease (renewed every third
+  // of it; a daemon that dies loses its jobs to others this long after), how often idle workers
+  // and watchers of other daemons' jobs look without a notification, and whether to listen for
+  // notifications at all (false: polling only). Measured with `isocorr_bench_service --database
+  // URI --watch-elsewhere [--notify off --poll-ms N]` (a job on daemon A, its watcher on B):
+  // NOTIFY is the default because polling adds about half the interval to every event (figures in
+  // docs/deploy.md); events reach the database every 50 ms either way.
+  double lease_seconds = 15;
+  std::chrono::milliseconds poll_interval{1000};
+  bool notifications = true;
 };
 
 // The per-client limit's key of an authenticated client ("" for no owner).
@@ -126,6 +143,21 @@ class JobManager {
   void finish(JobRecord& record, JobState state, const std::optional<Error>& error,
               std::optional<MatchResult> result, bool geodesics_cached = false, bool persist = true);
   void recover(std::vector<std::string>* log);
+  // The shared queue (shared_ non-null): admission through the database, a worker that claims
+  // jobs there, a claimed job's record, a remote record brought up to date from the database,
+  // a local run's events stored, and the thread that renews leases, stores events and follows
+  // other daemons' jobs for watchers here.
+  Result<JobSnapshot> admit_shared(JobSpec spec, std::pair<std::string, std::string> descriptions,
+                                   const std::string& owner, const std::string& quota_key,
+                                   std::unique_ptr<JobWatch>* watch);
+  void shared_worker_loop();
+  void start_following();  // the lease thread and the database's notifications (constructor)
+  std::shared_ptr<JobRecord> adopt(StoredJob claimed);
+  std::shared_ptr<JobRecord> load_remote(const std::string& job_id) const;
+  void sync_remote(const std::shared_ptr<JobRecord>& record) const;
+  void flush_events(JobRecord& record);
+  void lease_loop();
+  bool finish_shared(JobRecord& record, const JobSnapshot& final_state);
   std::uint32_t position_of(const JobRecord& record) const;  // caller holds mutex_
   void forget_old_jobs();                                     // caller holds mutex_
 
@@ -140,16 +172,35 @@ class JobManager {
   // Guards every member below. Lock order: mutex_, then a record's mutex.
   mutable std::mutex mutex_;
   std::condition_variable work_;      // notified under mutex_: a job queued, one ended, stopping
-  // Queue order: (-priority, order) -> job.
-  std::map<std::pair<std::int64_t, std::uint64_t>, std::shared_ptr<JobRecord>> queue_;
-  std::map<std::string, std::shared_ptr<JobRecord>> jobs_;
-  std::deque<std::string> finished_order_;
+  // Queue order: (-priority, fair start tag, order) -> job.
+  using QueueKey = std::tuple<std::int64_t, double, std::uint64_t>;
+  static QueueKey queue_key(const JobRecord& record);
+  std::map<QueueKey, std::shared_ptr<JobRecord>> queue_;
+  FairShare fair_;                    // the virtual times and the active clients' finish tags
+  mutable std::map<std::string, std::shared_ptr<JobRecord>> jobs_;  // mutable: remote jobs are looked up on demand
+  mutable std::deque<std::string> finished_order_;
   std::set<std::shared_ptr<JobRecord>> running_;
   std::map<std::string, std::size_t> active_per_client_;  // queued + running + being committed, by quota_key
   std::size_t committing_ = 0;        // accepted submissions being written to the database
   std::uint64_t next_order_ = 1;
   bool stopping_ = false;
   std::vector<std::thread> workers_;  // started by start(), joined by the destructor (after stopping_)
+
+  // The shared queue: null without one. worker_id_ names this process's leases.
+  SharedQueue* shared_ = nullptr;
+  std::string worker_id_;
+  std::uint64_t wake_generation_ = 0;  // guarded by mutex_: a job was queued somewhere
+  // Guarded by mutex_: remote records not finished (followed for their watchers), job ids with
+  // new stored events, and the lease thread's stop.
+  mutable std::set<std::shared_ptr<JobRecord>> remote_active_;
+  std::set<std::string> events_due_;
+  std::condition_variable lease_wake_;
+  bool lease_stopping_ = false;
+  std::thread lease_thread_;
+  // One remote sync, adoption of a claimed job or shared admission at a time (taken before
+  // mutex_, never under it).
+  mutable std::mutex sync_mutex_;
+  std::mutex flush_mutex_;          // one flush at a time
 };
 
 }  // namespace isocorr::jobs

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "isocorr/jobs/fair_share.h"
 #include "isocorr/jobs/job.h"
 #include "isocorr/util/progress.h"
 
@@ -26,7 +27,8 @@ struct JobRecord {
   // Set before the record is shared, then read only:
   std::shared_ptr<const JobSpec> spec;  // snapshot.spec: what was asked (mesh ids, never inline bytes)
   std::uint64_t order = 0;           // submission order
-  std::string quota_key;             // whose max_jobs_per_client it counts against
+  std::string quota_key;             // whose max_jobs_per_client and fair share it counts against
+  FairTag fair;                      // its place within its priority (fair_share.h)
   // Thread-safe by themselves:
   CancelToken cancel;
   std::atomic<bool> cancelled_by_client{false};
@@ -34,6 +36,11 @@ struct JobRecord {
   // Called after an event is appended, outside `mutex` (JobWatch::on_event); guarded by mutex.
   std::map<std::uint64_t, std::function<void()>> listeners;
   std::uint64_t next_listener = 1;
+  // With a shared queue (job_store.h's SharedQueue), guarded by mutex:
+  bool remote = false;                 // not run by this daemon now: state and events come from the database
+  std::uint64_t event_cursor = 0;      // the last stored event this record has (read from the database)
+  std::uint64_t flushed_sequence = 0;  // this daemon's run: its events up to here are stored
+  std::atomic<bool> lease_lost{false};  // another worker holds the job now: this run's end is not recorded
   bool finished() const { return is_finished(snapshot.state); }  // caller holds mutex
 };
 
