@@ -1,20 +1,59 @@
 #include "isocorr/ga/correspondence_problem.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <numeric>
 
 namespace isocorr {
 
+namespace {
+
+// Bit j of a row of 64-bit words.
+bool bit(const std::uint64_t* row, std::uint32_t j) { return (row[j >> 6] >> (j & 63)) & 1; }
+void set_bit(std::uint64_t* row, std::uint32_t j) { row[j >> 6] |= std::uint64_t{1} << (j & 63); }
+
+// Bits set in x, inline: the baseline x86-64 build has no popcnt instruction, and libgcc's
+// __popcountdi2 is a call per word.
+inline std::uint32_t ones(std::uint64_t x) {
+  x = x - ((x >> 1) & 0x5555555555555555ULL);
+  x = (x & 0x3333333333333333ULL) + ((x >> 2) & 0x3333333333333333ULL);
+  x = (x + (x >> 4)) & 0x0f0f0f0f0f0f0f0fULL;
+  return static_cast<std::uint32_t>((x * 0x0101010101010101ULL) >> 56);
+}
+
+// The set bits of `allowed & ~taken` (rows of `words` words): how many, and the k-th (k <
+// count) in ascending order. The candidate scans of the initial chromosomes and the mutation
+// are these: a word op per 64 targets instead of a look-up per compatible target.
+std::uint32_t count_free(const std::uint64_t* allowed, const std::uint64_t* taken, std::size_t words) {
+  std::uint32_t count = 0;
+  for (std::size_t w = 0; w < words; ++w) count += ones(allowed[w] & ~taken[w]);
+  return count;
+}
+std::uint32_t nth_free(const std::uint64_t* allowed, const std::uint64_t* taken, std::size_t words, std::uint32_t k) {
+  for (std::size_t w = 0; w < words; ++w) {
+    std::uint64_t x = allowed[w] & ~taken[w];
+    const std::uint32_t here = ones(x);
+    if (k >= here) {
+      k -= here;
+      continue;
+    }
+    for (; k > 0; --k) x &= x - 1;  // drop the k lowest set bits
+    return static_cast<std::uint32_t>(w * 64 + static_cast<std::size_t>(std::countr_zero(x)));
+  }
+  return 0;  // not reached: k < count_free
+}
+
+}  // namespace
+
 CorrespondenceProblem::CorrespondenceProblem(const SampleSet& source, const SampleSet& target,
                                              std::vector<SamplePair> phi, double tau,
                                              std::span<const double> extra_cost)
     : source_(source), target_(target), n_(source.size()), m_(std::max(source.size(), target.size())),
-      phi_(std::move(phi)) {
+      words_((m_ + 63) / 64), phi_(std::move(phi)) {
   const std::size_t k = phi_.size();
   cost_.assign(n_ * m_, 0.0);
-  compatible_.assign(n_ * m_, 0);
-  candidates_.assign(n_, {});
+  compatible_.assign(n_ * words_, 0);
   std::vector<double> gs(k), gt(k);
   for (std::uint32_t i = 0; i < n_; ++i) {
     for (std::size_t q = 0; q < k; ++q) gs[q] = source.distance(phi_[q].source, i);
@@ -31,12 +70,13 @@ CorrespondenceProblem::CorrespondenceProblem(const SampleSet& source, const Samp
       }
       cost_[i * m_ + j] = (terms ? sum / static_cast<double>(terms) : 0.0) +
                           (extra_cost.empty() ? 0.0 : extra_cost[i * m_ + j]);
-      if (worst <= tau) {
-        compatible_[i * m_ + j] = 1;
-        candidates_[i].push_back(j);
-      }
+      if (worst <= tau) set_bit(compatible_.data() + i * words_, j);
     }
   }
+}
+
+bool CorrespondenceProblem::compatible(std::uint32_t i, std::uint32_t j) const {
+  return bit(compatible_.data() + i * words_, j);
 }
 
 double CorrespondenceProblem::fitness(std::span<const std::uint32_t> c) const {
@@ -46,63 +86,70 @@ double CorrespondenceProblem::fitness(std::span<const std::uint32_t> c) const {
 }
 
 void CorrespondenceProblem::random_chromosome(std::span<std::uint32_t> c, Rng& rng) const {
-  std::vector<std::uint8_t> taken_source(n_, 0), taken_target(m_, 0);
+  std::vector<std::uint8_t> taken_source(n_, 0);
+  std::vector<std::uint64_t> taken(words_, 0);  // target samples already given out
   for (const SamplePair& p : phi_) {
-    if (taken_source[p.source] || taken_target[p.target]) continue;
+    if (taken_source[p.source] || bit(taken.data(), p.target)) continue;
     c[p.source] = p.target;
-    taken_source[p.source] = taken_target[p.target] = 1;
+    taken_source[p.source] = 1;
+    set_bit(taken.data(), p.target);
   }
   std::vector<std::uint32_t> order;
   for (std::uint32_t i = 0; i < n_; ++i) {
     if (!taken_source[i]) order.push_back(i);
   }
   for (std::size_t i = order.size(); i > 1; --i) std::swap(order[i - 1], order[rng.below(static_cast<std::uint32_t>(i))]);
-  std::vector<std::uint32_t> free_candidates;
   std::uint32_t first_free = 0;
   for (std::uint32_t i : order) {
-    free_candidates.clear();
-    for (std::uint32_t j : candidates_[i]) {
-      if (!taken_target[j]) free_candidates.push_back(j);
-    }
+    // A uniform draw among the free compatible targets, ascending (as a list of them would be).
+    const std::uint64_t* allowed = compatible_.data() + i * words_;
+    const std::uint32_t free = count_free(allowed, taken.data(), words_);
     std::uint32_t pick;
-    if (!free_candidates.empty()) {
-      pick = free_candidates[rng.below(static_cast<std::uint32_t>(free_candidates.size()))];
+    if (free > 0) {
+      pick = nth_free(allowed, taken.data(), words_, rng.below(free));
     } else {
-      while (taken_target[first_free]) ++first_free;
+      while (bit(taken.data(), first_free)) ++first_free;
       pick = first_free;
     }
     c[i] = pick;
-    taken_target[pick] = 1;
+    set_bit(taken.data(), pick);
   }
   if (m_ == n_) return;
   std::vector<std::uint32_t> rest;
   for (std::uint32_t j = 0; j < m_; ++j) {
-    if (!taken_target[j]) rest.push_back(j);
+    if (!bit(taken.data(), j)) rest.push_back(j);
   }
   for (std::size_t i = rest.size(); i > 1; --i) std::swap(rest[i - 1], rest[rng.below(static_cast<std::uint32_t>(i))]);
   std::copy(rest.begin(), rest.end(), c.begin() + static_cast<std::ptrdiff_t>(n_));
 }
 
 std::uint32_t CorrespondenceProblem::mutate(std::span<std::uint32_t> c, Rng& rng) const {
-  // position[v]: where target sample v sits in the chromosome, kept up to date across swaps
-  // so the compatible genes to the right are found from the candidate list, not by a scan.
+  // The genes right of i are the targets not in c[0..i] (a permutation), and c[i] itself is
+  // not compatible when a swap is drawn: the compatible genes to the right are the compatible
+  // targets not in c[0..i-1] (`left`, built as i advances; positions left of i never change
+  // again). position[v]: where target v sits, kept up to date across swaps.
   // Per-thread scratch: the GA mutates every chromosome of every generation.
-  thread_local std::vector<std::uint32_t> position, options;
+  thread_local std::vector<std::uint32_t> position;
+  thread_local std::vector<std::uint64_t> left;
   position.resize(m_);
+  left.assign(words_, 0);
   for (std::uint32_t i = 0; i < m_; ++i) position[c[i]] = i;
   std::uint32_t swaps = 0;
   for (std::uint32_t i = 0; i < n_ && i + 1 < m_; ++i) {
-    if (compatible(i, c[i])) continue;
-    options.clear();
-    for (std::uint32_t v : candidates_[i]) {
-      if (position[v] > i) options.push_back(position[v]);
+    const std::uint64_t* allowed = compatible_.data() + i * words_;
+    if (!bit(allowed, c[i])) {
+      // Uniform among them, in ascending target order (the draw a list of them would make).
+      const std::uint32_t count = count_free(allowed, left.data(), words_);
+      if (count > 0) {
+        const std::uint32_t v = nth_free(allowed, left.data(), words_, rng.below(count));
+        const std::uint32_t j = position[v];
+        std::swap(c[i], c[j]);
+        position[c[i]] = i;
+        position[c[j]] = j;
+        ++swaps;
+      }
     }
-    if (options.empty()) continue;
-    const std::uint32_t j = options[rng.below(static_cast<std::uint32_t>(options.size()))];
-    std::swap(c[i], c[j]);
-    position[c[i]] = i;
-    position[c[j]] = j;
-    ++swaps;
+    set_bit(left.data(), c[i]);
   }
   return swaps;
 }
