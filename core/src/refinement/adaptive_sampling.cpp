@@ -32,20 +32,25 @@ class TargetState {
   void set(std::size_t i, std::size_t l, double v) { m_[i * n_ + l] = m_[l * n_ + i] = v; }
   const NearestTwo& nearest(std::size_t i) const { return near_[i]; }
   void refresh_nearest() {
-    for (std::size_t i = 0; i < n_; ++i) {
-      NearestTwo t;
-      for (std::size_t l = 0; l < n_; ++l) {
-        if (l == i) continue;
-        const double v = m_[i * n_ + l];
-        if (v < t.d1) {
-          t.d2 = t.d1;
-          t.d1 = v;
-          t.i1 = static_cast<std::uint32_t>(l);
-        } else if (v < t.d2) {
-          t.d2 = v;
-        }
-      }
-      near_[i] = t;
+    for (std::size_t i = 0; i < n_; ++i) refresh_nearest(i);
+  }
+  // Moves of several matches as one batch: between begin_moves and end_moves, move_entry(i, l, v)
+  // sets d(i, l) = d(l, i) = v for a moved match i. end_moves then refreshes the nearest two of
+  // only the rows whose nearest two can have changed — the moved rows, and a row l one of whose
+  // changed entries was, or became, no larger than its second-nearest distance: every other
+  // row's two least values and first least index are those it had (the same as
+  // refresh_nearest, bit for bit). O(N) per changed entry's row refreshed, instead of O(N^2)
+  // per batch.
+  void begin_moves() { dirty_.assign(n_, 0); }
+  void move_entry(std::size_t i, std::size_t l, double v) {
+    const double d2 = near_[l].d2;  // row l's, as before the batch unless row l is dirty already
+    if (!(m_[l * n_ + i] > d2) || !(v > d2)) dirty_[l] = 1;
+    dirty_[i] = 1;
+    set(i, l, v);
+  }
+  void end_moves() {
+    for (std::size_t l = 0; l < n_; ++l) {
+      if (dirty_[l]) refresh_nearest(l);
     }
   }
   double radius() const {
@@ -58,6 +63,23 @@ class TargetState {
   std::size_t n_;
   std::vector<double> m_;
   std::vector<NearestTwo> near_;
+  std::vector<std::uint8_t> dirty_;  // rows touched by the current batch of moves
+
+  void refresh_nearest(std::size_t i) {
+    NearestTwo t;
+    for (std::size_t l = 0; l < n_; ++l) {
+      if (l == i) continue;
+      const double v = m_[i * n_ + l];
+      if (v < t.d1) {
+        t.d2 = t.d1;
+        t.d1 = v;
+        t.i1 = static_cast<std::uint32_t>(l);
+      } else if (v < t.d2) {
+        t.d2 = v;
+      }
+    }
+    near_[i] = t;
+  }
 };
 
 double source_radius(const SampleSet& s) {
@@ -298,13 +320,14 @@ Result<AdaptiveSamplingResult> adaptive_sampling(AdaptiveSamplingInput input, co
         thread_local DijkstraWorkspace work;
         for (std::size_t k = b; k < e; ++k) rows.recompute(movers[k], graph, mover_vertices[k], work);
       });
+      state.begin_moves();
       for (std::size_t i : movers) {
         ball_ready[i] = 0;
         for (std::size_t l = 0; l < n; ++l) {
-          if (l != i) state.set(i, l, rows.row(l)[vertex[i]] * inv);
+          if (l != i) state.move_entry(i, l, rows.row(l)[vertex[i]] * inv);
         }
       }
-      state.refresh_nearest();
+      state.end_moves();
       moved += static_cast<std::uint32_t>(movers.size());
     }
     out.sweeps = sweep;
