@@ -37,9 +37,11 @@ class SampleGradients {
   std::map<std::uint32_t, std::vector<Vec3>> table_;
 };
 
+// For the first n source and m target samples (N x M row-major).
 std::vector<double> mismatch_cost(const PreparedShape& source, const PreparedShape& target,
                                   const std::vector<SamplePair>& phi, double weight,
-                                  const SampleGradients& gs, const SampleGradients& gt) {
+                                  const SampleGradients& gs, const SampleGradients& gt, std::size_t n,
+                                  std::size_t m) {
   std::vector<std::span<const Vec3>> ls, lt;
   for (const SamplePair& p : phi) {
     ls.push_back(gs.at(p.source));
@@ -47,7 +49,7 @@ std::vector<double> mismatch_cost(const PreparedShape& source, const PreparedSha
   }
   const auto ss = orientation_signatures_from_gradients(source.normals, ls, source.samples.vertices());
   const auto st = orientation_signatures_from_gradients(target.normals, lt, target.samples.vertices());
-  const std::size_t n = source.samples.size(), m = target.samples.size(), pairs = phi.size() * (phi.size() - 1) / 2;
+  const std::size_t pairs = phi.size() * (phi.size() - 1) / 2;
   std::vector<double> cost(n * m, 0.0);
   for (std::size_t i = 0; i < n; ++i) {
     const float* a = ss.data() + i * pairs;
@@ -78,7 +80,7 @@ std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const
                                               const std::vector<SamplePair>& phi, double weight) {
   if (!source.normals.trusted || !target.normals.trusted || phi.size() < 2 || weight <= 0) return {};
   const SampleGradients gs(source, sources_of(phi, false)), gt(target, sources_of(phi, true));
-  return mismatch_cost(source, target, phi, weight, gs, gt);
+  return mismatch_cost(source, target, phi, weight, gs, gt, source.samples.size(), target.samples.size());
 }
 
 namespace {
@@ -206,8 +208,10 @@ void choose_lowest(BijectionChoice& choice, const std::vector<std::size_t>& fina
 
 }  // namespace
 
-BijectionChoice choose_bijection(const SelectionInput& input, const SelectionOptions& options,
-                                 const AdaptiveSamplingOptions& screening, const MatchContext& context) {
+namespace {
+
+BijectionChoice choose_on(const SelectionInput& input, const SelectionOptions& options,
+                          const AdaptiveSamplingOptions& screening, const MatchContext& context) {
   const SampleSet& source = input.source;
   const SampleSet& target = input.target;
   const std::vector<BijectionCandidate>& candidates = input.candidates;
@@ -248,7 +252,7 @@ BijectionChoice choose_bijection(const SelectionInput& input, const SelectionOpt
     std::vector<double> cost(n * targets);
     for (std::size_t k = b; k < e; ++k) {
       const auto extra = orient && candidates[k].pairs.size() >= 2 ? mismatch_cost(*source_shape, *target_shape, candidates[k].pairs,
-                                                options.orientation_weight, *gradients[0], *gradients[1])
+                                                options.orientation_weight, *gradients[0], *gradients[1], n, targets)
                                 : std::vector<double>{};
       CorrespondenceProblem problem(source, target, candidates[k].pairs, context.tau, extra);
       for (std::uint32_t i = 0; i < n; ++i) {
@@ -374,6 +378,31 @@ BijectionChoice choose_bijection(const SelectionInput& input, const SelectionOpt
     return sc.screened_d_iso + options.area_weight * sc.screened_area_mismatch;
   });
   return choice;
+}
+
+}  // namespace
+
+BijectionChoice choose_bijection(const SelectionInput& input, const SelectionOptions& options,
+                                 const AdaptiveSamplingOptions& screening, const MatchContext& context) {
+  const std::size_t n = input.source.size(), m = input.target.size();
+  std::size_t ks = options.max_samples == 0 ? n : std::min(n, options.max_samples);
+  // The target's prefix in proportion (a whole sampled beyond a part's N keeps its ratio).
+  std::size_t kt = ks == n ? m : std::min(m, (ks * m + n - 1) / n);
+  for (const BijectionCandidate& c : input.candidates) {
+    for (const SamplePair& p : c.pairs) {
+      ks = std::max<std::size_t>(ks, std::size_t{p.source} + 1);
+      kt = std::max<std::size_t>(kt, std::size_t{p.target} + 1);
+    }
+  }
+  kt = std::max(kt, ks);  // one-to-one into the target: at least as many target samples
+  if (ks >= n && kt >= m) return choose_on(input, options, screening, context);
+  const SampleSet source = input.source.prefix(ks), target = input.target.prefix(std::min(kt, m));
+  return choose_on({.source = source,
+                    .target = target,
+                    .candidates = input.candidates,
+                    .source_shape = input.source_shape,
+                    .target_shape = input.target_shape},
+                   options, screening, context);
 }
 
 }  // namespace isocorr

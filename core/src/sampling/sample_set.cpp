@@ -1,5 +1,6 @@
 #include "isocorr/sampling/sample_set.h"
 
+#include <algorithm>
 #include <cmath>
 #include <unordered_set>
 
@@ -19,6 +20,17 @@ SampleSet SampleSet::from_rows(const GeodesicRows& rows, std::size_t n, double d
       s.d_[j * n + i] = v;
     }
   }
+  return s;
+}
+
+SampleSet SampleSet::prefix(std::size_t k) const {
+  const std::size_t n = vertices_.size();
+  k = std::min(k, n);
+  SampleSet s;
+  s.vertices_.assign(vertices_.begin(), vertices_.begin() + static_cast<std::ptrdiff_t>(k));
+  s.diameter_ = diameter_;
+  s.d_.resize(k * k);
+  for (std::size_t i = 0; i < k; ++i) std::copy_n(d_.data() + i * n, k, s.d_.data() + i * k);
   return s;
 }
 

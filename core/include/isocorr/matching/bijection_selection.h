@@ -43,6 +43,11 @@ struct SelectionOptions {
   double area_weight = 1.0;
   // A runner-up whose relative score gap is below this makes the choice ambiguous.
   double ambiguity_threshold = 0.02;
+  // The alternatives are scored on the first max_samples source samples and as many target
+  // samples in proportion (more when phi's pairs need them; 0: all): farthest point samples are
+  // nested, so that is the sampling at N = max_samples, where the selection's settings were
+  // measured, and its cost, alternatives x N^3, stops growing with N (docs/algorithm.md).
+  std::size_t max_samples = 100;
 };
 
 struct CandidateScore {
@@ -106,9 +111,12 @@ struct SelectionInput {
 
 // Chooses among the input's candidates. The context gives tau, the locality weights' sigma, the
 // target's scale factor, the threads and the stop request; the screening runs are adaptive
-// sampling with `screening` for the sweeps the selection options ask. O(alternatives N^3) plus
-// the screening runs; never fails (a stop request leaves the choice partly screened: the
-// caller checks the context's cancel token). No progress events.
+// sampling with `screening` for the sweeps the selection options ask. The maps (maps,
+// weighted_maps, finalist_targets) cover the samples scored: the first K of the source's, K =
+// max(options.max_samples, 1 + phi's largest source index) or all, into the target's first
+// ones (indices unchanged). O(alternatives K^3) plus O(N^2) for the subsets, plus the screening
+// runs; never fails (a stop request leaves the choice partly screened: the caller checks the
+// context's cancel token). No progress events.
 BijectionChoice choose_bijection(const SelectionInput& input, const SelectionOptions& options,
                                  const AdaptiveSamplingOptions& screening, const MatchContext& context);
 

@@ -29,6 +29,10 @@ class SampleSet {
                                        std::span<const double> distances, double diameter,
                                        std::size_t n_vertices = 0);
 
+  // The first k samples (k <= size()) with their distances, indices unchanged: of farthest
+  // point samples, the sampling at N = k (sample_set: FPS is nested). O(k^2).
+  SampleSet prefix(std::size_t k) const;
+
   std::size_t size() const { return vertices_.size(); }
   const std::vector<std::uint32_t>& vertices() const { return vertices_; }
   std::uint32_t vertex(std::size_t i) const { return vertices_[i]; }
