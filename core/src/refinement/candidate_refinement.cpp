@@ -1,6 +1,8 @@
 #include "isocorr/refinement/candidate_refinement.h"
 
+#include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <vector>
 
 #include "isocorr/refinement/linear_assignment.h"
@@ -8,6 +10,13 @@
 #include "isocorr/util/parallel.h"
 
 namespace isocorr {
+namespace {
+
+// The cost of a candidate a match may not take: larger than any sum of weighted differences,
+// small enough that the assignment's potentials stay finite.
+constexpr double kForbidden = 1e30;
+
+}  // namespace
 
 Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementInput& input, GeodesicRows& rows,
                                                       const CandidateRefinementOptions& options,
@@ -43,6 +52,7 @@ Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementI
     pool.push_back(v);
   }
   const std::size_t m = pool.size();
+  const std::size_t per_match = options.max_candidates_per_match == 0 ? m : std::min(m, options.max_candidates_per_match);
   const unsigned n_threads = threads == 0 ? default_thread_count() : threads;
   const double inv = 1.0 / diameter;
 
@@ -53,35 +63,102 @@ Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementI
   double current = energy();
   std::vector<float, BulkAllocator<float>> saved;
   std::vector<double> cost(n * m, 0.0);
-  // at[l * m + c]: match l's row at candidate c, normalised; read by every i's costs.
-  std::vector<double> at(n * m);
+  // at[l * m + c]: match l's row at candidate c, normalised (all candidates' costs); or the same
+  // by candidate, by_candidate[c * n + l] (only the nearest candidates' costs).
+  std::vector<double> at(per_match < m ? 0 : n * m), by_candidate(per_match < m ? m * n : 0);
   std::vector<std::uint32_t> vertex(rows.sources());
   for (std::uint32_t round = 0; round < max_rounds; ++round) {
     if (cancel && cancel->stop_requested()) {
       return Error{cancel->cancelled() ? ErrorCode::kCancelled : ErrorCode::kDeadlineExceeded,
                    "candidate refinement stopped"};
     }
-    parallel_for(n, n_threads, [&](std::size_t b, std::size_t e) {
-      for (std::size_t l = b; l < e; ++l) {
-        const auto row = rows.row(l);
-        double* out = at.data() + l * m;
-        for (std::size_t c = 0; c < m; ++c) out[c] = row[pool[c]] * inv;
-      }
-    });
-    parallel_for(n, n_threads, [&](std::size_t b, std::size_t e) {
-      for (std::size_t i = b; i < e; ++i) {
-        double* out = cost.data() + i * m;
-        for (std::size_t c = 0; c < m; ++c) out[c] = 0;
-        for (std::size_t l = 0; l < n; ++l) {
-          if (l == i) continue;
-          const double w = pair_weight(weights, n, i, l);
-          if (w <= 0) continue;
-          const double ds = source.distance(i, l);
-          const double* d = at.data() + l * m;
-          for (std::size_t c = 0; c < m; ++c) out[c] += w * std::abs(ds - d[c]);
+    if (per_match >= m) {
+      parallel_for(n, n_threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t l = b; l < e; ++l) {
+          const auto row = rows.row(l);
+          double* out = at.data() + l * m;
+          for (std::size_t c = 0; c < m; ++c) out[c] = row[pool[c]] * inv;
         }
-      }
-    });
+      });
+      parallel_for(n, n_threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t i = b; i < e; ++i) {
+          double* out = cost.data() + i * m;
+          for (std::size_t c = 0; c < m; ++c) out[c] = 0;
+          for (std::size_t l = 0; l < n; ++l) {
+            if (l == i) continue;
+            const double w = pair_weight(weights, n, i, l);
+            if (w <= 0) continue;
+            const double ds = source.distance(i, l);
+            const double* d = at.data() + l * m;
+            for (std::size_t c = 0; c < m; ++c) out[c] += w * std::abs(ds - d[c]);
+          }
+        }
+      });
+    } else {
+      // Only the nearest candidates of each match: the same sums for those (the same terms in
+      // the same order), the others forbidden. The match's own vertex is among them (distance
+      // 0), so keeping the map is always possible. Read by candidate (`by_candidate`, each
+      // candidate's distances to all matches in a row), four candidates at a time: the
+      // rows of `at` would be read at scattered columns.
+      parallel_for(m, n_threads, [&](std::size_t b, std::size_t e) {
+        for (std::size_t c = b; c < e; ++c) {
+          for (std::size_t l = 0; l < n; ++l) by_candidate[c * n + l] = rows.row(l)[pool[c]] * inv;
+        }
+      });
+      parallel_for(n, n_threads, [&](std::size_t b, std::size_t e) {
+        std::vector<std::uint32_t> order(m), near(per_match), terms;
+        std::vector<double> w_of, ds_of, own(m);
+        for (std::size_t i = b; i < e; ++i) {
+          for (std::size_t c = 0; c < m; ++c) own[c] = by_candidate[c * n + i];
+          std::iota(order.begin(), order.end(), 0u);
+          const auto closer = [&own](std::uint32_t a, std::uint32_t c) { return own[a] < own[c] || (own[a] == own[c] && a < c); };
+          std::nth_element(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(per_match - 1), order.end(), closer);
+          std::copy_n(order.begin(), per_match, near.begin());
+          std::sort(near.begin(), near.end());
+          // The terms of match i, in ascending l as above.
+          terms.clear();
+          w_of.clear();
+          ds_of.clear();
+          for (std::size_t l = 0; l < n; ++l) {
+            if (l == i) continue;
+            const double w = pair_weight(weights, n, i, l);
+            if (w <= 0) continue;
+            terms.push_back(static_cast<std::uint32_t>(l));
+            w_of.push_back(w);
+            ds_of.push_back(source.distance(i, l));
+          }
+          double* out = cost.data() + i * m;
+          std::fill(out, out + m, kForbidden);
+          const std::size_t t_count = terms.size();
+          std::size_t k = 0;
+          for (; k + 4 <= per_match; k += 4) {
+            const double* d0 = by_candidate.data() + std::size_t{near[k]} * n;
+            const double* d1 = by_candidate.data() + std::size_t{near[k + 1]} * n;
+            const double* d2 = by_candidate.data() + std::size_t{near[k + 2]} * n;
+            const double* d3 = by_candidate.data() + std::size_t{near[k + 3]} * n;
+            double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+            for (std::size_t t = 0; t < t_count; ++t) {
+              const std::uint32_t l = terms[t];
+              const double w = w_of[t], ds = ds_of[t];
+              s0 += w * std::abs(ds - d0[l]);
+              s1 += w * std::abs(ds - d1[l]);
+              s2 += w * std::abs(ds - d2[l]);
+              s3 += w * std::abs(ds - d3[l]);
+            }
+            out[near[k]] = s0;
+            out[near[k + 1]] = s1;
+            out[near[k + 2]] = s2;
+            out[near[k + 3]] = s3;
+          }
+          for (; k < per_match; ++k) {
+            const double* d = by_candidate.data() + std::size_t{near[k]} * n;
+            double sum = 0;
+            for (std::size_t t = 0; t < t_count; ++t) sum += w_of[t] * std::abs(ds_of[t] - d[terms[t]]);
+            out[near[k]] = sum;
+          }
+        }
+      });
+    }
     const auto assignment = linear_assignment(cost, n, m);
     ++stats.rounds;
     std::vector<std::size_t> moved;

@@ -39,6 +39,10 @@ struct CandidateRefinementInput {
 
 struct CandidateRefinementOptions {
   std::uint32_t max_rounds = 5;  // assignment rounds at most (it stops earlier when nothing moves)
+  // Each match may go to the nearest this many candidates of its current vertex (by its own
+  // row; ties: the earlier candidate), the others not at all; 0: any. The default takes every
+  // candidate at N <= 100 (about 3 N of them), and keeps the costs' work O(N^2) beyond.
+  std::size_t max_candidates_per_match = 400;
 };
 
 // `rows`: the current target rows in match order (row i from match i's target vertex, raw mesh
@@ -48,7 +52,9 @@ struct CandidateRefinementOptions {
 // (x_l: the current target vertices, w: the input's weights), as one minimum-cost bijection onto
 // the candidates, then recomputes the rows of the moved matches. Stops after max_rounds or when
 // nothing moves. Runs on the context's threads (results do not depend on them); no progress
-// events. Cost per round: O(N^2 M) costs and assignment, one distance run per moved match.
+// events. Cost per round: O(N^2 K + N M log K) costs (K = min(M, max_candidates_per_match)),
+// the assignment (O(N^2 M) at worst, far less from a map near its optimum), one distance run
+// per moved match.
 // Fails with kInvalidArgument on sizes that do not fit, kCancelled/kDeadlineExceeded.
 Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementInput& input, GeodesicRows& rows,
                                                       const CandidateRefinementOptions& options,
