@@ -31,7 +31,7 @@ const char* ga_stop_name(GaStop stop) {
 }
 
 std::size_t population_size(const GaOptions& options, std::size_t genes) {
-  return options.population != 0 ? options.population : kChromosomesPerGene * genes;
+  return options.population != 0 ? options.population : kChromosomesPerGene * std::min(genes, kPopulationGenes);
 }
 
 Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const GaOptions& options,

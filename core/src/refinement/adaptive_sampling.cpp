@@ -190,12 +190,16 @@ Result<AdaptiveSamplingResult> adaptive_sampling(AdaptiveSamplingInput input, co
   // The best vertex for match i given the current state (vertex[i] when no candidate gains
   // more than min_gain). Reads shared state only, and writes ball[i] (each i on one thread).
   const CandidateTerms add_terms = candidate_terms_for_cpu();
+  const double search_radius =
+      options.radius_samples > 0 && n > options.radius_samples
+          ? options.search_radius * std::sqrt(static_cast<double>(options.radius_samples) / static_cast<double>(n))
+          : options.search_radius;
   auto best_move = [&](std::size_t i, std::vector<std::uint32_t>& candidates, std::vector<double>& sums) {
     candidates.clear();
     if (options.search_radius > 0) {
       if (!ball_ready[i]) {
         const auto row = rows.row(i);
-        const auto limit = static_cast<float>(options.search_radius * diameter);
+        const auto limit = static_cast<float>(search_radius * diameter);
         ball[i].clear();
         for (std::uint32_t v = 0; v < row.size(); ++v) {
           if (row[v] <= limit) ball[i].push_back(v);

@@ -44,9 +44,13 @@ struct GaOptions {
   double epsilon = 0.001;                    // stop when elite fitness > 1 - epsilon
 };
 
-// The paper's population: 10 chromosomes per gene (Sec. 4.4).
+// The paper's population: 10 chromosomes per gene (Sec. 4.4), up to kPopulationGenes genes:
+// beyond, the population stays 10 x kPopulationGenes, so that a generation costs O(P N), not
+// O(N^2) (the stages after the GA decide the final map; docs/algorithm.md).
 inline constexpr std::size_t kChromosomesPerGene = 10;
-// P as a run uses it: options.population when set, else kChromosomesPerGene x `genes`. O(1).
+inline constexpr std::size_t kPopulationGenes = 200;
+// P as a run uses it: options.population when set, else kChromosomesPerGene x min(`genes`,
+// kPopulationGenes). O(1).
 std::size_t population_size(const GaOptions& options, std::size_t genes);
 
 enum class GaStop { kConverged, kStalled, kNoSwaps, kMaxGenerations };

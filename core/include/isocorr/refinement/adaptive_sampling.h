@@ -25,6 +25,10 @@ struct AdaptiveSamplingOptions {
   // Candidate positions for a sample: 0 = its one-ring (paper); > 0 = every vertex within this
   // normalised geodesic radius (a multi-step move per sweep, see docs/algorithm.md).
   double search_radius = 0.05;
+  // search_radius holds up to this many matches and shrinks with the sample spacing beyond,
+  // by sqrt(radius_samples / N): denser samples move less, and a match's candidates stay about
+  // as many as its neighbours' spacing allows (0: search_radius at any N).
+  std::size_t radius_samples = 100;
   // A move must lower the energy (Eq. 5, normalised) by more than this; each move costs one
   // Dijkstra run, and late sweeps make many moves that gain almost nothing.
   double min_gain = 0.0;
