@@ -28,6 +28,7 @@ add_library(isocorr_core
   src/matching/anchor_hypotheses.cpp
   src/mesh/mesh_io.cpp
   src/mesh/mesh_layout.cpp
+  src/mesh/ply_binary.cpp
   src/descriptors/orientation.cpp
   src/matching/orientation_consistency.cpp
   src/matching/outliers.cpp

@@ -25,6 +25,7 @@ add_executable(isocorr_core_tests
   core/refinement/linear_assignment_test.cpp
   core/mesh/mesh_io_test.cpp
   core/mesh/mesh_layout_test.cpp
+  core/mesh/ply_binary_test.cpp
   core/descriptors/orientation_test.cpp
   core/matching/outliers_test.cpp
   core/util/parallel_test.cpp

@@ -1,6 +1,7 @@
 #include "isocorr/mesh/mesh_io.h"
 
 #include "isocorr/mesh/mesh_layout.h"
+#include "isocorr/mesh/ply_binary.h"
 
 #include <OpenMesh/Core/IO/IOManager.hh>
 #include <OpenMesh/Core/IO/MeshIO.hh>
@@ -193,7 +194,8 @@ std::string lower(std::string_view s) {
   return out;
 }
 
-Result<TriangleMesh> soup_to_mesh(SoupImporter& soup, std::string_view name) {
+template <typename Soup>  // SoupImporter or PolygonSoup: positions, faces, first_non_triangle
+Result<TriangleMesh> soup_to_mesh(Soup& soup, std::string_view name) {
   const std::string where(name);
   if (soup.positions.empty()) return invalid_argument(where + ": no vertices");
   if (soup.faces.empty()) return invalid_argument(where + ": no faces (a point cloud cannot be matched)");
@@ -292,6 +294,13 @@ Result<TriangleMesh> read_mesh_from_memory(std::string_view bytes, MeshFormat fo
       const auto header = bytes.substr(0, std::min<std::size_t>(bytes.size(), 512));
       binary = header.find("format binary") != std::string_view::npos;
       if (Status s = check_ply_layout(bytes, source_name); !s) return s.error();
+      // The layout scanners write is read directly (ply_binary.h); anything else by OpenMesh.
+      if (binary) {
+        if (auto direct = read_binary_ply(bytes, source_name)) {
+          if (!*direct) return direct->error();
+          return soup_to_mesh(**direct, source_name);
+        }
+      }
       break;
     }
     case MeshFormat::kOff: {
