@@ -234,6 +234,38 @@ TEST(Correspondence, SameSeedSameResultAndThreadCountDoesNotMatter) {
   EXPECT_EQ(a->generations, b->generations);
 }
 
+// Beyond 100 samples the loops that only run there take part (the GA's population held at
+// 10 x kPopulationGenes, phi scored on the first 100 samples, adaptive sampling's shrunken radius,
+// each match among its max_candidates_per_match nearest candidates), with the GA's bit rows and
+// adaptive sampling's refresh of the rows a move can change: none may depend on the thread count.
+TEST(Correspondence, BeyondAHundredSamplesTheThreadCountStillDoesNotMatter) {
+  const auto pair = testing::posed_creatures(4, 0.1, 0.8);
+  MatchOptions options;
+  options.samples = 210;  // > kPopulationGenes, and ~3 N candidates > max_candidates_per_match
+  options.seed = 7;
+  options.restarts = 1;
+  std::vector<MatchResult> runs;
+  for (unsigned threads : {1u, 2u, 3u}) {
+    options.threads = threads;
+    auto r = match_meshes(pair.source, pair.target, options);
+    ASSERT_TRUE(r) << r.error().message;
+    runs.push_back(std::move(*r));
+  }
+  ASSERT_GT(runs[0].adaptive_moves, 0u);  // the adaptive loops ran, not just the GA
+  for (std::size_t k = 1; k < runs.size(); ++k) {
+    ASSERT_EQ(runs[0].matches.size(), runs[k].matches.size());
+    for (std::size_t i = 0; i < runs[0].matches.size(); ++i) {
+      EXPECT_EQ(runs[0].matches[i].source_vertex, runs[k].matches[i].source_vertex) << i;
+      EXPECT_EQ(runs[0].matches[i].target_vertex, runs[k].matches[i].target_vertex) << i;
+    }
+    EXPECT_EQ(runs[0].d_iso, runs[k].d_iso);
+    EXPECT_EQ(runs[0].generations, runs[k].generations);
+    EXPECT_EQ(runs[0].adaptive_moves, runs[k].adaptive_moves);
+    EXPECT_EQ(runs[0].candidate_moves, runs[k].candidate_moves);
+    EXPECT_EQ(runs[0].initial_bijection, runs[k].initial_bijection);
+  }
+}
+
 TEST(Correspondence, MatchesAreABijectionWithPerMatchConfidence) {
   const auto pair = testing::posed_creatures(3, 0.0, 0.5);
   MatchOptions options;
