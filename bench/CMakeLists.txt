@@ -14,3 +14,6 @@ target_link_libraries(isocorr_bench_load PRIVATE isocorr::core isocorr::proto_gr
 
 add_executable(isocorr_bench_watchers watchers_bench.cpp)
 target_link_libraries(isocorr_bench_watchers PRIVATE isocorr::core isocorr::proto_grpc CLI11::CLI11 isocorr_warnings)
+
+add_executable(isocorr_bench_template template_bench.cpp)
+target_link_libraries(isocorr_bench_template PRIVATE isocorr::proto_grpc CLI11::CLI11 nlohmann_json::nlohmann_json isocorr_warnings)
