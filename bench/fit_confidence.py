@@ -46,12 +46,12 @@ def features(row):
     return [float(values[name]) for name in FEATURES]
 
 
-def load(paths):
+def load(paths, mode='full'):
     rows = []
     for p in paths:
         with open(p) as f:
             for r in csv.DictReader(f):
-                if r['mode'] != 'full' or r['right'] == '':
+                if r['mode'] != mode or r['right'] == '':
                     continue
                 rows.append((features(r), float(r['right']), subject_of(r), r['list'], os.path.basename(r['source'])))
     return rows
@@ -120,12 +120,16 @@ def main():
     print(f'constexpr double kIntercept = {model[0]:.4f};')
     print('constexpr std::array<double, {}> kWeights = {{{}}};'.format(
         len(FEATURES), ', '.join(f'{c:.4f}' for c in model[1])))
-    if a.test:
-        test = load(a.test)
+    for mode in ('full', 'landmarks'):
+        # Landmark sets are judged as right when every landmark is within 0.1; the model is the
+        # full match's (a part's landmarks are its full match's extremities).
+        test = load(a.test, mode) if a.test else []
+        if not test:
+            continue
         xt = np.array([r[0] for r in test])
         yt = np.array([r[1] for r in test])
         pt = predict(model, xt)
-        report('held-out lists', pt, yt)
+        report(f'held-out lists, {mode}', pt, yt)
         for lst in sorted({r[3] for r in test}):
             sel = np.array([r[3] == lst for r in test])
             report(f'  {lst}', pt[sel], yt[sel])

@@ -139,10 +139,19 @@ TEST_P(EachStore, ALateClientsJobRunsNextNotBehindTheBatch) {
   for (int i = 0; i < 5000 && jobs.get(batch[0])->state == JobState::kQueued; ++i) std::this_thread::sleep_for(1ms);
   auto bob = jobs.submit(creature_job(9, 10), "", "client:bob");
   ASSERT_TRUE(bob);
+  // Alice's jobs still queued once bob's is: on a busy machine the worker may have gone on to
+  // her next one already, and the first of them may be mid-claim (its state not yet written);
+  // every later one must start after bob's.
+  std::vector<std::size_t> queued_with_bob;
+  for (std::size_t i = 0; i < batch.size(); ++i) {
+    if (jobs.get(batch[i])->state == JobState::kQueued) queued_with_bob.push_back(i);
+  }
   const auto last = wait_finished(jobs, batch.back());
   ASSERT_TRUE(is_finished(last.state));
   const double bob_started = wait_finished(jobs, bob->id).started_unix;
-  for (std::size_t i = 1; i < batch.size(); ++i) {
+  ASSERT_GE(queued_with_bob.size(), 2u) << "the batch ran before bob's job was queued: make the jobs longer";
+  for (std::size_t k = 1; k < queued_with_bob.size(); ++k) {
+    const std::size_t i = queued_with_bob[k];
     EXPECT_LT(bob_started, wait_finished(jobs, batch[i]).started_unix) << "alice's job " << i;
   }
 }

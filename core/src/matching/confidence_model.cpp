@@ -10,8 +10,8 @@ namespace {
 
 // Fitted by bench/fit_confidence.py (docs/algorithm.md, Confidence, has the command, the runs
 // and the calibration); raw feature units, in the order of kConfidenceFeatureNames.
-constexpr double kIntercept = -14.1208;
-constexpr std::array<double, 8> kWeights = {-1.9909, 9.9826, 0.2386, 0.5467, 0.8867, 1.5230, -1.3633, -7.7345};
+constexpr double kIntercept = -14.1134;
+constexpr std::array<double, 8> kWeights = {-1.7677, 10.1178, 0.4887, 0.3066, 0.2199, 1.6575, -1.0253, -4.9107};
 
 }  // namespace
 
