@@ -26,8 +26,14 @@ import re
 
 import numpy as np
 
-FEATURES = ['log_d_iso', 'orientation', 'restart_disagreement', 'log_gap', 'part', 'area', 'runs_disagreement',
-            'uncovered']
+# Every feature core computes, in the order of confidence_model.h's kConfidenceFeatureNames.
+ALL_FEATURES = ['log_d_iso', 'orientation', 'restart_disagreement', 'log_gap', 'part', 'area', 'runs_disagreement',
+                'uncovered']
+# The ones fitted: backward elimination by the subject-grouped CV Brier score on the training runs
+# (dropping the area share, the restarts' disagreement, the part flag and phi's gap, in turn, each
+# lowered or kept it; dropping any of these four raises it). The others get weight 0 and stay in
+# the JSON for refits.
+FEATURES = ['log_d_iso', 'orientation', 'runs_disagreement', 'uncovered']
 
 
 def subject_of(row):
@@ -118,8 +124,9 @@ def main():
           ', '.join(f'{f} {c:.4f}' for f, c in zip(FEATURES, model[1])))
     print('for confidence_model.cpp:')
     print(f'constexpr double kIntercept = {model[0]:.4f};')
+    weights = dict(zip(FEATURES, model[1]))
     print('constexpr std::array<double, {}> kWeights = {{{}}};'.format(
-        len(FEATURES), ', '.join(f'{c:.4f}' for c in model[1])))
+        len(ALL_FEATURES), ', '.join(f'{weights.get(name, 0.0):.4f}' for name in ALL_FEATURES)))
     for mode in ('full', 'landmarks'):
         # Landmark sets are judged as right when every landmark is within 0.1; the model is the
         # full match's (a part's landmarks are its full match's extremities).

@@ -9,9 +9,10 @@ namespace isocorr {
 namespace {
 
 // Fitted by bench/fit_confidence.py (docs/algorithm.md, Confidence, has the command, the runs
-// and the calibration); raw feature units, in the order of kConfidenceFeatureNames.
-constexpr double kIntercept = -14.1134;
-constexpr std::array<double, 8> kWeights = {-1.7677, 10.1178, 0.4887, 0.3066, 0.2199, 1.6575, -1.0253, -4.9107};
+// and the calibration); raw feature units, in the order of kConfidenceFeatureNames. A weight of
+// 0: the feature did not improve the cross-validated fit and was left out of it.
+constexpr double kIntercept = -16.8922;
+constexpr std::array<double, 8> kWeights = {-1.9724, 12.8861, 0.0, 0.0, 0.0, 0.0, -1.0501, -5.8596};
 
 }  // namespace
 

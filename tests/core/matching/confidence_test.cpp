@@ -68,7 +68,7 @@ TEST(Confidence, TheProbabilityFallsWithEachSignalAgainstTheMap) {
   EXPECT_LT(lower([](MatchResult& r) { r.orientation_score = 0.6; }), p);
   EXPECT_LT(lower([](MatchResult& r) { r.d_iso = 0.2; }), p);
   EXPECT_LT(lower([](MatchResult& r) { r.partial.runs_agreement = 0.1; }), p);
-  EXPECT_LT(lower([](MatchResult& r) { r.partial.area_ratio = 0.15; }), p);
+  EXPECT_LT(lower([](MatchResult& r) { r.partial.uncovered_share = 0.9; }), p);
 }
 
 TEST(Confidence, FeaturesComeFromTheResultAsDocumented) {
@@ -100,12 +100,14 @@ TEST(Confidence, FeaturesComeFromTheResultAsDocumented) {
   EXPECT_EQ(g.values().size(), kConfidenceFeatureNames.size());
 }
 
-TEST(Confidence, UnknownOrientationLowersTheScore) {
+TEST(Confidence, UnknownOrientationCannotRuleOutAMirror) {
+  // Orientation unknown counts as 0.5, as likely mirrored as not: the map needs a check.
   MatchResult r = good();
   r.orientation_used = false;
   r.orientation_score = std::numeric_limits<double>::quiet_NaN();
   assess_confidence(r);
   EXPECT_LT(r.confidence.score, 1.0);
+  EXPECT_FALSE(r.confidence.reliable);
   EXPECT_FALSE(r.confidence.reasons.empty());
 }
 
