@@ -140,6 +140,13 @@ void candidate_terms_baseline(const float* row, const std::uint32_t* cand, std::
                               double* radius_new) {
   candidate_terms(row, cand, count, inv, w, s_il, without_i, pair_new, nearest_i, radius_new);
 }
+// best_move's prefetch of the rows it reads next: floats a cache line holds, how many rows
+// ahead, and up to how many addresses a row (beyond, a visit's candidates are spread too wide
+// for the hint to pay).
+constexpr std::uint32_t kFloatsPerLine = 16;
+constexpr std::size_t kPrefetchRows = 8;
+constexpr std::size_t kMaxPrefetchedPoints = 64;
+
 CandidateTerms candidate_terms_for_cpu() {
   return __builtin_cpu_supports("avx2") ? candidate_terms_avx2 : candidate_terms_baseline;
 }
@@ -194,7 +201,8 @@ Result<AdaptiveSamplingResult> adaptive_sampling(AdaptiveSamplingInput input, co
       options.radius_samples > 0 && n > options.radius_samples
           ? options.search_radius * std::sqrt(static_cast<double>(options.radius_samples) / static_cast<double>(n))
           : options.search_radius;
-  auto best_move = [&](std::size_t i, std::vector<std::uint32_t>& candidates, std::vector<double>& sums) {
+  auto best_move = [&](std::size_t i, std::vector<std::uint32_t>& candidates, std::vector<double>& sums,
+                       std::vector<std::uint32_t>& touched) {
     candidates.clear();
     if (options.search_radius > 0) {
       if (!ball_ready[i]) {
@@ -235,7 +243,27 @@ Result<AdaptiveSamplingResult> adaptive_sampling(AdaptiveSamplingInput input, co
     double* nearest_i = radius_new + c_count;
     std::fill(nearest_i, nearest_i + c_count, std::numeric_limits<double>::infinity());
     const std::uint32_t* cand = candidates.data();
+    // The rows are one per match, a mesh's length apart, and each is read at a few cache lines
+    // only: the hardware prefetcher does not follow that, so every row waited on its misses
+    // (at N = 1000 the rows are 50 MB, far beyond the cache). The lines are asked for
+    // kPrefetchRows rows ahead: for each run of candidates within 16 ids, its first and last
+    // (whatever a row's alignment, they cover its lines). Only loads move; no value changes.
+    touched.clear();
+    for (std::size_t c = 0; c < c_count; ++c) {
+      if (c == 0 || cand[c] / kFloatsPerLine != cand[c - 1] / kFloatsPerLine) {
+        if (c > 0 && touched.back() != cand[c - 1]) touched.push_back(cand[c - 1]);
+        touched.push_back(cand[c]);
+      }
+    }
+    if (c_count > 0 && touched.back() != cand[c_count - 1]) touched.push_back(cand[c_count - 1]);
+    const bool prefetch = touched.size() <= kMaxPrefetchedPoints;
+    const float* const rows_base = rows.row(0).data();
+    const std::size_t stride = rows.n_vertices();
     for (std::size_t l = 0; l < n; ++l) {
+      if (prefetch && l + kPrefetchRows < n) {
+        const float* ahead = rows_base + (l + kPrefetchRows) * stride;
+        for (std::uint32_t v : touched) __builtin_prefetch(ahead + v);
+      }
       if (l == i) continue;
       const float* row = rows.row(l).data();
       const double w = pair_weight(weights, n, i, l);
@@ -264,6 +292,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(AdaptiveSamplingInput input, co
   const unsigned threads = threads_asked == 0 ? default_thread_count() : threads_asked;
   std::vector<std::vector<std::uint32_t>> candidates(kGroup);
   std::vector<std::vector<double>> sums(kGroup);
+  std::vector<std::vector<std::uint32_t>> touched(kGroup);
   std::vector<std::size_t> movers;
   std::vector<std::uint32_t> mover_vertices;
   const std::size_t stride = (n + kGroup - 1) / kGroup;
@@ -299,7 +328,7 @@ Result<AdaptiveSamplingResult> adaptive_sampling(AdaptiveSamplingInput input, co
       parallel_for_dynamic(n_open, threads, 1, [&](std::size_t b, std::size_t e) {
         for (std::size_t k = b; k < e; ++k) {
           const std::size_t m = open[k];
-          chosen[m] = best_move(members[m], candidates[m], sums[m]);
+          chosen[m] = best_move(members[m], candidates[m], sums[m], touched[m]);
         }
       });
       movers.clear();
