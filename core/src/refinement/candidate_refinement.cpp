@@ -16,6 +16,48 @@ namespace {
 // small enough that the assignment's potentials stay finite.
 constexpr double kForbidden = 1e30;
 
+// Four candidates' sums over a match's terms: sum[k] = sum_t w[t] |ds[t] - d_k[terms[t]]|, each
+// in ascending t. Compiled for the baseline (a scalar sum per candidate) and for AVX2 (the four
+// sums in the lanes of one register); both make the same double operations in the same order
+// for each sum (no fused multiply-add), so the sums are the same bit for bit. O(count).
+using FourSums = void (*)(const double* const d[4], const std::uint32_t* terms, const double* w, const double* ds,
+                          std::size_t count, double sum[4]);
+void four_sums_baseline(const double* const d[4], const std::uint32_t* terms, const double* w, const double* ds,
+                        std::size_t count, double sum[4]) {
+  double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
+  for (std::size_t t = 0; t < count; ++t) {
+    const std::uint32_t l = terms[t];
+    s0 += w[t] * std::abs(ds[t] - d[0][l]);
+    s1 += w[t] * std::abs(ds[t] - d[1][l]);
+    s2 += w[t] * std::abs(ds[t] - d[2][l]);
+    s3 += w[t] * std::abs(ds[t] - d[3][l]);
+  }
+  sum[0] = s0;
+  sum[1] = s1;
+  sum[2] = s2;
+  sum[3] = s3;
+}
+__attribute__((target("avx2"))) void four_sums_avx2(const double* const d[4], const std::uint32_t* terms,
+                                                    const double* w, const double* ds, std::size_t count,
+                                                    double sum[4]) {
+  using V4 = double __attribute__((vector_size(32)));
+  using M4 = long long __attribute__((vector_size(32)));
+  const double* const d0 = d[0];
+  const double* const d1 = d[1];
+  const double* const d2 = d[2];
+  const double* const d3 = d[3];
+  const M4 magnitude = {0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL, 0x7fffffffffffffffLL};
+  V4 s = {0, 0, 0, 0};
+  for (std::size_t t = 0; t < count; ++t) {
+    const std::uint32_t l = terms[t];
+    const V4 x = V4{ds[t], ds[t], ds[t], ds[t]} - V4{d0[l], d1[l], d2[l], d3[l]};
+    const V4 a = reinterpret_cast<V4>(reinterpret_cast<M4>(x) & magnitude);  // std::abs: the sign bit cleared
+    s += V4{w[t], w[t], w[t], w[t]} * a;
+  }
+  for (int k = 0; k < 4; ++k) sum[k] = s[k];
+}
+FourSums four_sums_for_cpu() { return __builtin_cpu_supports("avx2") ? four_sums_avx2 : four_sums_baseline; }
+
 }  // namespace
 
 Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementInput& input, GeodesicRows& rows,
@@ -55,6 +97,7 @@ Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementI
   const std::size_t per_match = options.max_candidates_per_match == 0 ? m : std::min(m, options.max_candidates_per_match);
   const unsigned n_threads = threads == 0 ? default_thread_count() : threads;
   const double inv = 1.0 / diameter;
+  static const FourSums four_sums = four_sums_for_cpu();
 
   // The energy a round must lower: the map's locality-weighted D_iso.
   const auto energy = [&] { return weighted_map_d_iso(source, rows, diameter, weights); };
@@ -132,23 +175,13 @@ Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementI
           const std::size_t t_count = terms.size();
           std::size_t k = 0;
           for (; k + 4 <= per_match; k += 4) {
-            const double* d0 = by_candidate.data() + std::size_t{near[k]} * n;
-            const double* d1 = by_candidate.data() + std::size_t{near[k + 1]} * n;
-            const double* d2 = by_candidate.data() + std::size_t{near[k + 2]} * n;
-            const double* d3 = by_candidate.data() + std::size_t{near[k + 3]} * n;
-            double s0 = 0, s1 = 0, s2 = 0, s3 = 0;
-            for (std::size_t t = 0; t < t_count; ++t) {
-              const std::uint32_t l = terms[t];
-              const double w = w_of[t], ds = ds_of[t];
-              s0 += w * std::abs(ds - d0[l]);
-              s1 += w * std::abs(ds - d1[l]);
-              s2 += w * std::abs(ds - d2[l]);
-              s3 += w * std::abs(ds - d3[l]);
-            }
-            out[near[k]] = s0;
-            out[near[k + 1]] = s1;
-            out[near[k + 2]] = s2;
-            out[near[k + 3]] = s3;
+            const double* const d[4] = {by_candidate.data() + std::size_t{near[k]} * n,
+                                        by_candidate.data() + std::size_t{near[k + 1]} * n,
+                                        by_candidate.data() + std::size_t{near[k + 2]} * n,
+                                        by_candidate.data() + std::size_t{near[k + 3]} * n};
+            double sum[4];
+            four_sums(d, terms.data(), w_of.data(), ds_of.data(), t_count, sum);
+            for (int q = 0; q < 4; ++q) out[near[k + static_cast<std::size_t>(q)]] = sum[q];
           }
           for (; k < per_match; ++k) {
             const double* d = by_candidate.data() + std::size_t{near[k]} * n;

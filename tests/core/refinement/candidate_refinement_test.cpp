@@ -84,6 +84,28 @@ TEST(CandidateRefinement, MovesACoherentlyShiftedMapBackTogether) {
   EXPECT_EQ(distinct.size(), 40u);  // still a bijection
 }
 
+// Each match among its 30 nearest candidates only (of ~200: the costs four candidates at a time
+// and the rest one by one): the shifted map still comes back, and on any thread count the same.
+TEST(CandidateRefinement, AmongItsNearestCandidatesOnlyAMatchStillComesBackOnAnyThreadCount) {
+  std::vector<std::uint32_t> moved_to[2];
+  for (unsigned threads : {1u, 2u}) {
+    ShiftedMap m;
+    ASSERT_TRUE(m.s && m.t);
+    const double before = m.error();
+    auto clusters = cluster_vertices(m.t->mesh, 160);
+    ASSERT_TRUE(clusters);
+    ASSERT_GT(clusters->original_vertex.size(), 100u);
+    const auto weights = locality_weights(m.s->samples, 0.2);
+    auto r = refine_on_candidates({.source = m.s->samples, .target_graph = m.t->graph, .target_diameter = m.t->diameter, .candidates = clusters->original_vertex, .solver = nullptr, .weights = weights},
+                                  m.rows, {.max_rounds = 5, .max_candidates_per_match = 30}, {.threads = threads, .cancel = nullptr});
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_GT(r->moves, 0u);
+    EXPECT_LT(m.error(), 0.7 * before) << "before " << before;
+    moved_to[threads - 1] = m.rows.sources();
+  }
+  EXPECT_EQ(moved_to[0], moved_to[1]);
+}
+
 TEST(CandidateRefinement, AnExactMapOfAnIsometricCopyStaysExact) {
   const auto pair = testing::permuted_creature(4);
   auto s = prepare_shape(pair.source, 40);
