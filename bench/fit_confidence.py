@@ -45,21 +45,33 @@ def subject_of(row):
     return m.group(1) if m else name
 
 
-def features(row):
-    with open(row['json']) as f:
-        j = json.load(f)
-    values = j['confidence']['features']
-    return [float(values[name]) for name in FEATURES]
+# The landmarks from phi alone (a complete pair's): only their distortion among themselves was
+# better than the base rate in CV on the few labelled sets there are (23 pairs; with orientation
+# 0.200, log D_iso alone 0.189).
+PHI_LANDMARK_FEATURES = ['log_d_iso']
 
 
-def load(paths, mode='full'):
+def model_of(j, mode):
+    """Which of core's models judges this result (ConfidenceModel): landmarks that saw no GA and
+    no adaptive sampling are phi's; everything else, a part's landmarks included, a full match."""
+    return 'phi-landmarks' if mode == 'landmarks' and not j['adaptive_sampling']['enabled'] else 'full'
+
+
+def load(paths, mode, model, names):
+    """Rows of `mode` judged by `model`: (features in `names` order, right, subject, list, source)."""
     rows = []
     for p in paths:
         with open(p) as f:
             for r in csv.DictReader(f):
                 if r['mode'] != mode or r['right'] == '':
                     continue
-                rows.append((features(r), float(r['right']), subject_of(r), r['list'], os.path.basename(r['source'])))
+                with open(r['json']) as g:
+                    j = json.load(g)
+                if model_of(j, mode) != model:
+                    continue
+                values = j['confidence']['features']
+                rows.append(([float(values[n]) for n in names], float(r['right']), subject_of(r), r['list'],
+                             os.path.basename(r['source'])))
     return rows
 
 
@@ -109,8 +121,12 @@ def main():
     ap.add_argument('--train', nargs='+', required=True)
     ap.add_argument('--test', nargs='*', default=[])
     ap.add_argument('--l2', type=float, default=1.0)
+    ap.add_argument('--model', choices=['full', 'phi-landmarks'], default='full',
+                    help='full: full-match rows; phi-landmarks: landmark rows that saw no GA')
     a = ap.parse_args()
-    train = load(a.train)
+    names = FEATURES if a.model == 'full' else PHI_LANDMARK_FEATURES
+    mode = 'full' if a.model == 'full' else 'landmarks'
+    train = load(a.train, mode, a.model, names)
     x = np.array([r[0] for r in train])
     y = np.array([r[1] for r in train])
     subjects = sorted({r[2] for r in train})
@@ -121,22 +137,20 @@ def main():
     report(f'cross-validated by subject ({len(subjects)} subjects)', cv, y)
     model = fit(x, y, a.l2)
     print('coefficients: intercept {:.4f}; '.format(model[0]) +
-          ', '.join(f'{f} {c:.4f}' for f, c in zip(FEATURES, model[1])))
-    print('for confidence_model.cpp:')
-    print(f'constexpr double kIntercept = {model[0]:.4f};')
-    weights = dict(zip(FEATURES, model[1]))
-    print('constexpr std::array<double, {}> kWeights = {{{}}};'.format(
-        len(ALL_FEATURES), ', '.join(f'{weights.get(name, 0.0):.4f}' for name in ALL_FEATURES)))
-    for mode in ('full', 'landmarks'):
-        # Landmark sets are judged as right when every landmark is within 0.1; the model is the
-        # full match's (a part's landmarks are its full match's extremities).
-        test = load(a.test, mode) if a.test else []
+          ', '.join(f'{f} {c:.4f}' for f, c in zip(names, model[1])))
+    weights = dict(zip(names, model[1]))
+    print('for confidence_model.cpp ({}):'.format('kFullMatchModel' if a.model == 'full' else 'kPhiLandmarksModel'))
+    print('{{{:.4f}, {{{}}}}}'.format(model[0], ', '.join(f'{weights.get(n, 0.0):.4f}' for n in ALL_FEATURES)))
+    # Held-out rows this model judges: full matches, or (phi-landmarks) landmark sets from phi; a
+    # part's landmarks are its full match's and are judged by the full model with --model full.
+    for test_mode in ((['full', 'landmarks'] if a.model == 'full' else ['landmarks'])):
+        test = load(a.test, test_mode, a.model, names) if a.test else []
         if not test:
             continue
         xt = np.array([r[0] for r in test])
         yt = np.array([r[1] for r in test])
         pt = predict(model, xt)
-        report(f'held-out lists, {mode}', pt, yt)
+        report(f'held-out lists, {test_mode}', pt, yt)
         for lst in sorted({r[3] for r in test}):
             sel = np.array([r[3] == lst for r in test])
             report(f'  {lst}', pt[sel], yt[sel])

@@ -19,7 +19,7 @@ std::string format(const char* pattern, double a, double b = 0) {
 
 }  // namespace
 
-void assess_confidence(MatchResult& r) {
+void assess_confidence(MatchResult& r, ConfidenceModel model) {
   Confidence c;
   // Orientation: 1 at 0.9 and above, 0 at 0.5 (as likely mirrored as not).
   if (!r.orientation_used || std::isnan(r.orientation_score)) {
@@ -82,7 +82,7 @@ void assess_confidence(MatchResult& r) {
                                100 * r.partial.runs_agreement));
   }
   c.score = clamp01(c.score);
-  c.probability = right_probability(confidence_features(r));
+  c.probability = right_probability(confidence_features(r), model);
   c.reliable = c.probability >= kReliableProbability;
   if (!c.reliable) {
     c.reasons.insert(c.reasons.begin(),

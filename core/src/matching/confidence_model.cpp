@@ -8,11 +8,17 @@
 namespace isocorr {
 namespace {
 
-// Fitted by bench/fit_confidence.py (docs/algorithm.md, Confidence, has the command, the runs
+// Fitted by bench/fit_confidence.py (docs/algorithm.md, Confidence, has the commands, the runs
 // and the calibration); raw feature units, in the order of kConfidenceFeatureNames. A weight of
 // 0: the feature did not improve the cross-validated fit and was left out of it.
-constexpr double kIntercept = -16.8922;
-constexpr std::array<double, 8> kWeights = {-1.9724, 12.8861, 0.0, 0.0, 0.0, 0.0, -1.0501, -5.8596};
+struct Coefficients {
+  double intercept;
+  std::array<double, 8> weights;
+};
+// Full matches: 286 labelled runs (`--model full`, the default).
+constexpr Coefficients kFullMatchModel = {-16.8922, {-1.9724, 12.8861, 0.0, 0.0, 0.0, 0.0, -1.0501, -5.8596}};
+// Landmarks from phi alone: the 23 complete training pairs' landmark sets (`--model phi-landmarks`).
+constexpr Coefficients kPhiLandmarksModel = {-3.8853, {-1.6284, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}};
 
 }  // namespace
 
@@ -37,10 +43,11 @@ ConfidenceFeatures confidence_features(const MatchResult& r) {
   return f;
 }
 
-double right_probability(const ConfidenceFeatures& features) {
+double right_probability(const ConfidenceFeatures& features, ConfidenceModel model) {
+  const Coefficients& c = model == ConfidenceModel::kFullMatch ? kFullMatchModel : kPhiLandmarksModel;
   const auto x = features.values();
-  double z = kIntercept;
-  for (std::size_t k = 0; k < x.size(); ++k) z += kWeights[k] * x[k];
+  double z = c.intercept;
+  for (std::size_t k = 0; k < x.size(); ++k) z += c.weights[k] * x[k];
   return 1 / (1 + std::exp(-z));
 }
 

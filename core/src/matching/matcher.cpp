@@ -269,8 +269,6 @@ Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage
   auto run = run_genetic_algorithm(problem, ga_, seed, run_context.threads, Phase::kGeneticAlgorithm, progress,
                                    run_context.cancel);
   if (!run) return run.error();
-  result.times.genetic_algorithm = since(t);
-  if (progress) progress->phase_finished(Phase::kGeneticAlgorithm, result.times.genetic_algorithm);
   result.generations = run->generations;
   result.ga_stop = ga_stop_name(run->stop);
   result.ga_fitness = run->best_fitness;
@@ -283,6 +281,9 @@ Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage
     auto refined = refine_assignment(ga_source, ga_target, pi, orientation_cost, options_.refinement_rounds, weights);
     if (!weights.empty() || problem.map_d_iso(refined) < problem.map_d_iso(pi)) pi = std::move(refined);
   }
+  // The polish is part of the GA's phase (O(rounds N^3): most of it above N = 100).
+  result.times.genetic_algorithm = since(t);
+  if (progress) progress->phase_finished(Phase::kGeneticAlgorithm, result.times.genetic_algorithm);
   const auto d = per_match_d_iso(ga_source, space_.reported_ga_target(), pi);
   result.ga_target_samples = pi;
   result.matches.resize(pi.size());
@@ -597,7 +598,7 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   if (kept->whole_) result.ga_target_samples.clear();
   result.outlier_factor = options_.outlier_factor;
   result.outliers = mark_outliers(result.matches, options_.outlier_factor);
-  assess_confidence(result);
+  assess_confidence(result, options_.landmarks_only ? ConfidenceModel::kPhiLandmarks : ConfidenceModel::kFullMatch);
   result.times.total = since(t0) + resample_seconds_ + (variant_ ? variant_->resample_seconds_ : 0.0);
   return result;
 }

@@ -127,6 +127,21 @@ TEST(Confidence, ACloseRestartThatDisagreesLowersTheScoreAndIsNamed) {
   EXPECT_GT(r.confidence.score, 0.9);
 }
 
+TEST(Confidence, LandmarksFromPhiAreJudgedByTheirOwnModel) {
+  // Their D_iso is among a handful of landmarks: the more they distort, the less likely right.
+  MatchResult r = good();
+  r.d_iso = 0.01;
+  assess_confidence(r, ConfidenceModel::kPhiLandmarks);
+  const double low_distortion = r.confidence.probability;
+  EXPECT_TRUE(r.confidence.reliable);
+  r.d_iso = 0.2;
+  assess_confidence(r, ConfidenceModel::kPhiLandmarks);
+  EXPECT_LT(r.confidence.probability, low_distortion);
+  EXPECT_FALSE(r.confidence.reliable);
+  EXPECT_NE(right_probability(confidence_features(r), ConfidenceModel::kPhiLandmarks),
+            right_probability(confidence_features(r), ConfidenceModel::kFullMatch));
+}
+
 TEST(Confidence, APartsTwoRunsThatDisagreeAreNamed) {
   MatchResult r = good_part();
   r.partial.runs_agreement = 0.2;

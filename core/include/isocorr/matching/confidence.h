@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "isocorr/matching/confidence_model.h"
 #include "isocorr/matching/match_result.h"
 
 namespace isocorr {
@@ -29,11 +30,11 @@ inline constexpr double kNearObjective = 0.05;
 inline constexpr double kTiedObjective = 0.01;
 inline constexpr double kRestartAgreement = 0.8;
 
-// Fills result.confidence: probability from confidence_model.h, reliable = probability >=
+// Fills result.confidence: probability from confidence_model.h (by `model`), reliable = probability >=
 // kReliableProbability; score in [0, 1] multiplies one factor per signal (orientation, D_iso,
 // close restarts that disagree, an unsettled ambiguous phi, a part's two runs that disagree;
 // 1: nothing against the map); reasons hold one sentence per factor below 1, led by the
 // probability when the map is not reliable. O(restarts).
-void assess_confidence(MatchResult& result);
+void assess_confidence(MatchResult& result, ConfidenceModel model = ConfidenceModel::kFullMatch);
 
 }  // namespace isocorr

@@ -35,6 +35,11 @@ struct ConfidenceFeatures {
 inline constexpr std::array<std::string_view, 8> kConfidenceFeatureNames = {
     "log_d_iso", "orientation", "restart_disagreement", "log_gap", "part", "area", "runs_disagreement", "uncovered"};
 
+// Which fitted model a result is judged by: a full match (GA and adaptive sampling; a part's
+// landmarks come from one), or landmarks from phi alone (a complete pair's, or a part's on a
+// coarse copy), whose D_iso is among the few landmarks and whose map saw no GA.
+enum class ConfidenceModel { kFullMatch, kPhiLandmarks };
+
 // A map is reliable when its probability is at least this.
 inline constexpr double kReliableProbability = 0.5;
 
@@ -43,6 +48,6 @@ inline constexpr double kReliableProbability = 0.5;
 ConfidenceFeatures confidence_features(const MatchResult& result);
 
 // The model's probability in (0, 1) for these features: 1 / (1 + exp(-(b0 + w . x))). O(1).
-double right_probability(const ConfidenceFeatures& features);
+double right_probability(const ConfidenceFeatures& features, ConfidenceModel model = ConfidenceModel::kFullMatch);
 
 }  // namespace isocorr
