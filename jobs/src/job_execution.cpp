@@ -139,7 +139,9 @@ Result<JobOutcome> execute_job(JobRecord& record, const JobResources& resources)
     setup.cancel = &record.cancel;
     setup.prepare = [&](const PreparedShape& shape, const MatchOptions& with,
                         const CancelToken* cancel) -> Result<std::shared_ptr<const PreparedShape>> {
-      const std::string key = cache_key(*inputs[&shape == shapes[0].prepared.get() ? 0 : 1]);
+      // Keyed by the preparation asked for (`with`): a part's landmarks ask for a full match's.
+      const ShapeInput& in = *inputs[&shape == shapes[0].prepared.get() ? 0 : 1];
+      const std::string key = in.mesh_id + "#" + preparation_key(with);
       if (auto hit = resources.cache.find(key, with.samples)) return hit;
       auto prepared = prepare_for_match(shape.mesh, with, cancel);
       if (!prepared) return prepared.error();

@@ -69,15 +69,30 @@ Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape
   auto matcher = create_one(source, target, options, setup, false, nullptr);
   if (!matcher) return matcher.error();
   if (options.landmarks_only && matcher->caller_partiality_.part != PartSide::kNone && !matcher->space_.coarse()) {
-    // phi alone is wrong on most parts (docs/algorithm.md, Landmarks): the full match runs, on
-    // the distances the shapes were prepared with for landmarks.
+    // phi alone is wrong on most parts (docs/algorithm.md, Landmarks): the full match runs, as
+    // a full match would, on the shapes prepared as it prepares them (landmarks have edge-path
+    // distances only, unless those were asked for).
     MatchOptions full = options;
     full.landmarks_only = false;
     full.adaptive = true;  // landmarks leave it off; the full match has it
-    full.geodesics = preparation_method(options);
-    auto whole_match = create(source, target, std::move(full), setup);
+    std::array<std::shared_ptr<const PreparedShape>, 2> shapes;
+    const auto t = Clock::now();
+    if (preparation_method(full) != preparation_method(options)) {
+      const PreparedShape* given[2] = {&source, &target};
+      for (int k = 0; k < 2; ++k) {
+        auto prepared = setup.prepare ? setup.prepare(*given[k], full, setup.cancel)
+                                      : prepare_again(*given[k], full, setup.cancel);
+        if (!prepared) return prepared.error();
+        shapes[k] = std::move(*prepared);
+      }
+    }
+    const double seconds = since(t);
+    auto whole_match = shapes[0] ? create(*shapes[0], *shapes[1], std::move(full), setup)
+                                 : create(source, target, std::move(full), setup);
     if (!whole_match) return whole_match.error();
     whole_match->landmarks_of_full_ = true;
+    whole_match->own_shapes_ = std::move(shapes);
+    whole_match->resample_seconds_ += seconds;
     return whole_match;
   }
   if (matcher->space_.partiality().part == PartSide::kSource && !options.landmarks_only &&

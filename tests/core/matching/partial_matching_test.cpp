@@ -103,7 +103,7 @@ TEST(PartialMatching, ADenseMapOfAWholeOntoItsPartIsRefusedUpFront) {
 
 TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
   // Landmarks of a part come from the full match (phi alone is wrong on most parts): the same
-  // matches as a full match on the same distances, cut down to the part's extremities.
+  // matches as a full match of the pair, cut down to the part's extremities.
   const PartAndWhole p = part_and_whole();
   MatchOptions marks = options();
   marks.landmarks_only = true;
@@ -116,9 +116,7 @@ TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
   EXPECT_TRUE(landmarks->adaptive);
   ASSERT_EQ(landmarks->matches.size(), landmarks->source_extremities);
 
-  MatchOptions full = options();
-  full.geodesics = preparation_method(marks);
-  auto whole_map = match_prepared(pair->first, pair->second, full);
+  auto whole_map = match_meshes(p.part, p.whole, options());
   ASSERT_TRUE(whole_map) << whole_map.error().message;
   for (const Match& m : landmarks->matches) {
     ASSERT_LT(m.sample, whole_map->matches.size());

@@ -14,6 +14,7 @@
 // to the shapes or sample sets it was built from: they must outlive it.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <functional>
 #include <memory>
@@ -75,9 +76,10 @@ class Matcher {
   // A part (not for landmarks): a second matcher of the same pair is made beside it, the whole
   // sampled at the part's spacing whatever the area ratio and phi's alternatives joined by
   // anchored hypotheses (anchor_hypotheses.h); run() runs both (about twice the work).
-  // Landmarks of a part (neither shape on a coarse copy): the full match runs on the shapes as
-  // prepared for landmarks (their edge-path distances) and its extremities' matches are
-  // returned, their d_iso and the result's D_iso those of the full map.
+  // Landmarks of a part (neither shape on a coarse copy): both shapes are prepared again by
+  // `setup.prepare` as a full match prepares them (O(N (V + E) log V) each, unless the
+  // landmarks' distances were asked for), the full match runs and its extremities' matches
+  // are returned, their d_iso and the result's D_iso those of the full map.
   // Sample sets: options.adaptive must be off (adaptive sampling needs meshes).
   static Result<Matcher> create(const PreparedShape& source, const PreparedShape& target, MatchOptions options,
                                 const MatcherSetup& setup = {});
@@ -181,7 +183,10 @@ class Matcher {
   // The full result cut down to the source extremities' matches, in extremity order. O(N k).
   void keep_landmarks(MatchResult& result) const;
   std::shared_ptr<const PreparedShape> whole_;  // the whole re-sampled at the part's spacing
-  double resample_seconds_ = 0;
+  double resample_seconds_ = 0;  // preparation inside the matcher (counted in the result's total)
+  // A part's landmarks: the two shapes prepared again as a full match prepares them (the space
+  // points into them), when the landmarks' preparation differs.
+  std::array<std::shared_ptr<const PreparedShape>, 2> own_shapes_;
   Partiality caller_partiality_;  // when swapped_: the partiality as the caller's pair has it
 };
 
