@@ -209,6 +209,22 @@ Result<std::pair<std::string, std::string>> JobManager::validate(JobSpec& spec, 
   return std::make_pair(std::move(descriptions[0]), std::move(descriptions[1]));
 }
 
+void JobManager::start_queued(JobRecord& record, JobSpec spec, const std::pair<std::string, std::string>& descriptions,
+                              const std::string& owner) const {
+  char id[96];
+  std::snprintf(id, sizeof id, "%s-%08llx", options_.server_id.c_str(), static_cast<unsigned long long>(record.order));
+  JobSnapshot& job = record.snapshot;
+  job.id = id;
+  job.state = JobState::kQueued;
+  job.submitted_unix = unix_now();
+  job.source_description = descriptions.first;
+  job.target_description = descriptions.second;
+  job.owner = owner;
+  record.spec = std::make_shared<const JobSpec>(std::move(spec));
+  job.spec = record.spec;
+  if (record.spec->deadline_seconds > 0) record.cancel.set_deadline(deadline_after(record.spec->deadline_seconds));
+}
+
 Result<JobSnapshot> JobManager::admit(JobSpec spec, std::pair<std::string, std::string> descriptions,
                                       const std::string& owner, const std::string& quota_key,
                                       std::unique_ptr<JobWatch>* watch) {
@@ -237,18 +253,8 @@ Result<JobSnapshot> JobManager::admit(JobSpec spec, std::pair<std::string, std::
     record->fair = fair_.admit(spec.priority, record->quota_key,
                                weight == options_.share_weights.end() ? kDefaultShareWeight : weight->second);
   }
-  char id[96];
-  std::snprintf(id, sizeof id, "%s-%08llx", options_.server_id.c_str(), static_cast<unsigned long long>(record->order));
   JobSnapshot& job = record->snapshot;
-  job.id = id;
-  job.state = JobState::kQueued;
-  job.submitted_unix = unix_now();
-  job.source_description = descriptions.first;
-  job.target_description = descriptions.second;
-  job.owner = owner;
-  record->spec = std::make_shared<const JobSpec>(std::move(spec));
-  job.spec = record->spec;
-  if (record->spec->deadline_seconds > 0) record->cancel.set_deadline(deadline_after(record->spec->deadline_seconds));
+  start_queued(*record, std::move(spec), descriptions, owner);
   // Watched from before it can run (the record is not shared yet).
   if (watch) *watch = std::make_unique<JobWatch>(record);
   // Committed before the id is returned: a crash from here on loses nothing.
@@ -280,7 +286,7 @@ Result<JobSnapshot> JobManager::admit(JobSpec spec, std::pair<std::string, std::
     }
   }
   if (refused) {
-    if (saved) (void)store_.remove(id);  // not accepted: it must not run after a restart
+    if (saved) (void)store_.remove(job.id);  // not accepted: it must not run after a restart
     if (watch) watch->reset();
     return *refused;
   }
@@ -652,18 +658,8 @@ Result<JobSnapshot> JobManager::admit_shared(JobSpec spec, std::pair<std::string
   auto order = shared_->allocate_order();
   if (!order) return Error{ErrorCode::kIo, "cannot record the job: " + order.error().message};
   record->order = *order;
-  char id[96];
-  std::snprintf(id, sizeof id, "%s-%08llx", options_.server_id.c_str(), static_cast<unsigned long long>(record->order));
   JobSnapshot& job = record->snapshot;
-  job.id = id;
-  job.state = JobState::kQueued;
-  job.submitted_unix = unix_now();
-  job.source_description = descriptions.first;
-  job.target_description = descriptions.second;
-  job.owner = owner;
-  record->spec = std::make_shared<const JobSpec>(std::move(spec));
-  job.spec = record->spec;
-  if (record->spec->deadline_seconds > 0) record->cancel.set_deadline(deadline_after(record->spec->deadline_seconds));
+  start_queued(*record, std::move(spec), descriptions, owner);
   record->remote = true;  // until a worker here claims it
   if (watch) *watch = std::make_unique<JobWatch>(record);
   const auto weight = options_.share_weights.find(record->quota_key);

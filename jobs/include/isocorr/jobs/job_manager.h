@@ -135,6 +135,10 @@ class JobManager {
   // outside it, then queued (or its room given back when the store or a shutdown refuses).
   Result<JobSnapshot> admit(JobSpec spec, std::pair<std::string, std::string> descriptions, const std::string& owner,
                             const std::string& quota_key, std::unique_ptr<JobWatch>* watch);
+  // A new record's snapshot as queued (its id from record.order, this server's id), its spec
+  // shared with the snapshot, its deadline set. Both admissions use it. O(1).
+  void start_queued(JobRecord& record, JobSpec spec, const std::pair<std::string, std::string>& descriptions,
+                    const std::string& owner) const;
   void worker_loop();
   // Runs a dequeued job (execute_job) and records how it ended.
   void run(const std::shared_ptr<JobRecord>& record);
