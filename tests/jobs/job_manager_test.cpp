@@ -203,5 +203,42 @@ TEST(JobManager, ASmallPartsResampledWholeIsCachedForTheNextJob) {
   }
 }
 
+// A part's landmarks job prepares its shapes again as a full match does, cached under that
+// preparation's key: a full job on the same pair afterwards prepares nothing more and gives the
+// map the landmarks were taken from.
+TEST(JobManager, APartsLandmarksJobSharesTheFullMatchsPreparation) {
+  Fixture f;
+  JobManager jobs(f.meshes, f.cache, *f.store, Fixture::options(true));
+  JobSpec spec = creature_spec(0.3);
+  const auto cut = isocorr::testing::cut_mesh(make_creature({.subdivisions = 4}), 1, 0.8);
+  spec.source.inline_bytes = mesh_to_off_text(cut.part);
+  spec.target.inline_bytes = mesh_to_off_text(make_creature({.subdivisions = 4, .pose = 0.3}));
+  spec.options.samples = 30;
+  const auto run = [&](const JobSpec& s) {
+    auto job = jobs.submit(s);
+    EXPECT_TRUE(job) << job.error().message;
+    for (int i = 0; i < 6000 && !is_finished(jobs.get(job->id)->state); ++i) std::this_thread::sleep_for(10ms);
+    auto done = jobs.get(job->id);
+    EXPECT_EQ(done->state, JobState::kSucceeded) << (done->error ? done->error->message : "");
+    return done;
+  };
+  JobSpec marks = spec;
+  marks.options.landmarks_only = true;
+  marks.options.adaptive = false;
+  const auto landmarks = run(marks);
+  ASSERT_TRUE(landmarks && landmarks->result);
+  ASSERT_EQ(landmarks->result->partial.part, "source");
+  EXPECT_TRUE(landmarks->result->adaptive) << "taken from the full match";
+  ASSERT_EQ(landmarks->result->matches.size(), landmarks->result->source_extremities);
+  const CacheStats after_landmarks = f.cache.stats();
+  const auto full = run(spec);
+  ASSERT_TRUE(full && full->result);
+  EXPECT_EQ(f.cache.stats().misses, after_landmarks.misses) << "the full job prepares nothing more";
+  for (const Match& m : landmarks->result->matches) {
+    ASSERT_LT(m.sample, full->result->matches.size());
+    EXPECT_EQ(m.target_vertex, full->result->matches[m.sample].target_vertex);
+  }
+}
+
 }  // namespace
 }  // namespace isocorr::jobs
