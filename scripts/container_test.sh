@@ -57,9 +57,11 @@ trap cleanup EXIT
 # The base image, where no registry can be pulled from.
 if ! "${engine[@]}" image exists debian:12 2>/dev/null && ! "${engine[@]}" image inspect debian:12 >/dev/null 2>&1; then
   if ! "${engine[@]}" pull debian:12 >/dev/null 2>&1; then
-    mirror=$(grep -rhoE '^(deb|URIs:)[^#]*https?://[^ ]+' /etc/apt/sources.list /etc/apt/sources.list.d/ 2>/dev/null |
-             grep -oE 'https?://[^ ]+' | grep -v security | head -n 1)
-    [[ -n $mirror ]] || { echo "container_test.sh: no Debian mirror in /etc/apt/sources*" >&2; exit 1; }
+    # The machine's own Debian archive (its .list and .sources files only: disabled copies and
+    # other vendors' repositories left out), else Debian's.
+    mirror=$({ cat /etc/apt/sources.list /etc/apt/sources.list.d/*.list /etc/apt/sources.list.d/*.sources 2>/dev/null || true; } |
+             grep -E '^[[:space:]]*(deb |URIs:)' | grep -oE 'https?://[^ ]+/debian/?' | grep -v security | head -n 1 || true)
+    mirror=${mirror:-http://deb.debian.org/debian}
     echo "container_test.sh: debootstrap bookworm from $mirror" >&2
     debootstrap --variant=minbase bookworm "$work/rootfs" "$mirror" >"$work/debootstrap.log" 2>&1 ||
       { tail -n 20 "$work/debootstrap.log" >&2; exit 1; }

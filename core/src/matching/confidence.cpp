@@ -75,12 +75,6 @@ void assess_confidence(MatchResult& r, ConfidenceModel model) {
     c.score *= 0.5;
     c.reasons.push_back("the choice of the initial bijection was ambiguous and no restarts settled it (restarts 1)");
   }
-  // A part matched twice: the two runs' maps should be one map.
-  if (!std::isnan(r.partial.runs_agreement) && r.partial.runs_agreement < kRestartAgreement) {
-    c.score *= r.partial.runs_agreement / kRestartAgreement;
-    c.reasons.push_back(format("the part's two runs (its whole sampled two ways) agree on only %.0f%% of the matches",
-                               100 * r.partial.runs_agreement));
-  }
   c.score = clamp01(c.score);
   c.probability = right_probability(confidence_features(r), model);
   c.reliable = c.probability >= kReliableProbability;
@@ -88,6 +82,12 @@ void assess_confidence(MatchResult& r, ConfidenceModel model) {
     c.reasons.insert(c.reasons.begin(),
                      format("estimated chance that 90%% of the matches lie within 0.1 of the truth: %.0f%%",
                             100 * c.probability));
+    // A part matched twice: its two runs disagree often when the second one is right (the first
+    // is the one it replaces), so this is a sentence of an unreliable map, not a factor.
+    if (!std::isnan(r.partial.runs_agreement) && r.partial.runs_agreement < kRestartAgreement) {
+      c.reasons.push_back(format("the part's two runs (its whole sampled two ways) agree on only %.0f%% of the matches",
+                                 100 * r.partial.runs_agreement));
+    }
   }
   r.confidence = std::move(c);
 }

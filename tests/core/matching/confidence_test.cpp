@@ -142,14 +142,22 @@ TEST(Confidence, LandmarksFromPhiAreJudgedByTheirOwnModel) {
             right_probability(confidence_features(r), ConfidenceModel::kFullMatch));
 }
 
-TEST(Confidence, APartsTwoRunsThatDisagreeAreNamed) {
+TEST(Confidence, APartsTwoRunsThatDisagreeAreNamedWhenTheMapIsNotReliable) {
+  const auto named = [](const MatchResult& r) {
+    bool found = false;
+    for (const auto& reason : r.confidence.reasons) found |= reason.find("two runs") != std::string::npos;
+    return found;
+  };
   MatchResult r = good_part();
-  r.partial.runs_agreement = 0.2;
+  r.partial.runs_agreement = 0.5;
+  r.partial.uncovered_share = 0.3;
   assess_confidence(r);
-  EXPECT_LT(r.confidence.score, 0.3);
-  bool named = false;
-  for (const auto& reason : r.confidence.reasons) named |= reason.find("two runs") != std::string::npos;
-  EXPECT_TRUE(named);
+  ASSERT_TRUE(r.confidence.reliable);  // the second run is often right where the first was not
+  EXPECT_FALSE(named(r));
+  r.orientation_score = 0.6;
+  assess_confidence(r);
+  ASSERT_FALSE(r.confidence.reliable);
+  EXPECT_TRUE(named(r));
 }
 
 }  // namespace

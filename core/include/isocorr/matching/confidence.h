@@ -25,16 +25,17 @@ inline constexpr double kHighDistortion = 0.08;
 // A restart (MatchOptions::restarts) whose objective is within kNearObjective of the kept
 // run's and that ends in another map lowers the score the more, the closer it came; within
 // kTiedObjective it is a tie the matcher could not break, reported unless the two agree on at
-// least kRestartAgreement of the matches (a part's two runs are held to the same share).
+// least kRestartAgreement of the matches (a part's two runs are named below the same share).
 inline constexpr double kNearObjective = 0.05;
 inline constexpr double kTiedObjective = 0.01;
 inline constexpr double kRestartAgreement = 0.8;
 
 // Fills result.confidence: probability from confidence_model.h (by `model`), reliable = probability >=
 // kReliableProbability; score in [0, 1] multiplies one factor per signal (orientation, D_iso,
-// close restarts that disagree, an unsettled ambiguous phi, a part's two runs that disagree;
-// 1: nothing against the map); reasons hold one sentence per factor below 1, led by the
-// probability when the map is not reliable. O(restarts).
+// close restarts that disagree, an unsettled ambiguous phi; 1: nothing against the map);
+// reasons hold one sentence per factor below 1; when the map is not reliable they are led by
+// the probability and end with a part's two runs, if they agree on under kRestartAgreement.
+// O(restarts).
 void assess_confidence(MatchResult& result, ConfidenceModel model = ConfidenceModel::kFullMatch);
 
 }  // namespace isocorr
