@@ -1,8 +1,9 @@
 #!/usr/bin/python3
-"""Three daemons on one PostgreSQL database (issue 27): 9 jobs submitted to the first, which is
-killed with SIGKILL while it runs one; all 9 succeed, `get` through the second and the third
-returns the same pairs as a local `isocorr match` with the same seed, a watcher on the third
-sees every job's final event, and no job has two final events (none finished twice).
+"""Three daemons on one PostgreSQL database (issue 27): 9 jobs submitted to the first; the first
+or the second, whichever is first seen running a job, is killed with SIGKILL while it runs it;
+all 9 succeed, `get` through the two others returns the same pairs as a local `isocorr match`
+with the same seed, a watcher on the third sees every job's final event, and no job has two
+final events (none finished twice).
 
     shared_queue_test.py --isocorrd BUILD/server/isocorrd --isocorr BUILD/client/isocorr
     shared_queue_test.py --engine "podman --runtime runc" --image isocorr:test   # the daemons and every
@@ -95,25 +96,26 @@ def main():
             ids.append(r.stdout.strip())
         watchers = [subprocess.Popen(isocorr + ["--server", addresses[2], "watch", job], stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True) for job in ids]
-        # Kill the first daemon while it runs a job.
-        first_log = daemons[0][2]
-
-        def running_on_first():
-            text = open(first_log).read()
+        # Kill a daemon while it runs a job: the first of the two without watchers (0, then 1)
+        # seen running one (on a loaded machine the other daemons may take every job at first).
+        def running_on(k):
+            text = open(daemons[k][2]).read()
             return [job for job in ids if f"job {job} running" in text and f"job {job} JOB_STATE" not in text]
 
+        victim = None
         for _ in range(3000):
-            if running_on_first():
+            victim = next((k for k in (0, 1) if running_on(k)), None)
+            if victim is not None:
                 break
             time.sleep(0.005)
-        assert running_on_first(), "the first daemon never ran a job"
+        assert victim is not None, "neither daemon 0 nor 1 ever ran a job"
         if engine:  # SIGKILL to the container's isocorrd (its PID 1), not to the engine's client
-            subprocess.run(engine + ["kill", "--signal", "KILL", names[0]], check=True, capture_output=True)
+            subprocess.run(engine + ["kill", "--signal", "KILL", names[victim]], check=True, capture_output=True)
         else:
-            daemons[0][0].send_signal(signal.SIGKILL)
-        daemons[0][0].wait()
-        killed_while = [job for job in ids if f"job {job} running" in open(first_log).read()
-                        and f"job {job} JOB_STATE" not in open(first_log).read()]
+            daemons[victim][0].send_signal(signal.SIGKILL)
+        daemons[victim][0].wait()
+        killed_while = running_on(victim)
+        survivors = [a for k, a in enumerate(addresses) if k != victim]
         for job, w in zip(ids, watchers):
             out, err = w.communicate(timeout=300)
             assert w.returncode == 0, f"watch of {job} on the third daemon: exit {w.returncode}: {err}"
@@ -123,7 +125,7 @@ def main():
                                 "--quiet"], capture_output=True, text=True)
             assert r.returncode == 0, r.stderr
             expected = [l for l in open(local) if not l.startswith("#")]
-            for address in addresses[1:]:
+            for address in survivors:
                 remote = os.path.join(scratch, f"remote{seed}.pairs")
                 r = cli(address, "get", job, "--pairs", remote)
                 assert r.returncode == 0, f"get {job} through {address}: {r.stdout} {r.stderr}"
@@ -140,7 +142,7 @@ def main():
             assert logs.count(f"job {job} JOB_STATE_") == 1, f"job {job} ended {logs.count(f'job {job} JOB_STATE_')} times"
         for proc, _, log in daemons[1:]:
             assert password not in open(log).read(), "the database password appears in a daemon's log"
-        print(f"ok: {JOBS} jobs succeeded after the first daemon was killed running {killed_while}; "
+        print(f"ok: {JOBS} jobs succeeded after daemon {victim} was killed running {killed_while}; "
               f"run again: {[a.split('|')[0] for a in rerun]}; gets through both others equal the local match")
         return 0
     finally:
