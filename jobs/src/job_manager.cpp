@@ -44,6 +44,7 @@ JobManager::JobManager(MeshStore& meshes, ShapeCache& cache, JobStore& store, Jo
     // queue when their leases lapse. Leases name this process, not the server id (two daemons
     // may share one).
     worker_id_ = options_.server_id + "/" + random_server_id().substr(8);
+    spdlog::info("shared queue: leases of this daemon name it {}", worker_id_);
     // Watchers here follow other daemons' jobs from now on, with or without workers.
     start_following();
   } else {

@@ -1,6 +1,7 @@
 #!/usr/bin/python3
 """Three daemons on one PostgreSQL database (issue 27): 9 jobs submitted to the first; the first
-or the second, whichever is first seen running a job, is killed with SIGKILL while it runs it;
+or the second, whichever is first seen holding a running job's lease in the database (each daemon
+logs the name its leases carry), is killed with SIGKILL at once;
 all 9 succeed, `get` through the two others returns the same pairs as a local `isocorr match`
 with the same seed, a watcher on the third sees every job's final event, and no job has two
 final events (none finished twice).
@@ -15,6 +16,7 @@ scripts/postgres.sh); without it the test says so and passes as skipped (ctest S
 
 import argparse
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -97,24 +99,41 @@ def main():
         watchers = [subprocess.Popen(isocorr + ["--server", addresses[2], "watch", job], stdout=subprocess.PIPE,
                                      stderr=subprocess.PIPE, text=True) for job in ids]
         # Kill a daemon while it runs a job: the first of the two without watchers (0, then 1)
-        # seen running one (on a loaded machine the other daemons may take every job at first).
-        def running_on(k):
-            text = open(daemons[k][2]).read()
-            return [job for job in ids if f"job {job} running" in text and f"job {job} JOB_STATE" not in text]
+        # that holds a running job's lease in the database (each daemon logs the name its leases
+        # carry; a log read through a container engine comes too late to tell what runs now).
+        def lease_name(k):
+            for _ in range(400):
+                m = re.search(r"leases of this daemon name it (\S+)", open(daemons[k][2]).read())
+                if m:
+                    return m.group(1)
+                time.sleep(0.05)
+            sys.exit(f"daemon {k} did not log its lease name:\n{open(daemons[k][2]).read()}")
 
-        victim = None
-        for _ in range(3000):
-            victim = next((k for k in (0, 1) if running_on(k)), None)
-            if victim is not None:
+        names_of = {k: lease_name(k) for k in (0, 1)}
+
+        def running():  # {daemon: [job ids it holds a running lease on]}, daemons 0 and 1, one query
+            held = {}
+            for row in psql(uri, "SELECT lease_owner, id FROM jobs WHERE state = 2").split():
+                owner, job = row.split("|", 1)
+                for k, name in names_of.items():
+                    if owner == name and job in ids:
+                        held.setdefault(k, []).append(job)
+            return held
+
+        victim, killed_while = None, []
+        for _ in range(600):
+            held = running()
+            if held:
+                victim = min(held)
+                killed_while = held[victim]
                 break
-            time.sleep(0.005)
-        assert victim is not None, "neither daemon 0 nor 1 ever ran a job"
+            time.sleep(0.01)
+        assert victim is not None, "neither daemon 0 nor 1 ever held a running job"
         if engine:  # SIGKILL to the container's isocorrd (its PID 1), not to the engine's client
             subprocess.run(engine + ["kill", "--signal", "KILL", names[victim]], check=True, capture_output=True)
         else:
             daemons[victim][0].send_signal(signal.SIGKILL)
         daemons[victim][0].wait()
-        killed_while = running_on(victim)
         survivors = [a for k, a in enumerate(addresses) if k != victim]
         for job, w in zip(ids, watchers):
             out, err = w.communicate(timeout=300)
