@@ -66,6 +66,17 @@ std::vector<JobEvent> follow(JobWatch& watch) {
   return all;
 }
 
+// Submits `spec`, waits (up to a minute) for its end and expects it to have succeeded.
+Result<JobSnapshot> run_to_end(JobManager& jobs, const JobSpec& spec) {
+  auto job = jobs.submit(spec);
+  EXPECT_TRUE(job) << job.error().message;
+  if (!job) return job;
+  for (int i = 0; i < 6000 && !is_finished(jobs.get(job->id)->state); ++i) std::this_thread::sleep_for(10ms);
+  auto done = jobs.get(job->id);
+  EXPECT_EQ(done->state, JobState::kSucceeded) << (done->error ? done->error->message : "");
+  return done;
+}
+
 TEST(JobManager, AJobRunsToItsResultAndAWatcherSeesEveryEventInOrder) {
   Fixture f;
   JobManager jobs(f.meshes, f.cache, *f.store, Fixture::options(true));
@@ -177,21 +188,13 @@ TEST(JobManager, ASmallPartsResampledWholeIsCachedForTheNextJob) {
   spec.target.inline_bytes = mesh_to_off_text(make_creature({.subdivisions = 4, .pose = 0.3}));
   spec.options.samples = 30;
   spec.options.geodesics = GeodesicMethod::kDijkstra;
-  const auto run = [&] {
-    auto job = jobs.submit(spec);
-    EXPECT_TRUE(job) << job.error().message;
-    for (int i = 0; i < 6000 && !is_finished(jobs.get(job->id)->state); ++i) std::this_thread::sleep_for(10ms);
-    auto done = jobs.get(job->id);
-    EXPECT_EQ(done->state, JobState::kSucceeded) << (done->error ? done->error->message : "");
-    return done;
-  };
-  const auto first = run();
+  const auto first = run_to_end(jobs, spec);
   ASSERT_TRUE(first && first->result);
   ASSERT_EQ(first->result->partial.part, "source");
   ASSERT_LT(first->result->partial.area_ratio, kResampleAbove);
   const CacheStats after_first = f.cache.stats();
   EXPECT_EQ(after_first.entries, 3u) << "the part, the whole at N and the whole at the part's spacing";
-  const auto second = run();
+  const auto second = run_to_end(jobs, spec);
   ASSERT_TRUE(second && second->result);
   const CacheStats after_second = f.cache.stats();
   EXPECT_EQ(after_second.entries, 3u);
@@ -214,24 +217,16 @@ TEST(JobManager, APartsLandmarksJobSharesTheFullMatchsPreparation) {
   spec.source.inline_bytes = mesh_to_off_text(cut.part);
   spec.target.inline_bytes = mesh_to_off_text(make_creature({.subdivisions = 4, .pose = 0.3}));
   spec.options.samples = 30;
-  const auto run = [&](const JobSpec& s) {
-    auto job = jobs.submit(s);
-    EXPECT_TRUE(job) << job.error().message;
-    for (int i = 0; i < 6000 && !is_finished(jobs.get(job->id)->state); ++i) std::this_thread::sleep_for(10ms);
-    auto done = jobs.get(job->id);
-    EXPECT_EQ(done->state, JobState::kSucceeded) << (done->error ? done->error->message : "");
-    return done;
-  };
   JobSpec marks = spec;
   marks.options.landmarks_only = true;
   marks.options.adaptive = false;
-  const auto landmarks = run(marks);
+  const auto landmarks = run_to_end(jobs, marks);
   ASSERT_TRUE(landmarks && landmarks->result);
   ASSERT_EQ(landmarks->result->partial.part, "source");
   EXPECT_TRUE(landmarks->result->adaptive) << "taken from the full match";
   ASSERT_EQ(landmarks->result->matches.size(), landmarks->result->source_extremities);
   const CacheStats after_landmarks = f.cache.stats();
-  const auto full = run(spec);
+  const auto full = run_to_end(jobs, spec);
   ASSERT_TRUE(full && full->result);
   EXPECT_EQ(f.cache.stats().misses, after_landmarks.misses) << "the full job prepares nothing more";
   for (const Match& m : landmarks->result->matches) {

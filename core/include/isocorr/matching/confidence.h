@@ -20,7 +20,8 @@ namespace isocorr {
 
 // Final D_iso (Eq. 1; each shape by its own diameter, a part and its whole both by the part's)
 // at twice which the distortion factor of the score reaches 0: correct maps of the benchmark
-// pairs stay below 0.04.
+// pairs stay below 0.04. Set on the dev pairs (docs/algorithm.md, Confidence); it shapes the
+// score and its reasons only, never `reliable`.
 inline constexpr double kHighDistortion = 0.08;
 // A restart (MatchOptions::restarts) whose objective is within kNearObjective of the kept
 // run's and that ends in another map lowers the score the more, the closer it came; within
