@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <memory>
 #include <numeric>
 #include <vector>
 
@@ -720,9 +721,47 @@ void HeatGeodesics::distances(const EdgeGraph& graph, std::uint32_t source, std:
   distances(graph, std::span<const std::uint32_t>(&source, 1), rows, threads);
 }
 
+namespace {
+
+// A solve's work vectors, kept per thread between calls (fresh pages cost more than the solve's
+// arithmetic). One set per call in progress on the thread, not one per thread: a thread that
+// waits inside a solve's parallel_for runs queued chunks meanwhile, of any call (parallel.h),
+// and when two matches run at once (two jobs of the daemon, a part's two runs) such a chunk may
+// be another solve, which must not write into the waiting solve's vectors.
+struct SolveScratch {
+  std::vector<double, BulkAllocator<double>> x, div;
+};
+
+class ScratchLease {
+ public:
+  ScratchLease() {
+    if (spare().empty()) {
+      held_ = std::make_unique<SolveScratch>();
+    } else {
+      held_ = std::move(spare().back());
+      spare().pop_back();
+    }
+  }
+  ~ScratchLease() { spare().push_back(std::move(held_)); }
+  ScratchLease(const ScratchLease&) = delete;
+  ScratchLease& operator=(const ScratchLease&) = delete;
+  SolveScratch& operator*() { return *held_; }
+
+ private:
+  static std::vector<std::unique_ptr<SolveScratch>>& spare() {
+    thread_local std::vector<std::unique_ptr<SolveScratch>> sets;
+    return sets;
+  }
+  std::unique_ptr<SolveScratch> held_;
+};
+
+}  // namespace
+
 void HeatGeodesics::distances(const EdgeGraph& graph, std::span<const std::uint32_t> sources,
                               std::span<const std::span<float>> out, unsigned threads) const {
-  thread_local std::vector<double, BulkAllocator<double>> x, div;
+  ScratchLease lease;
+  auto& x = (*lease).x;
+  auto& div = (*lease).div;
   for (std::size_t b = 0; b < sources.size(); b += kBlock) {
     const std::size_t k = std::min(kBlock, sources.size() - b);
     const auto s = sources.subspan(b, k);

@@ -4,7 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <exception>
 #include <numeric>
+#include <optional>
+#include <thread>
 
 #include "isocorr/descriptors/disk_area_profile.h"
 #include "isocorr/matching/anchor_hypotheses.h"
@@ -574,31 +577,56 @@ double Matcher::part_distortion(const GeodesicRows& rows) const {
 Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* cancel,
                                  GeodesicRows* final_target_rows) const {
   const auto t0 = Clock::now();
-  GeodesicRows rows;
-  auto ran = run_in_space(run_context(progress, cancel), rows, final_target_rows != nullptr || variant_);
+  GeodesicRows rows, other_rows;
+  // A part's two runs are independent (each its own space, seeds and rows): the variant runs on
+  // a thread of its own beside this one unless one thread was asked for. Progress is reported
+  // by this run only, from the calling thread.
+  std::optional<Result<MatchResult>> other;
+  std::exception_ptr variant_failure;
+  std::thread beside;
+  const auto run_variant = [&] {
+    try {
+      other.emplace(variant_->run_in_space(variant_->run_context(nullptr, cancel), other_rows, true));
+    } catch (...) {
+      variant_failure = std::current_exception();
+    }
+  };
+  const bool side_by_side = variant_ && (context_.threads == 0 ? default_thread_count() : context_.threads) > 1;
+  if (side_by_side) beside = std::thread(run_variant);
+  auto ran = [&] {
+    try {
+      return run_in_space(run_context(progress, cancel), rows, final_target_rows != nullptr || variant_);
+    } catch (...) {
+      if (beside.joinable()) beside.join();
+      throw;
+    }
+  }();
+  if (beside.joinable()) beside.join();
+  if (variant_failure) std::rethrow_exception(variant_failure);
   if (!ran) return ran.error();
   MatchResult result = std::move(*ran);
   const Matcher* kept = this;
   if (variant_) {
-    GeodesicRows other_rows;
-    auto other = variant_->run_in_space(variant_->run_context(nullptr, cancel), other_rows, true);
-    if (!other) return other.error();
+    if (!side_by_side) run_variant();
+    if (variant_failure) std::rethrow_exception(variant_failure);
+    Result<MatchResult>& second = *other;
+    if (!second) return second.error();
     // Two measures must agree before the variant replaces the first run: the part's distance
     // bounds (part_distortion) and the objective restarts are ranked by (locality-weighted
     // distortion plus the disk-area term, which tells symmetric maps apart).
     const bool take_variant =
-        variant_->part_distortion(other_rows) < part_distortion(rows) && other->objective < result.objective;
+        variant_->part_distortion(other_rows) < part_distortion(rows) && second->objective < result.objective;
     // How far the two runs agree (a confidence signal): the variant's targets against this
     // run's final rows, both over the part's samples in the same order and on the same whole.
     double agreement = std::numeric_limits<double>::quiet_NaN();
-    if (rows.n_rows() == result.matches.size() && other->matches.size() == result.matches.size()) {
-      std::vector<std::uint32_t> targets(other->matches.size());
-      for (std::size_t i = 0; i < targets.size(); ++i) targets[i] = other->matches[i].target_vertex;
+    if (rows.n_rows() == result.matches.size() && second->matches.size() == result.matches.size()) {
+      std::vector<std::uint32_t> targets(second->matches.size());
+      for (std::size_t i = 0; i < targets.size(); ++i) targets[i] = second->matches[i].target_vertex;
       agreement = restart_agreement(rows, targets, kAgreementRadius * space_.ga_target_diameter());
     }
-    result.partial.runs_agreement = other->partial.runs_agreement = agreement;
+    result.partial.runs_agreement = second->partial.runs_agreement = agreement;
     if (take_variant) {
-      result = std::move(*other);
+      result = std::move(*second);
       rows = std::move(other_rows);
       kept = variant_.get();
     }

@@ -3,15 +3,18 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <span>
+#include <thread>
 #include <vector>
 
 #include "isocorr/geodesics/distance_solver.h"
 #include "isocorr/geodesics/geodesics.h"
 #include "isocorr/mesh/procedural_shapes.h"
 #include "isocorr/sampling/shape_preparation.h"
+#include "isocorr/util/parallel.h"
 
 namespace isocorr {
 namespace {
@@ -130,6 +133,50 @@ TEST(HeatGeodesics, SolvesSplitOverThreadsGiveTheSameRowsBitForBit) {
       }
     }
   }
+}
+
+TEST(HeatGeodesics, SolvesRunningAtOnceOnTwoThreadsKeepTheirOwnWorkVectors) {
+  // Two callers at once (two jobs of the daemon, a part's two runs): one solves a source at a
+  // time split over two threads, the other spreads its sources over two threads as
+  // DistanceSolver does. A thread waiting inside the first's split runs the second's queued
+  // chunks meanwhile (parallel.h), solves of their own; every row must still be the one a
+  // solve alone gives.
+  const TriangleMesh mesh = icosphere(6);
+  const EdgeGraph graph = EdgeGraph::build(mesh);
+  auto heat = HeatGeodesics::build(mesh);
+  ASSERT_TRUE(heat);
+  const std::size_t n = mesh.n_vertices();
+  std::vector<std::uint32_t> sources;
+  for (std::uint32_t s = 0; s < 16; ++s) sources.push_back(s * 611 % static_cast<std::uint32_t>(n));
+  std::vector<std::vector<float>> alone(sources.size(), std::vector<float>(n));
+  for (std::size_t r = 0; r < sources.size(); ++r) (*heat)->distances(graph, sources[r], alone[r], 1);
+  std::atomic<std::size_t> wrong{0};
+  const auto split_solves = [&] {
+    std::vector<float> row(n);
+    for (std::size_t round = 0; round < 6; ++round) {
+      for (std::size_t r = 0; r < sources.size(); ++r) {
+        (*heat)->distances(graph, sources[r], row, 2);
+        if (std::memcmp(row.data(), alone[r].data(), n * sizeof(float)) != 0) ++wrong;
+      }
+    }
+  };
+  const auto spread_solves = [&] {
+    std::vector<std::vector<float>> rows(sources.size(), std::vector<float>(n));
+    for (std::size_t round = 0; round < 6; ++round) {
+      for (std::size_t r0 = 0; r0 < sources.size(); r0 += 2) {
+        parallel_for(2, 2, [&](std::size_t b, std::size_t e) {
+          for (std::size_t r = r0 + b; r < r0 + e; ++r) (*heat)->distances(graph, sources[r], rows[r], 1);
+        });
+      }
+      for (std::size_t r = 0; r < sources.size(); ++r) {
+        if (std::memcmp(rows[r].data(), alone[r].data(), n * sizeof(float)) != 0) ++wrong;
+      }
+    }
+  };
+  std::thread a(split_solves), b(spread_solves);
+  a.join();
+  b.join();
+  EXPECT_EQ(wrong.load(), 0u);
 }
 
 TEST(DistanceSolver, ACachedCopyServesRowsItHasSeenAndDropsTheLeastRecentlyUsed) {
