@@ -1,6 +1,8 @@
 // The pipeline on a part and its whole (matcher.h, partiality.h): found either way round, matched
 // from the part, reported in the caller's direction; restarts; a dense map refused when the
 // target is the part.
+#include <cmath>
+
 #include <gtest/gtest.h>
 
 #include "isocorr/evaluation/evaluation.h"
@@ -99,6 +101,28 @@ TEST(PartialMatching, ADenseMapOfAWholeOntoItsPartIsRefusedUpFront) {
   ASSERT_TRUE(forward) << forward.error().message;
   EXPECT_FALSE(forward->swapped());
   EXPECT_TRUE(forward->dense_supported());
+}
+
+TEST(PartialMatching, APartsTwoRunsSideBySideGiveTheOneThreadResult) {
+  // With more than one thread a part's second run goes on a thread of its own (Matcher::run);
+  // the result must be the one of a single thread, match for match, and repeat exactly.
+  const PartAndWhole p = part_and_whole();
+  MatchOptions one = options(), two = options();
+  one.threads = 1;
+  two.threads = 2;
+  auto pair = prepare_pair(p.part, p.whole, two);
+  ASSERT_TRUE(pair) << pair.error().message;
+  auto a = match_prepared(pair->first, pair->second, one);
+  auto b = match_prepared(pair->first, pair->second, two);
+  auto c = match_prepared(pair->first, pair->second, two);
+  ASSERT_TRUE(a && b && c);
+  ASSERT_EQ(b->partial.part, "source");
+  EXPECT_FALSE(std::isnan(b->partial.runs_agreement));  // both runs were made
+  EXPECT_EQ(pairs_of(*a).target, pairs_of(*b).target);
+  EXPECT_EQ(pairs_of(*b).target, pairs_of(*c).target);
+  EXPECT_EQ(a->d_iso, b->d_iso);
+  EXPECT_EQ(a->partial.runs_agreement, b->partial.runs_agreement);
+  EXPECT_EQ(a->confidence.probability, b->confidence.probability);
 }
 
 TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
