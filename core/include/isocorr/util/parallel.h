@@ -14,7 +14,9 @@ unsigned default_thread_count();
 // [k c, (k + 1) c) with c = ceil(n / t), t = min(threads, n) — using up to `threads` threads
 // (the calling thread included; 0 = default_thread_count()). Returns when all are done. The
 // other threads are a process-wide pool started on first use and kept (no thread is started
-// per call); nested calls are safe (a waiting thread runs queued chunks). If bodies throw, the
+// per call); nested calls are safe (a waiting thread runs queued chunks). Those chunks may be any
+// caller's: a body must not hold per-thread scratch (thread_local) across a parallel_for call of
+// its own, or a chunk run meanwhile on the same thread may use it too. If bodies throw, the
 // first exception is rethrown here after every chunk has finished.
 void parallel_for(std::size_t n, unsigned threads,
                   const std::function<void(std::size_t, std::size_t)>& body);
