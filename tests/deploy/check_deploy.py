@@ -78,8 +78,14 @@ def exec_form(text):
 
 
 def ignored(rel, patterns):
-    return any(fnmatch.fnmatch(rel, p) or rel.split('/')[0] == p or fnmatch.fnmatch(rel.split('/')[0], p)
-               for p in patterns)
+    """Docker's rule: the last pattern that matches decides, and `!PATTERN` lets a file back in."""
+    excluded = False
+    for p in patterns:
+        keep = p.startswith('!')
+        p = p[1:] if keep else p
+        if fnmatch.fnmatch(rel, p) or rel.split('/')[0] == p or fnmatch.fnmatch(rel.split('/')[0], p):
+            excluded = not keep
+    return excluded
 
 
 def packages_of_libraries(binaries):
