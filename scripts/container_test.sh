@@ -1,9 +1,12 @@
 #!/usr/bin/env bash
 # The image for real: builds docker/Dockerfile (with Docker where there is one, else Debian's
 # podman with runc), starts PostgreSQL and three daemons as containers, and runs the kill -9 test
-# of tests/server/shared_queue_test.py through them (9 jobs submitted to the first daemon, which
-# is killed while it runs one; all 9 succeed, `get` through the other two equals a local match
-# run in the image, a watcher on the third sees every job end, none ends twice).
+# of tests/server/shared_queue_test.py through them (9 jobs submitted to the first daemon; the
+# first or the second is killed while it holds a running job's lease; all 9 succeed, `get`
+# through the other two equals a local match run in the image, a watcher on the third sees every
+# job end, none ends twice). The client's calls run in one more container of the image (`exec`
+# per call), on jobs of 300 samples: long enough that the nine are still queued or running when
+# the last submission returns.
 #
 #   scripts/container_test.sh            (as root; not part of scripts/test.sh: the image build
 #                                         alone takes 7+ minutes of two cores)
@@ -13,7 +16,8 @@
 # as debian:12 and debian:12-slim; /etc/containers/containers.conf gets `default_ulimits = []`
 # (no CAP_SYS_RESOURCE to raise limits); podman runs with `--runtime runc` (crun refuses hybrid
 # cgroups); builds use `--network host` (for apt), and the containers share the host's network.
-# Everything it starts is named isocorr-ct-* and removed at the end.
+# Everything it starts is removed at the end: the PostgreSQL container (isocorr-ct-postgres-PID)
+# here, the daemons' and the client's (isocorr-killPID-*) by the test.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 tag=isocorr:ct
@@ -71,6 +75,9 @@ if ! "${engine[@]}" image exists debian:12 2>/dev/null && ! "${engine[@]}" image
 fi
 "${engine[@]}" tag debian:12 debian:12-slim
 
+# Built every run; the engine's layer cache makes that seconds when nothing the binaries are made
+# of changed (.dockerignore leaves tests, docs, manifests and the other scripts out of the build
+# context, so editing this script or the test does not build again).
 start=$(date +%s)
 "${engine[@]}" build --network host -f docker/Dockerfile -t "$tag" .
 echo "container_test.sh: image $tag built in $(($(date +%s) - start)) s" >&2
