@@ -537,31 +537,25 @@ Result<SharedQueueCounts> PostgresJobStore::counts() {
 
 Result<std::uint64_t> PostgresJobStore::append_events(const std::string& job_id, const std::vector<JobEvent>& events) {
   if (events.empty()) return std::uint64_t{0};
-  // One statement for the batch: the events' bytes as a bytea[] of binary parameters would need
-  // the array wire format, so they go as one parameter each.
-  std::string sql = "INSERT INTO job_events (job_id, event) VALUES ";
+  // One statement, so one round trip and its own transaction: the batch's rows and the
+  // notification commit together. A running job flushes every 50 ms (~19 times a SCAPE-sized
+  // job), and as four calls (BEGIN, INSERT, pg_notify, COMMIT) the flushes were three in four of
+  // the statements a job cost: isocorr_bench_service --database, 102 statements a job before,
+  // 47 after. The events' bytes as a bytea[] of binary parameters would need the array wire
+  // format, so they go as one parameter each.
+  std::string sql = "WITH stored AS (INSERT INTO job_events (job_id, event) VALUES ";
   PgParams p;
   p.text(job_id);
+  p.text(kEventsChannel);
   for (std::size_t i = 0; i < events.size(); ++i) {
-    sql += (i ? ", ($1, $" : "($1, $") + std::to_string(i + 2) + ")";
+    sql += (i ? ", ($1, $" : "($1, $") + std::to_string(i + 3) + ")";
     p.bytes(to_proto(events[i], job_id).SerializeAsString());
   }
-  sql += " RETURNING id";
+  sql += " RETURNING id) SELECT (SELECT MAX(id) FROM stored), pg_notify($2, $1)";
   auto c = pool_->take();
-  if (Status s = c.begin(); !s) return s.error();
   auto r = c.exec(sql.c_str(), p, "store events");
-  if (!r) {
-    c.rollback();
-    return r.error();
-  }
-  (void)c.exec("SELECT pg_notify($1, $2)", PgParams().text(kEventsChannel).text(job_id), "notify");
-  if (Status s = c.commit(); !s) {
-    c.rollback();
-    return s.error();
-  }
-  std::uint64_t last = 0;
-  for (int i = 0; i < r->rows(); ++i) last = std::max(last, static_cast<std::uint64_t>(r->integer(i, 0)));
-  return last;
+  if (!r) return r.error();
+  return static_cast<std::uint64_t>(r->integer(0, 0));
 }
 
 Result<std::vector<std::pair<std::uint64_t, JobEvent>>> PostgresJobStore::events_after(
