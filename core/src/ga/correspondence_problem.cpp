@@ -44,6 +44,72 @@ std::uint32_t nth_free(const std::uint64_t* allowed, const std::uint64_t* taken,
   return 0;  // not reached: k < count_free
 }
 
+// Fig. 7's mutation (CorrespondenceProblem::mutate) over raw rows, with `Ones` counting the
+// bits of a word. Compiled for the baseline and with the popcnt instruction (mutate_popcnt,
+// picked at run time as the other kernels): a count is a count, so both make the same swaps.
+struct SoftOnes {
+  static std::uint32_t of(std::uint64_t x) { return ones(x); }
+};
+struct HardOnes {
+  [[gnu::always_inline]] static std::uint32_t of(std::uint64_t x) { return static_cast<std::uint32_t>(__builtin_popcountll(x)); }
+};
+template <typename Ones>
+[[gnu::always_inline]] inline std::uint32_t mutate_rows(std::span<std::uint32_t> c, Rng& rng, const std::uint64_t* compatible,
+                                                        std::size_t words, std::size_t n, std::size_t m) {
+  // The genes right of i are the targets not in c[0..i] (a permutation), and c[i] itself is
+  // not compatible when a swap is drawn: the compatible genes to the right are the compatible
+  // targets not in c[0..i-1] (`left`, built as i advances; positions left of i never change
+  // again). position[v]: where target v sits, kept up to date across swaps.
+  // Per-thread scratch: the GA mutates every chromosome of every generation.
+  thread_local std::vector<std::uint32_t> position;
+  thread_local std::vector<std::uint64_t> left;
+  position.resize(m);
+  left.assign(words, 0);
+  for (std::uint32_t i = 0; i < m; ++i) position[c[i]] = i;
+  std::uint32_t swaps = 0;
+  for (std::uint32_t i = 0; i < n && i + 1 < m; ++i) {
+    const std::uint64_t* allowed = compatible + i * words;
+    if (!bit(allowed, c[i])) {
+      // Uniform among them, in ascending target order (the draw a list of them would make).
+      std::uint32_t count = 0;
+      for (std::size_t w = 0; w < words; ++w) count += Ones::of(allowed[w] & ~left[w]);
+      if (count > 0) {
+        std::uint32_t k = rng.below(count), v = 0;
+        for (std::size_t w = 0; w < words; ++w) {
+          std::uint64_t x = allowed[w] & ~left[w];
+          const std::uint32_t here = Ones::of(x);
+          if (k >= here) {
+            k -= here;
+            continue;
+          }
+          for (; k > 0; --k) x &= x - 1;  // drop the k lowest set bits
+          v = static_cast<std::uint32_t>(w * 64 + static_cast<std::size_t>(std::countr_zero(x)));
+          break;
+        }
+        const std::uint32_t j = position[v];
+        std::swap(c[i], c[j]);
+        position[c[i]] = i;
+        position[c[j]] = j;
+        ++swaps;
+      }
+    }
+    set_bit(left.data(), c[i]);
+  }
+  return swaps;
+}
+using MutateRows = std::uint32_t (*)(std::span<std::uint32_t>, Rng&, const std::uint64_t*, std::size_t, std::size_t,
+                                     std::size_t);
+std::uint32_t mutate_baseline(std::span<std::uint32_t> c, Rng& rng, const std::uint64_t* compatible, std::size_t words,
+                              std::size_t n, std::size_t m) {
+  return mutate_rows<SoftOnes>(c, rng, compatible, words, n, m);
+}
+__attribute__((target("popcnt"))) std::uint32_t mutate_popcnt(std::span<std::uint32_t> c, Rng& rng,
+                                                              const std::uint64_t* compatible, std::size_t words,
+                                                              std::size_t n, std::size_t m) {
+  return mutate_rows<HardOnes>(c, rng, compatible, words, n, m);
+}
+MutateRows mutate_for_cpu() { return __builtin_cpu_supports("popcnt") ? mutate_popcnt : mutate_baseline; }
+
 }  // namespace
 
 CorrespondenceProblem::CorrespondenceProblem(const SampleSet& source, const SampleSet& target,
@@ -124,34 +190,8 @@ void CorrespondenceProblem::random_chromosome(std::span<std::uint32_t> c, Rng& r
 }
 
 std::uint32_t CorrespondenceProblem::mutate(std::span<std::uint32_t> c, Rng& rng) const {
-  // The genes right of i are the targets not in c[0..i] (a permutation), and c[i] itself is
-  // not compatible when a swap is drawn: the compatible genes to the right are the compatible
-  // targets not in c[0..i-1] (`left`, built as i advances; positions left of i never change
-  // again). position[v]: where target v sits, kept up to date across swaps.
-  // Per-thread scratch: the GA mutates every chromosome of every generation.
-  thread_local std::vector<std::uint32_t> position;
-  thread_local std::vector<std::uint64_t> left;
-  position.resize(m_);
-  left.assign(words_, 0);
-  for (std::uint32_t i = 0; i < m_; ++i) position[c[i]] = i;
-  std::uint32_t swaps = 0;
-  for (std::uint32_t i = 0; i < n_ && i + 1 < m_; ++i) {
-    const std::uint64_t* allowed = compatible_.data() + i * words_;
-    if (!bit(allowed, c[i])) {
-      // Uniform among them, in ascending target order (the draw a list of them would make).
-      const std::uint32_t count = count_free(allowed, left.data(), words_);
-      if (count > 0) {
-        const std::uint32_t v = nth_free(allowed, left.data(), words_, rng.below(count));
-        const std::uint32_t j = position[v];
-        std::swap(c[i], c[j]);
-        position[c[i]] = i;
-        position[c[j]] = j;
-        ++swaps;
-      }
-    }
-    set_bit(left.data(), c[i]);
-  }
-  return swaps;
+  static const MutateRows mutate_rows_for_cpu = mutate_for_cpu();
+  return mutate_rows_for_cpu(c, rng, compatible_.data(), words_, n_, m_);
 }
 
 double CorrespondenceProblem::map_d_iso(std::span<const std::uint32_t> c) const {

@@ -42,6 +42,7 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
   const std::size_t pop = population_size(options, n);
   if (pop < 4) return invalid_argument("population must hold at least 4 chromosomes");
   const std::size_t good = pop / 2;
+  const bool idempotent = problem.mutation_idempotent();
   const auto t0 = std::chrono::steady_clock::now();
 
   std::vector<std::uint32_t> genes(pop * n), sorted(pop * n);
@@ -56,6 +57,11 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
     }
   });
 
+  // settled[i]: chromosome i was mutated and has not changed since. When the problem's mutation
+  // is idempotent (a second pass over its output makes no swap and draws nothing), such a
+  // chromosome's mutation is skipped: the same chromosome, and every other slot draws from its
+  // own stream.
+  std::vector<std::uint8_t> settled(pop, 0), sorted_settled(pop);
   std::vector<std::uint32_t> order(pop);
   auto sort_population = [&] {
     std::iota(order.begin(), order.end(), 0u);
@@ -64,9 +70,11 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
     for (std::size_t r = 0; r < pop; ++r) {
       std::copy_n(genes.data() + order[r] * n, n, sorted.data() + r * n);
       sorted_fit[r] = fit[order[r]];
+      sorted_settled[r] = settled[order[r]];
     }
     genes.swap(sorted);
     fit.swap(sorted_fit);
+    settled.swap(sorted_settled);
   };
   sort_population();
 
@@ -116,6 +124,7 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
         }
         std::copy(best_child.begin(), best_child.end(), chromosome(slot).begin());
         fit[slot] = best;
+        settled[slot] = 0;
       }
     });
 
@@ -126,7 +135,8 @@ Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const 
         const std::size_t slot = 1 + k;
         Rng rng(derive_seed(seed, kMutationDomain + (std::uint64_t{gen} << 20), slot));
         swaps[slot] = 0;
-        if (rng.uniform() >= options.mutation_rate) continue;
+        if (rng.uniform() >= options.mutation_rate || settled[slot]) continue;
+        settled[slot] = idempotent ? 1 : 0;
         swaps[slot] = problem.mutate(chromosome(slot), rng);
         if (swaps[slot]) fit[slot] = problem.fitness(chromosome(slot));
       }

@@ -54,6 +54,29 @@ TEST(Mutation, KeepsAPermutationAndFixesIncompatibleGenes) {
   }
 }
 
+// The GA skips the mutation of a chromosome it mutated before and has not changed since: that
+// is right only if a second pass changes nothing and draws nothing.
+TEST(Mutation, IsIdempotent) {
+  const Fixture& f = Fixture::get();
+  CorrespondenceProblem problem(f.source.samples, f.target.samples, f.phi.pairs, 0.125);
+  ASSERT_TRUE(problem.mutation_idempotent());
+  const std::size_t n = problem.size();
+  std::uint32_t swapped = 0;
+  for (std::uint64_t seed = 0; seed < 200; ++seed) {
+    Rng rng(seed);
+    std::vector<std::uint32_t> c(n);
+    std::iota(c.begin(), c.end(), 0u);
+    std::shuffle(c.begin(), c.end(), rng);
+    swapped += problem.mutate(c, rng);
+    const std::vector<std::uint32_t> once = c;
+    Rng again(seed + 1000), untouched(seed + 1000);
+    EXPECT_EQ(problem.mutate(c, again), 0u);
+    EXPECT_EQ(c, once);
+    EXPECT_EQ(again(), untouched());  // nothing drawn
+  }
+  EXPECT_GT(swapped, 0u);  // the first passes did mutate
+}
+
 TEST(InitialPopulation, ChromosomesArePermutationsThatHonourPhi) {
   const Fixture& f = Fixture::get();
   CorrespondenceProblem problem(f.source.samples, f.target.samples, f.phi.pairs, 0.125);

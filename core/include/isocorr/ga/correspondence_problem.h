@@ -38,6 +38,9 @@ class CorrespondenceProblem final : public PermutationProblem {
   // compatible gene from the right, dummies included (none: left as is). O(M + (incompatible
   // genes) M / 64).
   std::uint32_t mutate(std::span<std::uint32_t> chromosome, Rng& rng) const override;
+  // True: after a pass, every match gene is compatible or has no compatible gene to its right,
+  // and both depend only on the genes left of it, which a pass never changes again.
+  bool mutation_idempotent() const override { return true; }
   // Eq. 1-2 over the whole map (phi' = all other matches; the first N genes). O(N^2).
   double map_d_iso(std::span<const std::uint32_t> chromosome) const override;
 

@@ -27,6 +27,9 @@ class PermutationProblem {
   virtual void random_chromosome(std::span<std::uint32_t> chromosome, Rng& rng) const = 0;
   // Mutates in place; returns the number of gene swaps made.
   virtual std::uint32_t mutate(std::span<std::uint32_t> chromosome, Rng& rng) const = 0;
+  // True when mutate is idempotent: on a chromosome mutate itself returned it changes nothing
+  // and draws nothing from `rng` (the GA then skips such chromosomes' mutations).
+  virtual bool mutation_idempotent() const { return false; }
   // D_iso of the map a chromosome stands for, reported in progress events.
   virtual double map_d_iso(std::span<const std::uint32_t> chromosome) const {
     return 1.0 - fitness(chromosome);
