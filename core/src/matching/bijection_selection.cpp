@@ -145,13 +145,89 @@ __attribute__((target("avx2"))) void row_sums_avx2(const float* s, const float* 
 }
 RowSums row_sums_for_cpu() { return __builtin_cpu_supports("avx2") ? row_sums_avx2 : row_sums_baseline; }
 
+// One cost, the value row_sums gives it: abs_difference_sum of row i of s against `mapped`.
+using OneSum = double (*)(const float* a, const float* b, const float* w, std::size_t n);
+__attribute__((target("avx2"))) double one_sum_avx2(const float* a, const float* b, const float* w, std::size_t n) {
+  return abs_difference_sum_avx2(a, b, w, n);
+}
+OneSum one_sum_for_cpu() { return __builtin_cpu_supports("avx2") ? one_sum_avx2 : abs_difference_sum; }
+
+// A cost no assignment takes while a finite one is left, small enough for finite potentials.
+constexpr double kForbiddenCost = 1e30;
+
+// refine_assignment with each sample among the `per_match` nearest target samples of its image
+// (per_match < M): the costs computed are refine_assignment's (the same function of the same
+// floats), the rest forbidden. The map itself stays possible, so an assignment always exists.
+std::vector<std::uint32_t> refine_assignment_nearest(const SampleSet& source, const SampleSet& target,
+                                                     std::vector<std::uint32_t> pi, std::span<const double> extra,
+                                                     std::uint32_t rounds, std::span<const float> weights,
+                                                     std::size_t per_match, unsigned threads) {
+  const std::size_t n = source.size(), m = std::max(source.size(), target.size());
+  const unsigned n_threads = threads == 0 ? default_thread_count() : threads;
+  std::vector<double> weight_sum(n, static_cast<double>(n - 1));
+  if (!weights.empty()) {
+    for (std::size_t i = 0; i < n; ++i) {
+      double s = 0;
+      for (std::size_t l = 0; l < n; ++l) s += weights[i * n + l];
+      weight_sum[i] = s > 0 ? s : 1.0;
+    }
+  }
+  static const OneSum one_sum = one_sum_for_cpu();
+  std::vector<double> cost(n * m);
+  // mapped[j * n + l] = D_t(j, pi[l]): every target row reordered by the map, once a round.
+  std::vector<float> mapped(m * n);
+  for (std::uint32_t r = 0; r < rounds; ++r) {
+    parallel_for(m, n_threads, [&](std::size_t b, std::size_t e) {
+      for (std::size_t j = b; j < e; ++j) {
+        const auto rt = target.row(j);
+        float* out = mapped.data() + j * n;
+        for (std::size_t l = 0; l < n; ++l) out[l] = rt[pi[l]];
+      }
+    });
+    parallel_for(n, n_threads, [&](std::size_t b, std::size_t e) {
+      std::vector<std::uint32_t> order(m);
+      for (std::size_t i = b; i < e; ++i) {
+        const auto own = target.row(pi[i]);
+        std::iota(order.begin(), order.end(), 0u);
+        const std::uint32_t self = pi[i];
+        const auto closer = [&own, self](std::uint32_t a, std::uint32_t c) {
+          if ((a == self) != (c == self)) return a == self;
+          return own[a] < own[c] || (own[a] == own[c] && a < c);
+        };
+        std::nth_element(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(per_match - 1), order.end(), closer);
+        double* out = cost.data() + i * m;
+        std::fill(out, out + m, kForbiddenCost);
+        const float* s_row = source.row(0).data() + i * n;
+        const float* w_row = weights.empty() ? nullptr : weights.data() + i * n;
+        for (std::size_t k = 0; k < per_match; ++k) {
+          const std::uint32_t j = order[k];
+          const float* row = mapped.data() + std::size_t{j} * n;
+          double sum = one_sum(s_row, row, w_row, n);
+          if (weights.empty()) sum -= std::abs(s_row[i] - row[i]);
+          out[j] = sum / weight_sum[i] + (extra.empty() ? 0.0 : extra[i * m + j]);
+        }
+      }
+    });
+    auto next = m == n ? linear_assignment(cost, n) : linear_assignment(cost, n, m);
+    if (next == pi) break;
+    pi = std::move(next);
+  }
+  return pi;
+}
+
 }  // namespace
 
 std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
                                              std::vector<std::uint32_t> pi,
                                              std::span<const double> extra, std::uint32_t rounds,
-                                             std::span<const float> weights) {
+                                             std::span<const float> weights,
+                                             const AssignmentRefinementOptions& options) {
   const std::size_t n = source.size(), m = std::max(source.size(), target.size());
+  const std::size_t per_match = options.max_targets_per_match;
+  if (per_match > 0 && per_match < m) {
+    return refine_assignment_nearest(source, target, std::move(pi), extra, rounds, weights, per_match,
+                                     options.threads);
+  }
   std::vector<double> cost(n * m);
   std::vector<float> mapped(n);
   // Normaliser of each source sample's weighted sum (n - 1 when uniform).

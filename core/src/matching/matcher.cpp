@@ -24,6 +24,19 @@ namespace isocorr {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// Up to this many samples every stage runs as it was tuned (N = 100, the default: results stay
+// as they were); beyond, the shortcuts below, each measured in docs/algorithm.md (*Growth with
+// N*):
+// - the polish of the GA's elite (refine_assignment) lets each sample take only the nearest
+//   kPolishTargetsPerMatch targets of its image: a round's costs O(N^2 K), not O(N^3);
+// - the re-assignment onto candidates lets each match take its nearest
+//   kReassignCandidatesPerMatch of the ~3 N candidates (CandidateRefinementOptions' own
+//   default, 400, takes all of them up to N = 100).
+constexpr std::size_t kTunedSamples = 100;
+constexpr std::size_t kPolishTargetsPerMatch = 128;
+constexpr std::size_t kReassignCandidatesPerMatch = 128;
+
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 Error stop_error(const CancelToken& cancel, const char* where) {
@@ -52,6 +65,7 @@ Matcher::Matcher(MatchSpace space, MatchOptions options) : space_(std::move(spac
   ga_.max_generations = ga_generations(options_);
   ga_.population = population_size(options_.ga, space_.source().size());
   candidates_.max_rounds = options_.candidate_rounds;
+  if (space_.ga_source().size() > kTunedSamples) candidates_.max_candidates_per_match = kReassignCandidatesPerMatch;
   adaptive_sigmas_ = options_.adaptive_stages;
   adaptive_sigmas_.push_back(options_.locality);
 }
@@ -293,10 +307,14 @@ Result<std::vector<std::uint32_t>> Matcher::genetic_algorithm(const InitialStage
   // map (Eq. 2 with phi' = all matches) polish its elite (docs/algorithm.md).
   if (options_.refinement_rounds > 0) {
     const auto weights = locality_weights(ga_source, context_.locality);
-    auto refined = refine_assignment(ga_source, ga_target, pi, orientation_cost, options_.refinement_rounds, weights);
+    const AssignmentRefinementOptions polish{
+        .max_targets_per_match = pi.size() > kTunedSamples ? kPolishTargetsPerMatch : 0,
+        .threads = run_context.threads};
+    auto refined =
+        refine_assignment(ga_source, ga_target, pi, orientation_cost, options_.refinement_rounds, weights, polish);
     if (!weights.empty() || problem.map_d_iso(refined) < problem.map_d_iso(pi)) pi = std::move(refined);
   }
-  // The polish is part of the GA's phase (O(rounds N^3): most of it above N = 100).
+  // The polish is part of the GA's phase (O(rounds N^3) up to kTunedSamples, O(rounds N^2 K) beyond).
   result.times.genetic_algorithm = since(t);
   if (progress) progress->phase_finished(Phase::kGeneticAlgorithm, result.times.genetic_algorithm);
   const auto d = per_match_d_iso(ga_source, space_.reported_ga_target(), pi);

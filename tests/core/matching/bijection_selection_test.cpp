@@ -36,6 +36,31 @@ TEST(BijectionSelection, RefiningAnExactMapKeepsIt) {
   EXPECT_EQ(refine_assignment(f.source.samples, f.source.samples, identity, {}, 3), identity);
 }
 
+// The polish limited to each sample's nearest targets (beyond N = 100 in a match): an exact map
+// stays exact, a limit of M or more is no limit, and the thread count changes nothing.
+TEST(BijectionSelection, RefiningAmongNearestTargetsKeepsAnExactMapAndIgnoresThreads) {
+  const auto& f = Fixture::posed();
+  const std::size_t n = f.source.samples.size();
+  std::vector<std::uint32_t> identity(n);
+  for (std::uint32_t i = 0; i < n; ++i) identity[i] = i;
+  EXPECT_EQ(refine_assignment(f.source.samples, f.source.samples, identity, {}, 3, {},
+                              {.max_targets_per_match = 8, .threads = 2}),
+            identity);
+  CorrespondenceProblem problem(f.source.samples, f.target.samples, f.phi.pairs, 0.125);
+  std::vector<std::uint32_t> start(n);
+  for (std::uint32_t i = 0; i < n; ++i) start[i] = i;
+  std::vector<std::uint32_t> taken(n, 0);
+  const auto full = refine_assignment(f.source.samples, f.target.samples, start, {}, 3);
+  EXPECT_EQ(refine_assignment(f.source.samples, f.target.samples, start, {}, 3, {}, {.max_targets_per_match = n}), full);
+  const auto one = refine_assignment(f.source.samples, f.target.samples, start, {}, 3, {},
+                                     {.max_targets_per_match = 10, .threads = 1});
+  const auto two = refine_assignment(f.source.samples, f.target.samples, start, {}, 3, {},
+                                     {.max_targets_per_match = 10, .threads = 2});
+  EXPECT_EQ(one, two);
+  for (std::uint32_t j : one) taken[j] += 1;
+  EXPECT_TRUE(std::all_of(taken.begin(), taken.end(), [](std::uint32_t k) { return k == 1; }));  // a bijection
+}
+
 TEST(BijectionSelection, EveryAlternativeIsScoredAndTheChoiceIsAFinalist) {
   const auto& f = Fixture::posed();
   const BijectionChoice c = choose_bijection({.source = f.source.samples, .target = f.target.samples, .candidates = f.phi.alternatives, .source_shape = &f.source, .target_shape = &f.target},

@@ -89,14 +89,27 @@ struct BijectionChoice {
 std::vector<double> orientation_mismatch_cost(const PreparedShape& source, const PreparedShape& target,
                                               const std::vector<SamplePair>& phi, double weight);
 
+struct AssignmentRefinementOptions {
+  // Each source sample i may go only to the nearest this many target samples of its current
+  // image pi[i] (by the target's distances from pi[i]; ties: the lower index; pi[i] is always
+  // among them), the others not at all; 0, or at least M: any. A cost that is computed has the
+  // value it has without the limit, so the limit changes the result only when a far target
+  // would have won.
+  std::size_t max_targets_per_match = 0;
+  unsigned threads = 1;  // threads for the costs (0: one per hardware thread); the result does not depend on it
+};
+
 // Rounds of: cost(i, j) = mean_l |D_s(i, l) - D_t(j, pi[l])| + extra(i, j), pi = optimal
 // assignment of that cost (one-to-one into the M >= N target samples; extra_cost N x M). Stops
-// early when pi no longer changes. O(rounds N^2 M).
+// early when pi no longer changes. O(rounds N^2 K + rounds N M log K) for the costs (K = M, or
+// options.max_targets_per_match when smaller; O(M N) floats of scratch when it is), plus the
+// assignment's O(N^2 M) at worst.
 // `weights` (locality_weights.h; empty: uniform) makes the mean a weighted one.
 std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const SampleSet& target,
                                              std::vector<std::uint32_t> pi,
                                              std::span<const double> extra_cost, std::uint32_t rounds,
-                                             std::span<const float> weights = {});
+                                             std::span<const float> weights = {},
+                                             const AssignmentRefinementOptions& options = {});
 
 // What phi is chosen among, and on what.
 struct SelectionInput {
