@@ -31,7 +31,9 @@ const char* ga_stop_name(GaStop stop) {
 }
 
 std::size_t population_size(const GaOptions& options, std::size_t genes) {
-  return options.population != 0 ? options.population : kChromosomesPerGene * std::min(genes, kPopulationGenes);
+  if (options.population != 0) return options.population;
+  const std::size_t paper = kChromosomesPerGene * std::min(genes, kPopulationGenes);
+  return std::max<std::size_t>(4, std::min(paper, kPopulationGeneSlots / std::max<std::size_t>(genes, 1)));
 }
 
 Result<GaResult> run_genetic_algorithm(const PermutationProblem& problem, const GaOptions& options,

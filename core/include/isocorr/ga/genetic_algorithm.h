@@ -49,11 +49,14 @@ struct GaOptions {
 
 // The paper's population: 10 chromosomes per gene (Sec. 4.4), up to kPopulationGenes genes:
 // beyond, the population stays 10 x kPopulationGenes, so that a generation costs O(P N), not
-// O(N^2) (the stages after the GA decide the final map; docs/algorithm.md).
+// O(N^2) (the stages after the GA decide the final map; docs/algorithm.md); and beyond
+// kPopulationGeneSlots / (10 kPopulationGenes) = 250 genes it shrinks so that P N stays
+// kPopulationGeneSlots (1000 at N = 500, 500 at N = 1000): a generation's cost stops growing.
 inline constexpr std::size_t kChromosomesPerGene = 10;
 inline constexpr std::size_t kPopulationGenes = 200;
-// P as a run uses it: options.population when set, else kChromosomesPerGene x min(`genes`,
-// kPopulationGenes). O(1).
+inline constexpr std::size_t kPopulationGeneSlots = 500000;
+// P as a run uses it: options.population when set, else min(kChromosomesPerGene x min(`genes`,
+// kPopulationGenes), kPopulationGeneSlots / `genes`), at least 4. O(1).
 std::size_t population_size(const GaOptions& options, std::size_t genes);
 
 enum class GaStop { kConverged, kStalled, kNoSwaps, kMaxGenerations };
