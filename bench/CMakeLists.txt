@@ -4,6 +4,8 @@ add_executable(isocorr_bench_geodesics geodesics_bench.cpp)
 target_link_libraries(isocorr_bench_geodesics PRIVATE isocorr::core CLI11::CLI11 isocorr_warnings)
 add_executable(isocorr_bench_adaptive adaptive_bench.cpp)
 target_link_libraries(isocorr_bench_adaptive PRIVATE isocorr::core CLI11::CLI11 isocorr_warnings)
+add_executable(isocorr_bench_phases phase_cpu_bench.cpp)
+target_link_libraries(isocorr_bench_phases PRIVATE isocorr::core CLI11::CLI11 isocorr_warnings)
 
 if(NOT ISOCORR_BUILD_SERVER OR NOT ISOCORR_WITH_GRPC)
   return()
