@@ -5,6 +5,8 @@
 #include <limits>
 #include <numeric>
 
+#include "isocorr/util/parallel.h"
+
 namespace isocorr {
 namespace {
 
@@ -66,7 +68,8 @@ std::vector<std::uint32_t> anchor_samples(const SampleSet& part, const DistanceB
 }
 
 std::vector<BijectionCandidate> anchor_hypotheses(const SampleSet& part, const DistanceBounds& bounds,
-                                                  const SampleSet& whole, double tau, std::size_t count) {
+                                                  const SampleSet& whole, double tau, std::size_t count,
+                                                  unsigned threads) {
   std::vector<BijectionCandidate> out;
   const std::vector<std::uint32_t> anchors = anchor_samples(part, bounds);
   const std::size_t k = anchors.size();
@@ -123,30 +126,42 @@ std::vector<BijectionCandidate> anchor_hypotheses(const SampleSet& part, const D
   // judged as a whole: the mean residual over every pair of the part's samples, so that a
   // hypothesis must fit the part's distances everywhere, not only to the anchors.
   std::vector<double> score(scored, 0.0);
-  std::vector<std::uint32_t> place(n);
-  for (std::size_t h = 0; h < scored; ++h) {
-    const Tuple& t = tuples[order[h]];
-    for (std::uint32_t i = 0; i < n; ++i) {
-      double least = std::numeric_limits<double>::infinity();
-      for (std::uint32_t j = 0; j < m; ++j) {
-        double sum = 0;
-        for (std::size_t p = 0; p < k; ++p) {
-          sum += bounds.residual(part.distance(i, anchors[p]), i, anchors[p], whole.distance(j, t.x[p]));
-        }
-        if (sum < least) {
-          least = sum;
-          place[i] = j;
-        }
-      }
+  // The interval of each part sample's distance to each anchor (distance_bounds.h): a whole
+  // distance t is off by max(t - d, lo - t, 0), branch-free, the residual's own value.
+  std::vector<double> d_to(n * k), lo_to(n * k);
+  for (std::uint32_t i = 0; i < n; ++i) {
+    for (std::size_t p = 0; p < k; ++p) {
+      d_to[i * k + p] = part.distance(i, anchors[p]);
+      lo_to[i * k + p] = bounds.lower(d_to[i * k + p], i, anchors[p]);
     }
-    double total = 0;
-    for (std::uint32_t i = 0; i < n; ++i) {
-      for (std::uint32_t l = 0; l < n; ++l) {
-        if (l != i) total += bounds.residual(part.distance(i, l), i, l, whole.distance(place[i], place[l]));
-      }
-    }
-    score[h] = total / static_cast<double>(n * (n - 1));
   }
+  // Hypotheses are scored independently, so over the threads (the same scores on any number).
+  parallel_for(scored, threads, [&](std::size_t first, std::size_t last) {
+    std::vector<std::uint32_t> place(n);
+    std::vector<double> cost(m);
+    for (std::size_t h = first; h < last; ++h) {
+      const Tuple& t = tuples[order[h]];
+      for (std::uint32_t i = 0; i < n; ++i) {
+        std::fill(cost.begin(), cost.end(), 0.0);
+        for (std::size_t p = 0; p < k; ++p) {
+          const double d = d_to[i * k + p], lo = lo_to[i * k + p];
+          const auto row = whole.row(t.x[p]);  // symmetric: row x_p holds the distances to x_p
+          for (std::size_t j = 0; j < m; ++j) {
+            const double w = row[j];
+            cost[j] += std::max(std::max(w - d, lo - w), 0.0);
+          }
+        }
+        place[i] = static_cast<std::uint32_t>(std::min_element(cost.begin(), cost.end()) - cost.begin());
+      }
+      double total = 0;
+      for (std::uint32_t i = 0; i < n; ++i) {
+        for (std::uint32_t l = 0; l < n; ++l) {
+          if (l != i) total += bounds.residual(part.distance(i, l), i, l, whole.distance(place[i], place[l]));
+        }
+      }
+      score[h] = total / static_cast<double>(n * (n - 1));
+    }
+  });
   std::vector<std::size_t> rank(scored);
   std::iota(rank.begin(), rank.end(), 0);
   std::stable_sort(rank.begin(), rank.end(), [&](std::size_t a, std::size_t b) { return score[a] < score[b]; });

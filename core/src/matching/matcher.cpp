@@ -196,7 +196,8 @@ Result<InitialStage> Matcher::initial_bijection(MatchResult& result, const Match
   InitialStage stage{std::move(*phi), {}};
   if (anchors_ && !space_.source_bounds().exact()) {
     // A part: hypotheses anchored deep inside it join the extremities' alternatives.
-    for (BijectionCandidate& c : anchor_hypotheses(source, space_.source_bounds(), target, context_.tau)) {
+    for (BijectionCandidate& c : anchor_hypotheses(source, space_.source_bounds(), target, context_.tau,
+                                                          kAnchorHypotheses, run.threads)) {
       stage.phi.alternatives.push_back(std::move(c));
     }
   }

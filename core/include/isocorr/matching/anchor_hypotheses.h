@@ -33,10 +33,10 @@ std::vector<std::uint32_t> anchor_samples(const SampleSet& part, const DistanceB
 // compatibility test), ranked by the mean over the part's samples of the least residual
 // (DistanceBounds::residual) of their distances to the anchors against those of some sample of
 // the whole. Each candidate's d_iso is that rank's value. Empty when bounds are exact or no
-// anchors. Deterministic. O(T k^2 + min(T, 1000) N M k) for T consistent tuples, capped at
-// 200 000.
+// anchors. Deterministic, the same for any `threads` (0: one per core; the placements are
+// spread over them). O(T k^2 + min(T, 1000) N M k) for T consistent tuples, capped at 200 000.
 std::vector<BijectionCandidate> anchor_hypotheses(const SampleSet& part, const DistanceBounds& bounds,
                                                   const SampleSet& whole, double tau,
-                                                  std::size_t count = kAnchorHypotheses);
+                                                  std::size_t count = kAnchorHypotheses, unsigned threads = 1);
 
 }  // namespace isocorr
