@@ -155,6 +155,19 @@ OneSum one_sum_for_cpu() { return __builtin_cpu_supports("avx2") ? one_sum_avx2 
 // A cost no assignment takes while a finite one is left, small enough for finite potentials.
 constexpr double kForbiddenCost = 1e30;
 
+// Each source sample's normaliser of its weighted sum: the sum of its locality weights (n - 1
+// when uniform, weights empty; 1 where they sum to nothing). O(n^2).
+std::vector<double> weight_sums(std::span<const float> weights, std::size_t n) {
+  std::vector<double> sums(n, static_cast<double>(n - 1));
+  if (weights.empty()) return sums;
+  for (std::size_t i = 0; i < n; ++i) {
+    double s = 0;
+    for (std::size_t l = 0; l < n; ++l) s += weights[i * n + l];
+    sums[i] = s > 0 ? s : 1.0;
+  }
+  return sums;
+}
+
 // refine_assignment with each sample among the `per_match` nearest target samples of its image
 // (per_match < M): the costs computed are refine_assignment's (the same function of the same
 // floats), the rest forbidden. The map itself stays possible, so an assignment always exists.
@@ -164,14 +177,7 @@ std::vector<std::uint32_t> refine_assignment_nearest(const SampleSet& source, co
                                                      std::size_t per_match, unsigned threads) {
   const std::size_t n = source.size(), m = std::max(source.size(), target.size());
   const unsigned n_threads = threads == 0 ? default_thread_count() : threads;
-  std::vector<double> weight_sum(n, static_cast<double>(n - 1));
-  if (!weights.empty()) {
-    for (std::size_t i = 0; i < n; ++i) {
-      double s = 0;
-      for (std::size_t l = 0; l < n; ++l) s += weights[i * n + l];
-      weight_sum[i] = s > 0 ? s : 1.0;
-    }
-  }
+  const std::vector<double> weight_sum = weight_sums(weights, n);
   static const OneSum one_sum = one_sum_for_cpu();
   std::vector<double> cost(n * m);
   // mapped[j * n + l] = D_t(j, pi[l]): every target row reordered by the map, once a round.
@@ -231,14 +237,7 @@ std::vector<std::uint32_t> refine_assignment(const SampleSet& source, const Samp
   std::vector<double> cost(n * m);
   std::vector<float> mapped(n);
   // Normaliser of each source sample's weighted sum (n - 1 when uniform).
-  std::vector<double> weight_sum(n, static_cast<double>(n - 1));
-  if (!weights.empty()) {
-    for (std::size_t i = 0; i < n; ++i) {
-      double s = 0;
-      for (std::size_t l = 0; l < n; ++l) s += weights[i * n + l];
-      weight_sum[i] = s > 0 ? s : 1.0;
-    }
-  }
+  const std::vector<double> weight_sum = weight_sums(weights, n);
   static const RowSums row_sums = row_sums_for_cpu();
   std::vector<double> sums(n);
   for (std::uint32_t r = 0; r < rounds; ++r) {
