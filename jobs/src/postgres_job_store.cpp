@@ -95,9 +95,15 @@ std::string text_array(const std::vector<std::string>& items) {
   return out + "}";
 }
 
-std::string finished_event_bytes(const JobSnapshot& job) {
-  JobEvent e{0, unix_now(), FinishedEvent{job}};
-  return to_proto(e, job.id).SerializeAsString();
+// The job's final event, stored and announced to its watchers inside the caller's transaction
+// (the notification goes out when it commits). kIo when the event cannot be stored.
+Status store_final_event(PgConnection& c, const JobSnapshot& job) {
+  const JobEvent e{0, unix_now(), FinishedEvent{job}};
+  auto r = c.exec("INSERT INTO job_events (job_id, event) VALUES ($1, $2)",
+                  PgParams().text(job.id).bytes(to_proto(e, job.id).SerializeAsString()), "store the final event");
+  if (!r) return r.error();
+  (void)c.exec("SELECT pg_notify($1, $2)", PgParams().text(kEventsChannel).text(job.id), "notify");
+  return Ok{};
 }
 
 }  // namespace
@@ -418,12 +424,7 @@ Result<bool> PostgresJobStore::finish(const std::string& worker, const StoredJob
     c.rollback();
     return false;  // not ours any more: whoever holds it records the end
   }
-  if (auto e = c.exec("INSERT INTO job_events (job_id, event) VALUES ($1, $2)",
-                      PgParams().text(job.id).bytes(finished_event_bytes(job)), "store the final event");
-      !e) {
-    return fail(e.error());
-  }
-  (void)c.exec("SELECT pg_notify($1, $2)", PgParams().text(kEventsChannel).text(job.id), "notify");
+  if (Status e = store_final_event(c, job); !e) return fail(e.error());
   (void)c.exec("SELECT pg_notify($1, '')", PgParams().text(kJobsChannel), "notify");  // a worker is free
   if (Status s = c.commit(); !s) return fail(s.error());
   return true;
@@ -449,12 +450,7 @@ Result<bool> PostgresJobStore::finish_queued(const StoredJob& stored) {
     c.rollback();
     return false;
   }
-  if (auto e = c.exec("INSERT INTO job_events (job_id, event) VALUES ($1, $2)",
-                      PgParams().text(job.id).bytes(finished_event_bytes(job)), "store the final event");
-      !e) {
-    return fail(e.error());
-  }
-  (void)c.exec("SELECT pg_notify($1, $2)", PgParams().text(kEventsChannel).text(job.id), "notify");
+  if (Status e = store_final_event(c, job); !e) return fail(e.error());
   if (Status s = c.commit(); !s) return fail(s.error());
   return true;
 }
