@@ -143,7 +143,7 @@ Result<JobOutcome> execute_job(JobRecord& record, const JobResources& resources)
       const ShapeInput& in = *inputs[&shape == shapes[0].prepared.get() ? 0 : 1];
       const std::string key = in.mesh_id + "#" + preparation_key(with);
       if (auto hit = resources.cache.find(key, with.samples)) return hit;
-      auto prepared = prepare_for_match(shape.mesh, with, cancel);
+      auto prepared = prepare_for_match(shape.full_mesh(), with, cancel);
       if (!prepared) return prepared.error();
       auto shared = std::make_shared<const PreparedShape>(std::move(*prepared));
       resources.cache.insert(key, with.samples, shared);

@@ -49,7 +49,7 @@ Error stop_error(const CancelToken& cancel, const char* where) {
 // The default ShapePreparer: the one rule (prepare_for_match) on a copy of the shape's mesh.
 Result<std::shared_ptr<const PreparedShape>> prepare_again(const PreparedShape& shape, const MatchOptions& options,
                                                            const CancelToken* cancel) {
-  auto prepared = prepare_for_match(shape.mesh, options, cancel);
+  auto prepared = prepare_for_match(shape.full_mesh(), options, cancel);
   if (!prepared) return prepared.error();
   return std::make_shared<const PreparedShape>(std::move(*prepared));
 }
@@ -85,16 +85,16 @@ Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape
   if (Status s = validate_options(options); !s) return s.error();
   auto matcher = create_one(source, target, options, setup, false, nullptr);
   if (!matcher) return matcher.error();
-  if (options.landmarks_only && matcher->caller_partiality_.part != PartSide::kNone && !matcher->space_.coarse()) {
+  if (options.landmarks_only && matcher->caller_partiality_.part != PartSide::kNone) {
     // phi alone is wrong on most parts (docs/algorithm.md, Landmarks): the full match runs, as
     // a full match would, on the shapes prepared as it prepares them (landmarks have edge-path
-    // distances only, unless those were asked for).
+    // distances only, unless those were asked for, and large meshes a coarse copy).
     MatchOptions full = options;
     full.landmarks_only = false;
     full.adaptive = true;  // landmarks leave it off; the full match has it
     std::array<std::shared_ptr<const PreparedShape>, 2> shapes;
     const auto t = Clock::now();
-    if (preparation_method(full) != preparation_method(options)) {
+    if (preparation_method(full) != preparation_method(options) || matcher->space_.coarse()) {
       const PreparedShape* given[2] = {&source, &target};
       for (int k = 0; k < 2; ++k) {
         auto prepared = setup.prepare ? setup.prepare(*given[k], full, setup.cancel)

@@ -82,6 +82,7 @@ std::size_t PreparedShape::bytes() const {
          mesh.triangles.size() * sizeof(Triangle) + graph.n_edges() * 2 * sizeof(EdgeGraph::Neighbor) +
          samples.size() * samples.size() * sizeof(float) + vertex_areas.size() * sizeof(double) +
          sample_profiles.size() * sizeof(float) +
+         (given_mesh ? given_mesh->positions.size() * sizeof(Vec3) + given_mesh->triangles.size() * sizeof(Triangle) : 0) +
          (refinement ? refinement->rows.bytes() + refinement->samples.size() * refinement->samples.size() * sizeof(float) +
                            kHeatFactorBytesPerVertex * mesh.n_vertices()
                      : 0);
@@ -179,9 +180,9 @@ Result<PreparedShape> prepare_landmark_shape(TriangleMesh mesh, std::size_t n_sa
   if (mesh.n_vertices() <= kLandmarkCoarseAbove) return prepare_shape(std::move(mesh), n_samples, cancel, method);
   const auto t0 = std::chrono::steady_clock::now();
   MeshReport report = analyze_mesh(mesh, EdgeGraph::build(mesh));
-  auto coarse = cluster_vertices(mesh, kLandmarkMeshVertices);
+  auto given = std::make_shared<const TriangleMesh>(std::move(mesh));
+  auto coarse = cluster_vertices(*given, kLandmarkMeshVertices);
   if (!coarse) return coarse.error();
-  mesh = TriangleMesh{};  // the original is not needed any more
   auto prepared = prepare_shape(std::move(coarse->mesh), n_samples, cancel, method);
   if (!prepared) return prepared;
   // The coarse copy's own notes (its orientation) matter too; its counts do not.
@@ -193,6 +194,7 @@ Result<PreparedShape> prepare_landmark_shape(TriangleMesh mesh, std::size_t n_sa
   }
   prepared->report = std::move(report);
   prepared->original_vertex = std::move(coarse->original_vertex);
+  prepared->given_mesh = std::move(given);
   prepared->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return prepared;
 }

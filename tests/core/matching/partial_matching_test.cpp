@@ -154,6 +154,41 @@ TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
   EXPECT_EQ(e->frac_err_above_0_1, 0.0) << "D_grd " << e->D_grd;
 }
 
+TEST(PartialMatching, ALargePartsLandmarksComeFromTheFullMatchAtFullResolution) {
+  // Landmarks of meshes above kLandmarkCoarseAbove vertices are prepared on coarse copies; when
+  // one shape is a part, its landmarks still come from the full match, run on the meshes as
+  // given (here a whole of 40K vertices).
+  PartAndWhole p;
+  const TriangleMesh posed = make_creature({.subdivisions = 6, .pose = 0.0});
+  p.whole = make_creature({.subdivisions = 6, .pose = 0.6});
+  const auto cut = testing::cut_mesh(posed, 1, 0.8);
+  p.part = cut.part;
+  ASSERT_GT(p.whole.n_vertices(), kLandmarkCoarseAbove);
+  MatchOptions marks = options(40);
+  marks.landmarks_only = true;
+  marks.adaptive = false;
+  auto pair = prepare_pair(p.part, p.whole, marks);
+  ASSERT_TRUE(pair) << pair.error().message;
+  ASSERT_FALSE(pair->second.original_vertex.empty());  // the whole on a coarse copy
+  ASSERT_TRUE(pair->second.given_mesh);
+  EXPECT_LT(pair->second.mesh.n_vertices(), p.whole.n_vertices());
+  EXPECT_EQ(pair->second.full_mesh().n_vertices(), p.whole.n_vertices());
+  auto landmarks = match_prepared(pair->first, pair->second, marks);
+  ASSERT_TRUE(landmarks) << landmarks.error().message;
+  EXPECT_EQ(landmarks->partial.part, "source");
+  EXPECT_TRUE(landmarks->adaptive);
+  ASSERT_EQ(landmarks->matches.size(), landmarks->source_extremities);
+
+  auto whole_map = match_meshes(p.part, p.whole, options(40));
+  ASSERT_TRUE(whole_map) << whole_map.error().message;
+  for (const Match& m : landmarks->matches) {
+    ASSERT_LT(m.sample, whole_map->matches.size());
+    EXPECT_EQ(m.source_vertex, whole_map->matches[m.sample].source_vertex);
+    EXPECT_EQ(m.target_vertex, whole_map->matches[m.sample].target_vertex);
+  }
+  EXPECT_EQ(landmarks->confidence.probability, whole_map->confidence.probability);
+}
+
 TEST(PartialMatching, RestartsRunFromTheFinalistsAndTheBestIsKept) {
   // A torus and a shuffled copy: several distinct, equally good maps make every choice ambiguous.
   const TriangleMesh a = torus(1.0, 0.4, 48, 24);

@@ -42,8 +42,14 @@ struct PreparedShape {
   // Empty: vertex ids are the mesh's own. Else `mesh` is a coarse copy (landmarks only) and
   // its vertex v stands for vertex original_vertex[v] of the mesh that was given.
   std::vector<std::uint32_t> original_vertex;
+  // With original_vertex: the mesh that was given, kept so that a match that needs it at full
+  // resolution (a part's landmarks come from a full match, matcher.h) can prepare it again.
+  std::shared_ptr<const TriangleMesh> given_mesh;
   // Set by GeodesicMethod::kHybrid on a mesh without obtuse slivers; null otherwise.
   std::shared_ptr<const RefinementDistances> refinement;
+
+  // The mesh as it was given: given_mesh when `mesh` is a coarse copy, else `mesh`. O(1).
+  const TriangleMesh& full_mesh() const { return given_mesh ? *given_mesh : mesh; }
 
   // Approximate memory held, for cache accounting.
   std::size_t bytes() const;
@@ -71,9 +77,9 @@ Result<PreparedShape> prepare_shape(TriangleMesh mesh, std::size_t n_samples,
 inline constexpr std::size_t kLandmarkCoarseAbove = 30000;
 inline constexpr std::size_t kLandmarkMeshVertices = 16000;
 
-// prepare_shape for the landmarks mode: on a coarse copy (original_vertex set) when the mesh
-// has more than kLandmarkCoarseAbove vertices, else on the mesh itself. The report is the
-// original mesh's. Same errors as prepare_shape. O(V + F) plus prepare_shape on the copy.
+// prepare_shape for the landmarks mode: on a coarse copy (original_vertex and given_mesh set)
+// when the mesh has more than kLandmarkCoarseAbove vertices, else on the mesh itself. The
+// report is the original mesh's. Same errors as prepare_shape. O(V + F) plus prepare_shape on the copy.
 Result<PreparedShape> prepare_landmark_shape(TriangleMesh mesh, std::size_t n_samples,
                                              const CancelToken* cancel = nullptr,
                                              GeodesicMethod method = GeodesicMethod::kDijkstra);
