@@ -36,8 +36,8 @@ inline constexpr std::array<std::string_view, 8> kConfidenceFeatureNames = {
     "log_d_iso", "orientation", "restart_disagreement", "log_gap", "part", "area", "runs_disagreement", "uncovered"};
 
 // Which fitted model a result is judged by: a full match (GA and adaptive sampling; a part's
-// landmarks come from one), or landmarks from phi alone (a complete pair's, or a part's on a
-// coarse copy), whose D_iso is among the few landmarks and whose map saw no GA.
+// landmarks come from one), or landmarks from phi alone (a complete pair's), whose D_iso is
+// among the few landmarks and whose map saw no GA.
 enum class ConfidenceModel { kFullMatch, kPhiLandmarks };
 
 // A map is reliable when its probability is at least this.

@@ -76,9 +76,10 @@ class Matcher {
   // A part (not for landmarks): a second matcher of the same pair is made beside it, the whole
   // sampled at the part's spacing whatever the area ratio and phi's alternatives joined by
   // anchored hypotheses (anchor_hypotheses.h); run() runs both (about twice the work).
-  // Landmarks of a part (neither shape on a coarse copy): both shapes are prepared again by
-  // `setup.prepare` as a full match prepares them (O(N (V + E) log V) each, unless the
-  // landmarks' distances were asked for), the full match runs and its extremities' matches
+  // Landmarks of a part: both shapes are prepared again by `setup.prepare` as a full match
+  // prepares them, from the meshes as given when they were on coarse copies
+  // (PreparedShape::full_mesh; O(N (V + E) log V) each, unless the landmarks' distances were
+  // asked for and neither was coarse), the full match runs and its extremities' matches
   // are returned, their d_iso and the result's D_iso those of the full map.
   // Sample sets: options.adaptive must be off (adaptive sampling needs meshes).
   static Result<Matcher> create(const PreparedShape& source, const PreparedShape& target, MatchOptions options,
