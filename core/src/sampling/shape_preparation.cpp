@@ -179,37 +179,24 @@ Result<PreparedShape> prepare_landmark_shape(TriangleMesh mesh, std::size_t n_sa
                                              const CancelToken* cancel, GeodesicMethod method) {
   if (mesh.n_vertices() <= kLandmarkCoarseAbove) return prepare_shape(std::move(mesh), n_samples, cancel, method);
   const auto t0 = std::chrono::steady_clock::now();
+  MeshReport report = analyze_mesh(mesh, EdgeGraph::build(mesh));
   auto given = std::make_shared<const TriangleMesh>(std::move(mesh));
-  // Two independent halves, the second on an idle core if there is one (as prepare_shape's):
-  // the coarse copy and its preparation; the report of the mesh as given (its own edge graph).
-  MeshReport report;
-  std::optional<Result<ClusteredMesh>> coarse;
-  std::optional<Result<PreparedShape>> prepared;
-  parallel_for(2, 2, [&](std::size_t b, std::size_t e) {
-    for (std::size_t half = b; half < e; ++half) {
-      if (half == 0) {
-        coarse.emplace(cluster_vertices(*given, kLandmarkMeshVertices));
-        if (*coarse) prepared.emplace(prepare_shape(std::move((*coarse)->mesh), n_samples, cancel, method));
-      } else {
-        report = analyze_mesh(*given, EdgeGraph::build(*given));
-      }
-    }
-  });
-  if (!*coarse) return coarse->error();
-  if (!*prepared) return prepared->error();
+  auto coarse = cluster_vertices(*given, kLandmarkMeshVertices);
+  if (!coarse) return coarse.error();
+  auto prepared = prepare_shape(std::move(coarse->mesh), n_samples, cancel, method);
+  if (!prepared) return prepared;
   // The coarse copy's own notes (its orientation) matter too; its counts do not.
-  PreparedShape& out = **prepared;
-  for (const std::string& w : out.report.warnings) {
+  for (const std::string& w : prepared->report.warnings) {
     if (std::find(report.warnings.begin(), report.warnings.end(), w) == report.warnings.end() &&
-        w == out.normals.note) {
+        w == prepared->normals.note) {
       report.warnings.push_back("coarse copy: " + w);
     }
   }
-  out.report = std::move(report);
-  out.original_vertex = std::move((*coarse)->original_vertex);
-  out.given_mesh = std::move(given);
-  out.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return std::move(out);
+  prepared->report = std::move(report);
+  prepared->original_vertex = std::move(coarse->original_vertex);
+  prepared->given_mesh = std::move(given);
+  prepared->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return prepared;
 }
 
 }  // namespace isocorr
