@@ -119,14 +119,14 @@ Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape
     // fits the part's distance bounds better is kept (run()).
     // The same whole at the same spacing is prepared once (a small part's first run has it).
     MatcherSetup reuse = setup;
-    reuse.prepare = [&setup, first = matcher->whole_](const PreparedShape& shape, const MatchOptions& with,
-                                                      const CancelToken* cancel) -> Result<std::shared_ptr<const PreparedShape>> {
+    reuse.prepare = [given = setup.prepare, first = matcher->whole_](const PreparedShape& shape, const MatchOptions& with,
+                                                                     const CancelToken* cancel) -> Result<std::shared_ptr<const PreparedShape>> {
       if (first && first->samples.size() == with.samples) return first;
-      return setup.prepare ? setup.prepare(shape, with, cancel) : prepare_again(shape, with, cancel);
+      return given ? given(shape, with, cancel) : prepare_again(shape, with, cancel);
     };
-    auto variant = create_one(source, target, options, reuse, true, matcher->space_.part_bounds());
-    if (!variant) return variant.error();
-    matcher->variant_ = std::make_shared<const Matcher>(std::move(*variant));
+    matcher->make_variant_ = [&source, &target, options, reuse, bounds = matcher->space_.part_bounds()] {
+      return create_one(source, target, options, reuse, true, bounds);
+    };
   }
   return matcher;
 }
@@ -601,20 +601,28 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   // a thread of its own beside this one unless one thread was asked for. Progress is reported
   // by this run only, from the calling thread.
   std::optional<Result<MatchResult>> other;
+  std::optional<Matcher> variant;
   std::exception_ptr variant_failure;
   std::thread beside;
+  const bool two_runs = static_cast<bool>(make_variant_);
   const auto run_variant = [&] {
     try {
-      other.emplace(variant_->run_in_space(variant_->run_context(nullptr, cancel), other_rows, true));
+      auto made = make_variant_();
+      if (!made) {
+        other.emplace(made.error());
+        return;
+      }
+      variant.emplace(std::move(*made));
+      other.emplace(variant->run_in_space(variant->run_context(nullptr, cancel), other_rows, true));
     } catch (...) {
       variant_failure = std::current_exception();
     }
   };
-  const bool side_by_side = variant_ && (context_.threads == 0 ? default_thread_count() : context_.threads) > 1;
+  const bool side_by_side = two_runs && (context_.threads == 0 ? default_thread_count() : context_.threads) > 1;
   if (side_by_side) beside = std::thread(run_variant);
   auto ran = [&] {
     try {
-      return run_in_space(run_context(progress, cancel), rows, final_target_rows != nullptr || variant_);
+      return run_in_space(run_context(progress, cancel), rows, final_target_rows != nullptr || two_runs);
     } catch (...) {
       if (beside.joinable()) beside.join();
       throw;
@@ -625,7 +633,7 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   if (!ran) return ran.error();
   MatchResult result = std::move(*ran);
   const Matcher* kept = this;
-  if (variant_) {
+  if (two_runs) {
     if (!side_by_side) run_variant();
     if (variant_failure) std::rethrow_exception(variant_failure);
     Result<MatchResult>& second = *other;
@@ -634,7 +642,7 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
     // bounds (part_distortion) and the objective restarts are ranked by (locality-weighted
     // distortion plus the disk-area term, which tells symmetric maps apart).
     const bool take_variant =
-        variant_->part_distortion(other_rows) < part_distortion(rows) && second->objective < result.objective;
+        variant->part_distortion(other_rows) < part_distortion(rows) && second->objective < result.objective;
     // How far the two runs agree (a confidence signal): the variant's targets against this
     // run's final rows, both over the part's samples in the same order and on the same whole.
     double agreement = std::numeric_limits<double>::quiet_NaN();
@@ -647,7 +655,7 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
     if (take_variant) {
       result = std::move(*second);
       rows = std::move(other_rows);
-      kept = variant_.get();
+      kept = &*variant;
     }
   }
   if (landmarks_of_full_) {
@@ -661,7 +669,8 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   result.outlier_factor = options_.outlier_factor;
   result.outliers = mark_outliers(result.matches, options_.outlier_factor);
   assess_confidence(result, options_.landmarks_only ? ConfidenceModel::kPhiLandmarks : ConfidenceModel::kFullMatch);
-  result.times.total = since(t0) + resample_seconds_ + (variant_ ? variant_->resample_seconds_ : 0.0);
+  // A second run's preparation is inside run's own time (it overlaps the first run).
+  result.times.total = since(t0) + resample_seconds_;
   return result;
 }
 

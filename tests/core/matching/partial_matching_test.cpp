@@ -1,6 +1,7 @@
 // The pipeline on a part and its whole (matcher.h, partiality.h): found either way round, matched
 // from the part, reported in the caller's direction; restarts; a dense map refused when the
 // target is the part.
+#include <atomic>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -123,6 +124,49 @@ TEST(PartialMatching, APartsTwoRunsSideBySideGiveTheOneThreadResult) {
   EXPECT_EQ(a->d_iso, b->d_iso);
   EXPECT_EQ(a->partial.runs_agreement, b->partial.runs_agreement);
   EXPECT_EQ(a->confidence.probability, b->confidence.probability);
+}
+
+TEST(PartialMatching, APartsSecondWholeIsPreparedWhenTheMatchRuns) {
+  // The second run's whole (sampled at the part's spacing) is prepared by run(), beside the
+  // first run, through the caller's preparer; create() prepares nothing for a part this large.
+  const PartAndWhole p = part_and_whole();
+  MatchOptions o = options(30);
+  o.geodesics = GeodesicMethod::kDijkstra;
+  auto pair = prepare_pair(p.part, p.whole, o);
+  ASSERT_TRUE(pair) << pair.error().message;
+  std::atomic<int> calls{0};
+  std::atomic<std::size_t> asked{0};
+  MatcherSetup setup;
+  setup.prepare = [&](const PreparedShape& shape, const MatchOptions& with, const CancelToken* cancel) {
+    ++calls;
+    asked = with.samples;
+    auto prepared = prepare_for_match(shape.mesh, with, cancel);
+    if (!prepared) return Result<std::shared_ptr<const PreparedShape>>(prepared.error());
+    return Result<std::shared_ptr<const PreparedShape>>(std::make_shared<const PreparedShape>(std::move(*prepared)));
+  };
+  auto matcher = Matcher::create(pair->first, pair->second, o, setup);
+  ASSERT_TRUE(matcher) << matcher.error().message;
+  ASSERT_EQ(matcher->space().partiality().part, PartSide::kSource);
+  EXPECT_EQ(calls.load(), 0);
+  auto result = matcher->run();
+  ASSERT_TRUE(result) << result.error().message;
+  EXPECT_EQ(calls.load(), 1);
+  EXPECT_EQ(asked.load(), whole_samples_at_part_spacing(matcher->space().partiality(), 30));
+  EXPECT_FALSE(std::isnan(result->partial.runs_agreement));  // both runs were made
+  // The default preparer gives the same match.
+  auto plain = match_prepared(pair->first, pair->second, o);
+  ASSERT_TRUE(plain) << plain.error().message;
+  EXPECT_EQ(pairs_of(*plain).target, pairs_of(*result).target);
+
+  // A stop request reaches the second run's preparation: the run stops.
+  CancelToken cancel;
+  cancel.cancel();
+  setup.cancel = &cancel;
+  auto stopping = Matcher::create(pair->first, pair->second, o, setup);
+  ASSERT_TRUE(stopping) << stopping.error().message;
+  auto stopped = stopping->run(nullptr, &cancel);
+  ASSERT_FALSE(stopped);
+  EXPECT_EQ(stopped.error().code, ErrorCode::kCancelled);
 }
 
 TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {

@@ -51,7 +51,9 @@ struct InitialStage {
 using ShapePreparer = std::function<Result<std::shared_ptr<const PreparedShape>>(
     const PreparedShape& shape, const MatchOptions& options, const CancelToken* cancel)>;
 
-// Besides the shapes and the options, what making a matcher may use.
+// Besides the shapes and the options, what making a matcher may use. A part's matcher keeps a
+// copy and prepares its second run's whole when it runs (run()), so `prepare` and what it
+// refers to must outlive the runs as well as create().
 struct MatcherSetup {
   const CancelToken* cancel = nullptr;  // stops a re-preparation (kCancelled / kDeadlineExceeded)
   ShapePreparer prepare;                // empty: prepare_for_match
@@ -73,9 +75,10 @@ class Matcher {
   // other way round (swapped()). A small part (whole_samples_for > N): the whole is prepared
   // again with M samples by `setup.prepare`, owned by the matcher — M distance runs on it,
   // O(M (V + E) log V), stopped by setup.cancel, its time counted in the result's total.
-  // A part (not for landmarks): a second matcher of the same pair is made beside it, the whole
-  // sampled at the part's spacing whatever the area ratio and phi's alternatives joined by
-  // anchored hypotheses (anchor_hypotheses.h); run() runs both (about twice the work).
+  // A part (not for landmarks): a second matcher of the same pair is made by run(), beside the
+  // first run, the whole sampled at the part's spacing whatever the area ratio and phi's
+  // alternatives joined by anchored hypotheses (anchor_hypotheses.h); run() runs both (about
+  // twice the work). The shapes must outlive the matcher and its runs.
   // Landmarks of a part: both shapes are prepared again by `setup.prepare` as a full match
   // prepares them, from the meshes as given when they were on coarse copies
   // (PreparedShape::full_mesh; O(N (V + E) log V) each, unless the landmarks' distances were
@@ -177,7 +180,9 @@ class Matcher {
   std::vector<double> adaptive_sigmas_;
   bool swapped_ = false;
   bool anchors_ = false;                   // phi's alternatives include anchored hypotheses
-  std::shared_ptr<const Matcher> variant_;  // a part: the same match at the part's spacing
+  // A part: makes the second matcher (the same match at the part's spacing). run() calls it on
+  // the thread the second run goes on, so that its whole's preparation overlaps the first run.
+  std::function<Result<Matcher>()> make_variant_;
   // Landmarks of a part: the full match runs and the extremities' final matches are reported
   // (keep_landmarks), since phi alone is wrong on most parts.
   bool landmarks_of_full_ = false;
