@@ -36,6 +36,7 @@ Result<ClusteredMesh> cluster_vertices(const TriangleMesh& mesh, std::size_t tar
     out.mesh = mesh;
     out.original_vertex.resize(nv);
     std::iota(out.original_vertex.begin(), out.original_vertex.end(), 0u);
+    out.group = out.original_vertex;
     return out;
   }
   double area = 0;
@@ -119,6 +120,7 @@ Result<ClusteredMesh> cluster_vertices(const TriangleMesh& mesh, std::size_t tar
     if (!seen.insert((s[0] << 42) | (s[1] << 21) | s[2]).second) continue;
     out.mesh.triangles.push_back(c);
   }
+  out.group = std::move(group);
   return out;
 }
 

@@ -17,6 +17,7 @@ TEST(VertexClustering, SmallMeshesAreKeptAsTheyAre) {
   EXPECT_EQ(c->mesh.n_vertices(), m.n_vertices());
   EXPECT_EQ(c->mesh.triangles, m.triangles);
   EXPECT_EQ(c->original_vertex[7], 7u);
+  EXPECT_EQ(c->group[7], 7u);
   EXPECT_FALSE(cluster_vertices(m, 0));
 }
 
@@ -30,7 +31,11 @@ TEST(VertexClustering, CountNearTheTargetRepresentativesAreOriginalVertices) {
   EXPECT_EQ(distinct.size(), c->mesh.n_vertices());
   for (std::size_t v = 0; v < c->mesh.n_vertices(); ++v) {
     EXPECT_EQ(c->mesh.positions[v], m.positions[c->original_vertex[v]]);
+    EXPECT_EQ(c->group[c->original_vertex[v]], v);  // a representative is in its own group
   }
+  // Every vertex of the sphere (all in triangles) has a group.
+  ASSERT_EQ(c->group.size(), m.n_vertices());
+  for (std::uint32_t g : c->group) EXPECT_LT(g, c->mesh.n_vertices());
   // Still one closed surface: every edge in exactly two triangles is not guaranteed by
   // clustering, but one component and (nearly) no boundary is.
   const EdgeGraph g = EdgeGraph::build(c->mesh);

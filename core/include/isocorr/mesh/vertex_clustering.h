@@ -18,6 +18,9 @@ namespace isocorr {
 struct ClusteredMesh {
   TriangleMesh mesh;                           // one vertex per group, at its representative
   std::vector<std::uint32_t> original_vertex;  // per coarse vertex: the original vertex it is
+  // Per original vertex: the coarse vertex of its group (~0u for a vertex in no triangle; the
+  // identity when the mesh is kept as it is).
+  std::vector<std::uint32_t> group;
 };
 
 // Clusters `mesh` into about `target_vertices` groups: the cube size is sqrt(area / target),
