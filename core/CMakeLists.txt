@@ -2,6 +2,7 @@ add_library(isocorr_core
   src/refinement/adaptive_sampling.cpp
   src/matching/bijection_selection.cpp
   src/refinement/candidate_refinement.cpp
+  src/refinement/coarse_target.cpp
   src/refinement/locality_weights.cpp
   src/matching/partiality.cpp
   src/matching/confidence.cpp
