@@ -9,6 +9,7 @@ add_executable(isocorr_core_tests
   core/util/random_test.cpp
   core/sampling/shape_preparation_test.cpp
   core/refinement/candidate_refinement_test.cpp
+  core/refinement/coarse_target_test.cpp
   core/matching/correspondence_test.cpp
   core/matching/matcher_test.cpp
   core/matching/anchor_hypotheses_test.cpp

@@ -146,6 +146,7 @@ Result<std::vector<double>> parse_stage_list(const std::string& text) {
 
 Status apply_match_flags(MatchArgs& a) {
   a.options.adaptive = !a.no_adaptive && !a.landmarks;
+  a.options.coarse_target = !a.no_coarse_target;
   a.options.landmarks_only = a.landmarks;
   auto method = geodesic_method_from_name(a.geodesics);
   if (!method) return method.error();
@@ -361,6 +362,9 @@ Runner add_match_command(CLI::App& app, RemoteMatch remote) {
   cmd->add_option("--candidate-rounds", args->options.candidate_rounds,
                   "Assignment rounds of that re-assignment at most")
       ->capture_default_str();
+  cmd->add_flag("--no-coarse-target", args->no_coarse_target,
+                "Run re-assignment and adaptive sampling on the target itself even when it is at least twice as "
+                "dense as the source (by default they run on a copy at the source's density)");
   cmd->add_option("--cycles", args->options.adaptive_cycles,
                   "Re-assignment onto candidates then adaptive sampling, this many times (1-10)")
       ->capture_default_str();

@@ -20,6 +20,7 @@ struct MatchArgs {
   std::string source, target, pairs_path, json_path, gt_path, dense_path, geodesics = "hybrid", as_stages = "none",
               scale = "area", partial = "auto";
   bool gt_identity = false, no_adaptive = false, quiet = false, drop_outliers = false, landmarks = false;
+  bool no_coarse_target = false;
   bool events = false;  // --server only: JSON lines on stdout instead of the summary
   MatchOptions options;
 };

@@ -172,6 +172,27 @@ Result<Matcher> Matcher::create_one(const PreparedShape& source, const PreparedS
   matcher.whole_ = std::move(whole);
   matcher.resample_seconds_ = seconds;
   matcher.anchors_ = variant;
+  const MatchSpace& made = matcher.space_;
+  const MatchOptions& o = matcher.options_;
+  if (o.coarse_target && o.adaptive && !o.landmarks_only && made.source_shape() && made.target_shape()) {
+    // A target much denser than the source: its re-assignment and adaptive sampling on a copy
+    // at the source's density (coarse_target.h), made once here, its time in the result's total.
+    const PreparedShape& s = *made.source_shape();
+    const PreparedShape& t = *made.target_shape();
+    const auto area = [](const PreparedShape& shape) {
+      return std::accumulate(shape.vertex_areas.begin(), shape.vertex_areas.end(), 0.0);
+    };
+    const std::size_t k = coarse_target_vertices(s.mesh.n_vertices(), area(s), t.mesh.n_vertices(), area(t),
+                                                 made.ga_source().size());
+    if (k > 0) {
+      const auto tc = Clock::now();
+      auto copy = make_coarse_target(t.mesh, k);
+      if (!copy) return copy.error();
+      calibrate_coarse_target(*copy, made.ga_target_rows(), matcher.context_.threads);
+      matcher.coarse_target_ = std::make_shared<const CoarseTarget>(std::move(*copy));
+      matcher.resample_seconds_ += since(tc);
+    }
+  }
   return matcher;
 }
 
@@ -349,9 +370,15 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, s
   // The GA's map lives on the N target samples: re-assign it at once onto about
   // candidate_factor x N evenly spread vertices (candidate_refinement.h), then run adaptive
   // sampling (its stages, then the final run); `adaptive_cycles` times.
+  // A dense target (coarse_target_): both stages on its copy, its distances at the scale of the
+  // GA's (copy->scale), the matches' rows moved onto it (each match at its vertex's group).
+  const CoarseTarget* copy = coarse_target_.get();
+  const TriangleMesh& stage_mesh = copy ? copy->mesh : target.mesh;
+  const EdgeGraph& stage_graph = copy ? copy->graph : target.graph;
+  const double stage_diameter = copy ? match_diameter * copy->scale : match_diameter;
   std::vector<std::uint32_t> candidates;
   if (options_.candidate_factor > 0) {
-    auto clusters = cluster_vertices(target.mesh, std::size_t{options_.candidate_factor} * n);
+    auto clusters = cluster_vertices(stage_mesh, std::size_t{options_.candidate_factor} * n);
     if (!clusters) return clusters.error();
     candidates = std::move(clusters->original_vertex);
   }
@@ -359,12 +386,35 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, s
   // Re-assignment and adaptive sampling come back to vertices they left (a fifth to a quarter
   // of their rows on the benchmark pairs): rows kept by vertex, up to N of them (one row set
   // more).
-  const DistanceSolver solver = space_.target_solver().cached(n);
+  const DistanceSolver solver = (copy ? DistanceSolver{} : space_.target_solver()).cached(n);
+  if (copy) {
+    // The GA's targets are samples, a sample spacing apart, so their groups are distinct; should
+    // two share one, the later match takes the nearest free copy vertex by breadth-first search.
+    std::vector<std::uint32_t> at(n);
+    std::vector<std::uint8_t> taken(copy->mesh.n_vertices(), 0);
+    for (std::size_t i = 0; i < n; ++i) {
+      std::uint32_t c = copy->copy_vertex[rows.source(i)];
+      for (std::vector<std::uint32_t> queue{c}, seen{c}; taken[c] && !queue.empty();) {
+        const std::uint32_t v = queue.front();
+        queue.erase(queue.begin());
+        for (const auto& nb : copy->graph.neighbors(v)) {
+          if (std::find(seen.begin(), seen.end(), nb.vertex) != seen.end()) continue;
+          seen.push_back(nb.vertex);
+          queue.push_back(nb.vertex);
+          if (!taken[nb.vertex] && taken[c]) c = nb.vertex;
+        }
+      }
+      taken[c] = 1;
+      at[i] = c;
+    }
+    rows = GeodesicRows(copy->mesh.n_vertices());
+    rows.compute(copy->graph, solver, at, run.threads);
+  }
   for (std::uint32_t cycle = 0; cycle < cycles; ++cycle) {
     if (options_.candidate_factor > 0) {
       auto refined = refine_on_candidates({.source = ga_source,
-                                           .target_graph = target.graph,
-                                           .target_diameter = match_diameter,
+                                           .target_graph = stage_graph,
+                                           .target_diameter = stage_diameter,
                                            .candidates = candidates,
                                            .solver = &solver,
                                            .weights = local_weights},
@@ -376,8 +426,8 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, s
     for (const double sigma : adaptive_sigmas_) {
       const auto weights = sigma == context_.locality ? local_weights : locality_weights(ga_source, sigma);
       auto as = adaptive_sampling({.source = ga_source,
-                                   .target_graph = target.graph,
-                                   .target_diameter = match_diameter,
+                                   .target_graph = stage_graph,
+                                   .target_diameter = stage_diameter,
                                    .target_rows = std::move(rows),
                                    .solver = &solver,
                                    .weights = weights},
@@ -388,6 +438,17 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, s
       result.adaptive_moves += as->moves;
       rows = std::move(as->target_rows);
     }
+  }
+  if (copy) {
+    // Back onto the target: each match at its copy vertex's own target vertex, with the
+    // target's own rows there (the GA's distances), from which everything below is computed. A
+    // local search among the group's members gained nothing on the 200K scan (docs/algorithm.md,
+    // *Speed*): by linearised copy distances it cannot see inside a group, by the target's own
+    // rows it costs N rows more.
+    std::vector<std::uint32_t> lifted(n);
+    for (std::size_t i = 0; i < n; ++i) lifted[i] = copy->original_vertex[rows.source(i)];
+    rows = GeodesicRows(target.graph.n_vertices());
+    rows.compute(target.graph, space_.target_solver(), lifted, run.threads);
   }
   result.times.adaptive_sampling = since(t);
   if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result.times.adaptive_sampling);

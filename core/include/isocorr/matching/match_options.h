@@ -55,6 +55,10 @@ struct MatchOptions {
   std::vector<double> adaptive_stages;
   // Re-assignment then adaptive sampling, this many times (1 to 10).
   std::uint32_t adaptive_cycles = 2;
+  // On a target at least twice as dense as the source (coarse_target.h), re-assignment and
+  // adaptive sampling run on a copy of the target at the source's density and the final
+  // matches are lifted back to its vertices; false: always on the target itself.
+  bool coarse_target = true;
   // Restarts: when the choice of phi is ambiguous (its runner-up within the selection's
   // ambiguity threshold), the GA runs from each of up to `restarts` starts — the chosen phi,
   // then the other finalists in rank order, then the chosen phi again — each from its own

@@ -30,6 +30,7 @@
 #include "isocorr/matching/match_space.h"
 #include "isocorr/matching/partiality.h"
 #include "isocorr/refinement/candidate_refinement.h"
+#include "isocorr/refinement/coarse_target.h"
 #include "isocorr/sampling/sample_set.h"
 #include "isocorr/sampling/shape_preparation.h"
 #include "isocorr/util/progress.h"
@@ -80,6 +81,9 @@ class Matcher {
   // `setup.prepare` as a full match prepares them (O(N (V + E) log V) each, unless the
   // landmarks' distances were asked for), the full match runs and its extremities' matches
   // are returned, their d_iso and the result's D_iso those of the full map.
+  // A target at least twice as dense as the source (coarse_target.h; options.coarse_target): a
+  // copy of it at the source's density is made here for re-assignment and adaptive sampling,
+  // O(V + F) plus N edge-path runs on the copy, its time counted in the result's total.
   // Sample sets: options.adaptive must be off (adaptive sampling needs meshes).
   static Result<Matcher> create(const PreparedShape& source, const PreparedShape& target, MatchOptions options,
                                 const MatcherSetup& setup = {});
@@ -99,6 +103,9 @@ class Matcher {
   // The GA's options as this match runs them: population (10 N: a larger whole adds dummy
   // genes, not chromosomes) and max_generations (ga_generations) resolved.
   const GaOptions& ga_options() const { return ga_; }
+  // The copy of a dense target re-assignment and adaptive sampling run on (coarse_target.h),
+  // or null when they run on the target itself.
+  const CoarseTarget* coarse_target() const { return coarse_target_.get(); }
 
   // Every stage, in order, then orientation check and outlier marking. With a second matcher
   // (a part), its run's map is kept when both its part_distortion and its objective are lower;
@@ -153,7 +160,9 @@ class Matcher {
   double part_distortion(const GeodesicRows& rows) const;
   // Re-assignment onto candidates then adaptive sampling, `cycles` times, from the target rows
   // of the current map (match order), each adaptive run at most `max_sweeps` sweeps (0: as the
-  // options say); returns the final rows and sets the final matches' targets and d_iso.
+  // options say); returns the final rows and sets the final matches' targets and d_iso. With a
+  // coarse target, the stages run on the copy and the matches are lifted to the target at the
+  // end (N target rows computed there).
   Result<GeodesicRows> adaptive(GeodesicRows rows, MatchResult& result, std::uint32_t cycles,
                                 std::uint32_t max_sweeps, const MatchContext& run) const;
   // One run, or restarts from phi's finalists (restarts.h); the kept run completed.
@@ -177,6 +186,7 @@ class Matcher {
   bool swapped_ = false;
   bool anchors_ = false;                   // phi's alternatives include anchored hypotheses
   std::shared_ptr<const Matcher> variant_;  // a part: the same match at the part's spacing
+  std::shared_ptr<const CoarseTarget> coarse_target_;  // a dense target's copy (coarse_target.h)
   // Landmarks of a part: the full match runs and the extremities' final matches are reported
   // (keep_landmarks), since phi alone is wrong on most parts.
   bool landmarks_of_full_ = false;
