@@ -398,7 +398,7 @@ Runner add_match_command(CLI::App& app, RemoteMatch remote) {
       for (const char* name : {"--locality", "--alternatives", "--as-radius", "--as-alpha", "--as-min-gain",
                                "--as-stages", "--candidates", "--candidate-rounds", "--cycles", "--screening-sweeps",
                                "--ambiguous-screening-sweeps", "--area-weight", "--restart-sweeps",
-                               "--restart-always"}) {
+                               "--restart-always", "--no-coarse-target"}) {
         if (cmd->count(name) > 0) {
           return report_error(invalid_argument(std::string(name) +
                                                " is not available with --server (the service uses its defaults)"));
