@@ -28,13 +28,15 @@ namespace isocorr {
 // the copy would save less than half of each row's cost while its distances (off by up to
 // about a cluster's size) change the map; at and above it the copy's spacing is still the
 // source's own, whose distances carry errors of that size anyway. Complete pairs of one mesh
-// family (equal vertex counts) and parts cut from a mesh like their whole never reach it.
+// family (equal vertex counts) never reach it; parts cut from a mesh are about as dense as their
+// whole (but see kCoarseTargetAbove).
 inline constexpr double kCoarseTargetDensityRatio = 2.0;
 // Nor for a target of at most this many vertices, for the reason the landmarks' coarse copies
 // have the same floor (shape_preparation.h, kLandmarkCoarseAbove): below it a row costs about a
 // millisecond (edge paths: TOSCA david's 52K 2.3 ms, the 200K scan 12 ms), the stages take well
-// under a second anyway, and a copy would change choices more than it saves. Without it a FAUST
-// cut (its legs half as dense as its hands) met the density ratio against its 6890-vertex whole.
+// under a second anyway, and a copy would change choices more than it saves. Without it a cut of
+// a FAUST body's legs, meshed less densely than the rest, met the density ratio (2.07) against its
+// 6890-vertex whole.
 inline constexpr std::size_t kCoarseTargetAbove = 30000;
 // Nor is a copy made with fewer than this many vertices per sample: adaptive sampling's moves
 // and the re-assignment's ~3 N candidates need room between the samples (ten vertices a sample
@@ -43,8 +45,8 @@ inline constexpr std::size_t kCoarseTargetVerticesPerSample = 10;
 
 // The vertex count to ask of the copy: round(target_area x source_vertices / source_area), the
 // source's density over the target's area, when the target has more than kCoarseTargetAbove
-// vertices, is at least kCoarseTargetDensityRatio times as dense as the source and that count is at least
-// kCoarseTargetVerticesPerSample x samples; else 0 (the stages run on the target itself).
+// vertices and at least kCoarseTargetDensityRatio times the source's density, and that count is
+// at least kCoarseTargetVerticesPerSample x samples; else 0 (the stages run on the target itself).
 // Areas in squared mesh units (the same units for both); a side without area gives 0. O(1).
 std::size_t coarse_target_vertices(std::size_t source_vertices, double source_area, std::size_t target_vertices,
                                    double target_area, std::size_t samples);
