@@ -370,8 +370,8 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, s
   // The GA's map lives on the N target samples: re-assign it at once onto about
   // candidate_factor x N evenly spread vertices (candidate_refinement.h), then run adaptive
   // sampling (its stages, then the final run); `adaptive_cycles` times.
-  // A dense target (coarse_target_): both stages on its copy, its distances at the scale of the
-  // GA's (copy->scale), the matches' rows moved onto it (each match at its vertex's group).
+  // A dense target (coarse_target_): both stages on its copy (`rows` are the copy's,
+  // rows_on_copy), its distances at the scale of the GA's (copy->scale).
   const CoarseTarget* copy = coarse_target_.get();
   const TriangleMesh& stage_mesh = copy ? copy->mesh : target.mesh;
   const EdgeGraph& stage_graph = copy ? copy->graph : target.graph;
@@ -387,29 +387,7 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, s
   // of their rows on the benchmark pairs): rows kept by vertex, up to N of them (one row set
   // more).
   const DistanceSolver solver = (copy ? DistanceSolver{} : space_.target_solver()).cached(n);
-  if (copy) {
-    // The GA's targets are samples, a sample spacing apart, so their groups are distinct; should
-    // two share one, the later match takes the nearest free copy vertex by breadth-first search.
-    std::vector<std::uint32_t> at(n);
-    std::vector<std::uint8_t> taken(copy->mesh.n_vertices(), 0);
-    for (std::size_t i = 0; i < n; ++i) {
-      std::uint32_t c = copy->copy_vertex[rows.source(i)];
-      for (std::vector<std::uint32_t> queue{c}, seen{c}; taken[c] && !queue.empty();) {
-        const std::uint32_t v = queue.front();
-        queue.erase(queue.begin());
-        for (const auto& nb : copy->graph.neighbors(v)) {
-          if (std::find(seen.begin(), seen.end(), nb.vertex) != seen.end()) continue;
-          seen.push_back(nb.vertex);
-          queue.push_back(nb.vertex);
-          if (!taken[nb.vertex] && taken[c]) c = nb.vertex;
-        }
-      }
-      taken[c] = 1;
-      at[i] = c;
-    }
-    rows = GeodesicRows(copy->mesh.n_vertices());
-    rows.compute(copy->graph, solver, at, run.threads);
-  }
+  if (copy && rows.n_vertices() != copy->mesh.n_vertices()) return invalid_argument("adaptive: rows not on the copy");
   for (std::uint32_t cycle = 0; cycle < cycles; ++cycle) {
     if (options_.candidate_factor > 0) {
       auto refined = refine_on_candidates({.source = ga_source,
@@ -471,6 +449,33 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, s
     total += result.matches[i].d_iso;
   }
   result.d_iso = total / static_cast<double>(n);
+  return rows;
+}
+
+GeodesicRows Matcher::rows_on_copy(const std::vector<std::uint32_t>& target_vertices, unsigned threads) const {
+  const CoarseTarget& copy = *coarse_target_;
+  const std::size_t n = target_vertices.size();
+  // The GA's targets are samples, a sample spacing apart, so their groups are distinct; should
+  // two share one, the later match takes the nearest free copy vertex by breadth-first search.
+  std::vector<std::uint32_t> at(n);
+  std::vector<std::uint8_t> taken(copy.mesh.n_vertices(), 0);
+  for (std::size_t i = 0; i < n; ++i) {
+    std::uint32_t c = copy.copy_vertex[target_vertices[i]];
+    for (std::vector<std::uint32_t> queue{c}, seen{c}; taken[c] && !queue.empty();) {
+      const std::uint32_t v = queue.front();
+      queue.erase(queue.begin());
+      for (const auto& nb : copy.graph.neighbors(v)) {
+        if (std::find(seen.begin(), seen.end(), nb.vertex) != seen.end()) continue;
+        seen.push_back(nb.vertex);
+        queue.push_back(nb.vertex);
+        if (!taken[nb.vertex] && taken[c]) c = nb.vertex;
+      }
+    }
+    taken[c] = 1;
+    at[i] = c;
+  }
+  GeodesicRows rows(copy.mesh.n_vertices());
+  rows.compute(copy.graph, DistanceSolver{}, at, threads);
   return rows;
 }
 
@@ -540,7 +545,12 @@ Result<GeodesicRows> Matcher::complete(std::vector<std::uint32_t> pi, MatchResul
   const GeodesicRows& target_rows = space_.ga_target_rows();
   GeodesicRows rows(target_rows.n_vertices());
   const bool adapt = options_.adaptive && !options_.landmarks_only && !(how.ranking && options_.restart_sweeps == 0);
-  if (adapt || how.keep_rows) {
+  if (adapt && coarse_target_) {
+    // The stages run on the copy: their rows are the copy's (the target's are computed after).
+    std::vector<std::uint32_t> at(pi.size());
+    for (std::size_t i = 0; i < pi.size(); ++i) at[i] = target_rows.source(pi[i]);
+    rows = rows_on_copy(at, run.threads);
+  } else if (adapt || how.keep_rows) {
     // The rows' copies on all threads (megabytes of fresh pages).
     rows.reserve(pi.size());
     for (std::size_t i = 0; i < pi.size(); ++i) rows.append(target_rows.source(pi[i]));

@@ -161,10 +161,13 @@ class Matcher {
   // Re-assignment onto candidates then adaptive sampling, `cycles` times, from the target rows
   // of the current map (match order), each adaptive run at most `max_sweeps` sweeps (0: as the
   // options say); returns the final rows and sets the final matches' targets and d_iso. With a
-  // coarse target, the stages run on the copy and the matches are lifted to the target at the
-  // end (N target rows computed there).
+  // coarse target, `rows` are the copy's (rows_on_copy), the stages run on it and the final
+  // matches are its vertices' own target vertices, with N target rows computed there.
   Result<GeodesicRows> adaptive(GeodesicRows rows, MatchResult& result, std::uint32_t cycles,
                                 std::uint32_t max_sweeps, const MatchContext& run) const;
+  // A coarse target's rows at the copy vertices of `target_vertices` (distinct copy vertices,
+  // in order). O(N (V_c + E_c) log V_c) on `threads` threads; the rows do not depend on them.
+  GeodesicRows rows_on_copy(const std::vector<std::uint32_t>& target_vertices, unsigned threads) const;
   // One run, or restarts from phi's finalists (restarts.h); the kept run completed.
   Result<MatchResult> run_from_starts(const InitialStage& initial, const MatchResult& base, GeodesicRows& rows,
                                       bool keep_rows, const MatchContext& run) const;
