@@ -474,8 +474,23 @@ GeodesicRows Matcher::rows_on_copy(const std::vector<std::uint32_t>& target_vert
     taken[c] = 1;
     at[i] = c;
   }
+  // Rows the calibration computed are copied; the rest computed together.
+  const std::vector<std::uint32_t>& known = copy.sample_rows.sources();
   GeodesicRows rows(copy.mesh.n_vertices());
-  rows.compute(copy.graph, DistanceSolver{}, at, threads);
+  rows.reserve(n);
+  std::vector<std::size_t> missing;
+  std::vector<std::uint32_t> missing_at;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto k = std::find(known.begin(), known.end(), at[i]);
+    if (k != known.end()) {
+      rows.append(at[i], copy.sample_rows.row(static_cast<std::size_t>(k - known.begin())));
+    } else {
+      rows.append(at[i]);
+      missing.push_back(i);
+      missing_at.push_back(at[i]);
+    }
+  }
+  if (!missing.empty()) rows.recompute(missing, copy.graph, DistanceSolver{}, missing_at, threads);
   return rows;
 }
 

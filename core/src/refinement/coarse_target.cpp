@@ -64,6 +64,7 @@ void calibrate_coarse_target(CoarseTarget& copy, const GeodesicRows& target_rows
     }
   }
   copy.scale = on_copy > 0 && on_target > 0 ? on_copy / on_target : 1.0;
+  copy.sample_rows = std::move(rows);
 }
 
 }  // namespace isocorr

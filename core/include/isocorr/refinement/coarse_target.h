@@ -64,6 +64,9 @@ struct CoarseTarget {
   // The copy's distances over the target's between the same points (calibrate_coarse_target;
   // 1 before): copy distances divided by it are at the scale of the target's.
   double scale = 1;
+  // The copy's rows at the copy vertices of the target's samples, sample order (kept by
+  // calibrate_coarse_target: the GA's targets are samples, so the stages start from them).
+  GeodesicRows sample_rows;
 };
 
 // Clusters `target` into about `vertices` groups (cluster_vertices: the count comes out near it,
@@ -80,7 +83,8 @@ Result<CoarseTarget> make_coarse_target(const TriangleMesh& target, std::size_t 
 // mesh (a tenth on the generated creature) and shorter than on a noisy scan (3% on the 200K
 // scan), by a share of the triangles, not of the pair; the stages after the GA must see the
 // GA's distances at the GA's scale. O(N (V_c + E_c) log V_c + N^2) on `threads` threads (0:
-// one per core); the result does not depend on them.
+// one per core); the result does not depend on them. Keeps those copy rows in copy.sample_rows
+// (4 N V_c bytes).
 void calibrate_coarse_target(CoarseTarget& copy, const GeodesicRows& target_rows, unsigned threads);
 
 }  // namespace isocorr
