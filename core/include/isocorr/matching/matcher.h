@@ -30,6 +30,7 @@
 #include "isocorr/matching/match_space.h"
 #include "isocorr/matching/partiality.h"
 #include "isocorr/refinement/candidate_refinement.h"
+#include "isocorr/refinement/coarse_target.h"
 #include "isocorr/sampling/sample_set.h"
 #include "isocorr/sampling/shape_preparation.h"
 #include "isocorr/util/progress.h"
@@ -84,6 +85,9 @@ class Matcher {
   // (PreparedShape::full_mesh; O(N (V + E) log V) each, unless the landmarks' distances were
   // asked for and neither was coarse), the full match runs and its extremities' matches
   // are returned, their d_iso and the result's D_iso those of the full map.
+  // A target at least twice as dense as the source (coarse_target.h; options.coarse_target): a
+  // copy of it at the source's density is made here for re-assignment and adaptive sampling,
+  // O(V + F) plus N edge-path runs on the copy, its time counted in the result's total.
   // Sample sets: options.adaptive must be off (adaptive sampling needs meshes).
   static Result<Matcher> create(const PreparedShape& source, const PreparedShape& target, MatchOptions options,
                                 const MatcherSetup& setup = {});
@@ -103,6 +107,9 @@ class Matcher {
   // The GA's options as this match runs them: population (10 N: a larger whole adds dummy
   // genes, not chromosomes) and max_generations (ga_generations) resolved.
   const GaOptions& ga_options() const { return ga_; }
+  // The copy of a dense target re-assignment and adaptive sampling run on (coarse_target.h),
+  // or null when they run on the target itself.
+  const CoarseTarget* coarse_target() const { return coarse_target_.get(); }
 
   // Every stage, in order, then orientation check and outlier marking. With a second matcher
   // (a part), its run's map is kept when both its part_distortion and its objective are lower;
@@ -157,9 +164,14 @@ class Matcher {
   double part_distortion(const GeodesicRows& rows) const;
   // Re-assignment onto candidates then adaptive sampling, `cycles` times, from the target rows
   // of the current map (match order), each adaptive run at most `max_sweeps` sweeps (0: as the
-  // options say); returns the final rows and sets the final matches' targets and d_iso.
+  // options say); returns the final rows and sets the final matches' targets and d_iso. With a
+  // coarse target, `rows` are the copy's (rows_on_copy), the stages run on it and the final
+  // matches are its vertices' own target vertices, with N target rows computed there.
   Result<GeodesicRows> adaptive(GeodesicRows rows, MatchResult& result, std::uint32_t cycles,
                                 std::uint32_t max_sweeps, const MatchContext& run) const;
+  // A coarse target's rows at the copy vertices of `target_vertices` (distinct copy vertices,
+  // in order). O(N (V_c + E_c) log V_c) on `threads` threads; the rows do not depend on them.
+  GeodesicRows rows_on_copy(const std::vector<std::uint32_t>& target_vertices, unsigned threads) const;
   // One run, or restarts from phi's finalists (restarts.h); the kept run completed.
   Result<MatchResult> run_from_starts(const InitialStage& initial, const MatchResult& base, GeodesicRows& rows,
                                       bool keep_rows, const MatchContext& run) const;
@@ -183,6 +195,7 @@ class Matcher {
   // A part: makes the second matcher (the same match at the part's spacing). run() calls it on
   // the thread the second run goes on, so that its whole's preparation overlaps the first run.
   std::function<Result<Matcher>()> make_variant_;
+  std::shared_ptr<const CoarseTarget> coarse_target_;  // a dense target's copy (coarse_target.h)
   // Landmarks of a part: the full match runs and the extremities' final matches are reported
   // (keep_landmarks), since phi alone is wrong on most parts.
   bool landmarks_of_full_ = false;
