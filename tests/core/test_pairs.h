@@ -3,6 +3,7 @@
 
 #include "isocorr/evaluation/evaluation.h"
 #include "isocorr/matching/match_options.h"
+#include "isocorr/matching/match_result.h"
 #include "isocorr/mesh/procedural_shapes.h"
 
 #include <algorithm>
@@ -24,6 +25,16 @@ struct ShapePair {
   TriangleMesh source, target;
   GroundTruth gt;
 };
+
+// A result's matches judged against the pair's ground truth on the meshes themselves.
+inline MapEvaluation evaluate(const ShapePair& p, const MatchResult& r) {
+  VertexPairs pairs;
+  for (const Match& m : r.matches) {
+    pairs.source.push_back(m.source_vertex);
+    pairs.target.push_back(m.target_vertex);
+  }
+  return *evaluate_map_on_meshes(p.source, p.target, pairs, &p.gt);
+}
 
 // The creature and a vertex-shuffled copy of itself (an exact isometry).
 inline ShapePair permuted_creature(unsigned level = 4, double pose = 0.0, std::uint64_t seed = 11) {

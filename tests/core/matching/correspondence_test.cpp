@@ -21,14 +21,7 @@ MatchOptions with_samples(std::size_t n) {
   return o;
 }
 
-MapEvaluation evaluate(const testing::ShapePair& p, const MatchResult& r) {
-  VertexPairs pairs;
-  for (const Match& m : r.matches) {
-    pairs.source.push_back(m.source_vertex);
-    pairs.target.push_back(m.target_vertex);
-  }
-  return *evaluate_map_on_meshes(p.source, p.target, pairs, &p.gt);
-}
+using testing::evaluate;
 
 TEST(Correspondence, VertexPermutedCopyIsMatchedExactly) {
   const auto pair = testing::permuted_creature(4, 0.4);

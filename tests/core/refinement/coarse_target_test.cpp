@@ -59,14 +59,7 @@ TEST(CoarseTarget, EveryTargetVertexBelongsToANearbyCopyVertexOfTheLargestCompon
   }
 }
 
-MapEvaluation evaluate(const testing::ShapePair& p, const MatchResult& r) {
-  VertexPairs pairs;
-  for (const Match& m : r.matches) {
-    pairs.source.push_back(m.source_vertex);
-    pairs.target.push_back(m.target_vertex);
-  }
-  return *evaluate_map_on_meshes(p.source, p.target, pairs, &p.gt);
-}
+using testing::evaluate;
 
 TEST(CoarseTarget, ADenseRemeshedTargetIsMatchedOnItsCopyAsWellAsOnItself) {
   // The creature at level 4 (2562 vertices) onto itself remeshed at level 6 (40962, 16 times as
