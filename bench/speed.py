@@ -3,7 +3,12 @@
 the per-phase times of the median run, and peak RSS.
 
     bench/speed.py [--binary build/client/isocorr[,OTHER,...]] [--data ../shared/data] [--runs 3]
-                   [--only SUBSTRING] [--extra "ARGS"]
+                   [--only SUBSTRING] [--extra "ARGS"] [--pairs LIST.tsv]
+
+--pairs runs the pairs of a list in pairs.tsv's form (a header line, then source and target
+paths relative to --data in the first two tab-separated columns) instead of the five cases, e.g.
+bench/part_time_pairs.tsv: parts of issue 26 beside their complete counterparts (a part's time
+against its complete pair's).
 
 With several binaries (a comma-separated list, e.g. an older build and this one), each case's
 runs alternate between them (A B A B ...), so that both see the same machine state: compare
@@ -71,6 +76,7 @@ def main():
     ap.add_argument('--runs', type=int, default=3)
     ap.add_argument('--only', default='')
     ap.add_argument('--extra', default='', help='extra arguments for every case (one string)')
+    ap.add_argument('--pairs', help="a pairs list (pairs.tsv's form) to run instead of the five cases")
     a = ap.parse_args()
     if not os.path.isdir(a.data):
         print(f'speed.py: {a.data} not found (the benchmark data lives in ../shared/data)', file=sys.stderr)
@@ -82,7 +88,13 @@ def main():
               f"{'AS':>5s} {'total':>6s} | {'peak RSS':>9s}")
     print(header)
     print('-' * len(header))
-    for name, src, tgt, extra in CASES:
+    cases = CASES
+    if a.pairs:
+        with open(a.pairs) as f:
+            lines = [line.rstrip('\n').split('\t') for line in f.readlines()[1:] if line.strip()]
+        cases = [(os.path.basename(c[0]).rsplit('.', 1)[0] + ' -> ' + os.path.basename(c[1]).rsplit('.', 1)[0],
+                  c[0], c[1], []) for c in lines]
+    for name, src, tgt, extra in cases:
         if a.only and a.only not in name:
             continue
         runs = {b: [] for b in binaries}

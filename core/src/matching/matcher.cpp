@@ -40,6 +40,23 @@ constexpr std::size_t kTunedSamples = 100;
 constexpr std::size_t kPolishTargetsPerMatch = 128;
 constexpr std::size_t kReassignCandidatesPerMatch = 128;
 
+// The first vertex not `taken` in breadth-first order from `from` (neighbours in adjacency order),
+// or `from` itself when its component has none. O(V + E) at worst.
+std::uint32_t nearest_free_vertex(const EdgeGraph& graph, std::uint32_t from, const std::vector<std::uint8_t>& taken) {
+  std::vector<std::uint8_t> seen(graph.n_vertices(), 0);
+  std::vector<std::uint32_t> queue{from};
+  seen[from] = 1;
+  for (std::size_t q = 0; q < queue.size(); ++q) {
+    for (const auto& nb : graph.neighbors(queue[q])) {
+      if (seen[nb.vertex]) continue;
+      if (!taken[nb.vertex]) return nb.vertex;
+      seen[nb.vertex] = 1;
+      queue.push_back(nb.vertex);
+    }
+  }
+  return from;
+}
+
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
 Error stop_error(const CancelToken& cancel, const char* where) {
@@ -461,16 +478,7 @@ GeodesicRows Matcher::rows_on_copy(const std::vector<std::uint32_t>& target_vert
   std::vector<std::uint8_t> taken(copy.mesh.n_vertices(), 0);
   for (std::size_t i = 0; i < n; ++i) {
     std::uint32_t c = copy.copy_vertex[target_vertices[i]];
-    for (std::vector<std::uint32_t> queue{c}, seen{c}; taken[c] && !queue.empty();) {
-      const std::uint32_t v = queue.front();
-      queue.erase(queue.begin());
-      for (const auto& nb : copy.graph.neighbors(v)) {
-        if (std::find(seen.begin(), seen.end(), nb.vertex) != seen.end()) continue;
-        seen.push_back(nb.vertex);
-        queue.push_back(nb.vertex);
-        if (!taken[nb.vertex] && taken[c]) c = nb.vertex;
-      }
-    }
+    if (taken[c]) c = nearest_free_vertex(copy.graph, c, taken);
     taken[c] = 1;
     at[i] = c;
   }
