@@ -15,6 +15,7 @@ add_library(isocorr_core
   src/descriptors/disk_area_profile.cpp
   src/geodesics/distance_solver.cpp
   src/mesh/edge_graph.cpp
+  src/mesh/mesh_report.cpp
   src/evaluation/evaluation.cpp
   src/sampling/farthest_point_sampling.cpp
   src/ga/genetic_algorithm.cpp

@@ -5,6 +5,7 @@ add_executable(isocorr_core_tests
   core/refinement/adaptive_sampling_test.cpp
   core/matching/bijection_selection_test.cpp
   core/mesh/edge_graph_test.cpp
+  core/mesh/mesh_report_test.cpp
   core/ga/initial_bijection_test.cpp
   core/util/random_test.cpp
   core/sampling/shape_preparation_test.cpp

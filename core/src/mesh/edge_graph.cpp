@@ -1,5 +1,7 @@
 #include "isocorr/mesh/edge_graph.h"
 
+#include "isocorr/mesh/mesh_report.h"
+
 #include <algorithm>
 #include <bit>
 #include <cmath>
@@ -162,46 +164,15 @@ EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
 }
 
 MeshReport analyze_mesh(const TriangleMesh& mesh, const EdgeGraph& graph) {
-  MeshReport r;
-  r.n_vertices = mesh.n_vertices();
-  r.n_faces = mesh.n_faces();
-  r.n_components = graph.n_components();
-  r.largest_component_size = graph.n_components() ? graph.component_size(0) : 0;
-  r.boundary_edges = graph.n_boundary_edges();
-  r.nonmanifold_edges = graph.n_nonmanifold_edges();
+  MeshTopology topology;
+  topology.n_components = graph.n_components();
+  topology.largest_component_size = graph.n_components() ? graph.component_size(0) : 0;
+  topology.boundary_edges = graph.n_boundary_edges();
+  topology.nonmanifold_edges = graph.n_nonmanifold_edges();
   for (std::uint32_t v = 0; v < mesh.n_vertices(); ++v) {
-    if (graph.neighbors(v).empty()) ++r.unreferenced_vertices;
+    if (graph.neighbors(v).empty()) ++topology.unreferenced_vertices;
   }
-  for (const Triangle& t : mesh.triangles) {
-    const Vec3 &a = mesh.positions[t[0]], &b = mesh.positions[t[1]], &c = mesh.positions[t[2]];
-    const double ux = b[0] - a[0], uy = b[1] - a[1], uz = b[2] - a[2];
-    const double vx = c[0] - a[0], vy = c[1] - a[1], vz = c[2] - a[2];
-    const double cx = uy * vz - uz * vy, cy = uz * vx - ux * vz, cz = ux * vy - uy * vx;
-    const double area2 = std::sqrt(cx * cx + cy * cy + cz * cz);
-    const double scale = ux * ux + uy * uy + uz * uz + vx * vx + vy * vy + vz * vz;
-    if (area2 <= 1e-12 * scale) ++r.zero_area_faces;
-  }
-  const std::size_t isolated_components = r.unreferenced_vertices;
-  if (r.n_components > 1 + isolated_components || r.unreferenced_vertices > 0) {
-    r.warnings.push_back("matching uses the largest connected component (" +
-                         std::to_string(r.largest_component_size) + " of " +
-                         std::to_string(r.n_vertices) + " vertices, " +
-                         std::to_string(r.n_components) + " components); other vertices are "
-                         "never matched");
-  }
-  if (r.boundary_edges > 0) {
-    r.warnings.push_back("mesh has holes (" + std::to_string(r.boundary_edges) +
-                         " boundary edges); geodesics go around them");
-  }
-  if (r.nonmanifold_edges > 0) {
-    r.warnings.push_back(std::to_string(r.nonmanifold_edges) +
-                         " non-manifold edges (three or more faces); kept in the edge graph");
-  }
-  if (r.zero_area_faces > 0) {
-    r.warnings.push_back(std::to_string(r.zero_area_faces) +
-                         " zero-area faces; their edges are kept in the edge graph");
-  }
-  return r;
+  return analyze_mesh(mesh, topology);
 }
 
 }  // namespace isocorr

@@ -10,6 +10,7 @@
 #include "isocorr/sampling/farthest_point_sampling.h"
 #include "isocorr/util/parallel.h"
 #include "isocorr/util/vec3.h"
+#include "isocorr/mesh/mesh_report.h"
 #include "isocorr/mesh/vertex_clustering.h"
 
 namespace isocorr {
@@ -179,7 +180,9 @@ Result<PreparedShape> prepare_landmark_shape(TriangleMesh mesh, std::size_t n_sa
                                              const CancelToken* cancel, GeodesicMethod method) {
   if (mesh.n_vertices() <= kLandmarkCoarseAbove) return prepare_shape(std::move(mesh), n_samples, cancel, method);
   const auto t0 = std::chrono::steady_clock::now();
-  MeshReport report = analyze_mesh(mesh, EdgeGraph::build(mesh));
+  // The report only: its counts from the faces, without the graph's adjacency and search order
+  // (most of this mesh's own cost here; the copy is what is searched).
+  MeshReport report = analyze_mesh(mesh, mesh_topology(mesh));
   auto given = std::make_shared<const TriangleMesh>(std::move(mesh));
   auto coarse = cluster_vertices(*given, kLandmarkMeshVertices);
   if (!coarse) return coarse.error();

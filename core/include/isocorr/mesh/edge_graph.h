@@ -81,7 +81,7 @@ class EdgeGraph {
 
 // Summary of a mesh for people and results: counts, components, holes, degenerate faces,
 // and one warning sentence per deliberate decision (e.g. "matching uses the largest of 3
-// components"). O(V + F).
+// components"); mesh_report.h says the same from the faces alone. O(V + F).
 MeshReport analyze_mesh(const TriangleMesh& mesh, const EdgeGraph& graph);
 
 }  // namespace isocorr
