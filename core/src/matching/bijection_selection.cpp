@@ -420,33 +420,40 @@ BijectionChoice choose_on(const SelectionInput& input, const SelectionOptions& o
   choice.finalist_targets.resize(finalists.size());
 
   // Screening: a short adaptive-sampling run per finalist; the lowest D_iso wins.
-  parallel_for_dynamic(finalists.size(), context.threads, 1, [&](std::size_t b, std::size_t e) {
-    for (std::size_t f = b; f < e; ++f) {
-      const std::size_t k = finalists[f];
-      GeodesicRows rows(target_shape->rows.n_vertices());
-      rows.reserve(n);
-      for (std::size_t i = 0; i < n; ++i) rows.append(target_shape->rows.source(maps[k][i]), target_shape->rows.row(maps[k][i]));
-      // One thread each: the finalists are screened in parallel already.
-      auto run = adaptive_sampling({.source = source,
-                                    .target_graph = target_shape->graph,
-                                    .target_diameter = target_shape->diameter * context.target_scale,
-                                    .target_rows = std::move(rows),
-                                    .solver = &target_shape->solver,
-                                    .weights = weights},
-                                   screening, {.threads = 1, .cancel = context.cancel}, {.max_sweeps = sweeps});
-      if (run) {
-        choice.scores[k].screened_d_iso = run->weighted_d_iso_after;
-        choice.scores[k].screened_area_mismatch = disk_profile_mismatch(
-            *source_profiles, disk_area_profiles(target_shape->vertex_areas, run->target_rows, profile_diameter));
-        choice.finalist_targets[f] = run->target_vertices;
-        if (choice.orientation_used) {
-          choice.scores[k].screened_orientation =
-              orientation_consistency(source_shape->mesh, source_shape->normals, source, target_shape->mesh,
-                                      target_shape->normals, run->target_vertices);
-        }
+  const auto screen = [&](std::size_t f, unsigned threads) {
+    const std::size_t k = finalists[f];
+    GeodesicRows rows(target_shape->rows.n_vertices());
+    rows.reserve(n);
+    for (std::size_t i = 0; i < n; ++i) rows.append(target_shape->rows.source(maps[k][i]), target_shape->rows.row(maps[k][i]));
+    auto run = adaptive_sampling({.source = source,
+                                  .target_graph = target_shape->graph,
+                                  .target_diameter = target_shape->diameter * context.target_scale,
+                                  .target_rows = std::move(rows),
+                                  .solver = &target_shape->solver,
+                                  .weights = weights},
+                                 screening, {.threads = threads, .cancel = context.cancel}, {.max_sweeps = sweeps});
+    if (run) {
+      choice.scores[k].screened_d_iso = run->weighted_d_iso_after;
+      choice.scores[k].screened_area_mismatch = disk_profile_mismatch(
+          *source_profiles, disk_area_profiles(target_shape->vertex_areas, run->target_rows, profile_diameter));
+      choice.finalist_targets[f] = run->target_vertices;
+      if (choice.orientation_used) {
+        choice.scores[k].screened_orientation =
+            orientation_consistency(source_shape->mesh, source_shape->normals, source, target_shape->mesh,
+                                    target_shape->normals, run->target_vertices);
       }
     }
+  };
+  // Whole rounds of one finalist per thread, each run on its thread; the finalists left over
+  // (three on two threads) one after another on all threads, so that no thread screens two
+  // while another waits. A run's result does not depend on its threads (adaptive_sampling.h).
+  const unsigned threads = context.threads == 0 ? default_thread_count() : context.threads;
+  const std::size_t count = finalists.size();
+  const std::size_t solo = count > threads ? count - count % threads : count;
+  parallel_for_dynamic(solo, threads, 1, [&](std::size_t b, std::size_t e) {
+    for (std::size_t f = b; f < e; ++f) screen(f, 1);
   });
+  for (std::size_t f = solo; f < count; ++f) screen(f, threads);
   choose_lowest(choice, finalists, [&](std::size_t k) {
     const CandidateScore& sc = choice.scores[k];
     if (!std::isfinite(sc.screened_d_iso)) return std::numeric_limits<double>::infinity();
