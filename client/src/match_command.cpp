@@ -230,7 +230,22 @@ int run_match(MatchArgs& a) {
   std::optional<MapEvaluation> ev, ga_ev;
   std::optional<OracleMap> oracle;
   if (gt && evaluate_from_scratch) {
-    auto e = evaluate_map_on_meshes(meshes->source, meshes->target, pairs, &*gt, a.options.threads);
+    // What the preparation already holds is not computed again: each mesh's edge graph (when
+    // the shape was prepared on the mesh itself, not a coarse copy) and, when the source's
+    // sample rows are edge paths (hybrid prepares them so) and the matches are the source's
+    // samples in order, their rows (N rows fewer).
+    EdgePathsAtHand source_at_hand, target_at_hand;
+    if (prepared->first.original_vertex.empty()) source_at_hand.graph = &prepared->first.graph;
+    if (prepared->second.original_vertex.empty()) target_at_hand.graph = &prepared->second.graph;
+    const GeodesicRows& edge_rows = prepared->first.rows;
+    bool rows_in_order = !no_sample_rows && prepared->first.solver.method() == GeodesicMethod::kDijkstra &&
+                         edge_rows.n_rows() == pairs.source.size();
+    for (std::size_t k = 0; rows_in_order && k < pairs.source.size(); ++k) {
+      rows_in_order = edge_rows.source(k) == pairs.source[k];
+    }
+    if (rows_in_order) source_at_hand.rows = &edge_rows;
+    auto e = evaluate_map_on_meshes(meshes->source, meshes->target, pairs, &*gt, a.options.threads, source_at_hand,
+                                    target_at_hand);
     if (!e) return report_error(e.error());
     ev = std::move(*e);
   } else if (gt) {

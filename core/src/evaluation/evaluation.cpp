@@ -175,7 +175,8 @@ MapEvaluation evaluate_map(const VertexPairs& pairs, const GeodesicRows& source_
 
 Result<MapEvaluation> evaluate_map_on_meshes(const TriangleMesh& source, const TriangleMesh& target,
                                              const VertexPairs& pairs, const GroundTruth* gt,
-                                             unsigned threads) {
+                                             unsigned threads, const EdgePathsAtHand& source_at_hand,
+                                             const EdgePathsAtHand& target_at_hand) {
   if (pairs.source.size() != pairs.target.size()) return invalid_argument("pairs: lists differ in length");
   for (std::size_t k = 0; k < pairs.source.size(); ++k) {
     if (pairs.source[k] >= source.n_vertices()) {
@@ -189,32 +190,61 @@ Result<MapEvaluation> evaluate_map_on_meshes(const TriangleMesh& source, const T
                               std::to_string(target.n_vertices()) + " target vertices");
     }
   }
+  const TriangleMesh* meshes[2] = {&source, &target};
+  const std::vector<std::uint32_t>* ids[2] = {&pairs.source, &pairs.target};
+  const EdgePathsAtHand* at_hand[2] = {&source_at_hand, &target_at_hand};
+  for (int k = 0; k < 2; ++k) {
+    const char* side = k == 0 ? "source" : "target";
+    const EdgeGraph* graph = at_hand[k]->graph;
+    if (graph && graph->n_vertices() != meshes[k]->n_vertices()) {
+      return invalid_argument(std::string(side) + " graph at hand: " + std::to_string(graph->n_vertices()) +
+                              " vertices, the mesh has " + std::to_string(meshes[k]->n_vertices()));
+    }
+    const GeodesicRows* rows = at_hand[k]->rows;
+    if (!rows) continue;
+    if (rows->n_vertices() != meshes[k]->n_vertices() || rows->n_rows() != ids[k]->size()) {
+      return invalid_argument(std::string(side) + " rows at hand: " + std::to_string(rows->n_rows()) + " rows of " +
+                              std::to_string(rows->n_vertices()) + " vertices, for " +
+                              std::to_string(ids[k]->size()) + " pairs on " +
+                              std::to_string(meshes[k]->n_vertices()) + " vertices");
+    }
+    for (std::size_t r = 0; r < rows->n_rows(); ++r) {
+      if (rows->source(r) != (*ids[k])[r]) {
+        return invalid_argument(std::string(side) + " rows at hand: row " + std::to_string(r) + " is vertex " +
+                                std::to_string(rows->source(r)) + "'s, pair " + std::to_string(r) + " has vertex " +
+                                std::to_string((*ids[k])[r]));
+      }
+    }
+  }
   struct Side {
-    EdgeGraph graph;
-    GeodesicRows rows;
+    EdgeGraph own_graph;
+    GeodesicRows own_rows;
     double diameter = 0;
   };
   Side sides[2];
-  const TriangleMesh* meshes[2] = {&source, &target};
-  const std::vector<std::uint32_t>* ids[2] = {&pairs.source, &pairs.target};
   std::string failure;
   parallel_for(2, threads, [&](std::size_t b, std::size_t e) {
     for (std::size_t k = b; k < e; ++k) {
       Side& side = sides[k];
-      side.graph = EdgeGraph::build(*meshes[k]);
-      auto fps = farthest_point_sampling(side.graph, std::min(kReferenceSamples, side.graph.component_size(0)));
+      if (!at_hand[k]->graph) side.own_graph = EdgeGraph::build(*meshes[k]);
+      const EdgeGraph& graph = at_hand[k]->graph ? *at_hand[k]->graph : side.own_graph;
+      auto fps = farthest_point_sampling(graph, std::min(kReferenceSamples, graph.component_size(0)));
       if (!fps) {
         failure = fps.error().message;
         continue;
       }
       DijkstraWorkspace work;
-      side.diameter = reference_diameter(side.graph, fps->start_row, fps->rows, work);
-      side.rows = GeodesicRows(meshes[k]->n_vertices());
-      for (std::uint32_t v : *ids[k]) side.rows.compute(side.graph, v, work);
+      side.diameter = reference_diameter(graph, fps->start_row, fps->rows, work);
+      if (at_hand[k]->rows) continue;
+      side.own_rows = GeodesicRows(meshes[k]->n_vertices());
+      side.own_rows.reserve(ids[k]->size());
+      for (std::uint32_t v : *ids[k]) side.own_rows.compute(graph, v, work);
     }
   });
   if (!failure.empty()) return invalid_argument(failure);
-  return evaluate_map(pairs, sides[0].rows, sides[0].diameter, sides[1].rows, sides[1].diameter, gt);
+  const GeodesicRows& source_rows = source_at_hand.rows ? *source_at_hand.rows : sides[0].own_rows;
+  const GeodesicRows& target_rows = target_at_hand.rows ? *target_at_hand.rows : sides[1].own_rows;
+  return evaluate_map(pairs, source_rows, sides[0].diameter, target_rows, sides[1].diameter, gt);
 }
 
 OracleMap best_bijection_onto_samples(std::span<const std::uint32_t> source_sample_vertices,

@@ -96,6 +96,50 @@ TEST(Evaluation, FilesAreReadWithClearErrors) {
   fs::remove_all(dir);
 }
 
+TEST(Evaluation, WhatIsAtHandGivesTheNumbersComputedFromScratch) {
+  // A bent creature onto the rest pose, by a map that is off here and there: the source's rows
+  // and both graphs at hand, or neither, give the same evaluation to the last bit.
+  const TriangleMesh s = make_creature({.subdivisions = 3});
+  const TriangleMesh t = make_creature({.subdivisions = 3, .pose = 1.0});
+  VertexPairs pairs;
+  for (std::uint32_t v = 0; v < s.n_vertices(); v += 17) {
+    pairs.source.push_back(v);
+    pairs.target.push_back(static_cast<std::uint32_t>((v * 7) % t.n_vertices()));
+  }
+  const GroundTruth gt = identity_ground_truth(s.n_vertices());
+  const EdgeGraph gs = EdgeGraph::build(s), gt_graph = EdgeGraph::build(t);
+  GeodesicRows rows(s.n_vertices());
+  DijkstraWorkspace work;
+  for (std::uint32_t v : pairs.source) rows.compute(gs, v, work);
+  auto fresh = evaluate_map_on_meshes(s, t, pairs, &gt);
+  auto reused = evaluate_map_on_meshes(s, t, pairs, &gt, 0, {.graph = &gs, .rows = &rows}, {.graph = &gt_graph});
+  ASSERT_TRUE(fresh);
+  ASSERT_TRUE(reused);
+  EXPECT_EQ(fresh->D_iso, reused->D_iso);
+  EXPECT_EQ(fresh->D_grd, reused->D_grd);
+  EXPECT_EQ(fresh->d_iso, reused->d_iso);
+  EXPECT_EQ(fresh->errors, reused->errors);
+  EXPECT_EQ(fresh->curve, reused->curve);
+}
+
+TEST(Evaluation, RowsOrGraphsAtHandThatDoNotFitAreRefused) {
+  const TriangleMesh m = make_creature({.subdivisions = 3});
+  const TriangleMesh other = make_creature({.subdivisions = 2});
+  const VertexPairs pairs{{0, 5, 9}, {0, 5, 9}};
+  const EdgeGraph g = EdgeGraph::build(m), small = EdgeGraph::build(other);
+  GeodesicRows rows(m.n_vertices());
+  DijkstraWorkspace work;
+  for (std::uint32_t v : {0u, 9u, 5u}) rows.compute(g, v, work);  // out of the pairs' order
+  auto shuffled = evaluate_map_on_meshes(m, m, pairs, nullptr, 0, {.rows = &rows});
+  ASSERT_FALSE(shuffled);
+  EXPECT_NE(shuffled.error().message.find("row 1"), std::string::npos) << shuffled.error().message;
+  EXPECT_FALSE(evaluate_map_on_meshes(m, m, pairs, nullptr, 0, {}, {.graph = &small}));
+  GeodesicRows two(m.n_vertices());
+  two.compute(g, 0, work);
+  two.compute(g, 5, work);
+  EXPECT_FALSE(evaluate_map_on_meshes(m, m, pairs, nullptr, 0, {.rows = &two}));
+}
+
 TEST(Evaluation, OracleIsExactOnACopyAndNeverWorseThanTheGa) {
   const auto pair = testing::posed_creatures(3, 0.0, 0.8);
   auto prepared = prepare_pair(pair.source, pair.target, testing::preparation(40));

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "isocorr/geodesics/geodesics.h"
+#include "isocorr/mesh/edge_graph.h"
 #include "isocorr/mesh/mesh.h"
 #include "isocorr/util/status.h"
 
@@ -64,13 +65,26 @@ MapEvaluation evaluate_map(const VertexPairs& pairs, const GeodesicRows& source_
                            double source_diameter, const GeodesicRows& target_rows,
                            double target_diameter, const GroundTruth* gt);
 
+// What a caller already holds of one mesh's edge paths, so that evaluate_map_on_meshes need
+// not compute it again (a prepared shape's graph and sample rows). Each member is optional
+// (null: computed). `graph`: EdgeGraph::build of that very mesh. `rows`: row k is the edge-path
+// row (Dijkstra, geodesics.h) of that side's k-th pair vertex on that mesh, raw.
+struct EdgePathsAtHand {
+  const EdgeGraph* graph = nullptr;
+  const GeodesicRows* rows = nullptr;
+};
+
 // Evaluates a map between two meshes from scratch: computes each mesh's reference diameter
-// and the rows of the matched vertices (Dijkstra, over `threads` threads). Fails with
-// kInvalidArgument for ids out of range or lists of different lengths.
-// O((100 + n) (V + E) log V) per mesh.
+// and the rows of the matched vertices (Dijkstra, over `threads` threads), except what a side's
+// EdgePathsAtHand holds (the same numbers either way: the diameter is always the evaluation's
+// own, from kReferenceSamples farthest points). Fails with kInvalidArgument for ids out of range,
+// lists of different lengths, or a graph or rows at hand that do not fit (vertex counts, row
+// count, a row's source not its pair's vertex).
+// O((100 + n) (V + E) log V) per mesh, less the rows and graph at hand.
 Result<MapEvaluation> evaluate_map_on_meshes(const TriangleMesh& source, const TriangleMesh& target,
                                              const VertexPairs& pairs, const GroundTruth* gt,
-                                             unsigned threads = 0);
+                                             unsigned threads = 0, const EdgePathsAtHand& source_at_hand = {},
+                                             const EdgePathsAtHand& target_at_hand = {});
 
 // The floor of a sparse map onto given target samples: the one-to-one assignment of the source
 // samples to the target samples (rows of target_sample_rows, raw) minimising the summed
