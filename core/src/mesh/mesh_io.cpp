@@ -194,7 +194,39 @@ std::string lower(std::string_view s) {
   return out;
 }
 
-template <typename Soup>  // SoupImporter or PolygonSoup: positions, faces, first_non_triangle
+// The face-side checks of soup_to_mesh, and their message for face f's corner id.
+Error bad_face_id(std::string_view name, std::size_t f, long long id, std::size_t n) {
+  return invalid_argument(std::string(name) + ": face " + std::to_string(f) + " refers to vertex " + std::to_string(id) +
+                          ", but the mesh has " + std::to_string(n) + " vertices");
+}
+
+// A binary PLY's soup: its faces are the mesh's triangles already (ply_binary.h), checked in
+// place and moved, not copied (a 200K-vertex scan's 4.8 MB of fresh pages fewer). The same
+// checks, in the same order and with the same messages, as for any other soup below.
+Result<TriangleMesh> soup_to_mesh(PolygonSoup& soup, std::string_view name) {
+  const std::string where(name);
+  if (soup.positions.empty()) return invalid_argument(where + ": no vertices");
+  if (soup.faces.empty()) return invalid_argument(where + ": no faces (a point cloud cannot be matched)");
+  if (soup.first_non_triangle) {
+    const auto [f, size] = *soup.first_non_triangle;
+    return invalid_argument(where + ": face " + std::to_string(f) + " has " + std::to_string(size) +
+                            " vertices; only triangle meshes are supported");
+  }
+  const std::size_t n = soup.positions.size();
+  for (std::size_t f = 0; f < soup.faces.size(); ++f) {
+    for (const std::uint32_t id : soup.faces[f]) {
+      // As the file's signed 32-bit id (a negative one is at least 2^31 here).
+      if (id >= n) return bad_face_id(name, f, static_cast<std::int32_t>(id), n);
+    }
+  }
+  TriangleMesh mesh;
+  mesh.positions = std::move(soup.positions);
+  mesh.triangles = std::move(soup.faces);
+  if (Status s = check_mesh(mesh, name); !s) return s.error();
+  return mesh;
+}
+
+template <typename Soup>  // SoupImporter: positions, faces, first_non_triangle
 Result<TriangleMesh> soup_to_mesh(Soup& soup, std::string_view name) {
   const std::string where(name);
   if (soup.positions.empty()) return invalid_argument(where + ": no vertices");
@@ -213,11 +245,7 @@ Result<TriangleMesh> soup_to_mesh(Soup& soup, std::string_view name) {
     Triangle t{};
     for (int c = 0; c < 3; ++c) {
       const long long id = face[static_cast<std::size_t>(c)];
-      if (id < 0 || id >= n) {
-        return invalid_argument(where + ": face " + std::to_string(f) + " refers to vertex " +
-                                std::to_string(id) + ", but the mesh has " + std::to_string(n) +
-                                " vertices");
-      }
+      if (id < 0 || id >= n) return bad_face_id(name, f, id, static_cast<std::size_t>(n));
       t[static_cast<std::size_t>(c)] = static_cast<std::uint32_t>(id);
     }
     mesh.triangles.push_back(t);

@@ -173,9 +173,9 @@ std::optional<Result<PolygonSoup>> read_binary_ply(std::string_view bytes, std::
       return truncated("face " + std::to_string(f));
     }
     if (count == 3) {
-      for (std::size_t c = 0; c < 3; ++c) soup.faces[f][c] = load<std::int32_t>(p + c * 4);
+      for (std::size_t c = 0; c < 3; ++c) soup.faces[f][c] = load<std::uint32_t>(p + c * 4);
     } else {
-      soup.faces[f] = {-1, -1, -1};
+      soup.faces[f] = {~0u, ~0u, ~0u};
       if (!soup.first_non_triangle) soup.first_non_triangle.emplace(f, static_cast<std::size_t>(count));
     }
     p += static_cast<std::size_t>(count) * l.id_size + l.face_after;

@@ -50,13 +50,29 @@ TEST(PlyBinary, ReadsTheScannerLayoutWithExtraProperties) {
   ASSERT_EQ(s.positions.size(), 4u);
   EXPECT_EQ(s.positions[3], (Vec3{1, 1, 0.5}));
   ASSERT_EQ(s.faces.size(), 2u);
-  EXPECT_EQ(s.faces[1], (std::array<int, 3>{1, 3, 2}));
+  EXPECT_EQ(s.faces[1], (Triangle{1, 3, 2}));
   EXPECT_FALSE(s.first_non_triangle);
   // And through read_mesh_from_memory, the same mesh.
   auto mesh = read_mesh_from_memory(bytes, MeshFormat::kPly, "scan.ply");
   ASSERT_TRUE(mesh) << mesh.error().message;
   EXPECT_EQ(mesh->n_faces(), 2u);
   EXPECT_EQ(mesh->triangles[1], (Triangle{1, 3, 2}));
+}
+
+TEST(PlyBinary, AFaceOffTheMeshIsNamedWithTheIdTheFileHolds) {
+  // The second face's last id replaced: a negative id is reported as the file's signed number,
+  // one past the vertices as itself, both naming the face.
+  const std::string good = scanner_ply();
+  const std::size_t last_id = good.size() - 1 - 4;  // before the second face's flags byte
+  for (const std::int32_t id : {-1, 4}) {
+    std::string bytes = good;
+    std::memcpy(bytes.data() + last_id, &id, sizeof id);
+    auto mesh = read_mesh_from_memory(bytes, MeshFormat::kPly, "scan.ply");
+    ASSERT_FALSE(mesh);
+    EXPECT_NE(mesh.error().message.find("face 1 refers to vertex " + std::to_string(id) + ", but the mesh has 4"),
+              std::string::npos)
+        << mesh.error().message;
+  }
 }
 
 TEST(PlyBinary, TruncatedBodyIsAnErrorNamingTheFile) {

@@ -11,6 +11,7 @@
 #include <utility>
 #include <vector>
 
+#include "isocorr/mesh/mesh.h"
 #include "isocorr/util/status.h"
 #include "isocorr/util/vec3.h"
 
@@ -19,7 +20,10 @@ namespace isocorr {
 // What a polygon file held, before the triangle checks (mesh_io.cpp makes the mesh of it).
 struct PolygonSoup {
   std::vector<Vec3> positions;              // file order
-  std::vector<std::array<int, 3>> faces;    // file order; {-1, -1, -1} for a face that is no triangle
+  // File order, each id's 32 bits as the file holds them (a negative id is 2^32 plus it, so at
+  // least 2^31); {~0u, ~0u, ~0u} for a face that is no triangle. The mesh's own triangles type,
+  // so that a valid soup's faces become the mesh's without a copy.
+  std::vector<Triangle> faces;
   std::optional<std::pair<std::size_t, std::size_t>> first_non_triangle;  // (face, its size)
 };
 
