@@ -172,7 +172,7 @@ int run_match(MatchArgs& a) {
   }
   if (Status s = apply_match_flags(a); !s) return report_error(s.error());
   if (Status s = validate_options(a.options); !s) return report_error(s.error());
-  if (!a.landmarks) reserve_huge_page_heap(kMatchHugePageHeapBytes);
+  reserve_huge_page_heap(kMatchHugePageHeapBytes);
   auto meshes = load_pair(a.source, a.target);
   if (!meshes) return report_error(meshes.error());
 
