@@ -85,6 +85,7 @@ v1::JobResult to_proto(const MatchResult& r) {
   out.set_adaptive_moves(r.adaptive_moves);
   out.set_candidate_rounds(r.candidate_rounds);
   out.set_candidate_moves(r.candidate_moves);
+  out.set_coarse_target_vertices(static_cast<std::uint32_t>(r.coarse_target_vertices));
   out.set_distance_scale(r.distance_scale);
   out.set_distance_scale_ratio(r.distance_scale_ratio);
   out.set_geodesics(r.geodesics);
@@ -173,6 +174,7 @@ MatchResult from_proto(const v1::JobResult& r) {
   out.adaptive_moves = r.adaptive_moves();
   out.candidate_rounds = r.candidate_rounds();
   out.candidate_moves = r.candidate_moves();
+  out.coarse_target_vertices = r.coarse_target_vertices();
   if (!r.distance_scale().empty()) out.distance_scale = r.distance_scale();
   out.distance_scale_ratio = r.distance_scale_ratio() > 0 ? r.distance_scale_ratio() : 1.0;
   out.geodesics = r.geodesics();

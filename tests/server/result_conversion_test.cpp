@@ -57,6 +57,7 @@ MatchResult every_field_set() {
   r.adaptive_moves = 200;
   r.candidate_rounds = 3;
   r.candidate_moves = 40;
+  r.coarse_target_vertices = 13226;
   r.distance_scale = "area";
   r.distance_scale_ratio = 1.04;
   r.geodesics = "hybrid";

@@ -393,6 +393,7 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, s
   const TriangleMesh& stage_mesh = copy ? copy->mesh : target.mesh;
   const EdgeGraph& stage_graph = copy ? copy->graph : target.graph;
   const double stage_diameter = copy ? match_diameter * copy->scale : match_diameter;
+  result.coarse_target_vertices = copy ? copy->mesh.n_vertices() : 0;
   std::vector<std::uint32_t> candidates;
   if (options_.candidate_factor > 0) {
     auto clusters = cluster_vertices(stage_mesh, std::size_t{options_.candidate_factor} * n);

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <set>
 
+#include "isocorr/evaluation/result_json.h"
 #include "isocorr/matching/correspondence.h"
 #include "isocorr/matching/matcher.h"
 #include "isocorr/mesh/procedural_shapes.h"
@@ -89,6 +90,11 @@ TEST(CoarseTarget, ADenseRemeshedTargetIsMatchedOnItsCopyAsWellAsOnItself) {
   EXPECT_EQ(on_target->coarse_target(), nullptr);
   auto r_fine = on_target->run();
   ASSERT_TRUE(r_fine) << r_fine.error().message;
+  // The result says where the stages ran: the copy's vertex count, or 0 on the target itself.
+  EXPECT_EQ(r->coarse_target_vertices, copy->mesh.n_vertices());
+  EXPECT_EQ(r_fine->coarse_target_vertices, 0u);
+  EXPECT_EQ(to_json(*r)["adaptive_sampling"]["coarse_target"]["used"], true);
+  EXPECT_EQ(to_json(*r_fine)["adaptive_sampling"]["coarse_target"]["vertices"], 0);
 
   const MapEvaluation ev = evaluate(pair, *r), ev_fine = evaluate(pair, *r_fine);
   EXPECT_LT(ev.D_grd, 0.03);

@@ -124,6 +124,9 @@ struct MatchResult {
   bool adaptive = false;
   std::uint32_t adaptive_sweeps = 0, adaptive_moves = 0;
   std::uint32_t candidate_rounds = 0, candidate_moves = 0;  // candidate_refinement.h, before it
+  // Vertices of the copy of the target that re-assignment and adaptive sampling ran on
+  // (coarse_target.h: a target much denser than the source); 0: they ran on the target itself.
+  std::size_t coarse_target_vertices = 0;
   // The distance scale used (distance_scale.h): "area" or "diameter" (asked, or fallen back to
   // with a warning), and the factor target distances were divided by (1 under "diameter").
   std::string distance_scale = "diameter";
