@@ -8,6 +8,7 @@
 #include <set>
 
 #include "isocorr/ga/correspondence_problem.h"
+#include "isocorr/mesh/procedural_shapes.h"
 #include "isocorr/sampling/shape_preparation.h"
 #include "test_pairs.h"
 
@@ -109,6 +110,40 @@ TEST(BijectionSelection, TheChoiceDoesNotDependOnTheThreadCount) {
   EXPECT_EQ(a.chosen, b.chosen);
   EXPECT_EQ(a.maps, b.maps);
   EXPECT_EQ(a.finalists, b.finalists);
+}
+
+TEST(BijectionSelection, FinalistsLeftOverAfterWholeRoundsAreScreenedAsOnOneThread) {
+  // Three finalists screened (any distinct maps within 10x of the best score): on two threads
+  // the third runs after the first two on both threads, on three each on its own; the scores
+  // and screened maps are the one-thread run's.
+  // A torus onto itself turned: its turns and flips keep every distance, so phi's alternatives
+  // lead to many distinct maps that keep orientation.
+  static const Fixture f = [] {
+    const TriangleMesh t = torus(2.0, 0.7, 40, 16);
+    Fixture x{*prepare_shape(t, 40), *prepare_shape(permute_vertices(t, 3).mesh, 40), {}};
+    x.phi = *find_initial_bijection(x.source.samples, x.target.samples, {}, 5, nullptr, nullptr);
+    return x;
+  }();
+  SelectionOptions options;
+  options.screening_sweeps = 2;
+  options.finalist_ratio = 10;
+  std::vector<BijectionChoice> runs;
+  for (unsigned threads : {1u, 2u, 3u}) {
+    MatchContext context;
+    context.threads = threads;
+    runs.push_back(choose_bijection({.source = f.source.samples, .target = f.target.samples, .candidates = f.phi.alternatives,
+                                     .source_shape = &f.source, .target_shape = &f.target},
+                                    options, {}, context));
+  }
+  ASSERT_EQ(runs[0].finalists.size(), 3u);
+  for (std::size_t t = 1; t < runs.size(); ++t) {
+    EXPECT_EQ(runs[t].chosen, runs[0].chosen);
+    EXPECT_EQ(runs[t].finalist_targets, runs[0].finalist_targets);
+    for (std::size_t k : runs[0].finalists) {
+      EXPECT_EQ(runs[t].scores[k].screened_d_iso, runs[0].scores[k].screened_d_iso);
+      EXPECT_EQ(runs[t].scores[k].screened_area_mismatch, runs[0].scores[k].screened_area_mismatch);
+    }
+  }
 }
 
 }  // namespace
