@@ -23,7 +23,7 @@ void reserve_huge_page_heap(std::size_t bytes);
 
 // The reserve every match takes, landmarks too (docs/algorithm.md, Speed: the peaks of the
 // benchmark pairs do not grow with it; since a large mesh's landmarks report it without its edge
-// graph, theirs fall with it, the 200K scan's 77 -> 64 MiB, and the scan's landmarks take 0.05 s
+// graph, theirs fall with it, the 200K scan's 75 -> 62 MiB, and the scan's landmarks take 0.05 s
 // less, its file's read and copy faulting in 2 MiB pages).
 inline constexpr std::size_t kMatchHugePageHeapBytes = std::size_t{30} << 20;
 
