@@ -137,6 +137,7 @@ Result<JobOutcome> execute_job(JobRecord& record, const JobResources& resources)
     // prepared shape (under its own sample count) and its preparation obeys the job's cancel.
     MatcherSetup setup;
     setup.cancel = &record.cancel;
+    setup.max_bytes = resources.max_job_bytes;  // a part costs more than its vertex counts said
     setup.prepare = [&](const PreparedShape& shape, const MatchOptions& with,
                         const CancelToken* cancel) -> Result<std::shared_ptr<const PreparedShape>> {
       // Keyed by the preparation asked for (`with`): a part's landmarks ask for a full match's.

@@ -11,6 +11,7 @@
 #include "isocorr/jobs/sqlite_job_store.h"
 #include "isocorr/jobs/mesh_store.h"
 #include "isocorr/jobs/shape_cache.h"
+#include "isocorr/matching/correspondence.h"
 #include "isocorr/matching/partiality.h"
 #include "test_pairs.h"
 
@@ -233,6 +234,36 @@ TEST(JobManager, APartsLandmarksJobSharesTheFullMatchsPreparation) {
     ASSERT_LT(m.sample, full->result->matches.size());
     EXPECT_EQ(m.target_vertex, full->result->matches[m.sample].target_vertex);
   }
+}
+
+// A limit checked on the vertex counts at submission prices a part's landmarks as landmarks; the
+// job that turns out to hold a part is checked again by the matcher, fails with the sizes in its
+// message, and the next job runs.
+TEST(JobManager, APartsLandmarksJobAboveTheMemoryLimitFailsAndTheNextJobRuns) {
+  Fixture f;
+  JobSpec marks = creature_spec(0.3);
+  const auto cut = isocorr::testing::cut_mesh(make_creature({.subdivisions = 4}), 1, 0.8);
+  const TriangleMesh whole = make_creature({.subdivisions = 4, .pose = 0.3});
+  marks.source.inline_bytes = mesh_to_off_text(cut.part);
+  marks.target.inline_bytes = mesh_to_off_text(whole);
+  marks.options.samples = 30;
+  marks.options.landmarks_only = true;
+  marks.options.adaptive = false;
+  JobManagerOptions o = Fixture::options(true);
+  o.max_job_bytes = estimate_match_bytes(cut.part.n_vertices(), whole.n_vertices(), marks.options);
+  ASSERT_LT(o.max_job_bytes, estimate_part_match_bytes(cut.part.n_vertices(), whole.n_vertices(),
+                                                       marks.options.samples, marks.options));
+  JobManager jobs(f.meshes, f.cache, *f.store, o);
+  auto job = jobs.submit(marks);
+  ASSERT_TRUE(job) << job.error().message;
+  for (int i = 0; i < 6000 && !is_finished(jobs.get(job->id)->state); ++i) std::this_thread::sleep_for(10ms);
+  const auto failed = jobs.get(job->id);
+  ASSERT_EQ(failed->state, JobState::kFailed);
+  ASSERT_TRUE(failed->error);
+  EXPECT_EQ(failed->error->code, ErrorCode::kResourceExhausted);
+  EXPECT_NE(failed->error->message.find("landmarks of a part"), std::string::npos) << failed->error->message;
+  const auto next = run_to_end(jobs, creature_spec(0.3));
+  ASSERT_TRUE(next && next->result);
 }
 
 }  // namespace

@@ -32,15 +32,25 @@ Result<MatchResult> match_prepared(const PreparedShape& source, const PreparedSh
   return matcher->run(progress, cancel, final_target_rows);
 }
 
-std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target_vertices,
-                                 const MatchOptions& options) {
-  const std::size_t n = options.samples;
+namespace {
+
+// What preparing a mesh with n samples holds per vertex (shape_preparation.h).
+std::size_t preparation_bytes_per_vertex(std::size_t n, const MatchOptions& options) {
   const std::size_t rows = std::max(n, kReferenceSamples);
   std::size_t per_vertex = 800 + 4 * rows + 4 * n;  // structures, sampling rows, kept rows
   if (options.geodesics != GeodesicMethod::kDijkstra && !options.landmarks_only) {
     per_vertex += 1000;  // the heat method's two Cholesky factors
     if (options.geodesics == GeodesicMethod::kHybrid) per_vertex += 4 * n;  // its rows at the samples
   }
+  return per_vertex;
+}
+
+}  // namespace
+
+std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target_vertices,
+                                 const MatchOptions& options) {
+  const std::size_t n = options.samples;
+  const std::size_t per_vertex = preparation_bytes_per_vertex(n, options);
   // The re-assignment onto candidates keeps the moved matches' previous target rows (up to N).
   const std::size_t candidates = options.adaptive && options.candidate_factor > 0 && !options.landmarks_only
                                      ? target_vertices * 4 * n
@@ -49,6 +59,19 @@ std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target
   const std::size_t ga = options.landmarks_only ? 0 : 8 * population * n;
   const std::size_t matrices = 4 * 4 * n * n;  // two sample matrices and the GA's problem copies
   return (source_vertices + target_vertices) * per_vertex + candidates + ga + matrices + (std::size_t{24} << 20);
+}
+
+std::size_t estimate_part_match_bytes(std::size_t part_vertices, std::size_t whole_vertices,
+                                      std::size_t whole_samples, const MatchOptions& options) {
+  MatchOptions full = options;
+  full.landmarks_only = false;
+  full.adaptive = true;
+  std::size_t bytes = estimate_match_bytes(part_vertices, whole_vertices, full) +
+                      whole_vertices * preparation_bytes_per_vertex(std::max(whole_samples, options.samples), full);
+  if (options.landmarks_only) {
+    bytes += (part_vertices + whole_vertices) * preparation_bytes_per_vertex(options.samples, options);
+  }
+  return bytes;
 }
 
 GeodesicMethod preparation_method(const MatchOptions& options) {

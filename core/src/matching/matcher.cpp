@@ -102,6 +102,22 @@ Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape
   if (Status s = validate_options(options); !s) return s.error();
   auto matcher = create_one(source, target, options, setup, false, nullptr);
   if (!matcher) return matcher.error();
+  if (const Partiality& part = matcher->caller_partiality_; part.part != PartSide::kNone && setup.max_bytes > 0) {
+    const bool source_is_part = part.part == PartSide::kSource;
+    const std::size_t part_vertices = (source_is_part ? source : target).full_mesh().n_vertices();
+    const std::size_t whole_vertices = (source_is_part ? target : source).full_mesh().n_vertices();
+    const std::size_t m = whole_samples_at_part_spacing(part, options.samples);
+    const std::size_t bytes = estimate_part_match_bytes(part_vertices, whole_vertices, m, options);
+    if (bytes > setup.max_bytes) {
+      return Error{ErrorCode::kResourceExhausted,
+                   std::string(options.landmarks_only ? "the landmarks of a part come from a full match, which" : "the part's match") +
+                       " would need about " + std::to_string(bytes >> 20) + " MiB (a part of " +
+                       std::to_string(part_vertices) + " vertices onto a whole of " + std::to_string(whole_vertices) +
+                       ", " + std::to_string(options.samples) + " samples, the whole sampled again with " +
+                       std::to_string(m) + "), above the per-job limit of " + std::to_string(setup.max_bytes >> 20) +
+                       " MiB; use fewer samples or smaller meshes"};
+    }
+  }
   if (options.landmarks_only && matcher->caller_partiality_.part != PartSide::kNone) {
     // phi alone is wrong on most parts (docs/algorithm.md, Landmarks): the full match runs, as
     // a full match would, on the shapes prepared as it prepares them (landmarks have edge-path

@@ -377,6 +377,12 @@ TEST(Correspondence, MemoryEstimateCoversWhatPreparationHoldsAndGrowsWithTheJob)
   MatchOptions landmarks = options;
   landmarks.landmarks_only = true;
   EXPECT_LT(estimate_match_bytes(mesh.n_vertices(), mesh.n_vertices(), landmarks), estimate);
+  // A part onto its whole: more than the pair as counted, more with a finer second whole, and
+  // its landmarks (a full match, with the landmark preparations still held) more still.
+  const std::size_t part = estimate_part_match_bytes(mesh.n_vertices(), mesh.n_vertices(), options.samples, options);
+  EXPECT_GT(part, estimate);
+  EXPECT_GT(estimate_part_match_bytes(mesh.n_vertices(), mesh.n_vertices(), 4 * options.samples, options), part);
+  EXPECT_GT(estimate_part_match_bytes(mesh.n_vertices(), mesh.n_vertices(), options.samples, landmarks), part);
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include "isocorr/evaluation/evaluation.h"
 #include "isocorr/matching/correspondence.h"
 #include "isocorr/matching/matcher.h"
+#include "isocorr/matching/partiality.h"
 #include "isocorr/mesh/procedural_shapes.h"
 #include "test_pairs.h"
 
@@ -196,6 +197,62 @@ TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
   auto e = evaluate_map_on_meshes(p.part, p.whole, pairs_of(*landmarks), &p.part_to_whole);
   ASSERT_TRUE(e) << e.error().message;
   EXPECT_EQ(e->frac_err_above_0_1, 0.0) << "D_grd " << e->D_grd;
+}
+
+TEST(PartialMatching, APartsMatchAboveTheMemoryLimitIsRefusedBeforeItIsPrepared) {
+  // A limit checked on vertex counts alone prices a part's landmarks as landmarks; they come from
+  // a full match of two runs (and a part's full match runs twice). The matcher, which finds the
+  // part, checks its own estimate: above the limit kResourceExhausted with the sizes, and no
+  // shape is prepared again; at the limit the match runs. A complete pair is not checked here.
+  const PartAndWhole p = part_and_whole();
+  MatchOptions marks = options();
+  marks.landmarks_only = true;
+  marks.adaptive = false;
+  auto pair = prepare_pair(p.part, p.whole, marks);
+  ASSERT_TRUE(pair) << pair.error().message;
+  const std::size_t vertex_counts_say = estimate_match_bytes(p.part.n_vertices(), p.whole.n_vertices(), marks);
+  const std::size_t m = whole_samples_at_part_spacing(
+      detect_partiality(surface_openness(pair->first.mesh, pair->first.graph),
+                        surface_openness(pair->second.mesh, pair->second.graph), PartialMode::kAuto),
+      marks.samples);
+  const std::size_t part_needs = estimate_part_match_bytes(p.part.n_vertices(), p.whole.n_vertices(), m, marks);
+  ASSERT_GT(part_needs, vertex_counts_say);
+  std::atomic<int> prepared{0};
+  MatcherSetup setup;
+  setup.prepare = [&](const PreparedShape& shape, const MatchOptions& with,
+                      const CancelToken*) -> Result<std::shared_ptr<const PreparedShape>> {
+    ++prepared;
+    auto again = prepare_for_match(shape.full_mesh(), with, nullptr);
+    if (!again) return again.error();
+    return std::make_shared<const PreparedShape>(std::move(*again));
+  };
+  setup.max_bytes = vertex_counts_say;
+  auto refused = Matcher::create(pair->first, pair->second, marks, setup);
+  ASSERT_FALSE(refused);
+  EXPECT_EQ(refused.error().code, ErrorCode::kResourceExhausted);
+  EXPECT_NE(refused.error().message.find("landmarks of a part"), std::string::npos) << refused.error().message;
+  EXPECT_NE(refused.error().message.find(std::to_string(p.whole.n_vertices())), std::string::npos);
+  EXPECT_EQ(prepared.load(), 0);
+  setup.max_bytes = part_needs;
+  auto allowed = Matcher::create(pair->first, pair->second, marks, setup);
+  ASSERT_TRUE(allowed) << allowed.error().message;
+  auto landmarks = allowed->run();
+  ASSERT_TRUE(landmarks) << landmarks.error().message;
+  EXPECT_EQ(landmarks->partial.part, "source");
+
+  // The full match of the part is checked alike; a complete pair under the same tight limit is not.
+  auto full_pair = prepare_pair(p.part, p.whole, options());
+  ASSERT_TRUE(full_pair) << full_pair.error().message;
+  MatcherSetup tight;
+  tight.max_bytes = estimate_match_bytes(p.part.n_vertices(), p.whole.n_vertices(), options());
+  auto full_refused = Matcher::create(full_pair->first, full_pair->second, options(), tight);
+  ASSERT_FALSE(full_refused);
+  EXPECT_EQ(full_refused.error().code, ErrorCode::kResourceExhausted);
+  EXPECT_NE(full_refused.error().message.find("the part's match"), std::string::npos) << full_refused.error().message;
+  auto whole_pair = prepare_pair(p.whole, p.whole, options());
+  ASSERT_TRUE(whole_pair) << whole_pair.error().message;
+  tight.max_bytes = 1;
+  EXPECT_TRUE(Matcher::create(whole_pair->first, whole_pair->second, options(), tight));
 }
 
 TEST(PartialMatching, ALargePartsLandmarksComeFromTheFullMatchAtFullResolution) {

@@ -29,6 +29,15 @@ namespace isocorr {
 std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target_vertices,
                                  const MatchOptions& options);
 
+// The same for a part onto its whole, as the matcher runs it once it has found the part
+// (matcher.h): the pair's full match (landmarks of a part come from one), plus the whole prepared
+// once more with `whole_samples` samples (its second run, at the part's spacing: up to
+// kMaxWholeSamples N, partiality.h), plus, for landmarks, the landmark preparations held while
+// the full match runs. An upper bound rather than a fit: measured peaks are 0.6-0.8 of it
+// (docs/algorithm.md, Memory estimate). O(1).
+std::size_t estimate_part_match_bytes(std::size_t part_vertices, std::size_t whole_vertices,
+                                      std::size_t whole_samples, const MatchOptions& options);
+
 // GA (and, when options.adaptive, adaptive sampling) on two prepared shapes. `final_target_rows`
 // (optional) receives the geodesic rows of the final target vertices, in match order, for an
 // evaluation without further Dijkstra runs. Fails with kInvalidArgument (bad options, sample

@@ -58,6 +58,11 @@ using ShapePreparer = std::function<Result<std::shared_ptr<const PreparedShape>>
 struct MatcherSetup {
   const CancelToken* cancel = nullptr;  // stops a re-preparation (kCancelled / kDeadlineExceeded)
   ShapePreparer prepare;                // empty: prepare_for_match
+  // A part's match (two runs; for landmarks, a full match) estimated above this many bytes
+  // (estimate_part_match_bytes) is refused by create with kResourceExhausted, before anything
+  // more is prepared: a limit checked on the pair's vertex counts alone cannot know the pair
+  // holds a part. 0: no limit.
+  std::size_t max_bytes = 0;
 };
 
 // How far Matcher::complete takes a map.
@@ -89,6 +94,7 @@ class Matcher {
   // copy of it at the source's density is made here for re-assignment and adaptive sampling,
   // O(V + F) plus N edge-path runs on the copy, its time counted in the result's total.
   // Sample sets: options.adaptive must be off (adaptive sampling needs meshes).
+  // A part whose match is estimated above setup.max_bytes: kResourceExhausted, naming the sizes.
   static Result<Matcher> create(const PreparedShape& source, const PreparedShape& target, MatchOptions options,
                                 const MatcherSetup& setup = {});
   static Result<Matcher> create(const SampleSet& source, const SampleSet& target, MatchOptions options);
