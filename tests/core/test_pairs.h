@@ -12,6 +12,14 @@
 
 namespace isocorr::testing {
 
+// The smallest closed mesh: four vertices, four outward-facing triangles.
+inline TriangleMesh tetrahedron() {
+  TriangleMesh m;
+  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
+  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
+  return m;
+}
+
 // What prepare_pair takes: `samples` samples per shape, distances by `method` (edge paths unless
 // a test says otherwise), the whole method rather than landmarks.
 inline MatchOptions preparation(std::size_t samples, GeodesicMethod method = GeodesicMethod::kDijkstra) {

@@ -7,18 +7,9 @@
 #include <string>
 #include <vector>
 
+#include "isocorr/util/disjoint_sets.h"
+
 namespace isocorr {
-namespace {
-
-std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t v) {
-  while (parent[v] != v) {
-    parent[v] = parent[parent[v]];
-    v = parent[v];
-  }
-  return v;
-}
-
-}  // namespace
 
 MeshTopology mesh_topology(const TriangleMesh& mesh) {
   const std::size_t n = mesh.n_vertices();
@@ -41,8 +32,7 @@ MeshTopology mesh_topology(const TriangleMesh& mesh) {
     }
   }
   std::vector<std::uint8_t> referenced(n, 0);
-  std::vector<std::uint32_t> parent(n);
-  std::iota(parent.begin(), parent.end(), 0u);
+  DisjointSets groups(n);
   for (std::uint32_t a = 0; a < n; ++a) {
     const auto first = higher.begin() + start[a], last = higher.begin() + start[a + 1];
     if (first == last) continue;
@@ -55,14 +45,13 @@ MeshTopology mesh_topology(const TriangleMesh& mesh) {
       if (faces == 1) ++out.boundary_edges;
       if (faces >= 3) ++out.nonmanifold_edges;
       referenced[*i] = 1;
-      const std::uint32_t ra = find_root(parent, a), rb = find_root(parent, *i);
-      if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+      groups.join(a, *i);
       i = j;
     }
   }
   std::vector<std::uint32_t> size(n, 0);
   for (std::uint32_t v = 0; v < n; ++v) {
-    ++size[find_root(parent, v)];
+    ++size[groups.root(v)];
     out.unreferenced_vertices += referenced[v] ? 0 : 1;
   }
   for (std::uint32_t v = 0; v < n; ++v) {

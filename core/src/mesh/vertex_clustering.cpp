@@ -7,16 +7,10 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "isocorr/util/disjoint_sets.h"
+
 namespace isocorr {
 namespace {
-
-std::uint32_t find_root(std::vector<std::uint32_t>& parent, std::uint32_t v) {
-  while (parent[v] != v) {
-    parent[v] = parent[parent[v]];
-    v = parent[v];
-  }
-  return v;
-}
 
 double triangle_area(const TriangleMesh& m, const Triangle& t) {
   const Vec3 &a = m.positions[t[0]], &b = m.positions[t[1]], &c = m.positions[t[2]];
@@ -60,14 +54,12 @@ Result<ClusteredMesh> cluster_vertices(const TriangleMesh& mesh, std::size_t tar
     cube[v] = key;
   }
   // Groups: vertices of one cube joined by an edge inside it.
-  std::vector<std::uint32_t> parent(nv);
-  std::iota(parent.begin(), parent.end(), 0u);
+  DisjointSets groups(nv);
   for (const Triangle& t : mesh.triangles) {
     for (int e = 0; e < 3; ++e) {
       const std::uint32_t a = t[e], b = t[(e + 1) % 3];
       if (cube[a] != cube[b]) continue;
-      const std::uint32_t ra = find_root(parent, a), rb = find_root(parent, b);
-      if (ra != rb) parent[std::max(ra, rb)] = std::min(ra, rb);
+      groups.join(a, b);
     }
   }
   // Only vertices in some triangle form groups.
@@ -79,7 +71,7 @@ Result<ClusteredMesh> cluster_vertices(const TriangleMesh& mesh, std::size_t tar
   std::vector<std::uint32_t> members;
   for (std::uint32_t v = 0; v < nv; ++v) {
     if (!used[v]) continue;
-    const std::uint32_t r = find_root(parent, v);
+    const std::uint32_t r = groups.root(v);
     if (root_group[r] == ~0u) {
       root_group[r] = static_cast<std::uint32_t>(centroid.size());
       centroid.push_back({0, 0, 0});

@@ -9,16 +9,12 @@
 
 #include "isocorr/mesh/edge_graph.h"
 #include "isocorr/mesh/procedural_shapes.h"
+#include "test_pairs.h"
 
 namespace isocorr {
 namespace {
 
-TriangleMesh tetrahedron() {
-  TriangleMesh m;
-  m.positions = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}, {0, 0, 1}};
-  m.triangles = {{0, 2, 1}, {0, 1, 3}, {0, 3, 2}, {1, 2, 3}};
-  return m;
-}
+using testing::tetrahedron;
 
 // A tetrahedron, a lone triangle away from it, an unreferenced vertex between them, and a flat
 // (zero-area) face hung on the triangle: four components, holes, a degenerate face.
