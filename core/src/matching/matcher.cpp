@@ -102,22 +102,6 @@ Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape
   if (Status s = validate_options(options); !s) return s.error();
   auto matcher = create_one(source, target, options, setup, false, nullptr);
   if (!matcher) return matcher.error();
-  if (const Partiality& part = matcher->caller_partiality_; part.part != PartSide::kNone && setup.max_bytes > 0) {
-    const bool source_is_part = part.part == PartSide::kSource;
-    const std::size_t part_vertices = (source_is_part ? source : target).full_mesh().n_vertices();
-    const std::size_t whole_vertices = (source_is_part ? target : source).full_mesh().n_vertices();
-    const std::size_t m = whole_samples_at_part_spacing(part, options.samples);
-    const std::size_t bytes = estimate_part_match_bytes(part_vertices, whole_vertices, m, options);
-    if (bytes > setup.max_bytes) {
-      return Error{ErrorCode::kResourceExhausted,
-                   std::string(options.landmarks_only ? "the landmarks of a part come from a full match, which" : "the part's match") +
-                       " would need about " + std::to_string(bytes >> 20) + " MiB (a part of " +
-                       std::to_string(part_vertices) + " vertices onto a whole of " + std::to_string(whole_vertices) +
-                       ", " + std::to_string(options.samples) + " samples, the whole sampled again with " +
-                       std::to_string(m) + "), above the per-job limit of " + std::to_string(setup.max_bytes >> 20) +
-                       " MiB; use fewer samples or smaller meshes"};
-    }
-  }
   if (options.landmarks_only && matcher->caller_partiality_.part != PartSide::kNone) {
     // phi alone is wrong on most parts (docs/algorithm.md, Landmarks): the full match runs, as
     // a full match would, on the shapes prepared as it prepares them (landmarks have edge-path
@@ -185,6 +169,23 @@ Result<Matcher> Matcher::create_one(const PreparedShape& source, const PreparedS
   const std::size_t n = space->source().size();
   const std::size_t m = variant ? whole_samples_at_part_spacing(space->partiality(), n)
                                 : whole_samples_for(space->partiality(), n);
+  if (!variant && setup.max_bytes > 0 && space->partiality().part == PartSide::kSource && space->target_shape()) {
+    // The part is known now, before its whole is prepared again: its match's own estimate.
+    const std::size_t part_vertices = space->source_shape()->full_mesh().n_vertices();
+    const std::size_t whole_vertices = space->target_shape()->full_mesh().n_vertices();
+    const std::size_t second = whole_samples_at_part_spacing(space->partiality(), n);
+    const std::size_t bytes = estimate_part_match_bytes(part_vertices, whole_vertices, second, options);
+    if (bytes > setup.max_bytes) {
+      return Error{ErrorCode::kResourceExhausted,
+                   std::string(options.landmarks_only ? "the landmarks of a part come from a full match, which"
+                                                      : "the part's match") +
+                       " would need about " + std::to_string(bytes >> 20) + " MiB (a part of " +
+                       std::to_string(part_vertices) + " vertices onto a whole of " + std::to_string(whole_vertices) +
+                       ", " + std::to_string(n) + " samples, the whole sampled again with " + std::to_string(second) +
+                       "), above the per-job limit of " + std::to_string(setup.max_bytes >> 20) +
+                       " MiB; use fewer samples or smaller meshes"};
+    }
+  }
   if (m > n && !options.landmarks_only && space->target_shape()) {
     const auto t = Clock::now();
     MatchOptions resampling = options;

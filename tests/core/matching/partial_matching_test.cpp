@@ -203,7 +203,8 @@ TEST(PartialMatching, APartsMatchAboveTheMemoryLimitIsRefusedBeforeItIsPrepared)
   // A limit checked on vertex counts alone prices a part's landmarks as landmarks; they come from
   // a full match of two runs (and a part's full match runs twice). The matcher, which finds the
   // part, checks its own estimate: above the limit kResourceExhausted with the sizes, and no
-  // shape is prepared again; at the limit the match runs. A complete pair is not checked here.
+  // shape is prepared again (not even a small part's whole for its first run); at the limit the
+  // match runs. A complete pair is not checked here.
   const PartAndWhole p = part_and_whole();
   MatchOptions marks = options();
   marks.landmarks_only = true;
@@ -249,6 +250,17 @@ TEST(PartialMatching, APartsMatchAboveTheMemoryLimitIsRefusedBeforeItIsPrepared)
   ASSERT_FALSE(full_refused);
   EXPECT_EQ(full_refused.error().code, ErrorCode::kResourceExhausted);
   EXPECT_NE(full_refused.error().message.find("the part's match"), std::string::npos) << full_refused.error().message;
+  // A small part's first run prepares its whole again too: refused before that.
+  const auto small = testing::cut_mesh(make_creature({.subdivisions = 4, .pose = 0.0}), 1, 0.45);
+  auto small_pair = prepare_pair(small.part, p.whole, options());
+  ASSERT_TRUE(small_pair) << small_pair.error().message;
+  MatcherSetup counted = setup;
+  counted.max_bytes = estimate_match_bytes(small.part.n_vertices(), p.whole.n_vertices(), options());
+  prepared = 0;
+  auto small_refused = Matcher::create(small_pair->first, small_pair->second, options(), counted);
+  ASSERT_FALSE(small_refused);
+  EXPECT_EQ(small_refused.error().code, ErrorCode::kResourceExhausted);
+  EXPECT_EQ(prepared.load(), 0);
   auto whole_pair = prepare_pair(p.whole, p.whole, options());
   ASSERT_TRUE(whole_pair) << whole_pair.error().message;
   tight.max_bytes = 1;
