@@ -54,11 +54,14 @@ inline ShapePair permuted_creature(unsigned level = 4, double pose = 0.0, std::u
   return p;
 }
 
-// Two poses of the creature (same ids; near-isometric).
-inline ShapePair posed_creatures(unsigned level = 4, double pose_a = 0.0, double pose_b = 1.0) {
+// Two poses of the creature (same ids; near-isometric). A finer `target_level` (0: `level`) remeshes
+// the target: its first vertices are the coarser level's, at the same places, so the ground truth
+// is still the identity on the source's ids.
+inline ShapePair posed_creatures(unsigned level = 4, double pose_a = 0.0, double pose_b = 1.0,
+                                 unsigned target_level = 0) {
   ShapePair p;
   p.source = make_creature({.subdivisions = level, .pose = pose_a});
-  p.target = make_creature({.subdivisions = level, .pose = pose_b});
+  p.target = make_creature({.subdivisions = target_level ? target_level : level, .pose = pose_b});
   p.gt = identity_ground_truth(p.source.n_vertices());
   return p;
 }

@@ -85,10 +85,7 @@ TEST(Correspondence, AdaptiveSamplingRunsInStages) {
 TEST(Correspondence, RemeshedCopyIsMatched) {
   // Level 4 and level 5 share their first 2562 vertices; the finer mesh has a different
   // triangulation.
-  testing::ShapePair pair;
-  pair.source = make_creature({.subdivisions = 4, .pose = 0.0});
-  pair.target = make_creature({.subdivisions = 5, .pose = 0.6});
-  pair.gt = identity_ground_truth(pair.source.n_vertices());
+  const testing::ShapePair pair = testing::posed_creatures(4, 0.0, 0.6, 5);
   MatchOptions options;
   options.samples = 50;
   auto r = match_meshes(pair.source, pair.target, options);

@@ -65,10 +65,7 @@ using testing::evaluate;
 TEST(CoarseTarget, ADenseRemeshedTargetIsMatchedOnItsCopyAsWellAsOnItself) {
   // The creature at level 4 (2562 vertices) onto itself remeshed at level 6 (40962, 16 times as
   // dense) in another pose: the levels share the first 2562 vertex ids at the same places.
-  testing::ShapePair pair;
-  pair.source = make_creature({.subdivisions = 4, .pose = 0.0});
-  pair.target = make_creature({.subdivisions = 6, .pose = 0.6});
-  pair.gt = identity_ground_truth(pair.source.n_vertices());
+  const testing::ShapePair pair = testing::posed_creatures(4, 0.0, 0.6, 6);
   MatchOptions options;
   options.samples = 100;
   auto prepared = prepare_pair(pair.source, pair.target, options);
