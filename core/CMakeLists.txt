@@ -20,6 +20,8 @@ add_library(isocorr_core
   src/sampling/farthest_point_sampling.cpp
   src/ga/genetic_algorithm.cpp
   src/geodesics/heat_geodesics.cpp
+  src/geodesics/heat_passes.cpp
+  src/geodesics/heat_passes_avx.cpp
   src/render/image.cpp
   src/geodesics/geodesics.cpp
   src/ga/initial_bijection.cpp
@@ -58,6 +60,10 @@ target_link_libraries(isocorr_core
 get_target_property(_om_inc OpenMeshCore INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(isocorr_core SYSTEM PRIVATE ${_om_inc})
 target_compile_definitions(isocorr_core PRIVATE _USE_MATH_DEFINES)
-# The heat solve's per-face loops take square roots of positive numbers only: without errno
+# The heat method's per-face loops take square roots of positive numbers only: without errno
 # handling they vectorise (the results are the same: sqrt is correctly rounded either way).
-set_source_files_properties(src/geodesics/heat_geodesics.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+# Its inner loops are built once more for AVX, picked at run time (heat_passes.h): the same
+# operations, so the same results, twice the right-hand sides an instruction.
+set_source_files_properties(src/geodesics/heat_geodesics.cpp src/geodesics/heat_passes.cpp
+  PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+set_source_files_properties(src/geodesics/heat_passes_avx.cpp PROPERTIES COMPILE_OPTIONS "-mavx;-fno-math-errno")

@@ -23,6 +23,7 @@ add_executable(isocorr_core_tests
   core/sampling/farthest_point_sampling_test.cpp
   core/ga/genetic_algorithm_test.cpp
   core/geodesics/heat_geodesics_test.cpp
+  core/geodesics/heat_passes_test.cpp
   core/geodesics/geodesics_test.cpp
   core/refinement/linear_assignment_test.cpp
   core/mesh/mesh_io_test.cpp
@@ -46,6 +47,8 @@ add_executable(isocorr_core_tests
 )
 target_link_libraries(isocorr_core_tests PRIVATE isocorr::core GTest::gtest_main isocorr_warnings)
 target_include_directories(isocorr_core_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core)
+# heat_passes.h: core's private kernels, tested build against build.
+target_include_directories(isocorr_core_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src/geodesics)
 target_compile_definitions(isocorr_core_tests PRIVATE
   ISOCORR_SHARED_DATA="${CMAKE_SOURCE_DIR}/../shared/data"
   ISOCORR_REGRESSIONS="${CMAKE_CURRENT_SOURCE_DIR}/regressions")

@@ -11,13 +11,10 @@
 #include <numeric>
 #include <vector>
 
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
-
 #include "isocorr/geodesics/geodesics.h"
 #include "isocorr/util/bulk_allocator.h"
 #include "isocorr/util/parallel.h"
+#include "heat_passes.h"
 
 namespace isocorr {
 namespace {
@@ -264,50 +261,6 @@ struct LdltFactor {
     return out;
   }
 
-  // Column j (supernode s) in the forward pass: x[i] -= L(i, j) x[j] for its entries e0 .. e1 - 1
-  // (implicit rows inside the supernode, then its pattern), ascending.
-  template <int K>
-  void forward(double* x, std::size_t j, std::size_t s, std::int32_t e0, std::int32_t e1) const {
-    double xj[K];
-    for (int r = 0; r < K; ++r) xj[r] = x[j * K + r];
-    const float* lv = value.data() + start[j];
-    const std::int32_t inside = first[s + 1] - static_cast<std::int32_t>(j) - 1;
-    std::int32_t e = e0;
-    for (const std::int32_t inside_end = std::min(e1, inside); e < inside_end; ++e) {
-      double* xi = x + (j + 1 + static_cast<std::size_t>(e)) * K;
-      const double l = lv[e];
-      for (int r = 0; r < K; ++r) xi[r] -= l * xj[r];
-    }
-    const std::int32_t* pr = pattern.data() + pattern_start[s] - inside;
-    for (; e < e1; ++e) {
-      double* xi = x + static_cast<std::size_t>(pr[e]) * K;
-      const double l = lv[e];
-      for (int r = 0; r < K; ++r) xi[r] -= l * xj[r];
-    }
-  }
-
-  // Column j in the backward pass: x[j] -= L(i, j) x[i] over its rows, ascending.
-  template <int K>
-  void backward(double* x, std::size_t j) const {
-    const auto s = static_cast<std::size_t>(super_of[j]);
-    double acc[K];
-    for (int r = 0; r < K; ++r) acc[r] = x[j * K + r];
-    const float* lv = value.data() + start[j];
-    const auto last = static_cast<std::size_t>(first[s + 1]);
-    for (std::size_t i = j + 1; i < last; ++i, ++lv) {
-      const double* xi = x + i * K;
-      const double l = *lv;
-      for (int r = 0; r < K; ++r) acc[r] -= l * xi[r];
-    }
-    for (const std::int32_t *pr = pattern.data() + pattern_start[s], *pe = pattern.data() + pattern_start[s + 1]; pr < pe;
-         ++pr, ++lv) {
-      const double* xi = x + static_cast<std::size_t>(*pr) * K;
-      const double l = *lv;
-      for (int r = 0; r < K; ++r) acc[r] -= l * xi[r];
-    }
-    for (int r = 0; r < K; ++r) x[j * K + r] = acc[r];
-  }
-
   // Solves A X = B in place for K right-hand sides: x is n x K, row-major, in the factor's
   // order. Two passes over L whatever K is. `columns` (optional, ascending): the forward pass
   // visits only these, which must hold every column where x can become nonzero (reach() of
@@ -320,45 +273,31 @@ struct LdltFactor {
   void solve(double* x, std::span<const std::int32_t> columns = {}, unsigned threads = 1) const {
     const std::size_t n = inv_diag.size();
     const bool split = threads != 1;  // one thread: column by column, without the second visit
+    const heat_passes::Columns l{start.data(), value.data(), first.data(), pattern_start.data(), pattern.data(), super_of.data()};
+    static const heat_passes::ForwardPass forward = heat_passes::forward_pass<K>();
+    static const heat_passes::BackwardPass backward = heat_passes::backward_pass<K>();
     if (!columns.empty()) {
-      for (std::int32_t c : columns) {
-        const auto j = static_cast<std::size_t>(c);
-        forward<K>(x, j, static_cast<std::size_t>(super_of[j]), 0, count(j));
-      }
+      forward(l, x, columns.data(), columns.size(), nullptr, nullptr);
     } else if (!split) {
-      for (std::size_t s = 0; s + 1 < first.size(); ++s) {
-        for (auto j = static_cast<std::size_t>(first[s]); j < static_cast<std::size_t>(first[s + 1]); ++j) {
-          forward<K>(x, j, s, 0, count(j));
-        }
-      }
+      forward(l, x, nullptr, n, nullptr, nullptr);
     } else {
       // Each part's own rows, then every update of a top row in column order.
       parallel_for(2, threads, [&](std::size_t b, std::size_t e) {
-        for (std::size_t p = b; p < e; ++p) {
-          for (std::int32_t c : part[p]) {
-            const auto j = static_cast<std::size_t>(c);
-            forward<K>(x, j, static_cast<std::size_t>(super_of[j]), 0, tail[j]);
-          }
-        }
+        for (std::size_t p = b; p < e; ++p) forward(l, x, part[p].data(), part[p].size(), nullptr, tail.data());
       });
-      for (std::int32_t c : top_pass) {
-        const auto j = static_cast<std::size_t>(c);
-        forward<K>(x, j, static_cast<std::size_t>(super_of[j]), tail[j], count(j));
-      }
+      forward(l, x, top_pass.data(), top_pass.size(), tail.data(), nullptr);
     }
     for (std::size_t j = 0; j < n; ++j) {
       for (int r = 0; r < K; ++r) x[j * K + r] *= inv_diag[j];
     }
     // Columns last to first: the top, then each part (reading the top's final x).
     if (!split) {
-      for (std::size_t j = n; j-- > 0;) backward<K>(x, j);
+      backward(l, x, nullptr, n);
       return;
     }
-    for (std::size_t k = top.size(); k-- > 0;) backward<K>(x, static_cast<std::size_t>(top[k]));
+    backward(l, x, top.data(), top.size());
     parallel_for(2, threads, [&](std::size_t b, std::size_t e) {
-      for (std::size_t p = b; p < e; ++p) {
-        for (std::size_t k = part[p].size(); k-- > 0;) backward<K>(x, static_cast<std::size_t>(part[p][k]));
-      }
+      for (std::size_t p = b; p < e; ++p) backward(l, x, part[p].data(), part[p].size());
     });
   }
 
@@ -376,53 +315,6 @@ double cotangent(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
   const double c = a.dot(b);
   if (s <= 1e-300) return 0.0;
   return std::clamp(c / s, -1e5, 1e5);
-}
-
-// One face's share of the divergence of X = -grad u / |grad u| for K right-hand sides: the
-// gradient from the corners' u (gv: the corners' gradient vectors), normalised, dotted with
-// the corners' divergence vectors (dv) and added to d0, d1, d2. A face whose gradient vanishes
-// (or is not a number) adds nothing. Pairs of right-hand sides share SSE2 instructions, with
-// the same IEEE operations in the same order as one at a time.
-template <int K>
-inline void face_divergence(const double* gv, const double* dv, const double* u0, const double* u1, const double* u2,
-                            double* d0, double* d1, double* d2) {
-  int r = 0;
-#if defined(__SSE2__)
-  for (; r + 2 <= K; r += 2) {
-    const __m128d a0 = _mm_loadu_pd(u0 + r), a1 = _mm_loadu_pd(u1 + r), a2 = _mm_loadu_pd(u2 + r);
-    const auto dot3 = [&](int c) {  // u0 gv[c] + u1 gv[3 + c] + u2 gv[6 + c], left to right
-      return _mm_add_pd(_mm_add_pd(_mm_mul_pd(a0, _mm_set1_pd(gv[c])), _mm_mul_pd(a1, _mm_set1_pd(gv[3 + c]))),
-                        _mm_mul_pd(a2, _mm_set1_pd(gv[6 + c])));
-    };
-    const __m128d gx = dot3(0), gy = dot3(1), gz = dot3(2);
-    const __m128d len2 = _mm_add_pd(_mm_add_pd(_mm_mul_pd(gx, gx), _mm_mul_pd(gy, gy)), _mm_mul_pd(gz, gz));
-    const __m128d ok = _mm_cmpgt_pd(len2, _mm_setzero_pd());  // false for zero and NaN
-    const __m128d one = _mm_set1_pd(1.0);
-    const __m128d safe = _mm_or_pd(_mm_and_pd(ok, len2), _mm_andnot_pd(ok, one));
-    const __m128d s = _mm_div_pd(_mm_set1_pd(-1.0), _mm_sqrt_pd(safe));
-    const __m128d xx = _mm_mul_pd(gx, s), xy = _mm_mul_pd(gy, s), xz = _mm_mul_pd(gz, s);
-    const auto share = [&](int c, double* d) {  // d += ok ? dv[c] xx + dv[c + 1] xy + dv[c + 2] xz : +0
-      const __m128d v = _mm_add_pd(_mm_add_pd(_mm_mul_pd(_mm_set1_pd(dv[c]), xx), _mm_mul_pd(_mm_set1_pd(dv[c + 1]), xy)),
-                                   _mm_mul_pd(_mm_set1_pd(dv[c + 2]), xz));
-      _mm_storeu_pd(d + r, _mm_add_pd(_mm_loadu_pd(d + r), _mm_and_pd(ok, v)));
-    };
-    share(0, d0);
-    share(3, d1);
-    share(6, d2);
-  }
-#endif
-  for (; r < K; ++r) {
-    const double gx = u0[r] * gv[0] + u1[r] * gv[3] + u2[r] * gv[6];
-    const double gy = u0[r] * gv[1] + u1[r] * gv[4] + u2[r] * gv[7];
-    const double gz = u0[r] * gv[2] + u1[r] * gv[5] + u2[r] * gv[8];
-    const double len2 = gx * gx + gy * gy + gz * gz;
-    if (!(len2 > 0)) continue;
-    const double s = -1.0 / std::sqrt(len2);
-    const double xx = gx * s, xy = gy * s, xz = gz * s;
-    d0[r] += dv[0] * xx + dv[1] * xy + dv[2] * xz;
-    d1[r] += dv[3] * xx + dv[4] * xy + dv[5] * xz;
-    d2[r] += dv[6] * xx + dv[7] * xy + dv[8] * xz;
-  }
 }
 
 }  // namespace
@@ -651,39 +543,25 @@ void HeatGeodesics::Impl::block(const EdgeGraph& graph, std::span<const std::uin
   // The right-hand side is nonzero at the sources only: the forward pass walks their paths to
   // the elimination tree's root (a few percent of the factor), with the same result.
   heat.solve<K>(x.data(), heat.reach(std::span<const std::uint32_t>(at, k)), threads);
-  // Divergence of X = -grad u / |grad u|, face by face. Face f's shares go to its corners on
-  // side `only` (kEverySide: all of them), the others' to a scratch.
-  constexpr std::uint8_t kEverySide = 3;
+  // Divergence of X = -grad u / |grad u|, face by face; a lone source's on two threads, each
+  // part's corners from their faces, then the top's (the shares of other corners are dropped).
   div.assign(n * K, 0.0);
-  const auto add_face = [&](std::size_t f, std::uint8_t only, double* scratch) {
-    const auto& c = faces[f];
-    const auto& g = gradient[f];
-    const auto& d = divergence[f];
-    const double* u0 = x.data() + std::size_t{c[0]} * K;
-    const double* u1 = x.data() + std::size_t{c[1]} * K;
-    const double* u2 = x.data() + std::size_t{c[2]} * K;
-    const auto sink = [&](std::uint32_t corner) {
-      return only == kEverySide || side[corner] == only ? div.data() + std::size_t{corner} * K : scratch;
-    };
-    double gv[9], dv[9];
-    for (int a = 0; a < 9; ++a) {
-      gv[a] = g[static_cast<std::size_t>(a)];
-      dv[a] = d[static_cast<std::size_t>(a)];
-    }
-    face_divergence<K>(gv, dv, u0, u1, u2, sink(c[0]), sink(c[1]), sink(c[2]));
-  };
+  static const heat_passes::DivergencePass add_divergence = heat_passes::divergence_pass<K>();
+  static_assert(sizeof(faces[0]) == 3 * sizeof(std::uint32_t) && sizeof(gradient[0]) == 9 * sizeof(float));
+  const heat_passes::Faces geometry{reinterpret_cast<const std::uint32_t*>(faces.data()),
+                                    reinterpret_cast<const float*>(gradient.data()),
+                                    reinterpret_cast<const float*>(divergence.data())};
   const bool split = K == 1 && threads != 1 && !side.empty();
   if (split) {
     parallel_for(2, threads, [&](std::size_t b, std::size_t e) {
-      double scratch[K];
       for (std::size_t p = b; p < e; ++p) {
-        for (std::uint32_t f : part_faces[p]) add_face(f, static_cast<std::uint8_t>(p), scratch);
+        add_divergence(geometry, x.data(), div.data(), part_faces[p].data(), part_faces[p].size(), side.data(),
+                       static_cast<std::uint8_t>(p));
       }
     });
-    double scratch[K];
-    for (std::uint32_t f : top_faces) add_face(f, 2, scratch);
+    add_divergence(geometry, x.data(), div.data(), top_faces.data(), top_faces.size(), side.data(), 2);
   } else {
-    for (std::size_t f = 0; f < faces.size(); ++f) add_face(f, kEverySide, nullptr);
+    add_divergence(geometry, x.data(), div.data(), nullptr, faces.size(), nullptr, 0);
   }
   // K phi = -div (K = -Laplacian), then shift so that the source is at 0 (each vertex's K
   // values read once: they share a cache line).
