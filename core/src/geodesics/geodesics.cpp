@@ -73,18 +73,20 @@ void dijkstra_below(const Neighbors& neighbors, std::uint32_t source, std::span<
 // bucket): keys in [k w, (k + 1) w) share bucket k mod B. A vertex improved by another of its
 // own bucket is processed again. Every vertex ends at min over neighbours u of fl(d(u) + w),
 // the same fixed point as the heap's order gives, so the rows are the same bit for bit.
-// Needs B > longest edge / width + 1.
+// Needs B > longest edge / width + 1, a power of two (a slot is then a mask away from its key);
+// a larger B leaves every bucket's contents, and so the order of the work, as it was.
 template <class Neighbors>
 void dial_below(const Neighbors& neighbors, std::uint32_t source, std::span<float> out, DijkstraWorkspace& work,
                 float width, std::size_t n_buckets) {
   auto& buckets = work.dial;
   if (buckets.size() < n_buckets) buckets.resize(n_buckets);
+  const std::size_t slot = n_buckets - 1;
   const float inv = 1.0f / width;
   out[source] = 0.0f;
   buckets[0].emplace_back(0u, source);
   std::size_t size = 1;
   for (std::size_t k = 0; size > 0; ++k) {
-    auto& bucket = buckets[k % n_buckets];
+    auto& bucket = buckets[k & slot];
     while (!bucket.empty()) {
       const auto [key, v] = bucket.back();
       bucket.pop_back();
@@ -96,7 +98,7 @@ void dial_below(const Neighbors& neighbors, std::uint32_t source, std::span<floa
         if (nd < out[nb.vertex]) {
           out[nb.vertex] = nd;
           const auto b = static_cast<std::size_t>(nd * inv);
-          buckets[(b < k ? k : b) % n_buckets].emplace_back(bits_of(nd), nb.vertex);
+          buckets[(b < k ? k : b) & slot].emplace_back(bits_of(nd), nb.vertex);
           ++size;
         }
       }

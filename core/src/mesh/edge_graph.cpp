@@ -107,7 +107,7 @@ EdgeGraph EdgeGraph::build(const TriangleMesh& mesh) {
     const auto width = static_cast<float>(mean / kBucketsPerMeanEdge);
     if (width > 0 && longest / width < static_cast<float>(kMaxBuckets)) {
       g.bucket_width_ = width;
-      g.buckets_ = static_cast<std::size_t>(longest / width) + 2;
+      g.buckets_ = std::bit_ceil(static_cast<std::size_t>(longest / width) + 2);
     }
   }
 

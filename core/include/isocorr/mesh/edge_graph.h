@@ -59,7 +59,8 @@ class EdgeGraph {
 
   // Dijkstra's bucket queue (geodesics.h): keys fall into buckets of this width (mesh units;
   // an eighth of the mean edge length), and at most dijkstra_buckets() of them are ever
-  // occupied at once (longest edge / width + 2). 0 buckets: a width cannot be used (no edge
+  // occupied at once (longest edge / width + 2, rounded up to a power of two so that a
+  // bucket's slot is a mask, not a division, away from its key). 0 buckets: a width cannot be used (no edge
   // of positive length, or an edge so long that the buckets would not pay); Dijkstra then
   // uses its heap.
   float dijkstra_bucket_width() const { return bucket_width_; }
