@@ -13,6 +13,7 @@ add_library(isocorr_core
   src/ga/crossover.cpp
   src/matching/dense_map.cpp
   src/descriptors/disk_area_profile.cpp
+  src/descriptors/local_rigidity.cpp
   src/geodesics/distance_solver.cpp
   src/mesh/edge_graph.cpp
   src/mesh/mesh_report.cpp
