@@ -28,12 +28,14 @@ import numpy as np
 
 # Every feature core computes, in the order of confidence_model.h's kConfidenceFeatureNames.
 ALL_FEATURES = ['log_d_iso', 'orientation', 'restart_disagreement', 'log_gap', 'part', 'area', 'runs_disagreement',
-                'uncovered']
-# The ones fitted: backward elimination by the subject-grouped CV Brier score on the training runs
-# (dropping the area share, the restarts' disagreement, the part flag and phi's gap, in turn, each
-# lowered or kept it; dropping any of these four raises it). The others get weight 0 and stay in
-# the JSON for refits.
-FEATURES = ['log_d_iso', 'orientation', 'runs_disagreement', 'uncovered']
+                'uncovered', 'rigidity']
+# The ones fitted: backward elimination by the subject-grouped CV Brier score on the training runs,
+# from all nine (0.110): dropping log D_iso, orientation, the area share, the restarts'
+# disagreement and phi's gap, in turn, each lowered it (to 0.099); dropping the part flag, the two
+# runs' disagreement, the uncovered share or the rigidity raises it. Orientation is kept for its
+# reason (a mirror flips it, and hardly any training run is a mirror; 0.102 with it). The others
+# get weight 0 and stay in the JSON for refits.
+FEATURES = ['orientation', 'part', 'runs_disagreement', 'uncovered', 'rigidity']
 
 
 def subject_of(row):
@@ -123,8 +125,15 @@ def main():
     ap.add_argument('--l2', type=float, default=1.0)
     ap.add_argument('--model', choices=['full', 'phi-landmarks'], default='full',
                     help='full: full-match rows; phi-landmarks: landmark rows that saw no GA')
+    ap.add_argument('--features', help='comma-separated features to fit instead of the chosen ones (for a '
+                    'backward elimination by the cross-validated Brier score)')
     a = ap.parse_args()
     names = FEATURES if a.model == 'full' else PHI_LANDMARK_FEATURES
+    if a.features:
+        names = a.features.split(',')
+        unknown = [n for n in names if n not in ALL_FEATURES]
+        if unknown:
+            ap.error('unknown features: ' + ', '.join(unknown))
     mode = 'full' if a.model == 'full' else 'landmarks'
     train = load(a.train, mode, a.model, names)
     x = np.array([r[0] for r in train])

@@ -94,6 +94,7 @@ json to_json(const MatchResult& r) {
           {"runner_up_gap", std::isinf(r.runner_up_gap) ? json(nullptr) : json(r.runner_up_gap)},
           {"orientation", {{"used", r.orientation_used},
                            {"score", std::isnan(r.orientation_score) ? json(nullptr) : json(r.orientation_score)}}},
+          {"local_rigidity", number(r.local_rigidity)},
           {"warnings", r.warnings},
           {"outliers", {{"factor", r.outlier_factor}, {"count", r.outliers}}},
           {"adaptive_sampling", {{"enabled", r.adaptive}, {"sweeps", r.adaptive_sweeps}, {"moves", r.adaptive_moves},

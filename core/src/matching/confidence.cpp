@@ -88,6 +88,11 @@ void assess_confidence(MatchResult& r, ConfidenceModel model) {
       c.reasons.push_back(format("the part's two runs (its whole sampled two ways) agree on only %.0f%% of the matches",
                                  100 * r.partial.runs_agreement));
     }
+    if (r.partial.part != "none" && r.local_rigidity > kRigidPart) {
+      c.reasons.push_back(format("the map's small patches are far from moving rigidly (local rigidity %.2f; right maps "
+                                 "of parts mostly stay below %.2f)",
+                                 r.local_rigidity, kRigidPart));
+    }
   }
   r.confidence = std::move(c);
 }

@@ -13,12 +13,12 @@ namespace {
 // 0: the feature did not improve the cross-validated fit and was left out of it.
 struct Coefficients {
   double intercept;
-  std::array<double, 8> weights;
+  std::array<double, 9> weights;
 };
 // Full matches: 286 labelled runs (`--model full`, the default).
-constexpr Coefficients kFullMatchModel = {-16.8922, {-1.9724, 12.8861, 0.0, 0.0, 0.0, 0.0, -1.0501, -5.8596}};
+constexpr Coefficients kFullMatchModel = {-1.4038, {0.0, 5.0468, 0.0, 0.0, 2.1244, 0.0, -1.0190, -3.9803, -16.1322}};
 // Landmarks from phi alone: the 23 complete training pairs' landmark sets (`--model phi-landmarks`).
-constexpr Coefficients kPhiLandmarksModel = {-3.8853, {-1.6284, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}};
+constexpr Coefficients kPhiLandmarksModel = {-3.8853, {-1.6284, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}};
 
 }  // namespace
 
@@ -40,6 +40,9 @@ ConfidenceFeatures confidence_features(const MatchResult& r) {
   f.area = f.part > 0 ? std::min(r.partial.area_ratio, 1.0) : 1.0;
   f.runs_disagreement = std::isnan(r.partial.runs_agreement) ? 0.0 : 1 - r.partial.runs_agreement;
   f.uncovered = f.part > 0 && !std::isnan(r.partial.uncovered_share) ? r.partial.uncovered_share : 0.0;
+  f.rigidity = f.part == 0                   ? 0.0
+               : std::isnan(r.local_rigidity) ? ConfidenceFeatures::kUnknownRigidity
+                                              : r.local_rigidity;
   return f;
 }
 

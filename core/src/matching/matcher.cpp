@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "isocorr/descriptors/disk_area_profile.h"
+#include "isocorr/descriptors/local_rigidity.h"
 #include "isocorr/matching/anchor_hypotheses.h"
 #include "isocorr/ga/correspondence_problem.h"
 #include "isocorr/matching/confidence.h"
@@ -690,6 +691,28 @@ void Matcher::keep_landmarks(MatchResult& result) const {
   result.matches = std::move(marks);
 }
 
+double Matcher::map_rigidity(const MatchResult& result) const {
+  const PreparedShape* source = space_.source_shape();
+  const PreparedShape* target = space_.target_shape();
+  const SampleSet& samples = space_.source();
+  const std::size_t n = result.matches.size();
+  if (!source || !target || options_.landmarks_only) return std::numeric_limits<double>::quiet_NaN();
+  const auto& from = source->full_mesh().positions;
+  const auto& to = target->full_mesh().positions;
+  std::vector<Vec3> p(n), q(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Match& a = result.matches[i];
+    if (a.sample >= samples.size() || a.source_vertex >= from.size() || a.target_vertex >= to.size()) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+    p[i] = from[a.source_vertex];
+    q[i] = to[a.target_vertex];
+  }
+  return local_rigidity(p, q, [&](std::size_t i, std::size_t j) {
+    return samples.distance(result.matches[i].sample, result.matches[j].sample);
+  });
+}
+
 double Matcher::part_distortion(const GeodesicRows& rows) const {
   const SampleSet& part = space_.ga_source();
   const std::size_t n = part.size();
@@ -770,6 +793,7 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
       kept = &*variant;
     }
   }
+  result.local_rigidity = kept->map_rigidity(result);
   if (landmarks_of_full_) {
     keep_landmarks(result);
     rows = GeodesicRows{};

@@ -18,6 +18,7 @@ MatchResult good() {
   r.orientation_used = true;
   r.orientation_score = 0.95;
   r.d_iso = 0.015;
+  r.local_rigidity = 0.1;
   return r;
 }
 
@@ -43,8 +44,10 @@ TEST(Confidence, ACorrectLookingMapIsReliable) {
 }
 
 TEST(Confidence, AMirroredMapIsNotAndTheReasonsSayWhy) {
+  // A left-right flip turns nearly every neighbour triple (the mirror of orientation_test keeps
+  // under 5% of them).
   MatchResult r = good();
-  r.orientation_score = 0.3;
+  r.orientation_score = 0.05;
   assess_confidence(r);
   EXPECT_FALSE(r.confidence.reliable);
   EXPECT_LT(r.confidence.probability, kReliableProbability);
@@ -66,7 +69,7 @@ TEST(Confidence, TheProbabilityFallsWithEachSignalAgainstTheMap) {
     return r.confidence.probability;
   };
   EXPECT_LT(lower([](MatchResult& r) { r.orientation_score = 0.6; }), p);
-  EXPECT_LT(lower([](MatchResult& r) { r.d_iso = 0.2; }), p);
+  EXPECT_LT(lower([](MatchResult& r) { r.local_rigidity = 0.4; }), p);
   EXPECT_LT(lower([](MatchResult& r) { r.partial.runs_agreement = 0.1; }), p);
   EXPECT_LT(lower([](MatchResult& r) { r.partial.uncovered_share = 0.9; }), p);
 }
@@ -86,9 +89,12 @@ TEST(Confidence, FeaturesComeFromTheResultAsDocumented) {
   EXPECT_EQ(f.area, 0.5);
   EXPECT_NEAR(f.runs_disagreement, 0.05, 1e-12);
   EXPECT_EQ(f.uncovered, 0.45);
-  // A complete pair with one run and no rival of phi; an unknown orientation counts as 0.5.
+  EXPECT_EQ(f.rigidity, 0.1);
+  // A complete pair with one run and no rival of phi; an unknown orientation counts as 0.5; a
+  // part's unknown rigidity as a map laid over the wrong region's.
   MatchResult c = good();
   c.orientation_score = std::numeric_limits<double>::quiet_NaN();
+  c.local_rigidity = std::numeric_limits<double>::quiet_NaN();
   const ConfidenceFeatures g = confidence_features(c);
   EXPECT_EQ(g.orientation, 0.5);
   EXPECT_EQ(g.restart_disagreement, 0.0);
@@ -97,18 +103,34 @@ TEST(Confidence, FeaturesComeFromTheResultAsDocumented) {
   EXPECT_EQ(g.area, 1.0);
   EXPECT_EQ(g.runs_disagreement, 0.0);
   EXPECT_EQ(g.uncovered, 0.0);
+  EXPECT_EQ(g.rigidity, 0.0);  // a complete pair's rigidity is no feature
+  MatchResult unknown = good_part();
+  unknown.local_rigidity = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(confidence_features(unknown).rigidity, ConfidenceFeatures::kUnknownRigidity);
   EXPECT_EQ(g.values().size(), kConfidenceFeatureNames.size());
 }
 
-TEST(Confidence, UnknownOrientationCannotRuleOutAMirror) {
-  // Orientation unknown counts as 0.5, as likely mirrored as not: the map needs a check.
+TEST(Confidence, UnknownOrientationLowersTheChanceAndAMirrorIsStillSeenByItsRigidity) {
+  // Orientation unknown counts as 0.5, as likely mirrored as not: the score and the reasons
+  // say so, and the probability is lower than with the orientation kept.
+  MatchResult known = good();
+  assess_confidence(known);
   MatchResult r = good();
   r.orientation_used = false;
   r.orientation_score = std::numeric_limits<double>::quiet_NaN();
   assess_confidence(r);
   EXPECT_LT(r.confidence.score, 1.0);
-  EXPECT_FALSE(r.confidence.reliable);
   EXPECT_FALSE(r.confidence.reasons.empty());
+  EXPECT_LT(r.confidence.probability, known.confidence.probability);
+  // A part's mirror, without normals, still leaves no patch rigid (positions alone): no
+  // rotation undoes a mirror of a curved body (FAUST's flips measure 0.40-0.41 against
+  // 0.05-0.07 for the truth, docs/algorithm.md, Confidence).
+  MatchResult part = good_part();
+  part.orientation_used = false;
+  part.orientation_score = std::numeric_limits<double>::quiet_NaN();
+  part.local_rigidity = 0.4;
+  assess_confidence(part);
+  EXPECT_FALSE(part.confidence.reliable);
 }
 
 TEST(Confidence, ACloseRestartThatDisagreesLowersTheScoreAndIsNamed) {
@@ -154,10 +176,14 @@ TEST(Confidence, APartsTwoRunsThatDisagreeAreNamedWhenTheMapIsNotReliable) {
   assess_confidence(r);
   ASSERT_TRUE(r.confidence.reliable);  // the second run is often right where the first was not
   EXPECT_FALSE(named(r));
-  r.orientation_score = 0.6;
+  r.local_rigidity = 0.3;
   assess_confidence(r);
   ASSERT_FALSE(r.confidence.reliable);
   EXPECT_TRUE(named(r));
+  // Its rigidity is named too, above kRigidPart.
+  bool rigidity_named = false;
+  for (const auto& reason : r.confidence.reasons) rigidity_named |= reason.find("rigidly") != std::string::npos;
+  EXPECT_TRUE(rigidity_named);
 }
 
 }  // namespace

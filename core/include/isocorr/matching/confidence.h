@@ -30,13 +30,18 @@ inline constexpr double kHighDistortion = 0.08;
 inline constexpr double kNearObjective = 0.05;
 inline constexpr double kTiedObjective = 0.01;
 inline constexpr double kRestartAgreement = 0.8;
+// A part's map whose local rigidity (local_rigidity.h) is above this is named among the reasons
+// of an unreliable map: on the labelled runs of docs/algorithm.md (Confidence) 18% of the right
+// part maps and 84% of the wrong ones lie above it (right maps 0.06-0.28 from the 10th to the
+// 90th percentile, median 0.18). A sentence, not a factor of the score.
+inline constexpr double kRigidPart = 0.25;
 
 // Fills result.confidence: probability from confidence_model.h (by `model`), reliable = probability >=
 // kReliableProbability; score in [0, 1] multiplies one factor per signal (orientation, D_iso,
 // close restarts that disagree, an unsettled ambiguous phi; 1: nothing against the map);
 // reasons hold one sentence per factor below 1; when the map is not reliable they are led by
-// the probability and end with a part's two runs, if they agree on under kRestartAgreement.
-// O(restarts).
+// the probability and end with a part's two runs, if they agree on under kRestartAgreement, and
+// its rigidity, if above kRigidPart. O(restarts).
 void assess_confidence(MatchResult& result, ConfidenceModel model = ConfidenceModel::kFullMatch);
 
 }  // namespace isocorr

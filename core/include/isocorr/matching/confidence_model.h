@@ -26,14 +26,23 @@ struct ConfidenceFeatures {
   double area = 1;                // the part's share of the whole's area (1 for a complete pair)
   double runs_disagreement = 0;   // a part's two runs: 1 - their agreement (0 with one run)
   double uncovered = 0;           // a part: share of the whole's samples no match lies near (0 complete)
+  // A part: its map's local rigidity residual (local_rigidity.h); 0 for a complete pair, whose
+  // wrong maps are flips (orientation) and whose right maps of strongly bent poses leave
+  // patches across joints at N = 100 as non-rigid as a misplaced part's (0.31-0.34).
+  double rigidity = 0;
 
-  std::array<double, 8> values() const {
-    return {log_d_iso, orientation, restart_disagreement, log_gap, part, area, runs_disagreement, uncovered};
+  // The rigidity of a part's map whose positions or patches are unknown: that of a map laid over
+  // the wrong region (local_rigidity.h), so that an unknown does not pass for a right map.
+  static constexpr double kUnknownRigidity = 0.5;
+
+  std::array<double, 9> values() const {
+    return {log_d_iso, orientation, restart_disagreement, log_gap, part, area, runs_disagreement, uncovered, rigidity};
   }
 };
 
-inline constexpr std::array<std::string_view, 8> kConfidenceFeatureNames = {
-    "log_d_iso", "orientation", "restart_disagreement", "log_gap", "part", "area", "runs_disagreement", "uncovered"};
+inline constexpr std::array<std::string_view, 9> kConfidenceFeatureNames = {
+    "log_d_iso", "orientation", "restart_disagreement", "log_gap", "part", "area", "runs_disagreement", "uncovered",
+    "rigidity"};
 
 // Which fitted model a result is judged by: a full match (GA and adaptive sampling; a part's
 // landmarks come from one), or landmarks from phi alone (a complete pair's), whose D_iso is

@@ -117,6 +117,10 @@ struct MatchResult {
   // Share of local neighbour triples whose turning sense the final map keeps (~1 correct,
   // ~0 mirrored); NaN when orientation is unknown.
   double orientation_score = std::numeric_limits<double>::quiet_NaN();
+  // How far the final map's small patches are from moving rigidly (local_rigidity.h: ~0.05-0.2
+  // for right maps of bodies, 0.3 and more for maps laid over the wrong region); NaN when the
+  // shapes' positions are unknown (sample sets) or the map has too few matches (landmarks).
+  double local_rigidity = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> warnings;
   std::uint32_t generations = 0;     // GA generations
   std::string ga_stop;               // which Fig. 6 rule ended the GA

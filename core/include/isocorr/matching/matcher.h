@@ -183,6 +183,9 @@ class Matcher {
                                       bool keep_rows, const MatchContext& run) const;
   // Vertex ids of coarse copies replaced by the meshes' own, everywhere in the result.
   void to_original_ids(MatchResult& result) const;
+  // local_rigidity of a finished map in this matcher's direction (before to_caller_direction;
+  // its vertices the shapes' as given): NaN without shapes or in landmarks mode. O(N^2).
+  double map_rigidity(const MatchResult& result) const;
   // When swapped(): the result's sides exchanged back to the caller's source -> target.
   void to_caller_direction(MatchResult& result) const;
   // The result's phi fields set to initial's chosen alternative.
