@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "isocorr/evaluation/evaluation.h"
+#include "isocorr/matching/confidence.h"
 #include "isocorr/matching/correspondence.h"
 #include "isocorr/matching/matcher.h"
 #include "isocorr/matching/partiality.h"
@@ -63,6 +64,8 @@ TEST(PartialMatching, APartMatchesOntoItsWholeEitherWayRound) {
   auto e = evaluate_map_on_meshes(p.part, p.whole, pairs_of(*forward), &p.part_to_whole);
   ASSERT_TRUE(e) << e.error().message;
   EXPECT_LT(e->frac_err_above_0_1, 0.1) << "D_grd " << e->D_grd;
+  // A right map moves the part's small patches rigidly (local_rigidity.h).
+  EXPECT_LT(forward->local_rigidity, kRigidPart);
 
   // The whole onto the part: the same match, run from the part, reported source -> target.
   auto backward = match_meshes(p.whole, p.part, options());
@@ -76,6 +79,7 @@ TEST(PartialMatching, APartMatchesOntoItsWholeEitherWayRound) {
   EXPECT_EQ(backward->source_shape.report.n_vertices, p.whole.n_vertices());
   EXPECT_EQ(backward->target_shape.report.n_vertices, p.part.n_vertices());
   EXPECT_EQ(backward->source_extremities, forward->target_extremities);
+  EXPECT_EQ(backward->local_rigidity, forward->local_rigidity);  // measured from the part, either way
   auto b = evaluate_map_on_meshes(p.whole, p.part, pairs_of(*backward), &p.whole_to_part);
   ASSERT_TRUE(b) << b.error().message;
   EXPECT_LT(b->frac_err_above_0_1, 0.1);
