@@ -12,10 +12,12 @@
 
 namespace isocorr {
 
-// Matches a patch holds besides its centre, and the share of the lowest patch residuals
-// averaged (a right map's joints bend: they are the rest). Set when the measure was tested
-// offline on the partial dev pairs (k = 6 and 10, the median and the lowest 75%: the same
-// separation within 0.02 of AUC) and not tuned further (docs/algorithm.md, Confidence).
+// Matches a patch holds besides its centre (a sample and its ring of nearest samples: enough
+// points to fix a rotation robustly, few enough to stay on one limb at N = 100), and the share of
+// the lowest patch residuals averaged (a right map's joints bend: they are the rest). First
+// picked on the partial dev pairs; cross-validated by subject on the confidence's training runs
+// only, where every k in {6, 10, 15} and share in {0.5, 0.75, 1} fits within 0.007 of Brier and
+// these within 0.002 of the best (docs/algorithm.md, Confidence): kept, not tuned further.
 inline constexpr std::size_t kRigidityNeighbours = 10;
 inline constexpr double kRigidShare = 0.75;
 

@@ -31,9 +31,10 @@ inline constexpr double kNearObjective = 0.05;
 inline constexpr double kTiedObjective = 0.01;
 inline constexpr double kRestartAgreement = 0.8;
 // A part's map whose local rigidity (local_rigidity.h) is above this is named among the reasons
-// of an unreliable map: on the labelled runs of docs/algorithm.md (Confidence) 18% of the right
-// part maps and 84% of the wrong ones lie above it (right maps 0.06-0.28 from the 10th to the
-// 90th percentile, median 0.18). A sentence, not a factor of the score.
+// of an unreliable map: on the confidence's training runs only (docs/algorithm.md, Confidence;
+// no reported pair) 18% of the right part maps and 84% of the wrong ones lie above it, the round
+// value between their medians (0.18, 0.34). A sentence, not a factor of the score or an input of
+// the probability.
 inline constexpr double kRigidPart = 0.25;
 
 // Fills result.confidence: probability from confidence_model.h (by `model`), reliable = probability >=
