@@ -32,6 +32,7 @@ add_library(isocorr_core
   src/matching/match_space.cpp
   src/matching/restarts.cpp
   src/matching/anchor_hypotheses.cpp
+  src/matching/landmark_placement.cpp
   src/mesh/mesh_io.cpp
   src/mesh/mesh_layout.cpp
   src/mesh/ply_binary.cpp

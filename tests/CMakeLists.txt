@@ -14,6 +14,7 @@ add_executable(isocorr_core_tests
   core/matching/correspondence_test.cpp
   core/matching/matcher_test.cpp
   core/matching/anchor_hypotheses_test.cpp
+  core/matching/landmark_placement_test.cpp
   core/matching/match_options_test.cpp
   core/evaluation/result_json_test.cpp
   core/ga/crossover_test.cpp

@@ -13,19 +13,6 @@ namespace {
 constexpr std::size_t kMaxTuples = 200000;
 constexpr std::size_t kScoredTuples = 1000;
 
-// The median distance from a sample to its nearest other sample.
-double sample_spacing(const SampleSet& s) {
-  const std::size_t n = s.size();
-  std::vector<float> nearest(n, std::numeric_limits<float>::infinity());
-  for (std::size_t i = 0; i < n; ++i) {
-    for (std::size_t j = 0; j < n; ++j) {
-      if (j != i) nearest[i] = std::min(nearest[i], s.distance(i, j));
-    }
-  }
-  std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(n / 2), nearest.end());
-  return nearest[n / 2];
-}
-
 bool exact_pair(const SampleSet& part, const DistanceBounds& bounds, std::uint32_t a, std::uint32_t b) {
   const double d = part.distance(a, b);
   return bounds.lower(d, a, b) >= d;
@@ -38,7 +25,7 @@ std::vector<std::uint32_t> anchor_samples(const SampleSet& part, const DistanceB
   const std::size_t n = part.size();
   if (bounds.exact() || n < 3) return anchors;
   const std::vector<float>& margin = bounds.margins();
-  const double spacing = sample_spacing(part);
+  const double spacing = part.median_spacing();
   std::uint32_t first = 0;
   for (std::uint32_t i = 1; i < n; ++i) {
     if (margin[i] > margin[first]) first = i;

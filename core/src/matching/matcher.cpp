@@ -12,6 +12,7 @@
 #include "isocorr/descriptors/disk_area_profile.h"
 #include "isocorr/descriptors/local_rigidity.h"
 #include "isocorr/matching/anchor_hypotheses.h"
+#include "isocorr/matching/landmark_placement.h"
 #include "isocorr/ga/correspondence_problem.h"
 #include "isocorr/matching/confidence.h"
 #include "isocorr/matching/correspondence.h"
@@ -321,7 +322,11 @@ std::vector<std::uint32_t> Matcher::landmarks(const InitialStage& initial, Match
   const std::size_t k = chosen.pairs.size();
   std::vector<SamplePair> marks(k);
   std::vector<std::uint32_t> pi;
-  for (std::size_t i = 0; i < k; ++i) marks[i] = {chosen.pairs[i].source, map[chosen.pairs[i].source]};
+  std::vector<std::uint32_t> sources(k);
+  for (std::size_t i = 0; i < k; ++i) sources[i] = chosen.pairs[i].source;
+  // Each checked against its neighbours' images (landmark_placement.h).
+  const std::vector<std::uint32_t> images = place_landmarks(source, target, sources, map);
+  for (std::size_t i = 0; i < k; ++i) marks[i] = {sources[i], images.empty() ? map[sources[i]] : images[i]};
   for (std::size_t i = 0; i < k; ++i) {
     double sum = 0;
     for (std::size_t l = 0; l < k; ++l) {

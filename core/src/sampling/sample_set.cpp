@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <unordered_set>
 
 namespace isocorr {
@@ -32,6 +33,19 @@ SampleSet SampleSet::prefix(std::size_t k) const {
   s.d_.resize(k * k);
   for (std::size_t i = 0; i < k; ++i) std::copy_n(d_.data() + i * n, k, s.d_.data() + i * k);
   return s;
+}
+
+double SampleSet::median_spacing() const {
+  const std::size_t n = vertices_.size();
+  if (n < 2) return 0.0;
+  std::vector<float> nearest(n, std::numeric_limits<float>::infinity());
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t j = 0; j < n; ++j) {
+      if (j != i) nearest[i] = std::min(nearest[i], distance(i, j));
+    }
+  }
+  std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(n / 2), nearest.end());
+  return nearest[n / 2];
 }
 
 Result<SampleSet> SampleSet::from_matrix(std::vector<std::uint32_t> vertices,

@@ -42,6 +42,9 @@ class SampleSet {
     return {d_.data() + i * vertices_.size(), vertices_.size()};
   }
   double diameter() const { return diameter_; }
+  // The median over samples of the distance to the nearest other sample (normalised units):
+  // the sampling's precision, below which two places cannot be told apart. O(N^2).
+  double median_spacing() const;
 
  private:
   std::vector<std::uint32_t> vertices_;
