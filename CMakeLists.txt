@@ -56,6 +56,8 @@ find_package(Eigen3 3.3 CONFIG REQUIRED)
 find_package(OpenMesh CONFIG REQUIRED)
 find_package(nlohmann_json 3 CONFIG REQUIRED)
 find_package(PNG REQUIRED)
+# nanoflann (libnanoflann-dev) is header-only: core's rigid alignments use its k-d tree.
+find_path(NANOFLANN_INCLUDE_DIR nanoflann.hpp REQUIRED)
 if(ISOCORR_BUILD_SERVER OR ISOCORR_BUILD_TESTS)
   find_package(CLI11 CONFIG REQUIRED)
 endif()

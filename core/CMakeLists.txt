@@ -32,6 +32,7 @@ add_library(isocorr_core
   src/matching/match_space.cpp
   src/matching/restarts.cpp
   src/matching/anchor_hypotheses.cpp
+  src/matching/rigid_hypotheses.cpp
   src/matching/landmark_placement.cpp
   src/mesh/mesh_io.cpp
   src/mesh/mesh_layout.cpp
@@ -61,6 +62,7 @@ target_link_libraries(isocorr_core
 # OpenMesh's headers trip our stricter warnings; they are system headers to us.
 get_target_property(_om_inc OpenMeshCore INTERFACE_INCLUDE_DIRECTORIES)
 target_include_directories(isocorr_core SYSTEM PRIVATE ${_om_inc})
+target_include_directories(isocorr_core SYSTEM PRIVATE ${NANOFLANN_INCLUDE_DIR})
 target_compile_definitions(isocorr_core PRIVATE _USE_MATH_DEFINES)
 # The heat method's per-face loops take square roots of positive numbers only: without errno
 # handling they vectorise (the results are the same: sqrt is correctly rounded either way).

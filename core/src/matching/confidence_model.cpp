@@ -15,8 +15,8 @@ struct Coefficients {
   double intercept;
   std::array<double, 9> weights;
 };
-// Full matches: 286 labelled runs (`--model full`, the default).
-constexpr Coefficients kFullMatchModel = {-1.4038, {0.0, 5.0468, 0.0, 0.0, 2.1244, 0.0, -1.0190, -3.9803, -16.1322}};
+// Full matches: 206 labelled runs (`--model full`, the default), refit with the rigid twin.
+constexpr Coefficients kFullMatchModel = {-0.4101, {0.0, 3.9243, 0.0, 0.0, 1.2696, 0.0, -1.0873, -2.2801, -11.4689}};
 // Landmarks from phi alone: the 23 complete training pairs' landmark sets (`--model phi-landmarks`).
 constexpr Coefficients kPhiLandmarksModel = {-3.8853, {-1.6284, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}};
 

@@ -13,6 +13,7 @@
 #include "isocorr/descriptors/local_rigidity.h"
 #include "isocorr/matching/anchor_hypotheses.h"
 #include "isocorr/matching/landmark_placement.h"
+#include "isocorr/matching/rigid_hypotheses.h"
 #include "isocorr/ga/correspondence_problem.h"
 #include "isocorr/matching/confidence.h"
 #include "isocorr/matching/correspondence.h"
@@ -102,9 +103,10 @@ MatchContext Matcher::run_context(ProgressSink* progress, const CancelToken* can
 Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape& target, MatchOptions options,
                                 const MatcherSetup& setup) {
   if (Status s = validate_options(options); !s) return s.error();
-  auto matcher = create_one(source, target, options, setup, false, nullptr);
+  if (!options.landmarks_only) return create_part_runs(source, target, std::move(options), setup, false);
+  auto matcher = create_one(source, target, options, setup, false, nullptr, false);
   if (!matcher) return matcher.error();
-  if (options.landmarks_only && matcher->caller_partiality_.part != PartSide::kNone) {
+  if (matcher->caller_partiality_.part != PartSide::kNone) {
     // phi alone is wrong on most parts (docs/algorithm.md, Landmarks): the full match runs, as
     // a full match would, on the shapes prepared as it prepares them (landmarks have edge-path
     // distances only, unless those were asked for, and large meshes a coarse copy).
@@ -131,6 +133,13 @@ Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape
     whole_match->resample_seconds_ += seconds;
     return whole_match;
   }
+  return matcher;
+}
+
+Result<Matcher> Matcher::create_part_runs(const PreparedShape& source, const PreparedShape& target,
+                                          MatchOptions options, const MatcherSetup& setup, bool rigid) {
+  auto matcher = create_one(source, target, options, setup, false, nullptr, rigid);
+  if (!matcher) return matcher.error();
   if (matcher->space_.partiality().part == PartSide::kSource && !options.landmarks_only &&
       !matcher->space_.ga_source_bounds().exact()) {
     // A part: the whole sampled at the part's spacing whatever the area ratio, with phi's
@@ -143,16 +152,24 @@ Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape
       if (first && first->samples.size() == with.samples) return first;
       return given ? given(shape, with, cancel) : prepare_again(shape, with, cancel);
     };
-    matcher->make_variant_ = [&source, &target, options, reuse, bounds = matcher->space_.part_bounds()] {
-      return create_one(source, target, options, reuse, true, bounds);
+    matcher->make_variant_ = [&source, &target, options, reuse, bounds = matcher->space_.part_bounds(), rigid] {
+      return create_one(source, target, options, reuse, true, bounds, rigid);
     };
+    if (!rigid) {
+      // The same two runs again from phi's rigid hypotheses alone (rigid_hypotheses.h); run()
+      // keeps the result whose map is the more nearly rigid (local_rigidity.h).
+      // Its wholes are the same as this matcher's: the one prepared here is handed on.
+      matcher->make_rigid_twin_ = [&source, &target, options, reuse] {
+        return create_part_runs(source, target, options, reuse, true);
+      };
+    }
   }
   return matcher;
 }
 
 Result<Matcher> Matcher::create_one(const PreparedShape& source, const PreparedShape& target, MatchOptions options,
                                     const MatcherSetup& setup, bool variant,
-                                    std::shared_ptr<const PartBounds> part_bounds) {
+                                    std::shared_ptr<const PartBounds> part_bounds, bool rigid) {
   auto space = MatchSpace::of_shapes(source, target, options);
   if (!space) return space.error();
   const Partiality as_asked = space->partiality();
@@ -207,7 +224,8 @@ Result<Matcher> Matcher::create_one(const PreparedShape& source, const PreparedS
   matcher.caller_partiality_ = as_asked;
   matcher.whole_ = std::move(whole);
   matcher.resample_seconds_ = seconds;
-  matcher.anchors_ = variant;
+  matcher.anchors_ = variant && !rigid;
+  matcher.rigid_phi_ = rigid;
   const MatchSpace& made = matcher.space_;
   const MatchOptions& o = matcher.options_;
   if (o.coarse_target && o.adaptive && !o.landmarks_only && made.source_shape() && made.target_shape()) {
@@ -257,6 +275,21 @@ Result<InitialStage> Matcher::initial_bijection(MatchResult& result, const Match
                                                           kAnchorHypotheses, run.threads)) {
       stage.phi.alternatives.push_back(std::move(c));
     }
+  }
+  if (rigid_phi_ && !space_.source_bounds().exact() && space_.source_shape() && space_.target_shape() &&
+      !space_.coarse()) {
+    // The rigid twin: phi's alternatives are the part's rigid alignments onto the whole.
+    const PreparedShape& part = *space_.source_shape();
+    const PreparedShape& whole = *space_.target_shape();
+    std::vector<Vec3> points, normals, whole_points;
+    for (std::uint32_t v : source.vertices()) {
+      points.push_back(part.mesh.positions[v]);
+      normals.push_back(part.normals.normals[v]);
+    }
+    for (std::uint32_t v : target.vertices()) whole_points.push_back(whole.mesh.positions[v]);
+    auto rigid = rigid_hypotheses({source, points, normals, whole_points, whole.mesh.positions, whole.normals.normals},
+                                  derive_seed(options_.seed, kRigidHypothesesStream), kRigidHypotheses, run.threads);
+    if (!rigid.empty()) stage.phi.alternatives = std::move(rigid);
   }
   stage.choice = choose_bijection({.source = source,
                                    .target = target,
@@ -735,6 +768,36 @@ double Matcher::part_distortion(const GeodesicRows& rows) const {
 
 Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* cancel,
                                  GeodesicRows* final_target_rows) const {
+  if (!make_rigid_twin_) return run_once(progress, cancel, final_target_rows);
+  const auto t0 = Clock::now();
+  GeodesicRows rows, twin_rows;
+  auto result = run_once(progress, cancel, final_target_rows ? &rows : nullptr);
+  if (!result) return result;
+  // Only a map its rigidity already doubts is tried again (a right part's map mostly stays
+  // below kRigidPart; docs/algorithm.md, Partial shapes).
+  if (!(result->local_rigidity > kRigidPart)) {
+    if (final_target_rows) *final_target_rows = std::move(rows);
+    return result;
+  }
+  auto twin = make_rigid_twin_();
+  if (!twin) return twin.error();
+  twin->landmarks_of_full_ = landmarks_of_full_;
+  auto other = twin->run_once(nullptr, cancel, final_target_rows ? &twin_rows : nullptr);
+  if (!other) return other;
+  // The map that is the more nearly rigid (local_rigidity.h; an unknown rigidity loses).
+  const bool take_twin = other->local_rigidity < result->local_rigidity ||
+                         (std::isnan(result->local_rigidity) && !std::isnan(other->local_rigidity));
+  if (take_twin) {
+    result = std::move(other);
+    rows = std::move(twin_rows);
+  }
+  if (final_target_rows) *final_target_rows = std::move(rows);
+  result->times.total = since(t0) + resample_seconds_;
+  return result;
+}
+
+Result<MatchResult> Matcher::run_once(ProgressSink* progress, const CancelToken* cancel,
+                                      GeodesicRows* final_target_rows) const {
   const auto t0 = Clock::now();
   GeodesicRows rows, other_rows;
   // A part's two runs are independent (each its own space, seeds and rows): the variant runs on

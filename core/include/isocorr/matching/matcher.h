@@ -160,9 +160,17 @@ class Matcher {
   // create() for one space: `variant` samples a part's whole at the part's spacing whatever the
   // area ratio and adds anchored hypotheses of phi (anchor_hypotheses.h); `part_bounds`, the
   // same part's bounds when another space already has them (else computed once, here).
+  // `rigid`: phi's alternatives are the part's rigid hypotheses alone (rigid_hypotheses.h).
   static Result<Matcher> create_one(const PreparedShape& source, const PreparedShape& target, MatchOptions options,
                                     const MatcherSetup& setup, bool variant,
-                                    std::shared_ptr<const PartBounds> part_bounds);
+                                    std::shared_ptr<const PartBounds> part_bounds, bool rigid);
+  // create() but for a part's landmarks: one matcher, and for a part its second run and (unless
+  // `rigid`) its rigid twin, both made when run() needs them.
+  static Result<Matcher> create_part_runs(const PreparedShape& source, const PreparedShape& target,
+                                          MatchOptions options, const MatcherSetup& setup, bool rigid);
+  // run() without the rigid twin.
+  Result<MatchResult> run_once(ProgressSink* progress, const CancelToken* cancel,
+                               GeodesicRows* final_target_rows) const;
   // Every stage in this matcher's space, before the result is turned to the caller's direction.
   Result<MatchResult> run_in_space(const MatchContext& run, GeodesicRows& rows, bool keep_rows) const;
   // How far a part's final map (target rows in match order) leaves the part's distance bounds:
@@ -204,6 +212,10 @@ class Matcher {
   // A part: makes the second matcher (the same match at the part's spacing). run() calls it on
   // the thread the second run goes on, so that its whole's preparation overlaps the first run.
   std::function<Result<Matcher>()> make_variant_;
+  bool rigid_phi_ = false;  // phi's alternatives are rigid_hypotheses alone
+  // A part: makes the rigid twin (the same two runs from rigid hypotheses of phi). run() runs
+  // it after this one's and keeps the result of lower local rigidity.
+  std::function<Result<Matcher>()> make_rigid_twin_;
   std::shared_ptr<const CoarseTarget> coarse_target_;  // a dense target's copy (coarse_target.h)
   // Landmarks of a part: the full match runs and the extremities' final matches are reported
   // (keep_landmarks), since phi alone is wrong on most parts.

@@ -1,0 +1,43 @@
+// Initial bijections of a part from rigid alignments. Bodies are piecewise rigid: whatever the
+// pose, the part's largest rigid piece (a torso, a flank, a thigh) lies on the whole after some
+// rotation and translation, and a rotation cannot mirror. A view's distances (its paths run
+// along the silhouette) fit many wrong placements about as well as the truth (docs/algorithm.md,
+// Partial shapes); how much of the part lands on the whole's surface, facing the same way, is
+// extrinsic and tells many of them apart.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <vector>
+
+#include "isocorr/ga/initial_bijection.h"
+#include "isocorr/mesh/mesh.h"
+#include "isocorr/sampling/sample_set.h"
+#include "isocorr/util/vec3.h"
+
+namespace isocorr {
+
+// Hypotheses handed on (as many as the anchors' half of phi's alternatives), and the seed
+// stream of their triples.
+inline constexpr std::size_t kRigidHypotheses = 8;
+inline constexpr std::uint64_t kRigidHypothesesStream = 0x5249474944;
+
+struct RigidHypothesesInput {
+  const SampleSet& part;                 // its samples' geodesic distances (anchors spread by them)
+  std::span<const Vec3> part_points;     // position of each part sample
+  std::span<const Vec3> part_normals;    // unit outward normal of each part sample
+  std::span<const Vec3> whole_points;    // position of each of the whole's samples
+  std::span<const Vec3> whole_vertices;  // the whole's surface: every vertex ...
+  std::span<const Vec3> whole_normals;   // ... and its unit outward normal
+};
+
+// Up to `count` hypotheses, best first: part triples (seeded, spread apart) matched to triples
+// of points of the whole with the same Euclidean distances; each triple's rigid motion scored
+// by how many part samples land near the whole's surface facing its way; the
+// best distinct motions give kAnchors anchor pairs each (inlying part samples spread by
+// farthest point sampling, each with the whole sample nearest to where it lands).
+std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& input, std::uint64_t seed,
+                                                 std::size_t count, unsigned threads);
+
+}  // namespace isocorr
