@@ -119,7 +119,9 @@ class Matcher {
 
   // Every stage, in order, then orientation check and outlier marking. With a second matcher
   // (a part), its run's map is kept when both its part_distortion and its objective are lower;
-  // progress events are the first run's. `final_target_rows`
+  // then, when the kept map's local rigidity is above kRigidPart, the rigid twin (the same two
+  // runs from rigid_hypotheses.h) runs and the map of lower rigidity is kept. Progress events
+  // are the first run's. `final_target_rows`
   // (optional, shapes only) receives the rows of the final target vertices of the GA's
   // distances, in match order, for an evaluation without further distance runs (left empty
   // when swapped(): then the matches are one per sample of the target, the part, and their
