@@ -106,6 +106,8 @@ v1::JobResult to_proto(const MatchResult& r) {
   for (const std::uint32_t v : r.partial.uncovered_vertices) partial->add_uncovered_vertices(v);
   partial->set_runs_agreement(r.partial.runs_agreement);
   partial->set_uncovered_share(r.partial.uncovered_share);
+  partial->set_rigid_twin(r.partial.rigid_twin);
+  partial->set_other_rigidity(r.partial.other_rigidity);
   for (const RestartRun& run : r.restarts) {
     auto* p = out.add_restarts();
     p->set_alternative(static_cast<std::uint32_t>(run.alternative));
@@ -198,6 +200,8 @@ MatchResult from_proto(const v1::JobResult& r) {
     out.partial.uncovered_vertices.assign(p.uncovered_vertices().begin(), p.uncovered_vertices().end());
     out.partial.runs_agreement = p.runs_agreement();
     out.partial.uncovered_share = p.uncovered_share();
+    if (!p.rigid_twin().empty()) out.partial.rigid_twin = p.rigid_twin();
+    out.partial.other_rigidity = p.other_rigidity();
   }
   for (const auto& run : r.restarts()) {
     out.restarts.push_back({run.alternative(), run.ga_seed(), run.objective(), run.d_iso(), run.agreement()});

@@ -787,10 +787,13 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   // The map that is the more nearly rigid (local_rigidity.h; an unknown rigidity loses).
   const bool take_twin = other->local_rigidity < result->local_rigidity ||
                          (std::isnan(result->local_rigidity) && !std::isnan(other->local_rigidity));
+  const double first_rigidity = result->local_rigidity, twin_rigidity = other->local_rigidity;
   if (take_twin) {
     result = std::move(other);
     rows = std::move(twin_rows);
   }
+  result->partial.rigid_twin = take_twin ? "twin kept" : "first kept";
+  result->partial.other_rigidity = take_twin ? first_rigidity : twin_rigidity;
   if (final_target_rows) *final_target_rows = std::move(rows);
   result->times.total = since(t0) + resample_seconds_;
   return result;

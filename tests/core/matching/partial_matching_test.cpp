@@ -64,8 +64,11 @@ TEST(PartialMatching, APartMatchesOntoItsWholeEitherWayRound) {
   auto e = evaluate_map_on_meshes(p.part, p.whole, pairs_of(*forward), &p.part_to_whole);
   ASSERT_TRUE(e) << e.error().message;
   EXPECT_LT(e->frac_err_above_0_1, 0.1) << "D_grd " << e->D_grd;
-  // A right map moves the part's small patches rigidly (local_rigidity.h).
+  // A right map moves the part's small patches rigidly (local_rigidity.h), so its rigid twin
+  // (Matcher::run) does not run.
   EXPECT_LT(forward->local_rigidity, kRigidPart);
+  EXPECT_EQ(forward->partial.rigid_twin, "not run");
+  EXPECT_TRUE(std::isnan(forward->partial.other_rigidity));
 
   // The whole onto the part: the same match, run from the part, reported source -> target.
   auto backward = match_meshes(p.whole, p.part, options());
@@ -91,6 +94,39 @@ TEST(PartialMatching, APartMatchesOntoItsWholeEitherWayRound) {
   ASSERT_TRUE(plain) << plain.error().message;
   EXPECT_EQ(plain->partial.part, "none");
   EXPECT_NE(plain->distance_scale, "units");
+}
+
+TEST(PartialMatching, AMapThatIsNotRigidIsMatchedAgainByItsRigidTwin) {
+  // A cut to 45% of the extent along z onto another pose: its first maps' rigidity is above
+  // kRigidPart (as measured at seeds 1-4), so the twin runs; the kept map is the more nearly
+  // rigid, and the other's rigidity is reported.
+  const TriangleMesh posed = make_creature({.subdivisions = 4, .pose = 0.0});
+  const TriangleMesh whole = make_creature({.subdivisions = 4, .pose = 0.6});
+  const auto cut = testing::cut_mesh(posed, 2, 0.45);
+  bool twin_ran = false;
+  for (std::uint64_t seed = 1; seed <= 2; ++seed) {
+    MatchOptions o = options();
+    o.seed = seed;
+    auto r = match_meshes(cut.part, whole, o);
+    ASSERT_TRUE(r) << r.error().message;
+    if (r->partial.rigid_twin == "not run") {
+      EXPECT_LE(r->local_rigidity, kRigidPart);
+      EXPECT_TRUE(std::isnan(r->partial.other_rigidity));
+      continue;
+    }
+    twin_ran = true;
+    ASSERT_TRUE(r->partial.rigid_twin == "first kept" || r->partial.rigid_twin == "twin kept") << r->partial.rigid_twin;
+    if (r->partial.rigid_twin == "twin kept") {
+      EXPECT_LT(r->local_rigidity, r->partial.other_rigidity);
+    } else {
+      EXPECT_FALSE(r->partial.other_rigidity < r->local_rigidity);
+    }
+    // The same seed, the same result.
+    auto again = match_meshes(cut.part, whole, o);
+    ASSERT_TRUE(again);
+    EXPECT_EQ(pairs_of(*again).target, pairs_of(*r).target);
+  }
+  EXPECT_TRUE(twin_ran);
 }
 
 TEST(PartialMatching, ADenseMapOfAWholeOntoItsPartIsRefusedUpFront) {

@@ -68,6 +68,11 @@ struct PartialReport {
   // final maps agree (within kAgreementRadius of the whole's diameter), whichever was kept;
   // NaN when there was one run (a complete pair, landmarks).
   double runs_agreement = std::numeric_limits<double>::quiet_NaN();
+  // A part whose kept map's local rigidity was above kRigidPart is matched once more from rigid
+  // alignments (Matcher::run): "not run", "first kept" or "twin kept"; and the local rigidity
+  // of the map that was not kept (NaN when the twin did not run).
+  std::string rigid_twin = "not run";
+  double other_rigidity = std::numeric_limits<double>::quiet_NaN();
 };
 
 // One run of the GA and adaptive sampling among the restarts (MatchOptions::restarts).
