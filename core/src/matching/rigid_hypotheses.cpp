@@ -17,6 +17,8 @@ namespace isocorr {
 namespace {
 
 // Points the whole's triples are taken from: Euclidean farthest point samples of its vertices.
+// These values are those of the first check of the idea (docs/algorithm.md, Partial shapes: 0.02,
+// 0.03 and 0.1 of the whole's square root of area, with 400 points), not swept.
 constexpr std::size_t kAlignmentPoints = 400;
 constexpr std::size_t kTriples = 16;
 // In units of the alignment points' spacing: a triple's distances agree within kDistanceTolerance,
@@ -28,6 +30,12 @@ constexpr double kNormalAgreement = 0.5;  // cosine
 // A motion is scored on all part samples only when this many of the first kScreenProbes land.
 constexpr std::size_t kScreenProbes = 16;
 constexpr std::size_t kScreenInliers = 6;
+// Bounds for inputs unlike bodies (a sphere makes every triple consistent, a long thin shape a
+// huge box): motions screened per part triple, and cells of the surface grid (its cells grow
+// beyond half the surface tolerance to stay under it). Bodies stay far below both: 12 000-26 000
+// motions a triple and 230 000-360 000 cells on partial_wide's views (a temporary print).
+constexpr std::size_t kMaxMotionsPerTriple = 200000;
+constexpr double kMaxGridCells = 4e6;
 
 struct Cloud {
   std::span<const Vec3> p;
@@ -45,7 +53,8 @@ using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<do
 // test is a lookup instead of a tree search (the tree is asked once per cell, at build).
 class SurfaceGrid {
  public:
-  SurfaceGrid(std::span<const Vec3> v, const Tree& tree, double cell, double pad) : cell_(cell) {
+  SurfaceGrid(std::span<const Vec3> v, const Tree& tree, double cell, double pad) {
+    double extent[3];
     for (int d = 0; d < 3; ++d) {
       lo_[d] = std::numeric_limits<double>::infinity();
       double hi = -lo_[d];
@@ -54,8 +63,12 @@ class SurfaceGrid {
         hi = std::max(hi, p[d]);
       }
       lo_[d] -= pad;
-      size_[d] = static_cast<std::size_t>(std::ceil((hi + pad - lo_[d]) / cell)) + 1;
+      extent[d] = hi + pad - lo_[d];
     }
+    const double cells = (extent[0] / cell + 1) * (extent[1] / cell + 1) * (extent[2] / cell + 1);
+    if (cells > kMaxGridCells) cell *= std::cbrt(cells / kMaxGridCells);
+    cell_ = cell;
+    for (int d = 0; d < 3; ++d) size_[d] = static_cast<std::size_t>(std::ceil(extent[d] / cell)) + 1;
     nearest_.resize(size_[0] * size_[1] * size_[2]);
     distance_.resize(nearest_.size());
     for (std::size_t x = 0; x < size_[0]; ++x) {
@@ -86,7 +99,7 @@ class SurfaceGrid {
   }
 
  private:
-  double cell_;
+  double cell_ = 1;
   double lo_[3] = {0, 0, 0};
   std::size_t size_[3] = {0, 0, 0};
   std::vector<std::uint32_t> nearest_;
@@ -198,8 +211,9 @@ std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& in,
       if (!ok) continue;
       const Eigen::Vector3d p[3] = {ev(in.part_points[tri[0]]), ev(in.part_points[tri[1]]), ev(in.part_points[tri[2]])};
       const double dab = (p[0] - p[1]).norm(), dac = (p[0] - p[2]).norm(), dbc = (p[1] - p[2]).norm();
-      for (std::size_t a = 0; a < a_count; ++a) {
-        for (std::size_t bb = 0; bb < a_count; ++bb) {
+      std::size_t screened = 0;
+      for (std::size_t a = 0; a < a_count && screened < kMaxMotionsPerTriple; ++a) {
+        for (std::size_t bb = 0; bb < a_count && screened < kMaxMotionsPerTriple; ++bb) {
           if (bb == a || std::abs(dist[a * a_count + bb] - dab) > tol) continue;
           for (std::size_t c = 0; c < a_count; ++c) {
             if (c == a || c == bb || std::abs(dist[a * a_count + c] - dac) > tol ||
@@ -208,6 +222,7 @@ std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& in,
             }
             const Eigen::Vector3d q[3] = {ev(in.whole_vertices[align[a]]), ev(in.whole_vertices[align[bb]]),
                                           ev(in.whole_vertices[align[c]])};
+            if (++screened > kMaxMotionsPerTriple) break;
             Motion m = kabsch(p, q, 3);
             if (inliers(m, std::min(kScreenProbes, n)) < kScreenInliers) continue;
             m.inliers = inliers(m, n);

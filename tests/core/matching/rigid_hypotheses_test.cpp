@@ -61,6 +61,26 @@ TEST(RigidHypotheses, APartOfAnotherPoseLandsWhereItTrulyIs) {
   for (std::size_t h = 0; h < again.size(); ++h) EXPECT_EQ(again[h].pairs, hypotheses[h].pairs);
 }
 
+TEST(RigidHypotheses, ASphereWhereEveryTripleFitsStaysBounded) {
+  // On a sphere every triple of the part fits everywhere and every motion lands: the search's
+  // bounds (motions per triple, grid cells) keep it to seconds and its output to `count`.
+  const TriangleMesh sphere = icosphere(4);
+  const auto cap = testing::cut_mesh(sphere, 2, 0.5);
+  auto part = prepare_shape(cap.part, 40);
+  auto whole = prepare_shape(sphere, 80);
+  ASSERT_TRUE(part && whole);
+  std::vector<Vec3> points, normals, whole_points;
+  for (std::uint32_t v : part->samples.vertices()) {
+    points.push_back(part->mesh.positions[v]);
+    normals.push_back(part->normals.normals[v]);
+  }
+  for (std::uint32_t v : whole->samples.vertices()) whole_points.push_back(whole->mesh.positions[v]);
+  const auto hypotheses = rigid_hypotheses({part->samples, points, normals, whole_points, whole->mesh.positions,
+                                            whole->normals.normals},
+                                           3, kRigidHypotheses, 2);
+  EXPECT_LE(hypotheses.size(), kRigidHypotheses);
+}
+
 TEST(RigidHypotheses, NothingFromInputsThatDisagree) {
   const TriangleMesh mesh = make_creature({.subdivisions = 3});
   auto shape = prepare_shape(mesh, 30);
