@@ -22,6 +22,26 @@ TriangleMesh moved(TriangleMesh mesh) {
   return mesh;
 }
 
+// The search's input from a prepared part and whole: their samples' positions (and the part's
+// normals), the whole's every vertex and normal. Holds the vectors the input's spans view.
+struct SearchInput {
+  std::vector<Vec3> points, normals, whole_points;
+  RigidHypothesesInput input;
+  SearchInput(const PreparedShape& part, const PreparedShape& whole)
+      : points(positions(part)), normals(sample_normals(part)), whole_points(positions(whole)),
+        input{part.samples, points, normals, whole_points, whole.mesh.positions, whole.normals.normals} {}
+  static std::vector<Vec3> positions(const PreparedShape& s) {
+    std::vector<Vec3> out;
+    for (std::uint32_t v : s.samples.vertices()) out.push_back(s.mesh.positions[v]);
+    return out;
+  }
+  static std::vector<Vec3> sample_normals(const PreparedShape& s) {
+    std::vector<Vec3> out;
+    for (std::uint32_t v : s.samples.vertices()) out.push_back(s.normals.normals[v]);
+    return out;
+  }
+};
+
 TEST(RigidHypotheses, APartOfAnotherPoseLandsWhereItTrulyIs) {
   const TriangleMesh whole_mesh = make_creature({.subdivisions = 4, .pose = 0.5});
   const TriangleMesh rest = make_creature({.subdivisions = 4});  // same ids, limbs elsewhere
@@ -29,14 +49,8 @@ TEST(RigidHypotheses, APartOfAnotherPoseLandsWhereItTrulyIs) {
   auto part = prepare_shape(cut.part, 60);
   auto whole = prepare_shape(whole_mesh, 120);
   ASSERT_TRUE(part && whole);
-  std::vector<Vec3> points, normals, whole_points;
-  for (std::uint32_t v : part->samples.vertices()) {
-    points.push_back(part->mesh.positions[v]);
-    normals.push_back(part->normals.normals[v]);
-  }
-  for (std::uint32_t v : whole->samples.vertices()) whole_points.push_back(whole->mesh.positions[v]);
-  const RigidHypothesesInput input{part->samples, points, normals, whole_points, whole->mesh.positions,
-                                   whole->normals.normals};
+  const SearchInput search(*part, *whole);
+  const RigidHypothesesInput& input = search.input;
   const auto hypotheses = rigid_hypotheses(input, 7, kRigidHypotheses, 2);
   ASSERT_FALSE(hypotheses.empty());
   EXPECT_LE(hypotheses.size(), kRigidHypotheses);
@@ -69,15 +83,8 @@ TEST(RigidHypotheses, ASphereWhereEveryTripleFitsStaysBounded) {
   auto part = prepare_shape(cap.part, 40);
   auto whole = prepare_shape(sphere, 80);
   ASSERT_TRUE(part && whole);
-  std::vector<Vec3> points, normals, whole_points;
-  for (std::uint32_t v : part->samples.vertices()) {
-    points.push_back(part->mesh.positions[v]);
-    normals.push_back(part->normals.normals[v]);
-  }
-  for (std::uint32_t v : whole->samples.vertices()) whole_points.push_back(whole->mesh.positions[v]);
-  const auto hypotheses = rigid_hypotheses({part->samples, points, normals, whole_points, whole->mesh.positions,
-                                            whole->normals.normals},
-                                           3, kRigidHypotheses, 2);
+  const SearchInput search(*part, *whole);
+  const auto hypotheses = rigid_hypotheses(search.input, 3, kRigidHypotheses, 2);
   EXPECT_LE(hypotheses.size(), kRigidHypotheses);
 }
 
