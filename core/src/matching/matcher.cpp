@@ -784,9 +784,9 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   twin->landmarks_of_full_ = landmarks_of_full_;
   auto other = twin->run_once(nullptr, cancel, final_target_rows ? &twin_rows : nullptr);
   if (!other) return other;
-  // The map that is the more nearly rigid (local_rigidity.h; an unknown rigidity loses).
-  const bool take_twin = other->local_rigidity < result->local_rigidity ||
-                         (std::isnan(result->local_rigidity) && !std::isnan(other->local_rigidity));
+  // The map that is the more nearly rigid (local_rigidity.h; the first's is known here, and an
+  // unknown twin's loses).
+  const bool take_twin = other->local_rigidity < result->local_rigidity;
   const double first_rigidity = result->local_rigidity, twin_rigidity = other->local_rigidity;
   if (take_twin) {
     result = std::move(other);

@@ -17,8 +17,9 @@ namespace isocorr {
 namespace {
 
 // Points the whole's triples are taken from: Euclidean farthest point samples of its vertices.
-// These values are those of the first check of the idea (docs/algorithm.md, Partial shapes: 0.02,
-// 0.03 and 0.1 of the whole's square root of area, with 400 points), not swept.
+// These values are those of the first check of the idea (0.02, 0.03 and 0.1 of the whole's square
+// root of area, with 400 points); cross-validated by subject on generated parts no reported
+// figure comes from, each within a flat optimum (docs/algorithm.md, Partial shapes).
 constexpr std::size_t kAlignmentPoints = 400;
 constexpr std::size_t kTriples = 16;
 // In units of the alignment points' spacing: a triple's distances agree within kDistanceTolerance,
@@ -26,7 +27,7 @@ constexpr std::size_t kTriples = 16;
 constexpr double kDistanceTolerance = 0.36;
 constexpr double kMinEdge = 1.8;
 constexpr double kSurfaceTolerance = 0.55;
-constexpr double kNormalAgreement = 0.5;  // cosine
+constexpr double kNormalAgreement = 0.5;  // cosine: within 60 degrees, front still told from back
 // A motion is scored on all part samples only when this many of the first kScreenProbes land.
 constexpr std::size_t kScreenProbes = 16;
 constexpr std::size_t kScreenInliers = 6;
