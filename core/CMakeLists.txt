@@ -34,6 +34,7 @@ add_library(isocorr_core
   src/matching/anchor_hypotheses.cpp
   src/matching/rigid_hypotheses.cpp
   src/matching/landmark_placement.cpp
+  src/matching/part_replacement.cpp
   src/mesh/mesh_io.cpp
   src/mesh/mesh_layout.cpp
   src/mesh/ply_binary.cpp

@@ -15,6 +15,7 @@ add_executable(isocorr_core_tests
   core/matching/matcher_test.cpp
   core/matching/anchor_hypotheses_test.cpp
   core/matching/landmark_placement_test.cpp
+  core/matching/part_replacement_test.cpp
   core/matching/rigid_hypotheses_test.cpp
   core/matching/match_options_test.cpp
   core/evaluation/result_json_test.cpp

@@ -108,6 +108,7 @@ v1::JobResult to_proto(const MatchResult& r) {
   partial->set_uncovered_share(r.partial.uncovered_share);
   partial->set_rigid_twin(r.partial.rigid_twin);
   partial->set_other_rigidity(r.partial.other_rigidity);
+  partial->set_replaced_matches(r.partial.replaced_matches);
   for (const RestartRun& run : r.restarts) {
     auto* p = out.add_restarts();
     p->set_alternative(static_cast<std::uint32_t>(run.alternative));
@@ -202,6 +203,7 @@ MatchResult from_proto(const v1::JobResult& r) {
     out.partial.uncovered_share = p.uncovered_share();
     if (!p.rigid_twin().empty()) out.partial.rigid_twin = p.rigid_twin();
     out.partial.other_rigidity = p.other_rigidity();
+    out.partial.replaced_matches = p.replaced_matches();
   }
   for (const auto& run : r.restarts()) {
     out.restarts.push_back({run.alternative(), run.ga_seed(), run.objective(), run.d_iso(), run.agreement()});

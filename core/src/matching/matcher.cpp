@@ -13,6 +13,7 @@
 #include "isocorr/descriptors/local_rigidity.h"
 #include "isocorr/matching/anchor_hypotheses.h"
 #include "isocorr/matching/landmark_placement.h"
+#include "isocorr/matching/part_replacement.h"
 #include "isocorr/matching/rigid_hypotheses.h"
 #include "isocorr/ga/correspondence_problem.h"
 #include "isocorr/matching/confidence.h"
@@ -505,10 +506,17 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, s
   result.times.adaptive_sampling = since(t);
   if (progress) progress->phase_finished(Phase::kAdaptiveSampling, result.times.adaptive_sampling);
   result.adaptive = true;
-  // Per-match d_iso over the final map, from the source sample matrix and the new rows, each
-  // shape by its own diameter (the paper's D_iso); the target's distance between two matches is
-  // the mean of the two rows' entries, as the source matrix's (SampleSet::from_rows) and
-  // adaptive sampling's are (heat-method rows are not exactly symmetric).
+  set_final_map(rows, result);
+  return rows;
+}
+
+void Matcher::set_final_map(const GeodesicRows& rows, MatchResult& result) const {
+  // Per-match d_iso over the final map, from the source sample matrix and the rows, each shape
+  // by its own diameter (the paper's D_iso); the target's distance between two matches is the
+  // mean of the two rows' entries, as the source matrix's (SampleSet::from_rows) and adaptive
+  // sampling's are (heat-method rows are not exactly symmetric).
+  const SampleSet& ga_source = space_.ga_source();
+  const std::size_t n = rows.n_rows();
   const double half_inv = 0.5 / space_.reported_ga_target().diameter();
   double total = 0;
   for (std::size_t i = 0; i < n; ++i) {
@@ -523,7 +531,6 @@ Result<GeodesicRows> Matcher::adaptive(GeodesicRows rows, MatchResult& result, s
     total += result.matches[i].d_iso;
   }
   result.d_iso = total / static_cast<double>(n);
-  return rows;
 }
 
 GeodesicRows Matcher::rows_on_copy(const std::vector<std::uint32_t>& target_vertices, unsigned threads) const {
@@ -664,6 +671,18 @@ Result<GeodesicRows> Matcher::complete(std::vector<std::uint32_t> pi, MatchResul
     }
   }
   return rows;
+}
+
+void Matcher::replace_part_map(GeodesicRows& rows, MatchResult& result) const {
+  const PreparedShape* target = space_.target_shape();
+  if (!target || !result.adaptive || options_.landmarks_only || space_.partiality().part != PartSide::kSource ||
+      space_.coarse() || rows.n_rows() != result.matches.size()) {
+    return;
+  }
+  const PartReplacement moved = replace_by_bounds(space_.ga_source(), space_.ga_source_bounds(), space_.match_diameter(),
+                                                  target->graph, space_.target_solver(), rows, context_.threads);
+  result.partial.replaced_matches = static_cast<std::uint32_t>(moved.moves);
+  if (moved.moves > 0) set_final_map(rows, result);
 }
 
 double Matcher::objective(const MatchResult& result, const GeodesicRows& rows) const {
@@ -865,6 +884,10 @@ Result<MatchResult> Matcher::run_once(ProgressSink* progress, const CancelToken*
     }
   }
   result.local_rigidity = kept->map_rigidity(result);
+  // Last, the kept map placed again by the part's distance bounds: after the runs (and the rigid
+  // twin, by this rigidity) were compared; its rigidity, orientation and coverage, which the
+  // confidence is estimated from, stay the map's before (docs/algorithm.md, Partial shapes).
+  kept->replace_part_map(rows, result);
   if (landmarks_of_full_) {
     keep_landmarks(result);
     rows = GeodesicRows{};

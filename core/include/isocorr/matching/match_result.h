@@ -73,6 +73,9 @@ struct PartialReport {
   // of the map that was not kept (NaN when the twin did not run).
   std::string rigid_twin = "not run";
   double other_rigidity = std::numeric_limits<double>::quiet_NaN();
+  // Matches of a part moved where its distance bounds fit them (part_replacement.h), over the
+  // kept run's final map; 0 for a complete pair.
+  std::uint32_t replaced_matches = 0;
 };
 
 // One run of the GA and adaptive sampling among the restarts (MatchOptions::restarts).

@@ -178,6 +178,14 @@ class Matcher {
   // How far a part's final map (target rows in match order) leaves the part's distance bounds:
   // the mean DistanceBounds::residual over ordered pairs of samples; infinity without rows. O(N^2).
   double part_distortion(const GeodesicRows& rows) const;
+  // Each match's target vertex and d_iso, and the map's D_iso, from the final rows (row i:
+  // match i's image). O(N^2).
+  void set_final_map(const GeodesicRows& rows, MatchResult& result) const;
+  // A part's final map placed again by its distance bounds (part_replacement.h): its matches'
+  // targets and d_iso and its D_iso; its rigidity, orientation and coverage stay those of the
+  // map before. Nothing for a complete pair, landmarks, or without the final rows. Sets
+  // result.partial.replaced_matches.
+  void replace_part_map(GeodesicRows& rows, MatchResult& result) const;
   // Re-assignment onto candidates then adaptive sampling, `cycles` times, from the target rows
   // of the current map (match order), each adaptive run at most `max_sweeps` sweeps (0: as the
   // options say); returns the final rows and sets the final matches' targets and d_iso. With a
