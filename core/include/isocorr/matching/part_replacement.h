@@ -1,10 +1,11 @@
-// A part's matches placed again by its distance bounds. On a range view most wrong matches lie
-// on the silhouette: a sample there has part distances stretched by the missing side, and a
-// place across the body (the other flank) fits those stretched distances as well as the true
-// one fits the exact ones, so the objective, which compares |D_s - D_t|, keeps it. The part's
-// distance bounds (distance_bounds.h) say that a whole's distance may be shorter than the
-// part's where the path could have crossed the missing region, and never longer: measured by
-// them, the true place fits and the one across the body does not.
+// A part's matches placed again by its distance bounds. A nearly right map of a range view is
+// wrong mostly on the silhouette (docs/algorithm.md, Partial shapes): a sample there has part
+// distances stretched by the missing side, and a place across the body (the other flank) fits
+// those stretched distances as well as the true one fits the exact ones, so the objective,
+// which compares |D_s - D_t|, keeps it. The part's distance bounds (distance_bounds.h) say that
+// a whole's distance may be shorter than the part's where the path could have crossed the
+// missing region, and never longer: measured by them, the true place fits and the one across
+// the body does not.
 #pragma once
 
 #include <cstddef>
