@@ -57,7 +57,11 @@ TEST(SeveralServers, JobsAreSpreadOverAllAndAnsweredByIdFromTheServerThatRanThem
 
   std::vector<std::string> ids;
   std::map<std::string, int> per_server;
-  for (int j = 0; j < 30; ++j) {
+  // Each client process's balancer starts at a random server, so how many jobs each server gets
+  // is random: at least 30 jobs, and more until every server has one (all three reached within 90
+  // fails with chance below 3 (2/3)^90 < 1e-15). A least count of three per server out of 30, as
+  // this test asked before, failed about one run in 500 by the binomial tail alone.
+  for (int j = 0; j < 90 && (j < 30 || per_server.size() < 3); ++j) {
     auto r = run({"--server", list, "submit", (dir / "a.off").string(), (dir / "b.off").string(), "-n", "20",
                   "--seed", std::to_string(j + 1), "--max-generations", "40"});
     ASSERT_EQ(r.code, 0) << r.err;
@@ -65,9 +69,8 @@ TEST(SeveralServers, JobsAreSpreadOverAllAndAnsweredByIdFromTheServerThatRanThem
     ids.push_back(id);
     ++per_server[id.substr(0, id.rfind('-'))];
   }
-  // Spread over all three (each process's balancer starts at a random server).
+  // Spread over all three.
   ASSERT_EQ(per_server.size(), 3u);
-  for (const auto& [server, count] : per_server) EXPECT_GE(count, 3) << server;
 
   for (const auto& id : ids) {
     auto watched = run({"--server", list, "watch", id, "-q"});
