@@ -41,7 +41,9 @@ def is_wrong(r):
 
 
 def name(path):
-    return path.split('/')[-1].rsplit('.', 1)[0]
+    """The mesh's folder and file name without extension (faust/tr_reg_000 and faust_5k/tr_reg_000
+    are different pairs)."""
+    return '/'.join(path.split('/')[-2:]).rsplit('.', 1)[0]
 
 
 def cell(r):

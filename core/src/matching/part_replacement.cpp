@@ -29,8 +29,8 @@ PartReplacement replace_by_bounds(const SampleSet& part, const DistanceBounds& b
         hi[j] = static_cast<float>(part.distance(i, j));
         lo[j] = static_cast<float>(bounds.lower(part.distance(i, j), i, j));
       }
-      // Each vertex's cost summed over j in order (the same sums on any thread count);
-      // residual(): above the part's distance, or below the least a cut path allows.
+      // Each vertex's cost summed over j in order (the same sums on any thread count): what
+      // residual() measures, above the part's distance or below the least a cut path allows.
       parallel_for(v_count, threads, [&](std::size_t b, std::size_t e) {
         std::fill(cost.begin() + static_cast<std::ptrdiff_t>(b), cost.begin() + static_cast<std::ptrdiff_t>(e), 0.0f);
         for (std::uint32_t j = 0; j < n; ++j) {
@@ -39,7 +39,7 @@ PartReplacement replace_by_bounds(const SampleSet& part, const DistanceBounds& b
           const float h = hi[j], l = lo[j];
           for (std::size_t v = b; v < e; ++v) {
             const float t = row[v] * inv;
-            cost[v] += std::max(t - h, 0.0f) + std::max(l - t, 0.0f);
+            cost[v] += DistanceBounds::outside(t, l, h);
           }
         }
       });

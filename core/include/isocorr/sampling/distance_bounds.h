@@ -9,6 +9,7 @@
 // A complete shape has no boundary: every interval is the point D_ij (exact()).
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <span>
 #include <utility>
@@ -46,10 +47,12 @@ class DistanceBounds {
   // How far the whole's distance t between the images lies outside [lower, d]: |d - t| when
   // exact; t - d when the whole's is longer (never right); lower - t when it is shorter than any
   // path through the missing region could make it; 0 inside. O(1).
-  double residual(double d, std::uint32_t i, std::uint32_t j, double t) const {
-    if (t >= d) return t - d;
-    const double lo = lower(d, i, j);
-    return t < lo ? lo - t : 0.0;
+  double residual(double d, std::uint32_t i, std::uint32_t j, double t) const { return outside(t, lower(d, i, j), d); }
+  // How far t lies outside [lo, hi] (lo <= hi): t - hi above, lo - t below, 0 inside; residual's
+  // formula, for loops that hold an interval's ends already (part_replacement.h). O(1).
+  template <class T>
+  static T outside(T t, T lo, T hi) {
+    return std::max(t - hi, T(0)) + std::max(lo - t, T(0));
   }
 
  private:
