@@ -208,8 +208,8 @@ TEST(JobManager, ASmallPartsResampledWholeIsCachedForTheNextJob) {
 }
 
 // A part's landmarks job prepares its shapes again as a full match does, cached under that
-// preparation's key: a full job on the same pair afterwards prepares nothing more and gives the
-// map the landmarks were taken from.
+// preparation's key: a full job on the same pair afterwards prepares nothing more and, asked for
+// the landmarks' one start and one cycle, gives the map the landmarks were taken from.
 TEST(JobManager, APartsLandmarksJobSharesTheFullMatchsPreparation) {
   Fixture f;
   JobManager jobs(f.meshes, f.cache, *f.store, Fixture::options(true));
@@ -227,6 +227,9 @@ TEST(JobManager, APartsLandmarksJobSharesTheFullMatchsPreparation) {
   EXPECT_TRUE(landmarks->result->adaptive) << "taken from the full match";
   ASSERT_EQ(landmarks->result->matches.size(), landmarks->result->source_extremities);
   const CacheStats after_landmarks = f.cache.stats();
+  // The full match the landmarks came from: one start and one cycle (match_options.h).
+  spec.options.restarts = isocorr::kPartLandmarkRestarts;
+  spec.options.adaptive_cycles = isocorr::kPartLandmarkCycles;
   const auto full = run_to_end(jobs, spec);
   ASSERT_TRUE(full && full->result);
   EXPECT_EQ(f.cache.stats().misses, after_landmarks.misses) << "the full job prepares nothing more";

@@ -114,6 +114,8 @@ Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape
     MatchOptions full = options;
     full.landmarks_only = false;
     full.adaptive = true;  // landmarks leave it off; the full match has it
+    full.restarts = std::min(full.restarts, kPartLandmarkRestarts);
+    full.adaptive_cycles = std::min(full.adaptive_cycles, kPartLandmarkCycles);
     std::array<std::shared_ptr<const PreparedShape>, 2> shapes;
     const auto t = Clock::now();
     if (preparation_method(full) != preparation_method(options) || matcher->space_.coarse()) {

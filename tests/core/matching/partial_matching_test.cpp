@@ -225,8 +225,14 @@ TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
   EXPECT_TRUE(landmarks->adaptive);
   ASSERT_EQ(landmarks->matches.size(), landmarks->source_extremities);
 
-  auto whole_map = match_meshes(p.part, p.whole, options());
+  // The full match landmarks take theirs from: one start, one cycle (kPartLandmarkRestarts,
+  // kPartLandmarkCycles), whatever the options ask of a full match.
+  MatchOptions fast = options();
+  fast.restarts = kPartLandmarkRestarts;
+  fast.adaptive_cycles = kPartLandmarkCycles;
+  auto whole_map = match_meshes(p.part, p.whole, fast);
   ASSERT_TRUE(whole_map) << whole_map.error().message;
+  EXPECT_LE(landmarks->restarts.size(), 1u);
   for (const Match& m : landmarks->matches) {
     ASSERT_LT(m.sample, whole_map->matches.size());
     EXPECT_EQ(m.source_vertex, whole_map->matches[m.sample].source_vertex);
@@ -332,7 +338,10 @@ TEST(PartialMatching, ALargePartsLandmarksComeFromTheFullMatchAtFullResolution) 
   EXPECT_TRUE(landmarks->adaptive);
   ASSERT_EQ(landmarks->matches.size(), landmarks->source_extremities);
 
-  auto whole_map = match_meshes(p.part, p.whole, options(40));
+  MatchOptions fast = options(40);  // the full match landmarks run: one start, one cycle
+  fast.restarts = kPartLandmarkRestarts;
+  fast.adaptive_cycles = kPartLandmarkCycles;
+  auto whole_map = match_meshes(p.part, p.whole, fast);
   ASSERT_TRUE(whole_map) << whole_map.error().message;
   for (const Match& m : landmarks->matches) {
     ASSERT_LT(m.sample, whole_map->matches.size());

@@ -97,4 +97,12 @@ Status validate_options(const MatchOptions& options);
 inline constexpr std::uint32_t kGenerationsBeforeAdaptive = 60;
 std::uint32_t ga_generations(const MatchOptions& options);
 
+// A part's landmarks come from a full match of the pair (matcher.h), landmarks' fast path: with
+// at most this many starts (restarts) and cycles of re-assignment and adaptive sampling, whatever
+// a full match would use. Both are ranked or refined by the objective, which on a part decides
+// near ties either way; measured, they changed which landmark sets are right both ways and no
+// more often for the better, and took about a fifth of its time (docs/algorithm.md, Landmarks).
+inline constexpr std::uint32_t kPartLandmarkRestarts = 1;
+inline constexpr std::uint32_t kPartLandmarkCycles = 1;
+
 }  // namespace isocorr
