@@ -88,8 +88,9 @@ class Matcher {
   // Landmarks of a part: both shapes are prepared again by `setup.prepare` as a full match
   // prepares them, from the meshes as given when they were on coarse copies
   // (PreparedShape::full_mesh; O(N (V + E) log V) each, unless the landmarks' distances were
-  // asked for and neither was coarse), the full match runs and its extremities' matches
-  // are returned, their d_iso and the result's D_iso those of the full map.
+  // asked for and neither was coarse), the full match runs (with at most kPartLandmarkRestarts
+  // starts and kPartLandmarkCycles cycles, match_options.h) and its extremities' matches are
+  // returned, their d_iso and the result's D_iso those of the full map.
   // A target at least twice as dense as the source (coarse_target.h; options.coarse_target): a
   // copy of it at the source's density is made here for re-assignment and adaptive sampling,
   // O(V + F) plus N edge-path runs on the copy, its time counted in the result's total.
