@@ -214,7 +214,11 @@ TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
   // Landmarks of a part come from the full match (phi alone is wrong on most parts): the same
   // matches as a full match of the pair, cut down to the part's extremities.
   const PartAndWhole p = part_and_whole();
-  MatchOptions marks = options();
+  // Restarts asked on every pair: a full match would run three; the landmarks' runs one.
+  MatchOptions asked = options();
+  asked.restarts = 3;
+  asked.restart_always = true;
+  MatchOptions marks = asked;
   marks.landmarks_only = true;
   marks.adaptive = false;  // as the CLI and the service ask for landmarks
   auto pair = prepare_pair(p.part, p.whole, marks);
@@ -224,15 +228,18 @@ TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
   EXPECT_EQ(landmarks->partial.part, "source");
   EXPECT_TRUE(landmarks->adaptive);
   ASSERT_EQ(landmarks->matches.size(), landmarks->source_extremities);
+  auto full = match_meshes(p.part, p.whole, asked);
+  ASSERT_TRUE(full) << full.error().message;
+  EXPECT_EQ(full->restarts.size(), 3u);
+  EXPECT_EQ(landmarks->restarts.size(), 1u);
 
   // The full match landmarks take theirs from: one start, one cycle (kPartLandmarkRestarts,
   // kPartLandmarkCycles), whatever the options ask of a full match.
-  MatchOptions fast = options();
+  MatchOptions fast = asked;
   fast.restarts = kPartLandmarkRestarts;
   fast.adaptive_cycles = kPartLandmarkCycles;
   auto whole_map = match_meshes(p.part, p.whole, fast);
   ASSERT_TRUE(whole_map) << whole_map.error().message;
-  EXPECT_LE(landmarks->restarts.size(), 1u);
   for (const Match& m : landmarks->matches) {
     ASSERT_LT(m.sample, whole_map->matches.size());
     EXPECT_EQ(m.source_vertex, whole_map->matches[m.sample].source_vertex);
