@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "isocorr/geodesics/geodesics.h"
+#include "isocorr/util/bulk_allocator.h"
 #include "isocorr/util/parallel.h"
 
 namespace isocorr {
@@ -38,17 +39,43 @@ Result<DistanceSolver> DistanceSolver::create(const TriangleMesh& mesh, Geodesic
   return solver;
 }
 
-// Rows by source vertex, most recently used first.
+// Rows by source vertex, most recently used first. Their memory is taken in chunks of whole
+// huge pages as the cache fills (bulk_allocator.h), at most `capacity` rows in all: each row a
+// vector of its own faulted in 4 KiB pages one by one, a thousand rows' first writes were a
+// tenth of SCAPE's N = 500 match, on the calling thread while the others waited.
 struct DistanceSolver::RowCache {
   struct Entry {
     std::uint32_t source;
-    std::vector<float> row;
+    float* row;
   };
   std::size_t capacity = 0;
   std::mutex mutex;  // guards everything below
   std::list<Entry> entries;
   std::unordered_map<std::uint32_t, std::list<Entry>::iterator> index;
+  std::vector<std::vector<float, BulkAllocator<float>>> chunks;
+  std::vector<std::size_t> chunk_rows;  // rows each chunk holds
+  std::size_t width = 0;       // floats a row (#V), set by the first row kept
+  std::size_t free_slots = 0;  // rows left in the last chunk
   std::size_t hits = 0, misses = 0;
+
+  // Room for one more row of `n` floats while fewer than `capacity` are kept. O(1) amortised;
+  // a new chunk holds at least 8 rows and whole huge pages, never more rows than capacity left.
+  float* new_row(std::size_t n) {
+    if (width == 0) width = n;
+    if (free_slots == 0) {
+      const std::size_t row_bytes = width * sizeof(float);
+      const std::size_t left = capacity - entries.size();
+      std::size_t bytes = std::max<std::size_t>(8 * row_bytes, kBulkHugePageBytes);
+      bytes = (bytes + kBulkHugePageBytes - 1) / kBulkHugePageBytes * kBulkHugePageBytes;
+      const std::size_t rows = std::min(left, bytes / row_bytes);
+      // The chunk's whole pages are allocated (a block under 2 MiB would not get huge pages),
+      // only its rows' part is ever written.
+      chunks.emplace_back(rows == left ? rows * width : bytes / sizeof(float));
+      chunk_rows.push_back(rows);
+      free_slots = rows;
+    }
+    return chunks.back().data() + (chunk_rows.back() - free_slots--) * width;
+  }
 };
 
 DistanceSolver DistanceSolver::cached(std::size_t rows) const {
@@ -114,7 +141,7 @@ void DistanceSolver::distances(const EdgeGraph& graph, std::span<const std::uint
         continue;
       }
       c.entries.splice(c.entries.begin(), c.entries, it->second);
-      std::copy(it->second->row.begin(), it->second->row.end(), out[r].begin());
+      std::copy_n(it->second->row, c.width, out[r].begin());
       ++c.hits;
     }
     c.misses += missing.size();
@@ -130,11 +157,11 @@ void DistanceSolver::distances(const EdgeGraph& graph, std::span<const std::uint
       c.index.erase(last->source);
       c.entries.splice(c.entries.begin(), c.entries, last);
     } else {
-      c.entries.emplace_front();
+      c.entries.push_front({missing[k], c.new_row(missing_out[k].size())});
     }
     RowCache::Entry& e = c.entries.front();
     e.source = missing[k];
-    e.row.assign(missing_out[k].begin(), missing_out[k].end());
+    std::copy(missing_out[k].begin(), missing_out[k].end(), e.row);
     c.index[missing[k]] = c.entries.begin();
   }
 }

@@ -104,7 +104,18 @@ Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementI
 
   CandidateRefinementStats stats;
   double current = energy();
-  std::vector<float, BulkAllocator<float>> saved;
+  // Rows `which` of the map moved to `to`: the solver spreads them over the threads
+  // (distance_solver.h); Dijkstra without one.
+  const auto recompute = [&](std::span<const std::size_t> which, std::span<const std::uint32_t> to) {
+    if (solver) {
+      rows.recompute(which, graph, *solver, to, n_threads);
+      return;
+    }
+    parallel_for(which.size(), n_threads, [&](std::size_t b, std::size_t e) {
+      DijkstraWorkspace work;
+      for (std::size_t k = b; k < e; ++k) rows.recompute(which[k], graph, to[k], work);
+    });
+  };
   std::vector<double> cost(n * m, 0.0);
   // at[l * m + c]: match l's row at candidate c, normalised (all candidates' costs); or the same
   // by candidate, by_candidate[c * n + l] (only the nearest candidates' costs).
@@ -204,31 +215,20 @@ Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementI
     }
     if (moved.empty()) break;
     // Moving all at once can raise the energy (each cost saw the others where they were):
-    // such a round is undone and ends the refinement.
-    const std::size_t nv = rows.n_vertices();
-    saved.clear();  // appended, not zeroed first, into exactly the room they need
-    saved.reserve(moved.size() * nv);
-    for (std::size_t k = 0; k < moved.size(); ++k) {
-      const auto row = rows.row(moved[k]);
-      saved.insert(saved.end(), row.begin(), row.end());
-    }
+    // such a round is undone and ends the refinement. The old rows are computed again then,
+    // not saved first: an undone round is rare and small (at most once a call, the last round:
+    // 1 to 4 rows on SCAPE at N = 100 to 1000), while a copy of every moved row was up to
+    // 0.8 N rows more at the peak. The solver's rows do not depend on when or how they are
+    // computed (distance_solver.h), so the undone map is the one before, byte for byte.
     std::vector<std::uint32_t> old_vertex(moved.size());
     for (std::size_t k = 0; k < moved.size(); ++k) old_vertex[k] = rows.source(moved[k]);
     std::vector<std::uint32_t> targets(moved.size());
     for (std::size_t k = 0; k < moved.size(); ++k) targets[k] = vertex[moved[k]];
-    // The solver spreads the rows over the threads (distance_solver.h).
-    if (solver) {
-      rows.recompute(moved, graph, *solver, targets, n_threads);
-    } else parallel_for(moved.size(), n_threads, [&](std::size_t b, std::size_t e) {
-      DijkstraWorkspace work;
-      for (std::size_t k = b; k < e; ++k) rows.recompute(moved[k], graph, targets[k], work);
-    });
+    recompute(moved, targets);
     const double next = energy();
     if (!(next < current)) {
-      for (std::size_t k = 0; k < moved.size(); ++k) {
-        rows.restore(moved[k], old_vertex[k], std::span<const float>(saved.data() + k * nv, nv));
-        vertex[moved[k]] = old_vertex[k];
-      }
+      recompute(moved, old_vertex);
+      for (std::size_t k = 0; k < moved.size(); ++k) vertex[moved[k]] = old_vertex[k];
       break;
     }
     current = next;

@@ -208,6 +208,38 @@ TEST(DistanceSolver, ACachedCopyServesRowsItHasSeenAndDropsTheLeastRecentlyUsed)
   }
 }
 
+TEST(DistanceSolver, ACacheOfSeveralChunksKeepsEveryRowItHolds) {
+  // 40 962 vertices: rows of 160 KiB, twelve to a 2 MiB chunk, so 30 rows take three chunks.
+  const TriangleMesh sphere = icosphere(6);
+  const EdgeGraph graph = EdgeGraph::build(sphere);
+  const DistanceSolver plain;
+  const DistanceSolver cached = plain.cached(30);
+  const std::size_t n = sphere.n_vertices();
+  std::vector<float> want(n), got(n);
+  const auto same = [&](std::uint32_t source) {
+    plain.distances(graph, source, want);
+    cached.distances(graph, source, got);
+    return want == got;
+  };
+  for (std::uint32_t s = 0; s < 30; ++s) EXPECT_TRUE(same(s * 1000));
+  EXPECT_EQ(cached.cache_misses(), 30u);
+  for (std::uint32_t s = 30; s-- > 0;) EXPECT_TRUE(same(s * 1000));  // every one served, 0 last
+  EXPECT_EQ(cached.cache_hits(), 30u);
+  // A batch of a new row and held ones: the new one takes the least recently used one's room
+  // (29 000's), the others are served from their chunks.
+  std::vector<std::vector<float>> rows(3, std::vector<float>(n));
+  const std::uint32_t sources[3] = {40000, 0, 28000};
+  const std::span<float> out[3] = {rows[0], rows[1], rows[2]};
+  cached.distances(graph, sources, out, 2);
+  EXPECT_EQ(cached.cache_hits(), 32u);
+  for (std::size_t k = 0; k < 3; ++k) {
+    plain.distances(graph, sources[k], want);
+    EXPECT_EQ(rows[k], want) << sources[k];
+  }
+  EXPECT_TRUE(same(29000));  // dropped: computed again
+  EXPECT_EQ(cached.cache_misses(), 32u);
+}
+
 TEST(HybridGeodesics, HeatRowsAtTheEdgePathSamplesWhereTheTwoAgree) {
   // A round sphere: the heat method is trusted; rows at the very samples edge paths chose.
   auto sphere = prepare_shape(icosphere(4), 40, nullptr, GeodesicMethod::kHybrid);

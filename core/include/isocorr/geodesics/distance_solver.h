@@ -37,7 +37,8 @@ class DistanceSolver {
   // The same solver with a cache of up to `rows` rows, kept by source vertex (least recently
   // used dropped first) and shared by the copies of the result: a search that comes back to a
   // vertex (adaptive sampling, re-assignment) computes its row once. The rows are the solver's
-  // own, so results do not change. Memory: up to 4 rows #V bytes. Thread-safe.
+  // own, so results do not change. Memory: up to 4 rows #V bytes, taken in huge-page chunks as
+  // rows are kept. One cache serves one graph (its rows are #V long). Thread-safe.
   DistanceSolver cached(std::size_t rows) const;
   // Rows the cache served and rows it had to compute (0 without a cache).
   std::size_t cache_hits() const;

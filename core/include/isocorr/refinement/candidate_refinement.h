@@ -50,11 +50,12 @@ struct CandidateRefinementOptions {
 // the candidate c minimising
 //   sum_{l != i} w_il |D_s(i, l) - d_t(c, x_l) / diameter|
 // (x_l: the current target vertices, w: the input's weights), as one minimum-cost bijection onto
-// the candidates, then recomputes the rows of the moved matches. Stops after max_rounds or when
-// nothing moves. Runs on the context's threads (results do not depend on them); no progress
-// events. Cost per round: O(N^2 K + N M log K) costs (K = min(M, max_candidates_per_match)),
+// the candidates, then recomputes the rows of the moved matches. Stops after max_rounds, when
+// nothing moves, or after a round that does not lower the weighted D_iso (that round undone, its
+// rows computed again). Runs on the context's threads (results do not depend on them); no
+// progress events. Cost per round: O(N^2 K + N M log K) costs (K = min(M, max_candidates_per_match)),
 // the assignment (O(N^2 M) at worst, far less from a map near its optimum), one distance run
-// per moved match.
+// per moved match (two in an undone round). Memory beside the rows: O(N M) costs.
 // Fails with kInvalidArgument on sizes that do not fit, kCancelled/kDeadlineExceeded.
 Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementInput& input, GeodesicRows& rows,
                                                       const CandidateRefinementOptions& options,
