@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <list>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <unordered_map>
@@ -39,11 +40,15 @@ Result<DistanceSolver> DistanceSolver::create(const TriangleMesh& mesh, Geodesic
   return solver;
 }
 
-// Rows by source vertex, most recently used first. Their memory is taken in chunks of whole
-// huge pages as the cache fills (bulk_allocator.h), at most `capacity` rows in all: each row a
-// vector of its own faulted in 4 KiB pages one by one, a thousand rows' first writes were a
-// tenth of SCAPE's N = 500 match, on the calling thread while the others waited.
+// Rows by source vertex, most recently used first. Their memory is taken from the heap in chunks
+// as the cache fills, at most `capacity` rows in all, each chunk's whole 2 MiB pages marked for
+// transparent huge pages (bulk_allocator.h): each row a vector of its own was faulted in 4 KiB
+// pages one by one (5 000 faults in SCAPE's N = 500 match, on the calling thread while the
+// others waited), and a chunk of its own mapping could not reuse the heap's freed room (the 52K
+// david pair's peak 8 MiB higher). A heap block need not start on a huge-page boundary: one of
+// 8 MiB holds at least three whole huge pages.
 struct DistanceSolver::RowCache {
+  static constexpr std::size_t kChunkBytes = 4 * kBulkHugePageBytes;
   struct Entry {
     std::uint32_t source;
     float* row;
@@ -52,29 +57,28 @@ struct DistanceSolver::RowCache {
   std::mutex mutex;  // guards everything below
   std::list<Entry> entries;
   std::unordered_map<std::uint32_t, std::list<Entry>::iterator> index;
-  std::vector<std::vector<float, BulkAllocator<float>>> chunks;
+  std::vector<std::unique_ptr<float[]>> chunks;
   std::vector<std::size_t> chunk_rows;  // rows each chunk holds
   std::size_t width = 0;       // floats a row (#V), set by the first row kept
   std::size_t free_slots = 0;  // rows left in the last chunk
   std::size_t hits = 0, misses = 0;
 
   // Room for one more row of `n` floats while fewer than `capacity` are kept. O(1) amortised;
-  // a new chunk holds at least 8 rows and whole huge pages, never more rows than capacity left.
+  // a new chunk holds as many rows as kChunkBytes do (at least 8), never more than capacity left.
   float* new_row(std::size_t n) {
     if (width == 0) width = n;
     if (free_slots == 0) {
       const std::size_t row_bytes = width * sizeof(float);
       const std::size_t left = capacity - entries.size();
-      std::size_t bytes = std::max<std::size_t>(8 * row_bytes, kBulkHugePageBytes);
-      bytes = (bytes + kBulkHugePageBytes - 1) / kBulkHugePageBytes * kBulkHugePageBytes;
+      const std::size_t bytes = std::max(8 * row_bytes, kChunkBytes);
       const std::size_t rows = std::min(left, bytes / row_bytes);
-      // The chunk's whole pages are allocated (a block under 2 MiB would not get huge pages),
-      // only its rows' part is ever written.
-      chunks.emplace_back(rows == left ? rows * width : bytes / sizeof(float));
+      const std::size_t floats = rows * width;
+      chunks.emplace_back(new float[floats]);
+      advise_huge_pages(chunks.back().get(), floats * sizeof(float));
       chunk_rows.push_back(rows);
       free_slots = rows;
     }
-    return chunks.back().data() + (chunk_rows.back() - free_slots--) * width;
+    return chunks.back().get() + (chunk_rows.back() - free_slots--) * width;
   }
 };
 

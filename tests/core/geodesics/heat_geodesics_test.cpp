@@ -209,11 +209,11 @@ TEST(DistanceSolver, ACachedCopyServesRowsItHasSeenAndDropsTheLeastRecentlyUsed)
 }
 
 TEST(DistanceSolver, ACacheOfSeveralChunksKeepsEveryRowItHolds) {
-  // 40 962 vertices: rows of 160 KiB, twelve to a 2 MiB chunk, so 30 rows take three chunks.
+  // 40 962 vertices: rows of 160 KiB, 51 to an 8 MiB chunk, so 120 rows take three chunks.
   const TriangleMesh sphere = icosphere(6);
   const EdgeGraph graph = EdgeGraph::build(sphere);
   const DistanceSolver plain;
-  const DistanceSolver cached = plain.cached(30);
+  const DistanceSolver cached = plain.cached(120);
   const std::size_t n = sphere.n_vertices();
   std::vector<float> want(n), got(n);
   const auto same = [&](std::uint32_t source) {
@@ -221,23 +221,23 @@ TEST(DistanceSolver, ACacheOfSeveralChunksKeepsEveryRowItHolds) {
     cached.distances(graph, source, got);
     return want == got;
   };
-  for (std::uint32_t s = 0; s < 30; ++s) EXPECT_TRUE(same(s * 1000));
-  EXPECT_EQ(cached.cache_misses(), 30u);
-  for (std::uint32_t s = 30; s-- > 0;) EXPECT_TRUE(same(s * 1000));  // every one served, 0 last
-  EXPECT_EQ(cached.cache_hits(), 30u);
+  for (std::uint32_t s = 0; s < 120; ++s) EXPECT_TRUE(same(s * 300));
+  EXPECT_EQ(cached.cache_misses(), 120u);
+  for (std::uint32_t s = 120; s-- > 0;) EXPECT_TRUE(same(s * 300));  // every one served, 0 last
+  EXPECT_EQ(cached.cache_hits(), 120u);
   // A batch of a new row and held ones: the new one takes the least recently used one's room
-  // (29 000's), the others are served from their chunks.
+  // (35 700's), the others are served from their chunks.
   std::vector<std::vector<float>> rows(3, std::vector<float>(n));
-  const std::uint32_t sources[3] = {40000, 0, 28000};
+  const std::uint32_t sources[3] = {40000, 0, 28 * 300};
   const std::span<float> out[3] = {rows[0], rows[1], rows[2]};
   cached.distances(graph, sources, out, 2);
-  EXPECT_EQ(cached.cache_hits(), 32u);
+  EXPECT_EQ(cached.cache_hits(), 122u);
   for (std::size_t k = 0; k < 3; ++k) {
     plain.distances(graph, sources[k], want);
     EXPECT_EQ(rows[k], want) << sources[k];
   }
-  EXPECT_TRUE(same(29000));  // dropped: computed again
-  EXPECT_EQ(cached.cache_misses(), 32u);
+  EXPECT_TRUE(same(119 * 300));  // dropped: computed again
+  EXPECT_EQ(cached.cache_misses(), 122u);
 }
 
 TEST(HybridGeodesics, HeatRowsAtTheEdgePathSamplesWhereTheTwoAgree) {
