@@ -51,14 +51,13 @@ std::size_t estimate_match_bytes(std::size_t source_vertices, std::size_t target
                                  const MatchOptions& options) {
   const std::size_t n = options.samples;
   const std::size_t per_vertex = preparation_bytes_per_vertex(n, options);
-  // The re-assignment onto candidates keeps the moved matches' previous target rows (up to N).
-  const std::size_t candidates = options.adaptive && options.candidate_factor > 0 && !options.landmarks_only
-                                     ? target_vertices * 4 * n
-                                     : 0;
+  // Re-assignment and adaptive sampling keep up to N target rows they computed (the row cache,
+  // DistanceSolver::cached) beside the map's own.
+  const std::size_t row_cache = options.adaptive && !options.landmarks_only ? target_vertices * 4 * n : 0;
   const std::size_t population = population_size(options.ga, n);
   const std::size_t ga = options.landmarks_only ? 0 : 8 * population * n;
   const std::size_t matrices = 4 * 4 * n * n;  // two sample matrices and the GA's problem copies
-  return (source_vertices + target_vertices) * per_vertex + candidates + ga + matrices + (std::size_t{24} << 20);
+  return (source_vertices + target_vertices) * per_vertex + row_cache + ga + matrices + (std::size_t{24} << 20);
 }
 
 std::size_t estimate_part_match_bytes(std::size_t part_vertices, std::size_t whole_vertices,
