@@ -787,48 +787,60 @@ double Matcher::part_distortion(const GeodesicRows& rows) const {
   return total / static_cast<double>(n * (n - 1));
 }
 
+// What finish() needs of a run: its result and final rows, and the part's second matcher
+// when its map was kept (it holds the space the rows are in).
+struct Matcher::RunPair {
+  MatchResult result;
+  GeodesicRows rows;
+  std::optional<Matcher> variant;
+  bool variant_kept = false;
+  Clock::time_point t0;
+};
+
 Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* cancel,
                                  GeodesicRows* final_target_rows) const {
   if (!make_rigid_twin_) return run_once(progress, cancel, final_target_rows);
   const auto t0 = Clock::now();
-  GeodesicRows rows, twin_rows;
-  auto result = run_once(progress, cancel, final_target_rows ? &rows : nullptr);
-  if (!result) return result;
+  auto first = run_pair(progress, cancel, true);
+  if (!first) return first.error();
   // Only a map its rigidity already doubts is tried again (a right part's map mostly stays
   // below kRigidPart; docs/algorithm.md, Partial shapes).
-  if (!(result->local_rigidity > kRigidPart)) {
-    if (final_target_rows) *final_target_rows = std::move(rows);
-    return result;
-  }
+  if (!(first->result.local_rigidity > kRigidPart)) return finish(std::move(*first), final_target_rows);
   auto twin = make_rigid_twin_();
   if (!twin) return twin.error();
   twin->landmarks_of_full_ = landmarks_of_full_;
-  auto other = twin->run_once(nullptr, cancel, final_target_rows ? &twin_rows : nullptr);
-  if (!other) return other;
+  auto other = twin->run_pair(nullptr, cancel, true);
+  if (!other) return other.error();
   // The map that is the more nearly rigid (local_rigidity.h; the first's is known here, and an
-  // unknown twin's loses).
-  const bool take_twin = other->local_rigidity < result->local_rigidity;
-  const double first_rigidity = result->local_rigidity, twin_rigidity = other->local_rigidity;
-  if (take_twin) {
-    result = std::move(other);
-    rows = std::move(twin_rows);
-  }
-  result->partial.rigid_twin = take_twin ? "twin kept" : "first kept";
-  result->partial.other_rigidity = take_twin ? first_rigidity : twin_rigidity;
-  if (final_target_rows) *final_target_rows = std::move(rows);
-  result->times.total = since(t0) + resample_seconds_;
+  // unknown twin's loses). Only the kept one is finished (its matches placed again by the
+  // part's bounds, finish()): the comparison is of the maps as the runs left them.
+  const double first_rigidity = first->result.local_rigidity, twin_rigidity = other->result.local_rigidity;
+  const bool take_twin = twin_rigidity < first_rigidity;
+  MatchResult result = take_twin ? twin->finish(std::move(*other), final_target_rows)
+                                 : finish(std::move(*first), final_target_rows);
+  result.partial.rigid_twin = take_twin ? "twin kept" : "first kept";
+  result.partial.other_rigidity = take_twin ? first_rigidity : twin_rigidity;
+  result.times.total = since(t0) + resample_seconds_;
   return result;
 }
 
 Result<MatchResult> Matcher::run_once(ProgressSink* progress, const CancelToken* cancel,
                                       GeodesicRows* final_target_rows) const {
-  const auto t0 = Clock::now();
-  GeodesicRows rows, other_rows;
+  auto pair = run_pair(progress, cancel, final_target_rows != nullptr);
+  if (!pair) return pair.error();
+  return finish(std::move(*pair), final_target_rows);
+}
+
+Result<Matcher::RunPair> Matcher::run_pair(ProgressSink* progress, const CancelToken* cancel, bool want_rows) const {
+  RunPair out;
+  out.t0 = Clock::now();
+  GeodesicRows& rows = out.rows;
+  GeodesicRows other_rows;
   // A part's two runs are independent (each its own space, seeds and rows): the variant runs on
   // a thread of its own beside this one unless one thread was asked for. Progress is reported
   // by this run only, from the calling thread.
   std::optional<Result<MatchResult>> other;
-  std::optional<Matcher> variant;
+  std::optional<Matcher>& variant = out.variant;
   std::exception_ptr variant_failure;
   std::thread beside;
   const bool two_runs = static_cast<bool>(make_variant_);
@@ -849,7 +861,7 @@ Result<MatchResult> Matcher::run_once(ProgressSink* progress, const CancelToken*
   if (side_by_side) beside = std::thread(run_variant);
   auto ran = [&] {
     try {
-      return run_in_space(run_context(progress, cancel), rows, final_target_rows != nullptr || two_runs);
+      return run_in_space(run_context(progress, cancel), rows, want_rows || two_runs);
     } catch (...) {
       if (beside.joinable()) beside.join();
       throw;
@@ -858,8 +870,8 @@ Result<MatchResult> Matcher::run_once(ProgressSink* progress, const CancelToken*
   if (beside.joinable()) beside.join();
   if (variant_failure) std::rethrow_exception(variant_failure);
   if (!ran) return ran.error();
-  MatchResult result = std::move(*ran);
-  const Matcher* kept = this;
+  MatchResult& result = out.result;
+  result = std::move(*ran);
   if (two_runs) {
     if (!side_by_side) run_variant();
     if (variant_failure) std::rethrow_exception(variant_failure);
@@ -882,10 +894,18 @@ Result<MatchResult> Matcher::run_once(ProgressSink* progress, const CancelToken*
     if (take_variant) {
       result = std::move(*second);
       rows = std::move(other_rows);
-      kept = &*variant;
+      out.variant_kept = true;
     }
   }
+  const Matcher* kept = out.variant_kept ? &*variant : this;
   result.local_rigidity = kept->map_rigidity(result);
+  return out;
+}
+
+MatchResult Matcher::finish(RunPair&& pair, GeodesicRows* final_target_rows) const {
+  MatchResult& result = pair.result;
+  GeodesicRows& rows = pair.rows;
+  const Matcher* kept = pair.variant_kept ? &*pair.variant : this;
   // Last, the kept map placed again by the part's distance bounds: after the runs (and the rigid
   // twin, by this rigidity) were compared; its rigidity, orientation and coverage, which the
   // confidence is estimated from, stay the map's before (docs/algorithm.md, Partial shapes).
@@ -902,8 +922,8 @@ Result<MatchResult> Matcher::run_once(ProgressSink* progress, const CancelToken*
   result.outliers = mark_outliers(result.matches, options_.outlier_factor);
   assess_confidence(result, options_.landmarks_only ? ConfidenceModel::kPhiLandmarks : ConfidenceModel::kFullMatch);
   // A second run's preparation is inside run's own time (it overlaps the first run).
-  result.times.total = since(t0) + resample_seconds_;
-  return result;
+  result.times.total = since(pair.t0) + resample_seconds_;
+  return std::move(result);
 }
 
 }  // namespace isocorr

@@ -171,9 +171,17 @@ class Matcher {
   // `rigid`) its rigid twin, both made when run() needs them.
   static Result<Matcher> create_part_runs(const PreparedShape& source, const PreparedShape& target,
                                           MatchOptions options, const MatcherSetup& setup, bool rigid);
-  // run() without the rigid twin.
+  // run() without the rigid twin: run_pair, then finish.
   Result<MatchResult> run_once(ProgressSink* progress, const CancelToken* cancel,
                                GeodesicRows* final_target_rows) const;
+  // A run (a part's two, the one kept) up to its map's local rigidity, before the map is placed
+  // again by the part's bounds and turned to the caller's direction: what finish() needs.
+  struct RunPair;
+  Result<RunPair> run_pair(ProgressSink* progress, const CancelToken* cancel, bool want_rows) const;
+  // The kept map of `pair` placed again by the part's bounds (replace_part_map), its landmarks
+  // kept when they are what is asked, turned to the caller's direction, outliers and confidence
+  // assessed. Called on the matcher that made `pair`.
+  MatchResult finish(RunPair&& pair, GeodesicRows* final_target_rows) const;
   // Every stage in this matcher's space, before the result is turned to the caller's direction.
   Result<MatchResult> run_in_space(const MatchContext& run, GeodesicRows& rows, bool keep_rows) const;
   // How far a part's final map (target rows in match order) leaves the part's distance bounds:
