@@ -149,11 +149,18 @@ Result<Matcher> Matcher::create_part_runs(const PreparedShape& source, const Pre
     // alternatives anchored inside the part too; run beside the first, the one whose final map
     // fits the part's distance bounds better is kept (run()).
     // The same whole at the same spacing is prepared once (a small part's first run has it).
+    // The rigid twin's runs are on the same whole: the second run's whole is kept for its second
+    // run (variant_whole_; the twin's first run has its own matcher's whole, or none).
     MatcherSetup reuse = setup;
-    reuse.prepare = [given = setup.prepare, first = matcher->whole_](const PreparedShape& shape, const MatchOptions& with,
-                                                                     const CancelToken* cancel) -> Result<std::shared_ptr<const PreparedShape>> {
+    if (!rigid) matcher->variant_whole_ = std::make_shared<std::shared_ptr<const PreparedShape>>();
+    reuse.prepare = [given = setup.prepare, first = matcher->whole_, kept = matcher->variant_whole_](
+                        const PreparedShape& shape, const MatchOptions& with,
+                        const CancelToken* cancel) -> Result<std::shared_ptr<const PreparedShape>> {
       if (first && first->samples.size() == with.samples) return first;
-      return given ? given(shape, with, cancel) : prepare_again(shape, with, cancel);
+      if (kept && *kept && (*kept)->samples.size() == with.samples) return *kept;
+      auto prepared = given ? given(shape, with, cancel) : prepare_again(shape, with, cancel);
+      if (prepared && kept) *kept = *prepared;
+      return prepared;
     };
     matcher->make_variant_ = [&source, &target, options, reuse, bounds = matcher->space_.part_bounds(), rigid] {
       return create_one(source, target, options, reuse, true, bounds, rigid);
@@ -801,11 +808,20 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
                                  GeodesicRows* final_target_rows) const {
   if (!make_rigid_twin_) return run_once(progress, cancel, final_target_rows);
   const auto t0 = Clock::now();
+  // The whole kept for the twin is let go however run() ends.
+  struct LetGo {
+    const std::shared_ptr<std::shared_ptr<const PreparedShape>>& whole;
+    ~LetGo() {
+      if (whole) whole->reset();
+    }
+  } let_go{variant_whole_};
   auto first = run_pair(progress, cancel, true);
   if (!first) return first.error();
   // Only a map its rigidity already doubts is tried again (a right part's map mostly stays
   // below kRigidPart; docs/algorithm.md, Partial shapes).
   if (!(first->result.local_rigidity > kRigidPart)) return finish(std::move(*first), final_target_rows);
+  // While the twin runs, the first run's second matcher is needed only if its map was kept.
+  if (!first->variant_kept) first->variant.reset();
   auto twin = make_rigid_twin_();
   if (!twin) return twin.error();
   twin->landmarks_of_full_ = landmarks_of_full_;

@@ -129,6 +129,48 @@ TEST(PartialMatching, AMapThatIsNotRigidIsMatchedAgainByItsRigidTwin) {
   EXPECT_TRUE(twin_ran);
 }
 
+TEST(PartialMatching, TheRigidTwinsSecondRunIsOnTheFirstRunsWhole) {
+  // A cut to half the extent along x (53% of the area, so the first run keeps the whole's N
+  // samples): at seed 1 its first map's rigidity is above kRigidPart and the twin runs. Both
+  // second runs need the whole at the part's spacing; it is prepared once (counted through the
+  // caller's preparer) and the result is the default preparer's.
+  const TriangleMesh posed = make_creature({.subdivisions = 4, .pose = 0.0});
+  const TriangleMesh whole = make_creature({.subdivisions = 4, .pose = 0.6});
+  const auto cut = testing::cut_mesh(posed, 0, 0.5);
+  MatchOptions o = options();
+  o.seed = 1;
+  auto pair = prepare_pair(cut.part, whole, o);
+  ASSERT_TRUE(pair) << pair.error().message;
+  std::atomic<int> calls{0};
+  std::atomic<std::size_t> asked{0};
+  MatcherSetup setup;
+  setup.prepare = [&](const PreparedShape& shape, const MatchOptions& with, const CancelToken* cancel) {
+    ++calls;
+    asked = with.samples;
+    auto prepared = prepare_for_match(shape.mesh, with, cancel);
+    if (!prepared) return Result<std::shared_ptr<const PreparedShape>>(prepared.error());
+    return Result<std::shared_ptr<const PreparedShape>>(std::make_shared<const PreparedShape>(std::move(*prepared)));
+  };
+  auto matcher = Matcher::create(pair->first, pair->second, o, setup);
+  ASSERT_TRUE(matcher) << matcher.error().message;
+  ASSERT_GE(matcher->space().partiality().area_ratio, kResampleAbove);
+  auto result = matcher->run();
+  ASSERT_TRUE(result) << result.error().message;
+  ASSERT_NE(result->partial.rigid_twin, "not run");
+  EXPECT_EQ(calls.load(), 1);
+  EXPECT_EQ(asked.load(), whole_samples_at_part_spacing(matcher->space().partiality(), o.samples));
+  auto plain = match_prepared(pair->first, pair->second, o);
+  ASSERT_TRUE(plain) << plain.error().message;
+  EXPECT_EQ(plain->partial.rigid_twin, result->partial.rigid_twin);
+  EXPECT_EQ(pairs_of(*plain).target, pairs_of(*result).target);
+  // A second run() of the same matcher prepares the whole again (run() lets it go) and gives
+  // the same result.
+  auto again = matcher->run();
+  ASSERT_TRUE(again) << again.error().message;
+  EXPECT_EQ(calls.load(), 2);
+  EXPECT_EQ(pairs_of(*again).target, pairs_of(*result).target);
+}
+
 TEST(PartialMatching, ADenseMapOfAWholeOntoItsPartIsRefusedUpFront) {
   const PartAndWhole p = part_and_whole();
   auto pair = prepare_pair(p.whole, p.part, testing::preparation(30, GeodesicMethod::kHybrid));

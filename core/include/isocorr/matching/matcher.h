@@ -235,6 +235,10 @@ class Matcher {
   // A part: makes the rigid twin (the same two runs from rigid hypotheses of phi). run() runs
   // it after this one's and keeps the result of lower local rigidity.
   std::function<Result<Matcher>()> make_rigid_twin_;
+  // A part's whole prepared at the part's spacing for the second run, kept for the rigid twin's
+  // second run (the same shape at the same samples) and let go when run() ends; shared by the
+  // copies of the preparing closures.
+  std::shared_ptr<std::shared_ptr<const PreparedShape>> variant_whole_;
   std::shared_ptr<const CoarseTarget> coarse_target_;  // a dense target's copy (coarse_target.h)
   // Landmarks of a part: the full match runs and the extremities' final matches are reported
   // (keep_landmarks), since phi alone is wrong on most parts.
