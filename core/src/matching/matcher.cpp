@@ -168,7 +168,8 @@ Result<Matcher> Matcher::create_part_runs(const PreparedShape& source, const Pre
     if (!rigid) {
       // The same two runs again from phi's rigid hypotheses alone (rigid_hypotheses.h); run()
       // keeps the result whose map is the more nearly rigid (local_rigidity.h).
-      // Its wholes are the same as this matcher's: the one prepared here is handed on.
+      // Its wholes are the same as this matcher's: the one prepared here is handed on, and the
+      // second run's (variant_whole_) once that run has prepared it.
       matcher->make_rigid_twin_ = [&source, &target, options, reuse] {
         return create_part_runs(source, target, options, reuse, true);
       };
