@@ -165,11 +165,6 @@ void GeodesicRows::compute(const EdgeGraph& graph, const DistanceSolver& solver,
   solver.distances(graph, source, row);
 }
 
-void GeodesicRows::restore(std::size_t r, std::uint32_t source, std::span<const float> distances) {
-  sources_[r] = source;
-  std::copy(distances.begin(), distances.end(), mutable_row(r).begin());
-}
-
 void GeodesicRows::recompute(std::size_t r, const EdgeGraph& graph, const DistanceSolver& solver,
                              std::uint32_t source) {
   sources_[r] = source;

@@ -152,14 +152,20 @@ Result<Matcher> Matcher::create_part_runs(const PreparedShape& source, const Pre
     // The rigid twin's runs are on the same whole: the second run's whole is kept for its second
     // run (variant_whole_; the twin's first run has its own matcher's whole, or none).
     MatcherSetup reuse = setup;
-    if (!rigid) matcher->variant_whole_ = std::make_shared<std::shared_ptr<const PreparedShape>>();
+    if (!rigid) matcher->variant_whole_ = std::make_shared<KeptWhole>();
     reuse.prepare = [given = setup.prepare, first = matcher->whole_, kept = matcher->variant_whole_](
                         const PreparedShape& shape, const MatchOptions& with,
                         const CancelToken* cancel) -> Result<std::shared_ptr<const PreparedShape>> {
       if (first && first->samples.size() == with.samples) return first;
-      if (kept && *kept && (*kept)->samples.size() == with.samples) return *kept;
+      if (kept) {
+        const std::lock_guard<std::mutex> lock(kept->mutex);
+        if (kept->whole && kept->whole->samples.size() == with.samples) return kept->whole;
+      }
       auto prepared = given ? given(shape, with, cancel) : prepare_again(shape, with, cancel);
-      if (prepared && kept) *kept = *prepared;
+      if (prepared && kept) {
+        const std::lock_guard<std::mutex> lock(kept->mutex);
+        kept->whole = *prepared;
+      }
       return prepared;
     };
     matcher->make_variant_ = [&source, &target, options, reuse, bounds = matcher->space_.part_bounds(), rigid] {
@@ -811,11 +817,13 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   const auto t0 = Clock::now();
   // The whole kept for the twin is let go however run() ends.
   struct LetGo {
-    const std::shared_ptr<std::shared_ptr<const PreparedShape>>& whole;
+    KeptWhole* kept;
     ~LetGo() {
-      if (whole) whole->reset();
+      if (!kept) return;
+      const std::lock_guard<std::mutex> lock(kept->mutex);
+      kept->whole.reset();
     }
-  } let_go{variant_whole_};
+  } let_go{variant_whole_.get()};
   auto first = run_pair(progress, cancel, true);
   if (!first) return first.error();
   // Only a map its rigidity already doubts is tried again (a right part's map mostly stays

@@ -87,8 +87,6 @@ class GeodesicRows {
   // Replaces rows[k] with the row of sources[k] for each k, computed together (the same).
   void recompute(std::span<const std::size_t> rows, const EdgeGraph& graph, const DistanceSolver& solver,
                  std::span<const std::uint32_t> sources, unsigned threads = 1);
-  // Puts back row r as it was for `source` (a copy kept from before a recompute). O(#V).
-  void restore(std::size_t r, std::uint32_t source, std::span<const float> distances);
   // Keeps only the first k rows.
   void truncate(std::size_t k);
   std::size_t bytes() const { return data_.size() * sizeof(float); }

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <vector>
 
 #include "isocorr/ga/genetic_algorithm.h"
@@ -237,8 +238,13 @@ class Matcher {
   std::function<Result<Matcher>()> make_rigid_twin_;
   // A part's whole prepared at the part's spacing for the second run, kept for the rigid twin's
   // second run (the same shape at the same samples) and let go when run() ends; shared by the
-  // copies of the preparing closures.
-  std::shared_ptr<std::shared_ptr<const PreparedShape>> variant_whole_;
+  // copies of the preparing closures, guarded so that run() stays callable from several threads
+  // (one run letting it go early only makes another prepare it again).
+  struct KeptWhole {
+    std::mutex mutex;
+    std::shared_ptr<const PreparedShape> whole;
+  };
+  std::shared_ptr<KeptWhole> variant_whole_;
   std::shared_ptr<const CoarseTarget> coarse_target_;  // a dense target's copy (coarse_target.h)
   // Landmarks of a part: the full match runs and the extremities' final matches are reported
   // (keep_landmarks), since phi alone is wrong on most parts.

@@ -46,7 +46,8 @@ struct CandidateRefinementOptions {
 };
 
 // `rows`: the current target rows in match order (row i from match i's target vertex, raw mesh
-// units, as adaptive_sampling.h takes them); updated in place. Each round assigns every match i
+// units, as adaptive_sampling.h takes them), the input solver's own rows (Dijkstra's without
+// one: an undone round computes them again); updated in place. Each round assigns every match i
 // the candidate c minimising
 //   sum_{l != i} w_il |D_s(i, l) - d_t(c, x_l) / diameter|
 // (x_l: the current target vertices, w: the input's weights), as one minimum-cost bijection onto
