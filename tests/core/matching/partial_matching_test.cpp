@@ -3,6 +3,7 @@
 // target is the part.
 #include <atomic>
 #include <cmath>
+#include <memory>
 
 #include <gtest/gtest.h>
 
@@ -35,6 +36,23 @@ PartAndWhole part_and_whole() {
   p.whole_to_part.target_of_source.assign(cut.new_of_old.begin(), cut.new_of_old.end());
   return p;
 }
+
+// A caller's preparer (MatcherSetup::prepare) that counts its calls and keeps the last sample
+// count asked for.
+struct CountingSetup {
+  std::atomic<int> calls{0};
+  std::atomic<std::size_t> asked{0};
+  MatcherSetup setup;
+  CountingSetup() {
+    setup.prepare = [this](const PreparedShape& shape, const MatchOptions& with, const CancelToken* cancel) {
+      ++calls;
+      asked = with.samples;
+      auto prepared = prepare_for_match(shape.mesh, with, cancel);
+      if (!prepared) return Result<std::shared_ptr<const PreparedShape>>(prepared.error());
+      return Result<std::shared_ptr<const PreparedShape>>(std::make_shared<const PreparedShape>(std::move(*prepared)));
+    };
+  }
+};
 
 MatchOptions options(std::size_t samples = 60) {
   MatchOptions o;
@@ -141,24 +159,15 @@ TEST(PartialMatching, TheRigidTwinsSecondRunIsOnTheFirstRunsWhole) {
   o.seed = 1;
   auto pair = prepare_pair(cut.part, whole, o);
   ASSERT_TRUE(pair) << pair.error().message;
-  std::atomic<int> calls{0};
-  std::atomic<std::size_t> asked{0};
-  MatcherSetup setup;
-  setup.prepare = [&](const PreparedShape& shape, const MatchOptions& with, const CancelToken* cancel) {
-    ++calls;
-    asked = with.samples;
-    auto prepared = prepare_for_match(shape.mesh, with, cancel);
-    if (!prepared) return Result<std::shared_ptr<const PreparedShape>>(prepared.error());
-    return Result<std::shared_ptr<const PreparedShape>>(std::make_shared<const PreparedShape>(std::move(*prepared)));
-  };
-  auto matcher = Matcher::create(pair->first, pair->second, o, setup);
+  CountingSetup counting;
+  auto matcher = Matcher::create(pair->first, pair->second, o, counting.setup);
   ASSERT_TRUE(matcher) << matcher.error().message;
   ASSERT_GE(matcher->space().partiality().area_ratio, kResampleAbove);
   auto result = matcher->run();
   ASSERT_TRUE(result) << result.error().message;
   ASSERT_NE(result->partial.rigid_twin, "not run");
-  EXPECT_EQ(calls.load(), 1);
-  EXPECT_EQ(asked.load(), whole_samples_at_part_spacing(matcher->space().partiality(), o.samples));
+  EXPECT_EQ(counting.calls.load(), 1);
+  EXPECT_EQ(counting.asked.load(), whole_samples_at_part_spacing(matcher->space().partiality(), o.samples));
   auto plain = match_prepared(pair->first, pair->second, o);
   ASSERT_TRUE(plain) << plain.error().message;
   EXPECT_EQ(plain->partial.rigid_twin, result->partial.rigid_twin);
@@ -167,7 +176,7 @@ TEST(PartialMatching, TheRigidTwinsSecondRunIsOnTheFirstRunsWhole) {
   // the same result.
   auto again = matcher->run();
   ASSERT_TRUE(again) << again.error().message;
-  EXPECT_EQ(calls.load(), 2);
+  EXPECT_EQ(counting.calls.load(), 2);
   EXPECT_EQ(pairs_of(*again).target, pairs_of(*result).target);
 }
 
@@ -217,24 +226,15 @@ TEST(PartialMatching, APartsSecondWholeIsPreparedWhenTheMatchRuns) {
   o.geodesics = GeodesicMethod::kDijkstra;
   auto pair = prepare_pair(p.part, p.whole, o);
   ASSERT_TRUE(pair) << pair.error().message;
-  std::atomic<int> calls{0};
-  std::atomic<std::size_t> asked{0};
-  MatcherSetup setup;
-  setup.prepare = [&](const PreparedShape& shape, const MatchOptions& with, const CancelToken* cancel) {
-    ++calls;
-    asked = with.samples;
-    auto prepared = prepare_for_match(shape.mesh, with, cancel);
-    if (!prepared) return Result<std::shared_ptr<const PreparedShape>>(prepared.error());
-    return Result<std::shared_ptr<const PreparedShape>>(std::make_shared<const PreparedShape>(std::move(*prepared)));
-  };
-  auto matcher = Matcher::create(pair->first, pair->second, o, setup);
+  CountingSetup counting;
+  auto matcher = Matcher::create(pair->first, pair->second, o, counting.setup);
   ASSERT_TRUE(matcher) << matcher.error().message;
   ASSERT_EQ(matcher->space().partiality().part, PartSide::kSource);
-  EXPECT_EQ(calls.load(), 0);
+  EXPECT_EQ(counting.calls.load(), 0);
   auto result = matcher->run();
   ASSERT_TRUE(result) << result.error().message;
-  EXPECT_EQ(calls.load(), 1);
-  EXPECT_EQ(asked.load(), whole_samples_at_part_spacing(matcher->space().partiality(), 30));
+  EXPECT_EQ(counting.calls.load(), 1);
+  EXPECT_EQ(counting.asked.load(), whole_samples_at_part_spacing(matcher->space().partiality(), 30));
   EXPECT_FALSE(std::isnan(result->partial.runs_agreement));  // both runs were made
   // The default preparer gives the same match.
   auto plain = match_prepared(pair->first, pair->second, o);
@@ -244,8 +244,8 @@ TEST(PartialMatching, APartsSecondWholeIsPreparedWhenTheMatchRuns) {
   // A stop request reaches the second run's preparation: the run stops.
   CancelToken cancel;
   cancel.cancel();
-  setup.cancel = &cancel;
-  auto stopping = Matcher::create(pair->first, pair->second, o, setup);
+  counting.setup.cancel = &cancel;
+  auto stopping = Matcher::create(pair->first, pair->second, o, counting.setup);
   ASSERT_TRUE(stopping) << stopping.error().message;
   auto stopped = stopping->run(nullptr, &cancel);
   ASSERT_FALSE(stopped);
