@@ -101,6 +101,11 @@ MatchContext Matcher::run_context(ProgressSink* progress, const CancelToken* can
   return run;
 }
 
+struct Matcher::SharedRigidMotions {
+  std::once_flag once;
+  RigidMotions motions;
+};
+
 Result<Matcher> Matcher::create(const PreparedShape& source, const PreparedShape& target, MatchOptions options,
                                 const MatcherSetup& setup) {
   if (Status s = validate_options(options); !s) return s.error();
@@ -168,8 +173,12 @@ Result<Matcher> Matcher::create_part_runs(const PreparedShape& source, const Pre
       }
       return prepared;
     };
-    matcher->make_variant_ = [&source, &target, options, reuse, bounds = matcher->space_.part_bounds(), rigid] {
-      return create_one(source, target, options, reuse, true, bounds, rigid);
+    if (rigid) matcher->rigid_motions_ = std::make_shared<SharedRigidMotions>();
+    matcher->make_variant_ = [&source, &target, options, reuse, bounds = matcher->space_.part_bounds(), rigid,
+                              motions = matcher->rigid_motions_] {
+      auto made = create_one(source, target, options, reuse, true, bounds, rigid);
+      if (made) made->rigid_motions_ = motions;
+      return made;
     };
     if (!rigid) {
       // The same two runs again from phi's rigid hypotheses alone (rigid_hypotheses.h); run()
@@ -304,8 +313,17 @@ Result<InitialStage> Matcher::initial_bijection(MatchResult& result, const Match
       normals.push_back(part.normals.normals[v]);
     }
     for (std::uint32_t v : target.vertices()) whole_points.push_back(whole.mesh.positions[v]);
-    auto rigid = rigid_hypotheses({source, points, normals, whole_points, whole.mesh.positions, whole.normals.normals},
-                                  derive_seed(options_.seed, kRigidHypothesesStream), kRigidHypotheses, run.threads);
+    const RigidHypothesesInput input{source, points, normals, whole_points, whole.mesh.positions, whole.normals.normals};
+    const std::uint64_t seed = derive_seed(options_.seed, kRigidHypothesesStream);
+    std::vector<BijectionCandidate> rigid;
+    if (rigid_motions_) {
+      // Both of the twin's runs have the same part samples and the same whole's surface: one
+      // search, by the run that gets here first (the other waits for it).
+      std::call_once(rigid_motions_->once, [&] { rigid_motions_->motions = search_rigid_motions(input, seed, run.threads); });
+      rigid = rigid_hypotheses(input, rigid_motions_->motions, kRigidHypotheses);
+    } else {
+      rigid = rigid_hypotheses(input, seed, kRigidHypotheses, run.threads);
+    }
     if (!rigid.empty()) stage.phi.alternatives = std::move(rigid);
   }
   stage.choice = choose_bijection({.source = source,

@@ -156,13 +156,27 @@ std::vector<std::uint32_t> euclidean_fps(std::span<const Vec3> v, std::size_t co
 
 }  // namespace
 
-std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& in, std::uint64_t seed,
-                                                 std::size_t count, unsigned threads) {
-  std::vector<BijectionCandidate> out;
+struct RigidMotions::Impl {
+  std::size_t part_samples = 0;
+  double surface = 0;
+  std::unique_ptr<Tree> tree;
+  std::unique_ptr<SurfaceGrid> grid;
+  std::vector<Motion> all;  // most inliers first
+  Cloud cloud;
+};
+
+RigidMotions::RigidMotions() = default;
+RigidMotions::~RigidMotions() = default;
+RigidMotions::RigidMotions(RigidMotions&&) noexcept = default;
+RigidMotions& RigidMotions::operator=(RigidMotions&&) noexcept = default;
+bool RigidMotions::empty() const { return !impl_ || impl_->all.empty(); }
+
+RigidMotions search_rigid_motions(const RigidHypothesesInput& in, std::uint64_t seed, unsigned threads) {
+  RigidMotions result;
   const std::size_t n = in.part_points.size();
-  if (count == 0 || n < 3 || in.part_normals.size() != n || in.part.size() != n || in.whole_points.empty() ||
-      in.whole_vertices.size() != in.whole_normals.size() || in.whole_vertices.size() < 3) {
-    return out;
+  if (n < 3 || in.part_normals.size() != n || in.part.size() != n || in.whole_vertices.size() != in.whole_normals.size() ||
+      in.whole_vertices.size() < 3) {
+    return result;
   }
   const std::vector<std::uint32_t> align = euclidean_fps(in.whole_vertices, kAlignmentPoints);
   const std::size_t a_count = align.size();
@@ -177,15 +191,21 @@ std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& in,
   std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(a_count / 2), nearest.end());
   const double unit = nearest[a_count / 2];
   const double tol = kDistanceTolerance * unit, min_edge = kMinEdge * unit;
-  const Cloud cloud{in.whole_vertices};
-  const Tree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  result.impl_ = std::make_unique<RigidMotions::Impl>();
+  RigidMotions::Impl& m_out = *result.impl_;
+  m_out.part_samples = n;
+  m_out.cloud = Cloud{in.whole_vertices};
+  m_out.tree = std::make_unique<Tree>(3, m_out.cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  const Tree& tree = *m_out.tree;
   // Probes in a fixed shuffled order, so that the screen's first ones are spread.
   std::vector<std::uint32_t> probes(n);
   std::iota(probes.begin(), probes.end(), 0u);
   Rng order_rng(derive_seed(seed, 1));
   for (std::size_t i = n; i > 1; --i) std::swap(probes[i - 1], probes[order_rng.below(static_cast<std::uint32_t>(i))]);
   const double surface = kSurfaceTolerance * unit;
-  const SurfaceGrid grid(in.whole_vertices, tree, surface / 2, surface);
+  m_out.surface = surface;
+  m_out.grid = std::make_unique<SurfaceGrid>(in.whole_vertices, tree, surface / 2, surface);
+  const SurfaceGrid& grid = *m_out.grid;
   const auto inliers = [&](const Motion& m, std::size_t limit) {
     std::size_t hits = 0;
     for (std::size_t k = 0; k < limit; ++k) {
@@ -233,9 +253,23 @@ std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& in,
       }
     }
   });
-  std::vector<Motion> all;
+  std::vector<Motion>& all = m_out.all;
   for (auto& f : found) all.insert(all.end(), f.begin(), f.end());
   std::stable_sort(all.begin(), all.end(), [](const Motion& a, const Motion& b) { return a.inliers > b.inliers; });
+  return result;
+}
+
+std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& in, const RigidMotions& motions,
+                                                 std::size_t count) {
+  std::vector<BijectionCandidate> out;
+  const std::size_t n = in.part_points.size();
+  if (count == 0 || motions.empty() || motions.impl_->part_samples != n || in.part.size() != n ||
+      in.part_normals.size() != n || in.whole_points.empty()) {
+    return out;
+  }
+  const SurfaceGrid& grid = *motions.impl_->grid;
+  const double surface = motions.impl_->surface;
+  const std::vector<Motion>& all = motions.impl_->all;
   // The whole sample nearest to where each landing part sample goes, per motion kept.
   std::vector<std::vector<std::int64_t>> kept_images;
   for (const Motion& m : all) {
@@ -297,6 +331,12 @@ std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& in,
     out.push_back(std::move(cand));
   }
   return out;
+}
+
+std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& in, std::uint64_t seed,
+                                                 std::size_t count, unsigned threads) {
+  if (count == 0 || in.whole_points.empty()) return {};
+  return rigid_hypotheses(in, search_rigid_motions(in, seed, threads), count);
 }
 
 }  // namespace isocorr

@@ -75,6 +75,34 @@ TEST(RigidHypotheses, APartOfAnotherPoseLandsWhereItTrulyIs) {
   for (std::size_t h = 0; h < again.size(); ++h) EXPECT_EQ(again[h].pairs, hypotheses[h].pairs);
 }
 
+TEST(RigidHypotheses, OneSearchServesEverySamplingOfTheWhole) {
+  // The motions depend on the part's samples and the whole's surface only: one search, then the
+  // hypotheses of two samplings of the whole (120 and 200 samples), each the one-call result.
+  const TriangleMesh whole_mesh = make_creature({.subdivisions = 4, .pose = 0.5});
+  const auto cut = testing::cut_mesh(moved(make_creature({.subdivisions = 4})), 1, 0.6);
+  auto part = prepare_shape(cut.part, 60);
+  auto coarse = prepare_shape(whole_mesh, 120);
+  auto fine = prepare_shape(whole_mesh, 200);
+  ASSERT_TRUE(part && coarse && fine);
+  const SearchInput on_coarse(*part, *coarse), on_fine(*part, *fine);
+  const RigidMotions motions = search_rigid_motions(on_coarse.input, 7, 2);
+  ASSERT_FALSE(motions.empty());
+  for (const SearchInput* search : {&on_coarse, &on_fine}) {
+    const auto shared = rigid_hypotheses(search->input, motions, kRigidHypotheses);
+    const auto alone = rigid_hypotheses(search->input, 7, kRigidHypotheses, 1);
+    ASSERT_FALSE(alone.empty());
+    ASSERT_EQ(shared.size(), alone.size());
+    for (std::size_t h = 0; h < alone.size(); ++h) {
+      EXPECT_EQ(shared[h].pairs, alone[h].pairs);
+      EXPECT_EQ(shared[h].d_iso, alone[h].d_iso);
+    }
+  }
+  // Another part's samples: nothing from these motions.
+  auto other = prepare_shape(cut.part, 40);
+  ASSERT_TRUE(other);
+  EXPECT_TRUE(rigid_hypotheses(SearchInput(*other, *coarse).input, motions, kRigidHypotheses).empty());
+}
+
 TEST(RigidHypotheses, ASphereWhereEveryTripleFitsStaysBounded) {
   // On a sphere every triple of the part fits everywhere and every motion lands: the search's
   // bounds (motions per triple, grid cells) keep it to seconds and its output to `count`.

@@ -245,6 +245,10 @@ class Matcher {
     std::shared_ptr<const PreparedShape> whole;
   };
   std::shared_ptr<KeptWhole> variant_whole_;
+  // The rigid twin's search for rigid motions (rigid_hypotheses.h), made by whichever of its two
+  // runs needs it first and shared with the other: it does not depend on the whole's samples.
+  struct SharedRigidMotions;
+  std::shared_ptr<SharedRigidMotions> rigid_motions_;
   std::shared_ptr<const CoarseTarget> coarse_target_;  // a dense target's copy (coarse_target.h)
   // Landmarks of a part: the full match runs and the extremities' final matches are reported
   // (keep_landmarks), since phi alone is wrong on most parts.

@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <span>
 #include <vector>
 
@@ -32,11 +33,42 @@ struct RigidHypothesesInput {
   std::span<const Vec3> whole_normals;   // ... and its unit outward normal
 };
 
-// Up to `count` hypotheses, best first: part triples (seeded, spread apart) matched to triples
-// of points of the whole with the same Euclidean distances; each triple's rigid motion scored
-// by how many part samples land near the whole's surface facing its way; the
-// best distinct motions give kAnchors anchor pairs each (inlying part samples spread by
-// farthest point sampling, each with the whole sample nearest to where it lands).
+// The search's motions, best first, with the whole's surface they were scored against: what
+// choosing hypotheses needs besides the whole's samples. They depend on the part's samples, the
+// whole's surface and the seed, not on the whole's samples, so one search serves every sampling
+// of the same whole (a part's two runs of its rigid twin). Empty when the input cannot be
+// searched.
+class RigidMotions {
+ public:
+  RigidMotions();
+  ~RigidMotions();
+  RigidMotions(RigidMotions&&) noexcept;
+  RigidMotions& operator=(RigidMotions&&) noexcept;
+  bool empty() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+  friend RigidMotions search_rigid_motions(const RigidHypothesesInput&, std::uint64_t, unsigned);
+  friend std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput&, const RigidMotions&,
+                                                          std::size_t);
+};
+
+// Part triples (seeded, spread apart) matched to triples of points of the whole with the same
+// Euclidean distances; each triple's rigid motion scored by how many part samples land near the
+// whole's surface facing its way. `input.whole_points` is not read. O(kTriples A^3) motions at
+// most (A alignment points), each screened on a few samples; on `threads` threads, the same
+// result on any number.
+RigidMotions search_rigid_motions(const RigidHypothesesInput& input, std::uint64_t seed, unsigned threads);
+
+// Up to `count` hypotheses from a search over this input's part and whole, best first: the best
+// distinct motions give kAnchors anchor pairs each (inlying part samples spread by farthest
+// point sampling, each with the whole sample nearest to where it lands). O(count N W) for W
+// whole samples.
+std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& input, const RigidMotions& motions,
+                                                 std::size_t count);
+
+// Both in one call.
 std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& input, std::uint64_t seed,
                                                  std::size_t count, unsigned threads);
 
