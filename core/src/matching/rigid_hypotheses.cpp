@@ -156,13 +156,14 @@ std::vector<std::uint32_t> euclidean_fps(std::span<const Vec3> v, std::size_t co
 
 }  // namespace
 
+// The grid holds vertex ids of the whole it was built on (not its positions), so a choice
+// needs that whole's vertices and normals again, in the same order: checked by their count.
 struct RigidMotions::Impl {
   std::size_t part_samples = 0;
+  std::size_t whole_vertices = 0;
   double surface = 0;
-  std::unique_ptr<Tree> tree;
   std::unique_ptr<SurfaceGrid> grid;
   std::vector<Motion> all;  // most inliers first
-  Cloud cloud;
 };
 
 RigidMotions::RigidMotions() = default;
@@ -194,9 +195,9 @@ RigidMotions search_rigid_motions(const RigidHypothesesInput& in, std::uint64_t 
   result.impl_ = std::make_unique<RigidMotions::Impl>();
   RigidMotions::Impl& m_out = *result.impl_;
   m_out.part_samples = n;
-  m_out.cloud = Cloud{in.whole_vertices};
-  m_out.tree = std::make_unique<Tree>(3, m_out.cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
-  const Tree& tree = *m_out.tree;
+  m_out.whole_vertices = in.whole_vertices.size();
+  const Cloud cloud{in.whole_vertices};
+  const Tree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   // Probes in a fixed shuffled order, so that the screen's first ones are spread.
   std::vector<std::uint32_t> probes(n);
   std::iota(probes.begin(), probes.end(), 0u);
@@ -264,7 +265,8 @@ std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& in,
   std::vector<BijectionCandidate> out;
   const std::size_t n = in.part_points.size();
   if (count == 0 || motions.empty() || motions.impl_->part_samples != n || in.part.size() != n ||
-      in.part_normals.size() != n || in.whole_points.empty()) {
+      in.part_normals.size() != n || in.whole_points.empty() || motions.impl_->whole_vertices != in.whole_vertices.size() ||
+      in.whole_normals.size() != in.whole_vertices.size()) {
     return out;
   }
   const SurfaceGrid& grid = *motions.impl_->grid;

@@ -61,7 +61,8 @@ class RigidMotions {
 // result on any number.
 RigidMotions search_rigid_motions(const RigidHypothesesInput& input, std::uint64_t seed, unsigned threads);
 
-// Up to `count` hypotheses from a search over this input's part and whole, best first: the best
+// Up to `count` hypotheses from a search over this input's part samples and whole surface (the
+// same vertices in the same order: an input of other sizes gets none), best first: the best
 // distinct motions give kAnchors anchor pairs each (inlying part samples spread by farthest
 // point sampling, each with the whole sample nearest to where it lands). O(count N W) for W
 // whole samples.
