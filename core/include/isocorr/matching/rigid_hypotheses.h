@@ -64,8 +64,8 @@ RigidMotions search_rigid_motions(const RigidHypothesesInput& input, std::uint64
 // Up to `count` hypotheses from a search over this input's part samples and whole surface (the
 // same vertices in the same order: an input of other sizes gets none), best first: the best
 // distinct motions give kAnchors anchor pairs each (inlying part samples spread by farthest
-// point sampling, each with the whole sample nearest to where it lands). O(count N W) for W
-// whole samples.
+// point sampling, each with the whole sample nearest to where it lands). O(N W) for each motion
+// looked at (W whole samples), in order until `count` are kept.
 std::vector<BijectionCandidate> rigid_hypotheses(const RigidHypothesesInput& input, const RigidMotions& motions,
                                                  std::size_t count);
 
