@@ -42,11 +42,10 @@ Result<DistanceSolver> DistanceSolver::create(const TriangleMesh& mesh, Geodesic
 
 // Rows by source vertex, most recently used first. Their memory is taken from the heap in chunks
 // as the cache fills, at most `capacity` rows in all, each chunk's whole 2 MiB pages marked for
-// transparent huge pages (bulk_allocator.h): each row a vector of its own was faulted in 4 KiB
-// pages one by one (5 000 faults in SCAPE's N = 500 match, on the calling thread while the
-// others waited), and a chunk of its own mapping could not reuse the heap's freed room (the 52K
-// david pair's peak 8 MiB higher). A heap block need not start on a huge-page boundary: one of
-// 8 MiB holds at least three whole huge pages.
+// transparent huge pages (bulk_allocator.h): a few faults a chunk instead of one a 4 KiB page of
+// every row, and the heap's freed room reused, which a mapping of its own could not do
+// (docs/algorithm.md, Speed, the figures). A heap block need not start on a huge-page boundary:
+// one of 8 MiB holds at least three whole huge pages.
 struct DistanceSolver::RowCache {
   static constexpr std::size_t kChunkBytes = 4 * kBulkHugePageBytes;
   struct Entry {

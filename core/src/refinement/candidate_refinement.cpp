@@ -216,10 +216,10 @@ Result<CandidateRefinementStats> refine_on_candidates(const CandidateRefinementI
     if (moved.empty()) break;
     // Moving all at once can raise the energy (each cost saw the others where they were):
     // such a round is undone and ends the refinement. The old rows are computed again then,
-    // not saved first: an undone round is rare and small (at most once a call, the last round:
-    // 1 to 4 rows on SCAPE at N = 100 to 1000), while a copy of every moved row was up to
-    // 0.8 N rows more at the peak. The solver's rows do not depend on when or how they are
-    // computed (distance_solver.h), so the undone map is the one before, byte for byte.
+    // not saved first: a round is undone at most once a call, and the moves of the rounds that
+    // are not would all have been copied (docs/algorithm.md, Speed). The solver's rows do not
+    // depend on when or how they are computed (distance_solver.h), so the undone map is the one
+    // before, byte for byte.
     std::vector<std::uint32_t> old_vertex(moved.size());
     for (std::size_t k = 0; k < moved.size(); ++k) old_vertex[k] = rows.source(moved[k]);
     std::vector<std::uint32_t> targets(moved.size());
