@@ -28,14 +28,17 @@ import numpy as np
 
 # Every feature core computes, in the order of confidence_model.h's kConfidenceFeatureNames.
 ALL_FEATURES = ['log_d_iso', 'orientation', 'restart_disagreement', 'log_gap', 'part', 'area', 'runs_disagreement',
-                'uncovered', 'rigidity']
+                'uncovered', 'rigidity', 'interior_gap']
 # The ones fitted: backward elimination by the subject-grouped CV Brier score on the training runs,
 # from all nine (0.110): dropping log D_iso, orientation, the area share, the restarts'
 # disagreement and phi's gap, in turn, each lowered it (to 0.099); dropping the part flag, the two
-# runs' disagreement, the uncovered share or the rigidity raises it. Orientation is kept for its
-# reason (a mirror flips it, and hardly any training run is a mirror; 0.102 with it). The others
-# get weight 0 and stay in the JSON for refits.
-FEATURES = ['orientation', 'part', 'runs_disagreement', 'uncovered', 'rigidity']
+# runs' disagreement, the uncovered share or the rigidity raised it. Orientation is kept for its
+# reason (a mirror flips it, and hardly any training run is a mirror; 0.102 with it). With the
+# holes in the map (interior_gap; on the runs of the rigid twin's maps, 206, 145 right): 0.143
+# without it, 0.135 with it, 0.133 with the uncovered share then dropped (its signal is mostly the
+# holes'); dropping any other raised it or left it (the part flag, 0.133), orientation aside
+# (0.129, kept as above). The others get weight 0 and stay in the JSON for refits.
+FEATURES = ['orientation', 'part', 'runs_disagreement', 'rigidity', 'interior_gap']
 
 
 def subject_of(row):

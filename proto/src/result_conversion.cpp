@@ -106,6 +106,8 @@ v1::JobResult to_proto(const MatchResult& r) {
   for (const std::uint32_t v : r.partial.uncovered_vertices) partial->add_uncovered_vertices(v);
   partial->set_runs_agreement(r.partial.runs_agreement);
   partial->set_uncovered_share(r.partial.uncovered_share);
+  partial->set_interior_matches(r.partial.interior_matches);
+  partial->set_gap_matches(r.partial.gap_matches);
   partial->set_rigid_twin(r.partial.rigid_twin);
   partial->set_other_rigidity(r.partial.other_rigidity);
   partial->set_replaced_matches(r.partial.replaced_matches);
@@ -201,6 +203,8 @@ MatchResult from_proto(const v1::JobResult& r) {
     out.partial.uncovered_vertices.assign(p.uncovered_vertices().begin(), p.uncovered_vertices().end());
     out.partial.runs_agreement = p.runs_agreement();
     out.partial.uncovered_share = p.uncovered_share();
+    out.partial.interior_matches = p.interior_matches();
+    out.partial.gap_matches = p.gap_matches();
     if (!p.rigid_twin().empty()) out.partial.rigid_twin = p.rigid_twin();
     out.partial.other_rigidity = p.other_rigidity();
     out.partial.replaced_matches = p.replaced_matches();

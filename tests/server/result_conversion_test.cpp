@@ -75,8 +75,8 @@ MatchResult every_field_set() {
   r.outliers = 1;
   r.partial = {.mode = "auto", .part = "source", .source_openness = 3.5, .target_openness = 0.1,
                .area_ratio = 0.6, .reason = "the source is open", .uncovered_vertices = {7, 9},
-               .uncovered_share = 0.02, .runs_agreement = 0.75, .rigid_twin = "twin kept", .other_rigidity = 0.31,
-               .replaced_matches = 7};
+               .uncovered_share = 0.02, .interior_matches = 40, .gap_matches = 2, .runs_agreement = 0.75,
+               .rigid_twin = "twin kept", .other_rigidity = 0.31, .replaced_matches = 7};
   r.restarts = {{.alternative = 2, .ga_seed = 11, .objective = 0.2, .d_iso = 0.02, .agreement = 1.0},
                 {.alternative = 5, .ga_seed = 12, .objective = 0.21, .d_iso = 0.03, .agreement = 0.3}};
   r.kept_restart = 1;

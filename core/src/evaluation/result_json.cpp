@@ -85,6 +85,8 @@ json to_json(const MatchResult& r) {
                        {"reason", r.partial.reason},
                        {"uncovered_vertices", r.partial.uncovered_vertices},
                        {"uncovered_share", number(r.partial.uncovered_share)},
+                       {"interior_matches", r.partial.interior_matches},
+                       {"gap_matches", r.partial.gap_matches},
                        {"runs_agreement", number(r.partial.runs_agreement)},
                        {"rigid_twin", r.partial.rigid_twin},
                        {"other_rigidity", number(r.partial.other_rigidity)},

@@ -77,6 +77,12 @@ void assess_confidence(MatchResult& r, ConfidenceModel model) {
   }
   c.score = clamp01(c.score);
   c.probability = right_probability(confidence_features(r), model);
+  if (r.orientation_used && r.orientation_score < 0.5) {
+    // A map that reverses orientation is a mirror (the matcher warns so). The selection keeps
+    // orientation, so the labelled runs the model was fitted on hold hardly any: its chance is
+    // not extrapolated from them but bounded by the share of triples the map keeps.
+    c.probability = std::min(c.probability, r.orientation_score);
+  }
   c.reliable = c.probability >= kReliableProbability;
   if (!c.reliable) {
     c.reasons.insert(c.reasons.begin(),
@@ -87,6 +93,11 @@ void assess_confidence(MatchResult& r, ConfidenceModel model) {
     if (!std::isnan(r.partial.runs_agreement) && r.partial.runs_agreement < kRestartAgreement) {
       c.reasons.push_back(format("the part's two runs (its whole sampled two ways) agree on only %.0f%% of the matches",
                                  100 * r.partial.runs_agreement));
+    }
+    if (r.partial.gap_matches >= ConfidenceFeatures::kHoleWitnesses) {
+      c.reasons.push_back(format("%u of the part's %u interior matches have a hole in the map beside them (a region "
+                                 "placed elsewhere leaves one)",
+                                 r.partial.gap_matches, r.partial.interior_matches));
     }
     if (r.partial.part != "none" && r.local_rigidity > kRigidPart) {
       c.reasons.push_back(format("the map's small patches are far from moving rigidly (local rigidity %.2f; right maps "

@@ -692,6 +692,17 @@ Result<GeodesicRows> Matcher::complete(std::vector<std::uint32_t> pi, MatchResul
     result.partial.uncovered_vertices = uncovered_samples(target->samples, rows);
     result.partial.uncovered_share = static_cast<double>(result.partial.uncovered_vertices.size()) /
                                      static_cast<double>(std::max<std::size_t>(1, target->samples.size()));
+    const DistanceBounds& bounds = space_.source_bounds();
+    if (!bounds.exact() && bounds.margins().size() == rows.n_rows()) {
+      // Interior: over one sample spacing from the part's boundary (the part's surface then
+      // surrounds the sample, so a right map surrounds its image with other images).
+      const double spacing = space_.source().median_spacing();
+      std::vector<std::uint8_t> interior(rows.n_rows());
+      for (std::size_t i = 0; i < interior.size(); ++i) interior[i] = bounds.margins()[i] > spacing ? 1 : 0;
+      const InteriorGaps gaps = interior_gaps(rows, interior);
+      result.partial.interior_matches = gaps.interior;
+      result.partial.gap_matches = gaps.beside_gaps;
+    }
   }
   if (result.orientation_used && !options_.landmarks_only) {
     const PreparedShape& source = *space_.source_shape();

@@ -107,10 +107,11 @@ Partiality detect_partiality(const SurfaceOpenness& source, const SurfaceOpennes
   return p;
 }
 
-std::vector<std::uint32_t> uncovered_samples(const SampleSet& whole, const GeodesicRows& rows) {
+namespace {
+
+// The median over matches of the distance to the nearest other match (rows' units); n >= 2.
+float median_match_spacing(const GeodesicRows& rows) {
   const std::size_t n = rows.n_rows();
-  std::vector<std::uint32_t> out;
-  if (n < 2) return out;
   std::vector<float> spacing(n, kUnreachable);
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t l = 0; l < n; ++l) {
@@ -118,11 +119,48 @@ std::vector<std::uint32_t> uncovered_samples(const SampleSet& whole, const Geode
     }
   }
   std::nth_element(spacing.begin(), spacing.begin() + static_cast<std::ptrdiff_t>(n / 2), spacing.end());
-  const float radius = 1.5f * spacing[n / 2];
+  return spacing[n / 2];
+}
+
+// A whole vertex is uncovered beyond this many median spacings from every match.
+constexpr float kUncoveredSpacings = 1.5f;
+
+}  // namespace
+
+std::vector<std::uint32_t> uncovered_samples(const SampleSet& whole, const GeodesicRows& rows) {
+  const std::size_t n = rows.n_rows();
+  std::vector<std::uint32_t> out;
+  if (n < 2) return out;
+  const float radius = kUncoveredSpacings * median_match_spacing(rows);
   for (std::uint32_t v : whole.vertices()) {
     float nearest = kUnreachable;
     for (std::size_t i = 0; i < n; ++i) nearest = std::min(nearest, rows.row(i)[v]);
     if (nearest > radius) out.push_back(v);
+  }
+  return out;
+}
+
+InteriorGaps interior_gaps(const GeodesicRows& rows, std::span<const std::uint8_t> interior) {
+  const std::size_t n = rows.n_rows(), v_count = rows.n_vertices();
+  InteriorGaps out;
+  if (n < 2 || interior.size() != n) return out;
+  const float spacing = median_match_spacing(rows);
+  const float radius = kUncoveredSpacings * spacing, around = 2 * spacing;
+  std::vector<float> nearest(v_count, kUnreachable);
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto row = rows.row(i);
+    for (std::size_t v = 0; v < v_count; ++v) nearest[v] = std::min(nearest[v], row[v]);
+  }
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!interior[i]) continue;
+    ++out.interior;
+    const auto row = rows.row(i);
+    for (std::size_t v = 0; v < v_count; ++v) {
+      if (row[v] < around && nearest[v] > radius) {
+        ++out.beside_gaps;
+        break;
+      }
+    }
   }
   return out;
 }

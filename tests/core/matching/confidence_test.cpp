@@ -71,7 +71,17 @@ TEST(Confidence, TheProbabilityFallsWithEachSignalAgainstTheMap) {
   EXPECT_LT(lower([](MatchResult& r) { r.orientation_score = 0.6; }), p);
   EXPECT_LT(lower([](MatchResult& r) { r.local_rigidity = 0.4; }), p);
   EXPECT_LT(lower([](MatchResult& r) { r.partial.runs_agreement = 0.1; }), p);
-  EXPECT_LT(lower([](MatchResult& r) { r.partial.uncovered_share = 0.9; }), p);
+  EXPECT_LT(lower([](MatchResult& r) {
+              r.partial.interior_matches = 40;
+              r.partial.gap_matches = ConfidenceFeatures::kHoleWitnesses;
+            }),
+            p);
+  // One interior match beside a hole is no evidence (an uneven spacing can make one).
+  EXPECT_EQ(lower([](MatchResult& r) {
+              r.partial.interior_matches = 40;
+              r.partial.gap_matches = 1;
+            }),
+            p);
 }
 
 TEST(Confidence, FeaturesComeFromTheResultAsDocumented) {
@@ -90,6 +100,11 @@ TEST(Confidence, FeaturesComeFromTheResultAsDocumented) {
   EXPECT_NEAR(f.runs_disagreement, 0.05, 1e-12);
   EXPECT_EQ(f.uncovered, 0.45);
   EXPECT_EQ(f.rigidity, 0.1);
+  EXPECT_EQ(f.interior_gap, 0.0);
+  MatchResult holed = good_part();
+  holed.partial.interior_matches = 30;
+  holed.partial.gap_matches = 3;
+  EXPECT_EQ(confidence_features(holed).interior_gap, 1.0);
   // A complete pair with one run and no rival of phi; an unknown orientation counts as 0.5; a
   // part's unknown rigidity as a map laid over the wrong region's.
   MatchResult c = good();
@@ -104,6 +119,7 @@ TEST(Confidence, FeaturesComeFromTheResultAsDocumented) {
   EXPECT_EQ(g.runs_disagreement, 0.0);
   EXPECT_EQ(g.uncovered, 0.0);
   EXPECT_EQ(g.rigidity, 0.0);  // a complete pair's rigidity is no feature
+  EXPECT_EQ(g.interior_gap, 0.0);
   MatchResult unknown = good_part();
   unknown.local_rigidity = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(confidence_features(unknown).rigidity, ConfidenceFeatures::kUnknownRigidity);
@@ -176,7 +192,7 @@ TEST(Confidence, APartsTwoRunsThatDisagreeAreNamedWhenTheMapIsNotReliable) {
   assess_confidence(r);
   ASSERT_TRUE(r.confidence.reliable);  // the second run is often right where the first was not
   EXPECT_FALSE(named(r));
-  r.local_rigidity = 0.3;
+  r.local_rigidity = 0.4;
   assess_confidence(r);
   ASSERT_FALSE(r.confidence.reliable);
   EXPECT_TRUE(named(r));
@@ -184,6 +200,17 @@ TEST(Confidence, APartsTwoRunsThatDisagreeAreNamedWhenTheMapIsNotReliable) {
   bool rigidity_named = false;
   for (const auto& reason : r.confidence.reasons) rigidity_named |= reason.find("rigidly") != std::string::npos;
   EXPECT_TRUE(rigidity_named);
+  // And holes in the map, once two interior matches see them.
+  const auto holes_named = [](const MatchResult& m) {
+    bool found = false;
+    for (const auto& reason : m.confidence.reasons) found |= reason.find("hole in the map") != std::string::npos;
+    return found;
+  };
+  EXPECT_FALSE(holes_named(r));
+  r.partial.interior_matches = 30;
+  r.partial.gap_matches = 4;
+  assess_confidence(r);
+  EXPECT_TRUE(holes_named(r));
 }
 
 }  // namespace

@@ -4,8 +4,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "isocorr/mesh/edge_graph.h"
 #include "isocorr/mesh/procedural_shapes.h"
+#include "isocorr/sampling/farthest_point_sampling.h"
 #include "test_pairs.h"
 
 namespace isocorr {
@@ -67,6 +70,65 @@ TEST(Partiality, OnlyASmallPartHasItsWholeResampled) {
   EXPECT_EQ(whole_samples_for(p, 100), 333u);  // the whole at the part's spacing
   p.area_ratio = 0.01;
   EXPECT_EQ(whole_samples_for(p, 100), kMaxWholeSamples * 100);
+}
+
+// The rows of a torus's farthest point samples, as the final matches of a map that covers it
+// evenly, and the same map with the matches near one of them taken out (a hole in the map).
+TEST(Partiality, AHoleInTheMapIsSeenFromTheInteriorMatchesBesideIt) {
+  const TriangleMesh mesh = torus(3.0, 1.0, 72, 24);
+  const EdgeGraph graph = EdgeGraph::build(mesh);
+  auto fps = farthest_point_sampling(graph, 80);
+  ASSERT_TRUE(fps.ok());
+  const GeodesicRows& all = fps->rows;
+  const std::size_t n = all.n_rows();
+  const std::vector<std::uint8_t> every(n, 1);
+  const InteriorGaps even = interior_gaps(all, every);
+  EXPECT_EQ(even.interior, n);
+  EXPECT_EQ(even.beside_gaps, 0u);
+  EXPECT_EQ(interior_gaps(all, std::vector<std::uint8_t>(n, 0)).interior, 0u);
+
+  // The matches within 2.5 spacings of sample 0 are gone (the hole's centre then lies beyond 1.5
+  // spacings from every match left); the map keeps the others' rows. A match next to the hole
+  // sees it, one on the far side of the torus does not.
+  std::vector<float> nearest(n, kUnreachable);
+  for (std::size_t i = 0; i < n; ++i) {
+    for (std::size_t l = 0; l < n; ++l) {
+      if (l != i) nearest[i] = std::min(nearest[i], all.row(i)[all.source(l)]);
+    }
+  }
+  std::nth_element(nearest.begin(), nearest.begin() + static_cast<std::ptrdiff_t>(n / 2), nearest.end());
+  const float spacing = nearest[n / 2];
+  GeodesicRows holed(all.n_vertices());
+  std::vector<float> to_hole;
+  for (std::size_t i = 0; i < n; ++i) {
+    const float d = all.row(0)[all.source(i)];
+    if (d < 2.5f * spacing) continue;
+    holed.append(all.source(i), all.row(i));
+    to_hole.push_back(d);
+  }
+  ASSERT_GT(holed.n_rows(), n / 2);
+  ASSERT_LT(holed.n_rows(), n - 3);
+  const std::vector<std::uint8_t> holed_every(holed.n_rows(), 1);
+  const InteriorGaps gaps = interior_gaps(holed, holed_every);
+  EXPECT_GT(gaps.beside_gaps, 0u);
+  // Only matches near the hole: flag each alone (interior = that match only).
+  std::size_t near_seen = 0, far_seen = 0, near = 0, far = 0;
+  for (std::size_t i = 0; i < holed.n_rows(); ++i) {
+    std::vector<std::uint8_t> one(holed.n_rows(), 0);
+    one[i] = 1;
+    const bool seen = interior_gaps(holed, one).beside_gaps == 1;
+    if (to_hole[i] < 3.5f * spacing) {
+      ++near;
+      near_seen += seen;
+    } else if (to_hole[i] > 6.0f * spacing) {
+      ++far;
+      far_seen += seen;
+    }
+  }
+  ASSERT_GT(near, 0u);
+  ASSERT_GT(far, 0u);
+  EXPECT_GT(near_seen, 0u);
+  EXPECT_EQ(far_seen, 0u);
 }
 
 TEST(Partiality, ModesParseAndPrint) {

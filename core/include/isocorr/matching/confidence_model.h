@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cstddef>
+#include <cstdint>
 #include <string_view>
 
 #include "isocorr/matching/match_result.h"
@@ -30,19 +31,26 @@ struct ConfidenceFeatures {
   // wrong maps are flips (orientation) and whose right maps of strongly bent poses leave
   // patches across joints at N = 100 as non-rigid as a misplaced part's (0.31-0.34).
   double rigidity = 0;
+  // A part: 1 when at least kHoleWitnesses of the matches deep in the part have a hole in the
+  // map beside them (PartialReport::gap_matches): a misplaced region leaves a hole where it
+  // belongs, which the interior matches around it see; one alone may be an uneven spacing. 0
+  // otherwise and for a complete pair.
+  double interior_gap = 0;
+  static constexpr std::uint32_t kHoleWitnesses = 2;
 
   // The rigidity of a part's map whose positions or patches are unknown: that of a map laid over
   // the wrong region (local_rigidity.h), so that an unknown does not pass for a right map.
   static constexpr double kUnknownRigidity = 0.5;
 
-  std::array<double, 9> values() const {
-    return {log_d_iso, orientation, restart_disagreement, log_gap, part, area, runs_disagreement, uncovered, rigidity};
+  std::array<double, 10> values() const {
+    return {log_d_iso, orientation, restart_disagreement, log_gap, part, area, runs_disagreement, uncovered, rigidity,
+            interior_gap};
   }
 };
 
-inline constexpr std::array<std::string_view, 9> kConfidenceFeatureNames = {
+inline constexpr std::array<std::string_view, 10> kConfidenceFeatureNames = {
     "log_d_iso", "orientation", "restart_disagreement", "log_gap", "part", "area", "runs_disagreement", "uncovered",
-    "rigidity"};
+    "rigidity", "interior_gap"};
 
 // Which fitted model a result is judged by: a full match (GA and adaptive sampling; a part's
 // landmarks come from one), or landmarks from phi alone (a complete pair's), whose D_iso is

@@ -64,6 +64,11 @@ struct PartialReport {
   // uncovered_vertices' share of the whole's samples (NaN when they were not computed): a right
   // map leaves about 1 - area_ratio of them uncovered, a folded or misplaced one another share.
   double uncovered_share = std::numeric_limits<double>::quiet_NaN();
+  // A part's matches over one sample spacing from its boundary, and how many of them have a
+  // hole in the map beside them (interior_gaps, partiality.h): a right map has none, a
+  // misplaced region leaves one. 0 and 0 for a complete pair or when not computed.
+  std::uint32_t interior_matches = 0;
+  std::uint32_t gap_matches = 0;
   // A part is matched twice (Matcher::create): the share of its matches on which the two runs'
   // final maps agree (within kAgreementRadius of the whole's diameter), whichever was kept;
   // NaN when there was one run (a complete pair, landmarks).

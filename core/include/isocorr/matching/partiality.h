@@ -9,6 +9,7 @@
 #pragma once
 
 #include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -60,6 +61,20 @@ Partiality detect_partiality(const SurfaceOpenness& source, const SurfaceOpennes
 // whole (match order): a sample is uncovered when its distance to the nearest match exceeds
 // 1.5 x the median distance between neighbouring matches. O(N^2).
 std::vector<std::uint32_t> uncovered_samples(const SampleSet& whole, const GeodesicRows& rows);
+
+// Whether a part's map has a hole inside the image of the part's interior. Around a match whose
+// sample lies deep in the part (`interior`, one flag per match), a right map places the images of
+// the part's surface on every side; a misplaced region leaves a hole where it belongs and an
+// island where it went, and the interior matches beside either see whole vertices that no match
+// lies near. Counts the interior matches with a whole vertex within 2 x the median distance
+// between neighbouring matches that lies over 1.5 x that distance from every match
+// (uncovered_samples' test, at every vertex). `rows`: the final matches' rows on the whole, match
+// order, raw units. O(N V) for V vertices of the whole.
+struct InteriorGaps {
+  std::uint32_t interior = 0;  // interior matches
+  std::uint32_t beside_gaps = 0;  // of those, the ones with a hole beside them
+};
+InteriorGaps interior_gaps(const GeodesicRows& rows, std::span<const std::uint8_t> interior);
 
 // A small part onto its whole is matched with the whole sampled at the part's spacing: N /
 // (part area / whole area) samples, at most kMaxWholeSamples x N (the paper's dummy genes, Sec.
