@@ -9,6 +9,7 @@
 
 #include "isocorr/evaluation/evaluation.h"
 #include "isocorr/matching/confidence.h"
+#include "isocorr/matching/confidence_model.h"
 #include "isocorr/matching/correspondence.h"
 #include "isocorr/matching/matcher.h"
 #include "isocorr/matching/partiality.h"
@@ -87,6 +88,10 @@ TEST(PartialMatching, APartMatchesOntoItsWholeEitherWayRound) {
   EXPECT_LT(forward->local_rigidity, kRigidPart);
   EXPECT_EQ(forward->partial.rigid_twin, "not run");
   EXPECT_TRUE(std::isnan(forward->partial.other_rigidity));
+  // Its matches deep in the part are counted, and a right map leaves no hole beside them
+  // (partiality.h, interior_gaps).
+  EXPECT_GT(forward->partial.interior_matches, 0u);
+  EXPECT_LT(forward->partial.gap_matches, ConfidenceFeatures::kHoleWitnesses);
 
   // The whole onto the part: the same match, run from the part, reported source -> target.
   auto backward = match_meshes(p.whole, p.part, options());
