@@ -34,10 +34,9 @@ ALL_FEATURES = ['log_d_iso', 'orientation', 'restart_disagreement', 'log_gap', '
 # disagreement and phi's gap, in turn, each lowered it (to 0.099); dropping the part flag, the two
 # runs' disagreement, the uncovered share or the rigidity raised it. Orientation is kept for its
 # reason (a mirror flips it, and hardly any training run is a mirror; 0.102 with it). With the
-# holes in the map (interior_gap; on the runs of the rigid twin's maps, 206, 145 right): 0.143
-# without it, 0.135 with it, 0.133 with the uncovered share then dropped (its signal is mostly the
-# holes'); dropping any other raised it or left it (the part flag, 0.133), orientation aside
-# (0.129, kept as above). The others get weight 0 and stay in the JSON for refits.
+# holes in the map (interior_gap) added, the same elimination dropped the uncovered share, whose
+# signal is mostly the holes' (docs/algorithm.md, Confidence, *Holes in the map*, has the scores).
+# The others get weight 0 and stay in the JSON for refits.
 FEATURES = ['orientation', 'part', 'runs_disagreement', 'rigidity', 'interior_gap']
 
 
