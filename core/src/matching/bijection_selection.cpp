@@ -376,7 +376,7 @@ BijectionChoice choose_on(const SelectionInput& input, const SelectionOptions& o
   // whose score is close to the best of them.
   std::vector<std::size_t> pool;
   for (std::size_t k = 0; k < m; ++k) {
-    if (!choice.orientation_used || choice.scores[k].orientation >= 0.5) pool.push_back(k);
+    if (!choice.orientation_used || choice.scores[k].orientation >= kReversedBelow) pool.push_back(k);
   }
   if (pool.empty()) {
     pool.resize(m);

@@ -1,6 +1,7 @@
 #include "isocorr/matching/confidence.h"
 
 #include "isocorr/matching/confidence_model.h"
+#include "isocorr/matching/orientation_consistency.h"
 
 #include <algorithm>
 #include <cmath>
@@ -77,7 +78,7 @@ void assess_confidence(MatchResult& r, ConfidenceModel model) {
   }
   c.score = clamp01(c.score);
   c.probability = right_probability(confidence_features(r), model);
-  if (r.orientation_used && r.orientation_score < 0.5) {
+  if (r.orientation_used && r.orientation_score < kReversedBelow) {
     // A map that reverses orientation is a mirror (the matcher warns so). The selection keeps
     // orientation, so the labelled runs the model was fitted on hold hardly any: its chance is
     // not extrapolated from them but bounded by the share of triples the map keeps.

@@ -710,7 +710,7 @@ Result<GeodesicRows> Matcher::complete(std::vector<std::uint32_t> pi, MatchResul
     for (std::size_t i = 0; i < target_of.size(); ++i) target_of[i] = result.matches[i].target_vertex;
     result.orientation_score = orientation_consistency(source.mesh, source.normals, source.samples, target->mesh,
                                                        target->normals, target_of);
-    if (result.orientation_score < 0.5) {
+    if (result.orientation_score < kReversedBelow) {
       result.warnings.push_back("the map reverses orientation (score " + std::to_string(result.orientation_score) +
                                 "): it is probably mirrored left to right");
     }

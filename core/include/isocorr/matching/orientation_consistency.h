@@ -16,6 +16,10 @@ namespace isocorr {
 // sign(n_i . ((p_j - p_i) x (p_l - p_i))) with the same on the target. ~1 for an orientation-
 // preserving map, ~0 for a mirrored one, ~0.5 for noise. `target_of[i]` is the target vertex
 // of source sample i. O(N^2 + N k^2).
+// A map whose score is below this reverses more triples than it keeps: a mirror (noise sits at
+// 0.5, a right map near 1, a mirrored one near 0). Not fitted: the midpoint between the two.
+inline constexpr double kReversedBelow = 0.5;
+
 double orientation_consistency(const TriangleMesh& source, const VertexNormals& source_normals,
                                const SampleSet& source_samples, const TriangleMesh& target,
                                const VertexNormals& target_normals,
