@@ -14,6 +14,8 @@ add_library(isocorr_core
   src/matching/dense_map.cpp
   src/descriptors/disk_area_profile.cpp
   src/descriptors/local_rigidity.cpp
+  src/descriptors/rigid_motion.cpp
+  src/descriptors/surface_fit.cpp
   src/geodesics/distance_solver.cpp
   src/mesh/edge_graph.cpp
   src/mesh/mesh_report.cpp

@@ -23,6 +23,7 @@ add_executable(isocorr_core_tests
   core/matching/dense_map_test.cpp
   core/descriptors/disk_area_profile_test.cpp
   core/descriptors/local_rigidity_test.cpp
+  core/descriptors/surface_fit_test.cpp
   core/evaluation/evaluation_test.cpp
   core/sampling/farthest_point_sampling_test.cpp
   core/ga/genetic_algorithm_test.cpp

@@ -87,6 +87,7 @@ v1::JobResult to_proto(const MatchResult& r) {
   out.set_candidate_moves(r.candidate_moves);
   out.set_coarse_target_vertices(static_cast<std::uint32_t>(r.coarse_target_vertices));
   out.set_local_rigidity(std::isnan(r.local_rigidity) ? -1.0 : r.local_rigidity);
+  out.set_surface_fit(std::isnan(r.surface_fit) ? -1.0 : r.surface_fit);
   out.set_distance_scale(r.distance_scale);
   out.set_distance_scale_ratio(r.distance_scale_ratio);
   out.set_geodesics(r.geodesics);
@@ -183,6 +184,7 @@ MatchResult from_proto(const v1::JobResult& r) {
   out.coarse_target_vertices = r.coarse_target_vertices();
   out.local_rigidity = r.has_local_rigidity() && r.local_rigidity() >= 0 ? r.local_rigidity()
                                                                        : std::numeric_limits<double>::quiet_NaN();
+  out.surface_fit = r.has_surface_fit() && r.surface_fit() >= 0 ? r.surface_fit() : std::numeric_limits<double>::quiet_NaN();
   if (!r.distance_scale().empty()) out.distance_scale = r.distance_scale();
   out.distance_scale_ratio = r.distance_scale_ratio() > 0 ? r.distance_scale_ratio() : 1.0;
   out.geodesics = r.geodesics();

@@ -59,6 +59,7 @@ MatchResult every_field_set() {
   r.candidate_moves = 40;
   r.coarse_target_vertices = 13226;
   r.local_rigidity = 0.12;
+  r.surface_fit = 0.07;
   r.distance_scale = "area";
   r.distance_scale_ratio = 1.04;
   r.geodesics = "hybrid";
@@ -143,6 +144,7 @@ TEST(ResultConversion, UnknownsOfAnOlderDaemonAreDerivedOrLeftUnknown) {
   EXPECT_EQ(r.distance_scale, "diameter");
   EXPECT_DOUBLE_EQ(r.distance_scale_ratio, 1.0);
   EXPECT_TRUE(std::isnan(r.local_rigidity));  // not a perfectly rigid map
+  EXPECT_TRUE(std::isnan(r.surface_fit));     // nor a perfect fit
 }
 
 }  // namespace

@@ -100,6 +100,7 @@ json to_json(const MatchResult& r) {
           {"orientation", {{"used", r.orientation_used},
                            {"score", std::isnan(r.orientation_score) ? json(nullptr) : json(r.orientation_score)}}},
           {"local_rigidity", number(r.local_rigidity)},
+          {"surface_fit", number(r.surface_fit)},
           {"warnings", r.warnings},
           {"outliers", {{"factor", r.outlier_factor}, {"count", r.outliers}}},
           {"adaptive_sampling", {{"enabled", r.adaptive}, {"sweeps", r.adaptive_sweeps}, {"moves", r.adaptive_moves},

@@ -13,13 +13,13 @@ namespace {
 // 0: the feature did not improve the cross-validated fit and was left out of it.
 struct Coefficients {
   double intercept;
-  std::array<double, 10> weights;
+  std::array<double, 11> weights;
 };
 // Full matches: 206 labelled runs (`--model full`, the default), refit with the holes in the map.
 constexpr Coefficients kFullMatchModel = {0.6114,
-                                          {0.0, 2.7790, 0.0, 0.0, 0.9267, 0.0, -0.8206, 0.0, -10.8934, -1.8770}};
+                                          {0.0, 2.7790, 0.0, 0.0, 0.9267, 0.0, -0.8206, 0.0, -10.8934, -1.8770, 0.0}};
 // Landmarks from phi alone: the 23 complete training pairs' landmark sets (`--model phi-landmarks`).
-constexpr Coefficients kPhiLandmarksModel = {-3.8853, {-1.6284, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}};
+constexpr Coefficients kPhiLandmarksModel = {-3.8853, {-1.6284, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}};
 
 }  // namespace
 
@@ -45,6 +45,9 @@ ConfidenceFeatures confidence_features(const MatchResult& r) {
                : std::isnan(r.local_rigidity) ? ConfidenceFeatures::kUnknownRigidity
                                               : r.local_rigidity;
   f.interior_gap = f.part > 0 && r.partial.gap_matches >= ConfidenceFeatures::kHoleWitnesses ? 1.0 : 0.0;
+  f.surface_fit = f.part == 0 || std::isnan(r.surface_fit)
+                      ? 0.0
+                      : std::log(std::max(r.surface_fit, ConfidenceFeatures::kSurfaceFitFloor));
   return f;
 }
 

@@ -11,6 +11,7 @@
 
 #include "isocorr/descriptors/disk_area_profile.h"
 #include "isocorr/descriptors/local_rigidity.h"
+#include "isocorr/descriptors/surface_fit.h"
 #include "isocorr/matching/anchor_hypotheses.h"
 #include "isocorr/matching/landmark_placement.h"
 #include "isocorr/matching/part_replacement.h"
@@ -815,6 +816,34 @@ double Matcher::map_rigidity(const MatchResult& result) const {
   });
 }
 
+double Matcher::map_surface_fit(const MatchResult& result) const {
+  const PreparedShape* source = space_.source_shape();
+  const PreparedShape* target = space_.target_shape();
+  const SampleSet& samples = space_.source();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  if (!source || !target || options_.landmarks_only || source->given_mesh || target->given_mesh) return nan;
+  const std::size_t n = result.matches.size();
+  std::vector<std::uint32_t> from(n), to(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    if (result.matches[i].sample >= samples.size()) return nan;
+    from[i] = result.matches[i].source_vertex;
+    to[i] = result.matches[i].target_vertex;
+  }
+  double area = 0;
+  for (double a : source->vertex_areas) area += a;
+  const SurfaceFitInput input{.source_positions = source->mesh.positions,
+                              .target_positions = target->mesh.positions,
+                              .target_normals = target->normals.normals,
+                              .source_vertices = from,
+                              .target_vertices = to,
+                              .source_distance =
+                                  [&](std::size_t i, std::size_t j) {
+                                    return samples.distance(result.matches[i].sample, result.matches[j].sample);
+                                  },
+                              .spacing = n > 0 ? std::sqrt(area / static_cast<double>(n)) : 0.0};
+  return surface_fit(input, context_.threads);
+}
+
 double Matcher::part_distortion(const GeodesicRows& rows) const {
   const SampleSet& part = space_.ga_source();
   const std::size_t n = part.size();
@@ -953,6 +982,7 @@ Result<Matcher::RunPair> Matcher::run_pair(ProgressSink* progress, const CancelT
   }
   const Matcher* kept = out.variant_kept ? &*variant : this;
   result.local_rigidity = kept->map_rigidity(result);
+  result.surface_fit = kept->map_surface_fit(result);
   return out;
 }
 

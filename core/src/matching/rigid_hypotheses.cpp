@@ -1,7 +1,9 @@
 #include "isocorr/matching/rigid_hypotheses.h"
 
+#include "isocorr/descriptors/rigid_motion.h"
+#include "isocorr/util/point_tree.h"
+
 #include <Eigen/Dense>
-#include <nanoflann.hpp>
 
 #include <algorithm>
 #include <cmath>
@@ -38,23 +40,12 @@ constexpr std::size_t kScreenInliers = 6;
 constexpr std::size_t kMaxMotionsPerTriple = 200000;
 constexpr double kMaxGridCells = 4e6;
 
-struct Cloud {
-  std::span<const Vec3> p;
-  std::size_t kdtree_get_point_count() const { return p.size(); }
-  double kdtree_get_pt(std::size_t i, std::size_t d) const { return p[i][d]; }
-  template <class B>
-  bool kdtree_get_bbox(B&) const {
-    return false;
-  }
-};
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 3, std::uint32_t>;
-
 // Where the whole's surface is: a grid over its bounding box (padded by the tolerance), each
 // cell holding the vertex nearest its centre and that vertex's distance, so that a probe's
 // test is a lookup instead of a tree search (the tree is asked once per cell, at build).
 class SurfaceGrid {
  public:
-  SurfaceGrid(std::span<const Vec3> v, const Tree& tree, double cell, double pad) {
+  SurfaceGrid(std::span<const Vec3> v, const PointTree& tree, double cell, double pad) {
     double extent[3];
     for (int d = 0; d < 3; ++d) {
       lo_[d] = std::numeric_limits<double>::infinity();
@@ -116,21 +107,10 @@ struct Motion {
 Eigen::Vector3d ev(const Vec3& v) { return {v[0], v[1], v[2]}; }
 
 Motion kabsch(const Eigen::Vector3d* p, const Eigen::Vector3d* q, std::size_t n) {
-  Eigen::Vector3d pc = Eigen::Vector3d::Zero(), qc = Eigen::Vector3d::Zero();
-  for (std::size_t i = 0; i < n; ++i) {
-    pc += p[i];
-    qc += q[i];
-  }
-  pc /= static_cast<double>(n);
-  qc /= static_cast<double>(n);
-  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
-  for (std::size_t i = 0; i < n; ++i) h += (p[i] - pc) * (q[i] - qc).transpose();
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(h, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::Matrix3d d = Eigen::Matrix3d::Identity();
-  d(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1.0 : 1.0;
+  const RigidMotion fit = best_rigid_motion(p, q, n);
   Motion m;
-  m.r = svd.matrixV() * d * svd.matrixU().transpose();
-  m.t = qc - m.r * pc;
+  m.r = fit.r;
+  m.t = fit.t;
   return m;
 }
 
@@ -196,8 +176,8 @@ RigidMotions search_rigid_motions(const RigidHypothesesInput& in, std::uint64_t 
   RigidMotions::Impl& m_out = *result.impl_;
   m_out.part_samples = n;
   m_out.whole_vertices = in.whole_vertices.size();
-  const Cloud cloud{in.whole_vertices};
-  const Tree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+  const PointCloud cloud{in.whole_vertices};
+  const PointTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(16));
   // Probes in a fixed shuffled order, so that the screen's first ones are spread.
   std::vector<std::uint32_t> probes(n);
   std::iota(probes.begin(), probes.end(), 0u);

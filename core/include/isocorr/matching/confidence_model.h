@@ -37,20 +37,26 @@ struct ConfidenceFeatures {
   // otherwise and for a complete pair.
   double interior_gap = 0;
   static constexpr std::uint32_t kHoleWitnesses = 2;
+  // A part: the log of its map's surface fit (surface_fit.h; floored at kSurfaceFitFloor): a
+  // region laid on the wrong side of a body, or a view slid along it, fits the whole's surface
+  // worse than the truth, though every distance and rigidity may tie. 0 (a fit a whole spacing
+  // off) when unknown, so that an unknown does not pass for a right map; 0 for a complete pair.
+  double surface_fit = 0;
+  static constexpr double kSurfaceFitFloor = 1e-3;
 
   // The rigidity of a part's map whose positions or patches are unknown: that of a map laid over
   // the wrong region (local_rigidity.h), so that an unknown does not pass for a right map.
   static constexpr double kUnknownRigidity = 0.5;
 
-  std::array<double, 10> values() const {
+  std::array<double, 11> values() const {
     return {log_d_iso, orientation, restart_disagreement, log_gap, part, area, runs_disagreement, uncovered, rigidity,
-            interior_gap};
+            interior_gap, surface_fit};
   }
 };
 
-inline constexpr std::array<std::string_view, 10> kConfidenceFeatureNames = {
+inline constexpr std::array<std::string_view, 11> kConfidenceFeatureNames = {
     "log_d_iso", "orientation", "restart_disagreement", "log_gap", "part", "area", "runs_disagreement", "uncovered",
-    "rigidity", "interior_gap"};
+    "rigidity", "interior_gap", "surface_fit"};
 
 // Which fitted model a result is judged by: a full match (GA and adaptive sampling; a part's
 // landmarks come from one), or landmarks from phi alone (a complete pair's), whose D_iso is

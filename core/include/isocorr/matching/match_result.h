@@ -134,6 +134,10 @@ struct MatchResult {
   // for right maps of bodies, 0.3 and more for maps laid over the wrong region); NaN when the
   // shapes' positions are unknown (sample sets) or the map has too few matches (landmarks).
   double local_rigidity = std::numeric_limits<double>::quiet_NaN();
+  // How closely the source's surface around the matches lies on the target's once each patch is
+  // moved rigidly where the map puts it (surface_fit.h: median point-to-plane residual in source
+  // sample spacings); NaN when unknown (landmarks from phi, sample sets).
+  double surface_fit = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> warnings;
   std::uint32_t generations = 0;     // GA generations
   std::string ga_stop;               // which Fig. 6 rule ended the GA
