@@ -28,7 +28,7 @@ import numpy as np
 
 # Every feature core computes, in the order of confidence_model.h's kConfidenceFeatureNames.
 ALL_FEATURES = ['log_d_iso', 'orientation', 'restart_disagreement', 'log_gap', 'part', 'area', 'runs_disagreement',
-                'uncovered', 'rigidity', 'interior_gap']
+                'uncovered', 'rigidity', 'interior_gap', 'surface_fit']
 # The ones fitted: backward elimination by the subject-grouped CV Brier score on the training runs,
 # from all nine (0.110): dropping log D_iso, orientation, the area share, the restarts'
 # disagreement and phi's gap, in turn, each lowered it (to 0.099); dropping the part flag, the two
@@ -36,8 +36,11 @@ ALL_FEATURES = ['log_d_iso', 'orientation', 'restart_disagreement', 'log_gap', '
 # reason (a mirror flips it, and hardly any training run is a mirror; 0.102 with it). With the
 # holes in the map (interior_gap) added, the same elimination dropped the uncovered share, whose
 # signal is mostly the holes' (docs/algorithm.md, Confidence, *Holes in the map*, has the scores).
+# With the surface fit (surface_fit) added and a third generated set among the training runs, the
+# same elimination dropped the two runs' disagreement; dropping any other raised it, orientation
+# aside, kept for its reason (docs/algorithm.md, Confidence, *The surface fit*, has the scores).
 # The others get weight 0 and stay in the JSON for refits.
-FEATURES = ['orientation', 'part', 'runs_disagreement', 'rigidity', 'interior_gap']
+FEATURES = ['orientation', 'part', 'rigidity', 'interior_gap', 'surface_fit']
 
 
 def subject_of(row):

@@ -105,6 +105,11 @@ void assess_confidence(MatchResult& r, ConfidenceModel model) {
                                  "of parts mostly stay below %.2f)",
                                  r.local_rigidity, kRigidPart));
     }
+    if (r.partial.part != "none" && r.surface_fit > kPoorSurfaceFit) {
+      c.reasons.push_back(format("the part's surface lies %.2f sample spacings off the whole's where the map puts it "
+                                 "(right maps of parts mostly fit within %.2f)",
+                                 r.surface_fit, kPoorSurfaceFit));
+    }
   }
   r.confidence = std::move(c);
 }

@@ -15,9 +15,9 @@ struct Coefficients {
   double intercept;
   std::array<double, 11> weights;
 };
-// Full matches: 206 labelled runs (`--model full`, the default), refit with the holes in the map.
-constexpr Coefficients kFullMatchModel = {0.6114,
-                                          {0.0, 2.7790, 0.0, 0.0, 0.9267, 0.0, -0.8206, 0.0, -10.8934, -1.8770, 0.0}};
+// Full matches: 286 labelled runs (`--model full`, the default), refit with the surface fit.
+constexpr Coefficients kFullMatchModel = {
+    -1.4423, {0.0, 4.6281, 0.0, 0.0, -4.1907, 0.0, 0.0, 0.0, -7.5266, -1.7602, -1.7744}};
 // Landmarks from phi alone: the 23 complete training pairs' landmark sets (`--model phi-landmarks`).
 constexpr Coefficients kPhiLandmarksModel = {-3.8853, {-1.6284, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0}};
 

@@ -821,7 +821,11 @@ double Matcher::map_surface_fit(const MatchResult& result) const {
   const PreparedShape* target = space_.target_shape();
   const SampleSet& samples = space_.source();
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  if (!source || !target || options_.landmarks_only || source->given_mesh || target->given_mesh) return nan;
+  // Only a part's confidence uses it (confidence_model.h); a complete pair does not pay for it.
+  if (!source || !target || options_.landmarks_only || source->given_mesh || target->given_mesh ||
+      space_.partiality().part == PartSide::kNone) {
+    return nan;
+  }
   const std::size_t n = result.matches.size();
   std::vector<std::uint32_t> from(n), to(n);
   for (std::size_t i = 0; i < n; ++i) {

@@ -30,6 +30,7 @@ MatchResult good_part() {
   r.partial.area_ratio = 0.5;
   r.partial.runs_agreement = 0.95;
   r.partial.uncovered_share = 0.45;
+  r.surface_fit = 0.06;
   return r;
 }
 
@@ -70,7 +71,10 @@ TEST(Confidence, TheProbabilityFallsWithEachSignalAgainstTheMap) {
   };
   EXPECT_LT(lower([](MatchResult& r) { r.orientation_score = 0.6; }), p);
   EXPECT_LT(lower([](MatchResult& r) { r.local_rigidity = 0.4; }), p);
-  EXPECT_LT(lower([](MatchResult& r) { r.partial.runs_agreement = 0.1; }), p);
+  EXPECT_LT(lower([](MatchResult& r) { r.surface_fit = 0.15; }), p);
+  // The two runs' disagreement is a sentence of an unreliable map, no input of the probability
+  // (the fit left it out: docs/algorithm.md, Confidence).
+  EXPECT_EQ(lower([](MatchResult& r) { r.partial.runs_agreement = 0.1; }), p);
   EXPECT_LT(lower([](MatchResult& r) {
               r.partial.interior_matches = 40;
               r.partial.gap_matches = ConfidenceFeatures::kHoleWitnesses;
@@ -101,6 +105,7 @@ TEST(Confidence, FeaturesComeFromTheResultAsDocumented) {
   EXPECT_EQ(f.uncovered, 0.45);
   EXPECT_EQ(f.rigidity, 0.1);
   EXPECT_EQ(f.interior_gap, 0.0);
+  EXPECT_DOUBLE_EQ(f.surface_fit, std::log(0.06));
   MatchResult holed = good_part();
   holed.partial.interior_matches = 30;
   holed.partial.gap_matches = 3;
@@ -120,9 +125,13 @@ TEST(Confidence, FeaturesComeFromTheResultAsDocumented) {
   EXPECT_EQ(g.uncovered, 0.0);
   EXPECT_EQ(g.rigidity, 0.0);  // a complete pair's rigidity is no feature
   EXPECT_EQ(g.interior_gap, 0.0);
+  c.surface_fit = 0.05;
+  EXPECT_EQ(confidence_features(c).surface_fit, 0.0);  // a complete pair's surface fit is no feature
   MatchResult unknown = good_part();
   unknown.local_rigidity = std::numeric_limits<double>::quiet_NaN();
+  unknown.surface_fit = std::numeric_limits<double>::quiet_NaN();
   EXPECT_EQ(confidence_features(unknown).rigidity, ConfidenceFeatures::kUnknownRigidity);
+  EXPECT_EQ(confidence_features(unknown).surface_fit, 0.0);  // a fit a whole spacing off
   EXPECT_EQ(g.values().size(), kConfidenceFeatureNames.size());
 }
 
@@ -192,7 +201,7 @@ TEST(Confidence, APartsTwoRunsThatDisagreeAreNamedWhenTheMapIsNotReliable) {
   assess_confidence(r);
   ASSERT_TRUE(r.confidence.reliable);  // the second run is often right where the first was not
   EXPECT_FALSE(named(r));
-  r.local_rigidity = 0.4;
+  r.local_rigidity = 0.5;
   assess_confidence(r);
   ASSERT_FALSE(r.confidence.reliable);
   EXPECT_TRUE(named(r));
@@ -211,6 +220,27 @@ TEST(Confidence, APartsTwoRunsThatDisagreeAreNamedWhenTheMapIsNotReliable) {
   r.partial.gap_matches = 4;
   assess_confidence(r);
   EXPECT_TRUE(holes_named(r));
+}
+
+TEST(Confidence, APartWhoseSurfaceFitsPoorlyIsLessLikelyRightAndTheReasonsSayWhy) {
+  MatchResult fits = good_part();
+  assess_confidence(fits);
+  MatchResult off = good_part();
+  off.surface_fit = 0.2;  // a fifth of a spacing off the whole's surface, as a region on the wrong side
+  assess_confidence(off);
+  EXPECT_LT(off.confidence.probability, fits.confidence.probability);
+  // Named among the reasons once the map is not reliable (here with a doubtful rigidity too).
+  off.local_rigidity = 0.4;
+  assess_confidence(off);
+  ASSERT_FALSE(off.confidence.reliable);
+  bool named = false;
+  for (const std::string& reason : off.confidence.reasons) named = named || reason.find("surface lies 0.20") != std::string::npos;
+  EXPECT_TRUE(named);
+  // A fit within kPoorSurfaceFit is not named.
+  MatchResult close = off;
+  close.surface_fit = 0.08;
+  assess_confidence(close);
+  for (const std::string& reason : close.confidence.reasons) EXPECT_EQ(reason.find("surface lies"), std::string::npos);
 }
 
 }  // namespace

@@ -36,13 +36,17 @@ inline constexpr double kRestartAgreement = 0.8;
 // value between their medians (0.18, 0.34). A sentence, not a factor of the score or an input of
 // the probability.
 inline constexpr double kRigidPart = 0.25;
+// Likewise a part's map whose surface fit (surface_fit.h, in sample spacings) is above this: on
+// the same training runs 12% of the right part maps and 64% of the wrong ones, the round value
+// between their medians (0.076, 0.113). A sentence only.
+inline constexpr double kPoorSurfaceFit = 0.1;
 
 // Fills result.confidence: probability from confidence_model.h (by `model`), reliable = probability >=
 // kReliableProbability; score in [0, 1] multiplies one factor per signal (orientation, D_iso,
 // close restarts that disagree, an unsettled ambiguous phi; 1: nothing against the map);
 // reasons hold one sentence per factor below 1; when the map is not reliable they are led by
 // the probability and end with a part's two runs, if they agree on under kRestartAgreement, and
-// its rigidity, if above kRigidPart. O(restarts).
+// its rigidity, if above kRigidPart, and its surface fit, if above kPoorSurfaceFit. O(restarts).
 void assess_confidence(MatchResult& result, ConfidenceModel model = ConfidenceModel::kFullMatch);
 
 }  // namespace isocorr

@@ -136,7 +136,8 @@ struct MatchResult {
   double local_rigidity = std::numeric_limits<double>::quiet_NaN();
   // How closely the source's surface around the matches lies on the target's once each patch is
   // moved rigidly where the map puts it (surface_fit.h: median point-to-plane residual in source
-  // sample spacings); NaN when unknown (landmarks from phi, sample sets).
+  // sample spacings); computed for a part only (a complete pair's confidence does not use it):
+  // NaN for a complete pair and when unknown (landmarks from phi, sample sets).
   double surface_fit = std::numeric_limits<double>::quiet_NaN();
   std::vector<std::string> warnings;
   std::uint32_t generations = 0;     // GA generations

@@ -214,9 +214,9 @@ class Matcher {
   // local_rigidity of a finished map in this matcher's direction (before to_caller_direction;
   // its vertices the shapes' as given): NaN without shapes or in landmarks mode. O(N^2).
   double map_rigidity(const MatchResult& result) const;
-  // surface_fit of a finished map, in the same direction and with the same unknowns as
-  // map_rigidity (and NaN when a shape was matched on a coarse copy of its mesh, whose normals
-  // are not the given mesh's). O(V log V + 100 P I log V) (surface_fit.h).
+  // surface_fit of a finished part's map, in the same direction and with the same unknowns as
+  // map_rigidity; NaN for a complete pair and when a shape was matched on a coarse copy of its
+  // mesh (whose normals are not the given mesh's). O(V log V + 100 P I log V) (surface_fit.h).
   double map_surface_fit(const MatchResult& result) const;
   // When swapped(): the result's sides exchanged back to the caller's source -> target.
   void to_caller_direction(MatchResult& result) const;
