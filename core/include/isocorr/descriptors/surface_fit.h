@@ -23,10 +23,10 @@ inline constexpr double kSurfaceFitRadius = 1.5;
 // The initial motion is fitted on the match and this many of its nearest matches: the fewest
 // that fix a rotation robustly (three would, when exact).
 inline constexpr std::size_t kSurfaceFitSeeds = 6;
-// At most this many of a patch's vertices take part (every k-th in index order): a patch's
-// residual is an average, and its precision does not grow with the mesh's density.
+// At most this many of a patch's vertices take part (every k-th in index order), which bounds
+// the work on dense scans (a patch of the 200K scan holds thousands). Not swept (docs/algorithm.md).
 inline constexpr std::size_t kSurfaceFitPoints = 400;
-// Rounds of iterative closest point per patch.
+// Rounds of iterative closest point per patch (not swept either).
 inline constexpr int kSurfaceFitIterations = 15;
 // Only the first this many matches are fitted (farthest point samples are nested: the first
 // ones spread evenly over the shape), so that the cost stops growing with N.
