@@ -38,9 +38,9 @@ struct ConfidenceFeatures {
   double interior_gap = 0;
   static constexpr std::uint32_t kHoleWitnesses = 2;
   // A part: the log of its map's surface fit (surface_fit.h; floored at kSurfaceFitFloor): a
-  // region laid on the wrong side of a body, or a view slid along it, fits the whole's surface
-  // worse than the truth, though every distance and rigidity may tie. 0 (a fit a whole spacing
-  // off) when unknown, so that an unknown does not pass for a right map; 0 for a complete pair.
+  // region laid on the wrong side of a body fits the whole's surface worse than the truth, though
+  // its distances and rigidity may tie. 0 (a fit a whole spacing off) when unknown, so that an
+  // unknown does not pass for a right map; 0 for a complete pair.
   double surface_fit = 0;
   static constexpr double kSurfaceFitFloor = 1e-3;
 
