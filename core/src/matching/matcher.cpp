@@ -986,7 +986,6 @@ Result<Matcher::RunPair> Matcher::run_pair(ProgressSink* progress, const CancelT
   }
   const Matcher* kept = out.variant_kept ? &*variant : this;
   result.local_rigidity = kept->map_rigidity(result);
-  result.surface_fit = kept->map_surface_fit(result);
   return out;
 }
 
@@ -996,7 +995,9 @@ MatchResult Matcher::finish(RunPair&& pair, GeodesicRows* final_target_rows) con
   const Matcher* kept = pair.variant_kept ? &*pair.variant : this;
   // Last, the kept map placed again by the part's distance bounds: after the runs (and the rigid
   // twin, by this rigidity) were compared; its rigidity, orientation and coverage, which the
-  // confidence is estimated from, stay the map's before (docs/algorithm.md, Partial shapes).
+  // confidence is estimated from, stay the map's before (docs/algorithm.md, Partial shapes). Its
+  // surface fit, which only the confidence uses, is measured here, of the kept map only.
+  result.surface_fit = kept->map_surface_fit(result);
   kept->replace_part_map(rows, result);
   if (landmarks_of_full_) {
     keep_landmarks(result);
