@@ -781,6 +781,7 @@ Result<MatchResult> Matcher::run_in_space(const MatchContext& run, GeodesicRows&
     rows = std::move(*completed);
     return result;
   }
+  if (rigid_phi_ && initial->phi.alternatives.size() > 1) return run_rigid_hypotheses(*initial, base, rows, keep_rows, run);
   return run_from_starts(*initial, base, rows, keep_rows, run);
 }
 
@@ -888,21 +889,22 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   } let_go{variant_whole_.get()};
   auto first = run_pair(progress, cancel, true);
   if (!first) return first.error();
-  // Only a map its rigidity already doubts is tried again (a right part's map mostly stays
-  // below kRigidPart; docs/algorithm.md, Partial shapes).
-  if (!(first->result.local_rigidity > kRigidPart)) return finish(std::move(*first), final_target_rows);
   // While the twin runs, the first run's second matcher is needed only if its map was kept.
   if (!first->variant_kept) first->variant.reset();
+  const double first_fit = (first->variant_kept ? &*first->variant : this)->map_surface_fit(first->result);
   auto twin = make_rigid_twin_();
   if (!twin) return twin.error();
   twin->landmarks_of_full_ = landmarks_of_full_;
   auto other = twin->run_pair(nullptr, cancel, true);
   if (!other) return other.error();
-  // The map that is the more nearly rigid (local_rigidity.h; the first's is known here, and an
-  // unknown twin's loses). Only the kept one is finished (its matches placed again by the
-  // part's bounds, finish()): the comparison is of the maps as the runs left them.
+  // Two measures must agree before the twin's map replaces the first: it fits the whole's
+  // surface better (surface_fit.h; the twin's runs chose by it) and it is more nearly rigid
+  // (local_rigidity.h); an unknown value loses. Either alone breaks right maps that the other
+  // keeps (docs/algorithm.md, Partial shapes). Only the kept one is finished (its matches placed
+  // again by the part's bounds, finish()): the comparison is of the maps as the runs left them.
   const double first_rigidity = first->result.local_rigidity, twin_rigidity = other->result.local_rigidity;
-  const bool take_twin = twin_rigidity < first_rigidity;
+  const double twin_fit = (other->variant_kept ? &*other->variant : &*twin)->map_surface_fit(other->result);
+  const bool take_twin = twin_fit < first_fit && twin_rigidity < first_rigidity;
   MatchResult result = take_twin ? twin->finish(std::move(*other), final_target_rows)
                                  : finish(std::move(*first), final_target_rows);
   result.partial.rigid_twin = take_twin ? "twin kept" : "first kept";
@@ -966,9 +968,11 @@ Result<Matcher::RunPair> Matcher::run_pair(ProgressSink* progress, const CancelT
     if (!second) return second.error();
     // Two measures must agree before the variant replaces the first run: the part's distance
     // bounds (part_distortion) and the objective restarts are ranked by (locality-weighted
-    // distortion plus the disk-area term, which tells symmetric maps apart).
+    // distortion plus the disk-area term, which tells symmetric maps apart). The rigid twin's
+    // two runs, which chose their maps by the surface fit, are compared by it too.
     const bool take_variant =
-        variant->part_distortion(other_rows) < part_distortion(rows) && second->objective < result.objective;
+        rigid_phi_ ? variant->map_surface_fit(*second) < map_surface_fit(result)
+                   : variant->part_distortion(other_rows) < part_distortion(rows) && second->objective < result.objective;
     // How far the two runs agree (a confidence signal): the variant's targets against this
     // run's final rows, both over the part's samples in the same order and on the same whole.
     double agreement = std::numeric_limits<double>::quiet_NaN();

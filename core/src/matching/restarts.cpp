@@ -1,9 +1,11 @@
 #include "isocorr/matching/restarts.h"
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 
 #include "isocorr/matching/matcher.h"
+#include "isocorr/matching/rigid_hypotheses.h"
 #include "isocorr/util/random.h"
 
 namespace isocorr {
@@ -95,6 +97,56 @@ Result<MatchResult> Matcher::run_from_starts(const InitialStage& initial, const 
                      : rows.n_rows() == result.matches.size() ? objective(result, rows)
                                                               : best;
   result.restarts = std::move(runs);
+  result.times.genetic_algorithm = ga_seconds;
+  result.times.adaptive_sampling = as_seconds;
+  return result;
+}
+
+Result<MatchResult> Matcher::run_rigid_hypotheses(const InitialStage& initial, const MatchResult& base,
+                                                  GeodesicRows& rows, bool keep_rows, const MatchContext& run) const {
+  const std::size_t count = initial.phi.alternatives.size();
+  const auto fit_of = [this](const MatchResult& r) {
+    const double f = map_surface_fit(r);
+    return std::isnan(f) ? std::numeric_limits<double>::infinity() : f;
+  };
+  // Every hypothesis's GA, with the seed a single run's GA has: its map on the samples, judged
+  // by how its patches lie on the whole's surface.
+  std::vector<MatchResult> attempts(count, base);
+  std::vector<std::vector<std::uint32_t>> maps(count);
+  std::vector<std::pair<double, std::size_t>> order;
+  double ga_seconds = 0, as_seconds = 0;
+  for (std::size_t k = 0; k < count; ++k) {
+    InitialStage stage = initial;
+    stage.choice.chosen = k;
+    select_alternative(stage, attempts[k]);
+    auto ga = genetic_algorithm(stage, attempts[k], restart_seed(options_.seed, 0), run);
+    if (!ga) return ga.error();
+    ga_seconds += attempts[k].times.genetic_algorithm;
+    maps[k] = std::move(*ga);
+    order.emplace_back(fit_of(attempts[k]), k);
+  }
+  std::stable_sort(order.begin(), order.end());
+  // phi's own choice among them first (the twin's map as it was chosen before the fit judged).
+  const auto chosen = std::find_if(order.begin(), order.end(), [&](const auto& o) { return o.second == initial.choice.chosen; });
+  if (chosen != order.end()) std::rotate(order.begin(), chosen, chosen + 1);
+  MatchResult result;
+  double best = std::numeric_limits<double>::infinity();
+  bool kept = false;
+  for (std::size_t q = 0; q < std::min(kRigidCompletions, order.size()); ++q) {
+    const std::size_t k = order[q].second;
+    MatchResult attempt = attempts[k];
+    auto completed = complete(maps[k], attempt, {.keep_rows = keep_rows}, run);
+    if (!completed) return completed.error();
+    as_seconds += attempt.times.adaptive_sampling;
+    const double fit = fit_of(attempt);
+    if (!kept || fit < best) {
+      kept = true;
+      best = fit;
+      result = std::move(attempt);
+      rows = std::move(*completed);
+    }
+  }
+  result.objective = rows.n_rows() == result.matches.size() ? objective(result, rows) : 0.0;
   result.times.genetic_algorithm = ga_seconds;
   result.times.adaptive_sampling = as_seconds;
   return result;

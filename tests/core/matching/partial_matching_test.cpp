@@ -83,11 +83,11 @@ TEST(PartialMatching, APartMatchesOntoItsWholeEitherWayRound) {
   auto e = evaluate_map_on_meshes(p.part, p.whole, pairs_of(*forward), &p.part_to_whole);
   ASSERT_TRUE(e) << e.error().message;
   EXPECT_LT(e->frac_err_above_0_1, 0.1) << "D_grd " << e->D_grd;
-  // A right map moves the part's small patches rigidly (local_rigidity.h), so its rigid twin
-  // (Matcher::run) does not run.
+  // A right map moves the part's small patches rigidly (local_rigidity.h); the rigid twin
+  // (Matcher::run) ran, and whichever map was kept, it is the right one (checked above).
   EXPECT_LT(forward->local_rigidity, kRigidPart);
-  EXPECT_EQ(forward->partial.rigid_twin, "not run");
-  EXPECT_TRUE(std::isnan(forward->partial.other_rigidity));
+  EXPECT_NE(forward->partial.rigid_twin, "not run");
+  EXPECT_FALSE(std::isnan(forward->partial.other_rigidity));
   // Its matches deep in the part are counted, and a right map leaves no hole beside them
   // (partiality.h, interior_gaps).
   EXPECT_GT(forward->partial.interior_matches, 0u);
@@ -119,44 +119,33 @@ TEST(PartialMatching, APartMatchesOntoItsWholeEitherWayRound) {
   EXPECT_NE(plain->distance_scale, "units");
 }
 
-TEST(PartialMatching, AMapThatIsNotRigidIsMatchedAgainByItsRigidTwin) {
-  // A cut to 45% of the extent along z onto another pose: its first maps' rigidity is above
-  // kRigidPart (as measured at seeds 1-4), so the twin runs; the kept map is the more nearly
-  // rigid, and the other's rigidity is reported.
+TEST(PartialMatching, APartIsMatchedAgainByItsRigidTwinWhichReplacesItOnlyWhenBothMeasuresAgree) {
+  // A cut to 45% of the extent along z onto another pose. Every part runs the rigid twin; its
+  // map replaces the first only when it fits the whole's surface better and is more nearly
+  // rigid, so a kept twin is the more rigid of the two (the other's rigidity is reported).
   const TriangleMesh posed = make_creature({.subdivisions = 4, .pose = 0.0});
   const TriangleMesh whole = make_creature({.subdivisions = 4, .pose = 0.6});
   const auto cut = testing::cut_mesh(posed, 2, 0.45);
-  bool twin_ran = false;
   for (std::uint64_t seed = 1; seed <= 2; ++seed) {
     MatchOptions o = options();
     o.seed = seed;
     auto r = match_meshes(cut.part, whole, o);
     ASSERT_TRUE(r) << r.error().message;
-    if (r->partial.rigid_twin == "not run") {
-      EXPECT_LE(r->local_rigidity, kRigidPart);
-      EXPECT_TRUE(std::isnan(r->partial.other_rigidity));
-      continue;
-    }
-    twin_ran = true;
     ASSERT_TRUE(r->partial.rigid_twin == "first kept" || r->partial.rigid_twin == "twin kept") << r->partial.rigid_twin;
-    if (r->partial.rigid_twin == "twin kept") {
-      EXPECT_LT(r->local_rigidity, r->partial.other_rigidity);
-    } else {
-      EXPECT_FALSE(r->partial.other_rigidity < r->local_rigidity);
-    }
+    ASSERT_FALSE(std::isnan(r->partial.other_rigidity));
+    if (r->partial.rigid_twin == "twin kept") EXPECT_LT(r->local_rigidity, r->partial.other_rigidity);
     // The same seed, the same result.
     auto again = match_meshes(cut.part, whole, o);
     ASSERT_TRUE(again);
     EXPECT_EQ(pairs_of(*again).target, pairs_of(*r).target);
   }
-  EXPECT_TRUE(twin_ran);
 }
 
 TEST(PartialMatching, TheRigidTwinsSecondRunIsOnTheFirstRunsWhole) {
   // A cut to half the extent along x (53% of the area, so the first run keeps the whole's N
-  // samples): at seed 1 its first map's rigidity is above kRigidPart and the twin runs. Both
-  // second runs need the whole at the part's spacing; it is prepared once (counted through the
-  // caller's preparer) and the result is the default preparer's.
+  // samples); the twin runs, as on every part. Both second runs need the whole at the part's
+  // spacing; it is prepared once (counted through the caller's preparer) and the result is the
+  // default preparer's.
   const TriangleMesh posed = make_creature({.subdivisions = 4, .pose = 0.0});
   const TriangleMesh whole = make_creature({.subdivisions = 4, .pose = 0.6});
   const auto cut = testing::cut_mesh(posed, 0, 0.5);
@@ -277,8 +266,9 @@ TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
   ASSERT_EQ(landmarks->matches.size(), landmarks->source_extremities);
   auto full = match_meshes(p.part, p.whole, asked);
   ASSERT_TRUE(full) << full.error().message;
-  EXPECT_EQ(full->restarts.size(), 3u);
-  EXPECT_EQ(landmarks->restarts.size(), 1u);
+  // (A kept rigid twin reports no restarts: its runs start from the rigid hypotheses.)
+  EXPECT_TRUE(full->restarts.size() == 3u || full->partial.rigid_twin == "twin kept");
+  EXPECT_LE(landmarks->restarts.size(), 1u);
 
   // The full match landmarks take theirs from: one start, one cycle (kPartLandmarkRestarts,
   // kPartLandmarkCycles), whatever the options ask of a full match.

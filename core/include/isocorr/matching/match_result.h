@@ -73,9 +73,9 @@ struct PartialReport {
   // final maps agree (within kAgreementRadius of the whole's diameter), whichever was kept;
   // NaN when there was one run (a complete pair, landmarks).
   double runs_agreement = std::numeric_limits<double>::quiet_NaN();
-  // A part whose kept map's local rigidity was above kRigidPart is matched once more from rigid
-  // alignments (Matcher::run): "not run", "first kept" or "twin kept"; and the local rigidity
-  // of the map that was not kept (NaN when the twin did not run).
+  // A part is matched once more from rigid alignments (Matcher::run): "first kept" or "twin
+  // kept" ("not run" for a complete pair and landmarks from phi); and the local rigidity of
+  // the map that was not kept (NaN when the twin did not run).
   std::string rigid_twin = "not run";
   double other_rigidity = std::numeric_limits<double>::quiet_NaN();
   // Matches of a part moved where its distance bounds fit them (part_replacement.h), over the

@@ -121,9 +121,10 @@ class Matcher {
 
   // Every stage, in order, then orientation check and outlier marking. With a second matcher
   // (a part), its run's map is kept when both its part_distortion and its objective are lower;
-  // then, when the kept map's local rigidity is above kRigidPart, the rigid twin (the same two
-  // runs from rigid_hypotheses.h) runs and the map of lower rigidity is kept. Progress events
-  // are the first run's. `final_target_rows`
+  // then the rigid twin (the same two runs from rigid_hypotheses.h, each keeping the map that
+  // fits the whole's surface best: run_rigid_hypotheses) runs, and its map replaces the first
+  // when it both fits the surface better (surface_fit.h) and is more nearly rigid
+  // (local_rigidity.h). Progress events are the first run's. `final_target_rows`
   // (optional, shapes only) receives the rows of the final target vertices of the GA's
   // distances, in match order, for an evaluation without further distance runs (left empty
   // when swapped(): then the matches are one per sample of the target, the part, and their
@@ -209,6 +210,13 @@ class Matcher {
   // One run, or restarts from phi's finalists (restarts.h); the kept run completed.
   Result<MatchResult> run_from_starts(const InitialStage& initial, const MatchResult& base, GeodesicRows& rows,
                                       bool keep_rows, const MatchContext& run) const;
+  // The rigid twin's run: the GA from each of phi's alternatives (the rigid hypotheses), each
+  // GA map's surface fit; phi's chosen alternative and the others in order of that fit are
+  // completed, kRigidCompletions in all, and the completed map of the lowest surface fit is
+  // kept (the first completed where no fit is known). O(A GA + kRigidCompletions completions)
+  // for A alternatives.
+  Result<MatchResult> run_rigid_hypotheses(const InitialStage& initial, const MatchResult& base, GeodesicRows& rows,
+                                           bool keep_rows, const MatchContext& run) const;
   // Vertex ids of coarse copies replaced by the meshes' own, everywhere in the result.
   void to_original_ids(MatchResult& result) const;
   // local_rigidity of a finished map in this matcher's direction (before to_caller_direction;
@@ -238,7 +246,8 @@ class Matcher {
   std::function<Result<Matcher>()> make_variant_;
   bool rigid_phi_ = false;  // phi's alternatives are rigid_hypotheses alone
   // A part: makes the rigid twin (the same two runs from rigid hypotheses of phi). run() runs
-  // it after this one's and keeps the result of lower local rigidity.
+  // it after this one's and keeps its result when it fits the surface better and is more
+  // nearly rigid.
   std::function<Result<Matcher>()> make_rigid_twin_;
   // A part's whole prepared at the part's spacing for the second run, kept for the rigid twin's
   // second run (the same shape at the same samples) and let go when run() ends; shared by the

@@ -23,6 +23,11 @@ namespace isocorr {
 // stream of their triples.
 inline constexpr std::size_t kRigidHypotheses = 8;
 inline constexpr std::uint64_t kRigidHypothesesStream = 0x5249474944;
+// A twin's run takes the GA from every hypothesis and completes this many of them (phi's
+// choice among them and the one whose GA map fits the whole's surface best), keeping the
+// completed map that fits best (Matcher::run_rigid_hypotheses): the fewest that hold the
+// choice the twin made before and the surface's own.
+inline constexpr std::size_t kRigidCompletions = 2;
 
 struct RigidHypothesesInput {
   const SampleSet& part;                 // its samples' geodesic distances (anchors spread by them)
