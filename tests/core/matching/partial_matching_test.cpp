@@ -133,7 +133,9 @@ TEST(PartialMatching, APartIsMatchedAgainByItsRigidTwinWhichReplacesItOnlyWhenBo
     ASSERT_TRUE(r) << r.error().message;
     ASSERT_TRUE(r->partial.rigid_twin == "first kept" || r->partial.rigid_twin == "twin kept") << r->partial.rigid_twin;
     ASSERT_FALSE(std::isnan(r->partial.other_rigidity));
-    if (r->partial.rigid_twin == "twin kept") EXPECT_LT(r->local_rigidity, r->partial.other_rigidity);
+    if (r->partial.rigid_twin == "twin kept") {
+      EXPECT_LT(r->local_rigidity, r->partial.other_rigidity);
+    }
     // The same seed, the same result.
     auto again = match_meshes(cut.part, whole, o);
     ASSERT_TRUE(again);
