@@ -175,6 +175,12 @@ Result<Matcher> Matcher::create_part_runs(const PreparedShape& source, const Pre
       return prepared;
     };
     if (rigid) matcher->rigid_motions_ = std::make_shared<SharedRigidMotions>();
+    // The twin's second run differs from its first only by the whole's sampling (the anchored
+    // hypotheses are replaced by the rigid ones): where the first run has the whole at the part's
+    // spacing already (a small part), the second would be the same computation, so it is not run.
+    const Partiality& part = matcher->space_.partiality();
+    const std::size_t n = matcher->space_.source().size();
+    if (rigid && whole_samples_for(part, n) == whole_samples_at_part_spacing(part, n)) return matcher;
     matcher->make_variant_ = [&source, &target, options, reuse, bounds = matcher->space_.part_bounds(), rigid,
                               motions = matcher->rigid_motions_] {
       auto made = create_one(source, target, options, reuse, true, bounds, rigid);

@@ -71,7 +71,8 @@ struct PartialReport {
   std::uint32_t gap_matches = 0;
   // A part is matched twice (Matcher::create): the share of its matches on which the two runs'
   // final maps agree (within kAgreementRadius of the whole's diameter), whichever was kept;
-  // NaN when there was one run (a complete pair, landmarks).
+  // NaN when there was one run (a complete pair, landmarks, the kept rigid twin of a part
+  // under kResampleAbove of the whole's area, whose second run would repeat its first).
   double runs_agreement = std::numeric_limits<double>::quiet_NaN();
   // A part is matched once more from rigid alignments (Matcher::run): "first kept" or "twin
   // kept" ("not run" for a complete pair and landmarks from phi); and the local rigidity of
