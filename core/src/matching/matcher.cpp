@@ -905,9 +905,10 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   if (!other) return other.error();
   // Two measures must agree before the twin's map replaces the first: it fits the whole's
   // surface better (surface_fit.h; the twin's runs chose by it) and it is more nearly rigid
-  // (local_rigidity.h); an unknown value loses. Either alone breaks right maps that the other
-  // keeps (docs/algorithm.md, Partial shapes). Only the kept one is finished (its matches placed
-  // again by the part's bounds, finish()): the comparison is of the maps as the runs left them.
+  // (local_rigidity.h); where a value is unknown the first stays. Either measure alone breaks
+  // right maps that the other keeps (docs/algorithm.md, Partial shapes). Only the kept one is
+  // finished (its matches placed again by the part's bounds, finish()): the comparison is of the
+  // maps as the runs left them.
   const double first_rigidity = first->result.local_rigidity, twin_rigidity = other->result.local_rigidity;
   const double twin_fit = (other->variant_kept ? &*other->variant : &*twin)->map_surface_fit(other->result);
   const bool take_twin = twin_fit < first_fit && twin_rigidity < first_rigidity;
