@@ -170,7 +170,9 @@ class Matcher {
                                     const MatcherSetup& setup, bool variant,
                                     std::shared_ptr<const PartBounds> part_bounds, bool rigid);
   // create() but for a part's landmarks: one matcher, and for a part its second run and (unless
-  // `rigid`) its rigid twin, both made when run() needs them.
+  // `rigid`) its rigid twin, both made when run() needs them. A `rigid` twin of a part whose
+  // first run already has the whole at the part's spacing gets no second run (it would be the
+  // same computation).
   static Result<Matcher> create_part_runs(const PreparedShape& source, const PreparedShape& target,
                                           MatchOptions options, const MatcherSetup& setup, bool rigid);
   // run() without the rigid twin: run_pair, then finish.
