@@ -96,7 +96,8 @@ void assess_confidence(MatchResult& r, ConfidenceModel model) {
                                  100 * r.partial.runs_agreement));
     }
     if (r.partial.gap_matches >= ConfidenceFeatures::kHoleWitnesses) {
-      c.reasons.push_back(format("%u of the part's %u interior matches have a hole in the map beside them (a region "
+      // format() passes doubles: counts are printed as whole numbers of them.
+      c.reasons.push_back(format("%.0f of the part's %.0f interior matches have a hole in the map beside them (a region "
                                  "placed elsewhere leaves one)",
                                  r.partial.gap_matches, r.partial.interior_matches));
     }

@@ -220,6 +220,10 @@ TEST(Confidence, APartsTwoRunsThatDisagreeAreNamedWhenTheMapIsNotReliable) {
   r.partial.gap_matches = 4;
   assess_confidence(r);
   EXPECT_TRUE(holes_named(r));
+  // With the counts as they are.
+  bool counted = false;
+  for (const auto& reason : r.confidence.reasons) counted |= reason.rfind("4 of the part's 30 interior matches", 0) == 0;
+  EXPECT_TRUE(counted);
 }
 
 TEST(Confidence, APartWhoseSurfaceFitsPoorlyIsLessLikelyRightAndTheReasonsSayWhy) {
