@@ -855,6 +855,11 @@ double Matcher::map_surface_fit(const MatchResult& result) const {
   return surface_fit(input, context_.threads);
 }
 
+double Matcher::surface_fit_of(MatchResult& result) const {
+  if (std::isnan(result.surface_fit)) result.surface_fit = map_surface_fit(result);
+  return result.surface_fit;
+}
+
 double Matcher::part_distortion(const GeodesicRows& rows) const {
   const SampleSet& part = space_.ga_source();
   const std::size_t n = part.size();
@@ -897,7 +902,7 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   if (!first) return first.error();
   // While the twin runs, the first run's second matcher is needed only if its map was kept.
   if (!first->variant_kept) first->variant.reset();
-  const double first_fit = (first->variant_kept ? &*first->variant : this)->map_surface_fit(first->result);
+  const double first_fit = (first->variant_kept ? &*first->variant : this)->surface_fit_of(first->result);
   auto twin = make_rigid_twin_();
   if (!twin) return twin.error();
   twin->landmarks_of_full_ = landmarks_of_full_;
@@ -910,7 +915,7 @@ Result<MatchResult> Matcher::run(ProgressSink* progress, const CancelToken* canc
   // finished (its matches placed again by the part's bounds, finish()): the comparison is of the
   // maps as the runs left them.
   const double first_rigidity = first->result.local_rigidity, twin_rigidity = other->result.local_rigidity;
-  const double twin_fit = (other->variant_kept ? &*other->variant : &*twin)->map_surface_fit(other->result);
+  const double twin_fit = (other->variant_kept ? &*other->variant : &*twin)->surface_fit_of(other->result);
   const bool take_twin = twin_fit < first_fit && twin_rigidity < first_rigidity;
   MatchResult result = take_twin ? twin->finish(std::move(*other), final_target_rows)
                                  : finish(std::move(*first), final_target_rows);
@@ -978,7 +983,7 @@ Result<Matcher::RunPair> Matcher::run_pair(ProgressSink* progress, const CancelT
     // distortion plus the disk-area term, which tells symmetric maps apart). The rigid twin's
     // two runs, which chose their maps by the surface fit, are compared by it too.
     const bool take_variant =
-        rigid_phi_ ? variant->map_surface_fit(*second) < map_surface_fit(result)
+        rigid_phi_ ? variant->surface_fit_of(*second) < surface_fit_of(result)
                    : variant->part_distortion(other_rows) < part_distortion(rows) && second->objective < result.objective;
     // How far the two runs agree (a confidence signal): the variant's targets against this
     // run's final rows, both over the part's samples in the same order and on the same whole.
@@ -1006,9 +1011,9 @@ MatchResult Matcher::finish(RunPair&& pair, GeodesicRows* final_target_rows) con
   const Matcher* kept = pair.variant_kept ? &*pair.variant : this;
   // Last, the kept map placed again by the part's distance bounds: after the runs (and the rigid
   // twin, by this rigidity) were compared; its rigidity, orientation and coverage, which the
-  // confidence is estimated from, stay the map's before (docs/algorithm.md, Partial shapes). Its
-  // surface fit, which only the confidence uses, is measured here, of the kept map only.
-  result.surface_fit = kept->map_surface_fit(result);
+  // confidence is estimated from, stay the map's before (docs/algorithm.md, Partial shapes). So is
+  // its surface fit (measured here unless the runs' comparisons measured it already).
+  kept->surface_fit_of(result);
   kept->replace_part_map(rows, result);
   if (landmarks_of_full_) {
     keep_landmarks(result);

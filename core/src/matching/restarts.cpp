@@ -105,10 +105,8 @@ Result<MatchResult> Matcher::run_from_starts(const InitialStage& initial, const 
 Result<MatchResult> Matcher::run_rigid_hypotheses(const InitialStage& initial, const MatchResult& base,
                                                   GeodesicRows& rows, bool keep_rows, const MatchContext& run) const {
   const std::size_t count = initial.phi.alternatives.size();
-  const auto fit_of = [this](const MatchResult& r) {
-    const double f = map_surface_fit(r);
-    return std::isnan(f) ? std::numeric_limits<double>::infinity() : f;
-  };
+  // Unknown fits rank last.
+  const auto rank = [](double fit) { return std::isnan(fit) ? std::numeric_limits<double>::infinity() : fit; };
   // Every hypothesis's GA, with the seed a single run's GA has: its map on the samples, judged
   // by how its patches lie on the whole's surface.
   std::vector<MatchResult> attempts(count, base);
@@ -123,7 +121,7 @@ Result<MatchResult> Matcher::run_rigid_hypotheses(const InitialStage& initial, c
     if (!ga) return ga.error();
     ga_seconds += attempts[k].times.genetic_algorithm;
     maps[k] = std::move(*ga);
-    order.emplace_back(fit_of(attempts[k]), k);
+    order.emplace_back(rank(map_surface_fit(attempts[k])), k);
   }
   std::stable_sort(order.begin(), order.end());
   // phi's own choice among them first (the twin's map as it was chosen before the fit judged).
@@ -138,7 +136,8 @@ Result<MatchResult> Matcher::run_rigid_hypotheses(const InitialStage& initial, c
     auto completed = complete(maps[k], attempt, {.keep_rows = keep_rows}, run);
     if (!completed) return completed.error();
     as_seconds += attempt.times.adaptive_sampling;
-    const double fit = fit_of(attempt);
+    attempt.surface_fit = map_surface_fit(attempt);  // the completed map's, kept with it
+    const double fit = rank(attempt.surface_fit);
     if (!kept || fit < best) {
       kept = true;
       best = fit;

@@ -228,6 +228,10 @@ class Matcher {
   // map_rigidity; NaN for a complete pair and when a shape was matched on a coarse copy of its
   // mesh (whose normals are not the given mesh's). O(V log V + 100 P I log V) (surface_fit.h).
   double map_surface_fit(const MatchResult& result) const;
+  // result.surface_fit, measured by map_surface_fit when not yet known (NaN) and kept there: the
+  // runs' comparisons and the confidence ask for the same map's fit. The matches must not have
+  // changed since it was measured.
+  double surface_fit_of(MatchResult& result) const;
   // When swapped(): the result's sides exchanged back to the caller's source -> target.
   void to_caller_direction(MatchResult& result) const;
   // The result's phi fields set to initial's chosen alternative.
