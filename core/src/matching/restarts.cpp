@@ -107,8 +107,9 @@ Result<MatchResult> Matcher::run_rigid_hypotheses(const InitialStage& initial, c
   const std::size_t count = initial.phi.alternatives.size();
   // Unknown fits rank last.
   const auto rank = [](double fit) { return std::isnan(fit) ? std::numeric_limits<double>::infinity() : fit; };
-  // Every hypothesis's GA, with the seed a single run's GA has: its map on the samples, judged
-  // by how its patches lie on the whole's surface.
+  // Every hypothesis's GA, with the seed a single run's GA has: its map on the samples, ranked
+  // by how its patches lie on the whole's surface (phi's own choice needs no rank: it is
+  // completed whatever its fit).
   std::vector<MatchResult> attempts(count, base);
   std::vector<std::vector<std::uint32_t>> maps(count);
   std::vector<std::pair<double, std::size_t>> order;
@@ -121,7 +122,7 @@ Result<MatchResult> Matcher::run_rigid_hypotheses(const InitialStage& initial, c
     if (!ga) return ga.error();
     ga_seconds += attempts[k].times.genetic_algorithm;
     maps[k] = std::move(*ga);
-    order.emplace_back(rank(map_surface_fit(attempts[k])), k);
+    order.emplace_back(k == initial.choice.chosen ? 0.0 : rank(map_surface_fit(attempts[k])), k);
   }
   std::stable_sort(order.begin(), order.end());
   // phi's own choice among them first (the twin's map as it was chosen before the fit judged).
