@@ -19,9 +19,12 @@
 
 namespace isocorr {
 
-// Hypotheses handed on (as many as the anchors' half of phi's alternatives), and the seed
-// stream of their triples.
-inline constexpr std::size_t kRigidHypotheses = 8;
+// Hypotheses handed on (as many as phi's anchored hypotheses, kAnchorHypotheses), and the seed
+// stream of their triples. The search's inlier count orders the placements of a cap-like part
+// poorly (a view from above: the truth was the twelfth distinct motion), and every hypothesis
+// is judged by its GA map's surface fit, so more of them are looked at than the eight before
+// (docs/algorithm.md, Partial shapes, issue 26's thirteenth round, has what it gained and cost).
+inline constexpr std::size_t kRigidHypotheses = 16;
 inline constexpr std::uint64_t kRigidHypothesesStream = 0x5249474944;
 // A twin's run takes the GA from every hypothesis and completes this many of them (phi's
 // choice among them and the one whose GA map fits the whole's surface best), keeping the
