@@ -21,9 +21,8 @@ namespace isocorr {
 
 // Hypotheses handed on (as many as phi's anchored hypotheses, kAnchorHypotheses), and the seed
 // stream of their triples. The search's inlier count orders the placements of a cap-like part
-// poorly (a view from above: the truth was the twelfth distinct motion), and every hypothesis
-// is judged by its GA map's surface fit, so more of them are looked at than the eight before
-// (docs/algorithm.md, Partial shapes, issue 26's thirteenth round, has what it gained and cost).
+// (a view from above) poorly and each hypothesis is judged by its GA map's surface fit, so many
+// are looked at (docs/algorithm.md, Partial shapes, has what the count gained and cost).
 inline constexpr std::size_t kRigidHypotheses = 16;
 inline constexpr std::uint64_t kRigidHypothesesStream = 0x5249474944;
 // A twin's run takes the GA from every hypothesis and completes this many of them (phi's
