@@ -107,9 +107,8 @@ Result<MatchResult> Matcher::run_rigid_hypotheses(const InitialStage& initial, c
   const std::size_t count = initial.phi.alternatives.size();
   // Unknown fits rank last.
   const auto rank = [](double fit) { return std::isnan(fit) ? std::numeric_limits<double>::infinity() : fit; };
-  // Every hypothesis's GA, with the seed a single run's GA has: its map on the samples, ranked
-  // by how its patches lie on the whole's surface (phi's own choice needs no rank: it is
-  // completed whatever its fit).
+  // Every hypothesis's GA, with the seed a single run's GA has: its map on the samples; the
+  // others than phi's own choice ranked by how their patches lie on the whole's surface.
   std::vector<MatchResult> attempts(count, base);
   std::vector<std::vector<std::uint32_t>> maps(count);
   std::vector<std::pair<double, std::size_t>> order;
@@ -122,12 +121,12 @@ Result<MatchResult> Matcher::run_rigid_hypotheses(const InitialStage& initial, c
     if (!ga) return ga.error();
     ga_seconds += attempts[k].times.genetic_algorithm;
     maps[k] = std::move(*ga);
-    order.emplace_back(k == initial.choice.chosen ? 0.0 : rank(map_surface_fit(attempts[k])), k);
+    if (k != initial.choice.chosen) order.emplace_back(rank(map_surface_fit(attempts[k])), k);
   }
   std::stable_sort(order.begin(), order.end());
-  // phi's own choice among them first (the twin's map as it was chosen before the fit judged).
-  const auto chosen = std::find_if(order.begin(), order.end(), [&](const auto& o) { return o.second == initial.choice.chosen; });
-  if (chosen != order.end()) std::rotate(order.begin(), chosen, chosen + 1);
+  // phi's own choice first, whatever its fit (the twin's map as it was chosen before the fit
+  // judged).
+  if (initial.choice.chosen < count) order.insert(order.begin(), {0.0, initial.choice.chosen});
   MatchResult result;
   double best = std::numeric_limits<double>::infinity();
   bool kept = false;
