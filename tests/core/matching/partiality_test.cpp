@@ -68,8 +68,11 @@ TEST(Partiality, OnlyASmallPartHasItsWholeResampled) {
   EXPECT_EQ(whole_samples_for(p, 100), 100u);  // a range view, a cut of most of the body
   p.area_ratio = 0.3;
   EXPECT_EQ(whole_samples_for(p, 100), 333u);  // the whole at the part's spacing
+  p.area_ratio = 0.1;
+  EXPECT_EQ(whole_samples_for(p, 100), 1000u);  // a tenth of the whole: still at its spacing
   p.area_ratio = 0.01;
   EXPECT_EQ(whole_samples_for(p, 100), kMaxWholeSamples * 100);
+  EXPECT_EQ(kMaxWholeSamples, 20u);  // 1 / kPartAreaMin
 }
 
 // The rows of a torus's farthest point samples, as the final matches of a map that covers it

@@ -16,6 +16,7 @@
 #include "isocorr/mesh/edge_graph.h"
 #include "isocorr/mesh/mesh.h"
 #include "isocorr/geodesics/geodesics.h"
+#include "isocorr/matching/distance_scale.h"
 #include "isocorr/sampling/sample_set.h"
 
 namespace isocorr {
@@ -77,12 +78,15 @@ struct InteriorGaps {
 InteriorGaps interior_gaps(const GeodesicRows& rows, std::span<const std::uint8_t> interior);
 
 // A small part onto its whole is matched with the whole sampled at the part's spacing: N /
-// (part area / whole area) samples, at most kMaxWholeSamples x N (the paper's dummy genes, Sec.
-// 7.5.2). A part covering at least kResampleAbove of the whole keeps N on both: a range view
-// spans the whole body, and N samples on the whole make its map cover both sides rather than
-// fold onto one (docs/algorithm.md has the measurements). N itself when there is no part. O(1).
+// (part area / whole area) samples (the paper's dummy genes, Sec. 7.5.2), so that about N of
+// them lie where the part's N samples go; at most kMaxWholeSamples x N, the count at the
+// smallest area share whose units are trusted (kPartAreaMin): fewer would leave a small part
+// too few places on the whole and stretch its map over more than its region. A part covering at
+// least kResampleAbove of the whole keeps N on both: a range view spans the whole body, and N
+// samples on the whole make its map cover both sides rather than fold onto one
+// (docs/algorithm.md has the measurements). N itself when there is no part. O(1).
 inline constexpr double kResampleAbove = 0.4;
-inline constexpr std::size_t kMaxWholeSamples = 4;
+inline constexpr std::size_t kMaxWholeSamples = static_cast<std::size_t>(1.0 / kPartAreaMin + 0.5);
 std::size_t whole_samples_for(const Partiality& partiality, std::size_t n);
 // The same without the kResampleAbove exception: N / area ratio, in [N, kMaxWholeSamples N]. O(1).
 std::size_t whole_samples_at_part_spacing(const Partiality& partiality, std::size_t n);
