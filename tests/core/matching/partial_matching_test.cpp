@@ -248,6 +248,35 @@ TEST(PartialMatching, APartsSecondWholeIsPreparedWhenTheMatchRuns) {
   EXPECT_EQ(stopped.error().code, ErrorCode::kCancelled);
 }
 
+TEST(PartialMatching, ASmallPartsWholeIsSampledAtThePartsSpacingBeyondFourTimesN) {
+  // A creature's end cut off at two fifths of its extent, about a tenth of its area: its whole is
+  // prepared again with N / area ratio samples, more than the 4 N an earlier cap allowed (with
+  // 4 N a part under a quarter of the whole finds too few of the whole's samples in its region:
+  // docs/algorithm.md, Partial shapes), and the part's map is right.
+  const TriangleMesh posed = make_creature({.subdivisions = 4, .pose = 0.0});
+  const TriangleMesh whole = make_creature({.subdivisions = 4, .pose = 0.6});
+  const auto cut = testing::cut_mesh(posed, 1, 0.4);
+  GroundTruth truth;
+  truth.target_of_source.assign(cut.old_of_new.begin(), cut.old_of_new.end());
+  const MatchOptions o = options(60);
+  auto pair = prepare_pair(cut.part, whole, o);
+  ASSERT_TRUE(pair) << pair.error().message;
+  CountingSetup counting;
+  auto matcher = Matcher::create(pair->first, pair->second, o, counting.setup);
+  ASSERT_TRUE(matcher) << matcher.error().message;
+  const Partiality& partiality = matcher->space().partiality();
+  ASSERT_EQ(partiality.part, PartSide::kSource);
+  ASSERT_LT(partiality.area_ratio, 0.2);
+  ASSERT_GT(partiality.area_ratio, kPartAreaMin);
+  auto result = matcher->run();
+  ASSERT_TRUE(result) << result.error().message;
+  EXPECT_EQ(counting.asked.load(), static_cast<std::size_t>(std::round(60 / partiality.area_ratio)));
+  EXPECT_GT(counting.asked.load(), 4u * 60u);
+  auto e = evaluate_map_on_meshes(cut.part, whole, pairs_of(*result), &truth);
+  ASSERT_TRUE(e) << e.error().message;
+  EXPECT_LT(e->frac_err_above_0_1, 0.1) << "D_grd " << e->D_grd << ", area ratio " << partiality.area_ratio;
+}
+
 TEST(PartialMatching, APartsLandmarksAreTheFullMatchsExtremities) {
   // Landmarks of a part come from the full match (phi alone is wrong on most parts): the same
   // matches as a full match of the pair, cut down to the part's extremities.
