@@ -17,22 +17,53 @@ namespace {
 
 Eigen::Vector3d ev(const Vec3& v) { return {v[0], v[1], v[2]}; }
 
+// nanoflann's result set for the nearest point, started from a known point and its squared
+// distance: the tree then visits only cells nearer than that point, and a point at the same
+// distance does not replace it.
+struct NearestFrom {
+  using DistanceType = double;
+  using IndexType = std::uint32_t;
+  double squared_distance;
+  std::uint32_t id;
+  std::size_t size() const { return 1; }
+  bool full() const { return true; }
+  bool addPoint(double d, std::uint32_t i) {
+    if (d < squared_distance) {
+      squared_distance = d;
+      id = i;
+    }
+    return true;
+  }
+  double worstDist() const { return squared_distance; }
+};
+
 // The point-to-plane RMS residual of one patch after iterative closest point from `motion`.
 double patch_residual(const std::vector<Eigen::Vector3d>& patch, RigidMotion motion, const PointTree& tree,
                       const SurfaceFitInput& in) {
   const std::size_t p = patch.size();
   std::vector<Eigen::Vector3d> nearest(p);
   std::vector<std::uint32_t> ids(p);
+  // From the second round on, each vertex's search starts from its nearest vertex of the round
+  // before (a small motion apart): the same nearest vertices for less of the tree visited
+  // (docs/algorithm.md, Speed).
+  bool paired = false;
   const auto pair_up = [&] {
     for (std::size_t k = 0; k < p; ++k) {
       const Eigen::Vector3d moved = motion(patch[k]);
       const double query[3] = {moved[0], moved[1], moved[2]};
-      std::uint32_t id = 0;
-      double d2 = 0;
-      tree.knnSearch(query, 1, &id, &d2);
-      ids[k] = id;
-      nearest[k] = ev(in.target_positions[id]);
+      if (paired) {
+        const Vec3& q = in.target_positions[ids[k]];
+        const double dx = q[0] - query[0], dy = q[1] - query[1], dz = q[2] - query[2];
+        NearestFrom nearest_from{dx * dx + dy * dy + dz * dz, ids[k]};
+        tree.findNeighbors(nearest_from, query, nanoflann::SearchParams());
+        ids[k] = nearest_from.id;
+      } else {
+        double d2 = 0;
+        tree.knnSearch(query, 1, &ids[k], &d2);
+      }
+      nearest[k] = ev(in.target_positions[ids[k]]);
     }
+    paired = true;
   };
   for (int it = 0; it < kSurfaceFitIterations; ++it) {
     pair_up();
