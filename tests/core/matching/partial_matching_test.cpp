@@ -250,9 +250,9 @@ TEST(PartialMatching, APartsSecondWholeIsPreparedWhenTheMatchRuns) {
 
 TEST(PartialMatching, ASmallPartsWholeIsSampledAtThePartsSpacingBeyondFourTimesN) {
   // A creature's end cut off at two fifths of its extent, about a tenth of its area: its whole is
-  // prepared again with N / area ratio samples, more than the 4 N an earlier cap allowed (with
-  // 4 N a part under a quarter of the whole finds too few of the whole's samples in its region:
-  // docs/algorithm.md, Partial shapes), and the part's map is right.
+  // prepared again with N / area ratio samples, more than 4 N (with 4 N a part under a quarter
+  // of the whole finds too few of the whole's samples in its region: docs/algorithm.md, Partial
+  // shapes), and the part's map is right.
   const TriangleMesh posed = make_creature({.subdivisions = 4, .pose = 0.0});
   const TriangleMesh whole = make_creature({.subdivisions = 4, .pose = 0.6});
   const auto cut = testing::cut_mesh(posed, 1, 0.4);
