@@ -18,8 +18,8 @@ namespace {
 Eigen::Vector3d ev(const Vec3& v) { return {v[0], v[1], v[2]}; }
 
 // nanoflann's result set for the nearest point, started from a known point and its squared
-// distance: the tree then visits only cells nearer than that point, and a point at the same
-// distance does not replace it.
+// distance (or from none, at infinity): the tree then visits only cells nearer than that point,
+// and a point at the same distance does not replace it.
 struct NearestFrom {
   using DistanceType = double;
   using IndexType = std::uint32_t;
@@ -51,16 +51,14 @@ double patch_residual(const std::vector<Eigen::Vector3d>& patch, RigidMotion mot
     for (std::size_t k = 0; k < p; ++k) {
       const Eigen::Vector3d moved = motion(patch[k]);
       const double query[3] = {moved[0], moved[1], moved[2]};
+      NearestFrom nearest_from{std::numeric_limits<double>::infinity(), 0};
       if (paired) {
         const Vec3& q = in.target_positions[ids[k]];
         const double dx = q[0] - query[0], dy = q[1] - query[1], dz = q[2] - query[2];
-        NearestFrom nearest_from{dx * dx + dy * dy + dz * dz, ids[k]};
-        tree.findNeighbors(nearest_from, query, nanoflann::SearchParams());
-        ids[k] = nearest_from.id;
-      } else {
-        double d2 = 0;
-        tree.knnSearch(query, 1, &ids[k], &d2);
+        nearest_from = {dx * dx + dy * dy + dz * dz, ids[k]};
       }
+      tree.findNeighbors(nearest_from, query, nanoflann::SearchParams());
+      ids[k] = nearest_from.id;
       nearest[k] = ev(in.target_positions[ids[k]]);
     }
     paired = true;

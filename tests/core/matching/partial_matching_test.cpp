@@ -270,8 +270,8 @@ TEST(PartialMatching, ASmallPartsWholeIsSampledAtThePartsSpacingBeyondFourTimesN
   ASSERT_GT(partiality.area_ratio, kPartAreaMin);
   auto result = matcher->run();
   ASSERT_TRUE(result) << result.error().message;
+  // Under a fifth of the whole (asserted above): more than 5 N samples.
   EXPECT_EQ(counting.asked.load(), static_cast<std::size_t>(std::round(60 / partiality.area_ratio)));
-  EXPECT_GT(counting.asked.load(), 4u * 60u);
   auto e = evaluate_map_on_meshes(cut.part, whole, pairs_of(*result), &truth);
   ASSERT_TRUE(e) << e.error().message;
   EXPECT_LT(e->frac_err_above_0_1, 0.1) << "D_grd " << e->D_grd << ", area ratio " << partiality.area_ratio;
